@@ -1,0 +1,88 @@
+//! `levelsets info MESH [--json]`.
+
+use crate::output::{emit_json, load_mesh, ms_since};
+use anyhow::Result;
+use geometry::Topology;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The mesh (.obj, .off, .ply, .stl).
+    mesh: PathBuf,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Merge vertices with bit-identical positions first (STL files need it to be closed).
+    #[arg(long)]
+    merge: bool,
+    /// No progress or notes on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let mesh = load_mesh(&a.mesh, a.merge, a.quiet)?;
+    let t0 = Instant::now();
+    let topo = Topology::of(&mesh);
+    let volume = mesh.signed_volume();
+    let area = mesh.area();
+    let b = mesh.bounds();
+    let ms = ms_since(t0);
+    let v = json!({
+        "mesh": a.mesh.display().to_string(),
+        "vertices": mesh.vertex_count(),
+        "faces": mesh.triangle_count(),
+        "edges": topo.edges,
+        "closed": topo.closed,
+        "boundary_edges": topo.boundary_edges,
+        "nonmanifold_edges": topo.nonmanifold_edges,
+        "nonmanifold_vertices": topo.nonmanifold_vertices,
+        "inconsistent_edges": topo.inconsistent_edges,
+        "isolated_vertices": topo.isolated_vertices,
+        "components": topo.components,
+        "degenerate_faces": topo.degenerate_faces,
+        "volume": volume,
+        "area": area,
+        "euler": topo.euler,
+        "genus": topo.genus,
+        "bbox": {"min": b.min.to_array(), "max": b.max.to_array()},
+        "ms": {"total": ms},
+    });
+    if a.json {
+        emit_json(true, &v);
+    } else {
+        println!("{}", a.mesh.display());
+        println!(
+            "  vertices {}  faces {}  edges {}",
+            mesh.vertex_count(),
+            mesh.triangle_count(),
+            topo.edges
+        );
+        println!(
+            "  {}  boundary edges {}  non-manifold edges {}  non-manifold vertices {}",
+            if topo.closed { "closed" } else { "open" },
+            topo.boundary_edges,
+            topo.nonmanifold_edges,
+            topo.nonmanifold_vertices
+        );
+        println!(
+            "  components {}  degenerate faces {}  isolated vertices {}  inconsistently oriented edges {}",
+            topo.components, topo.degenerate_faces, topo.isolated_vertices, topo.inconsistent_edges
+        );
+        let genus = topo
+            .genus
+            .map_or("n/a (open)".to_string(), |g| g.to_string());
+        println!(
+            "  volume {volume:.6}  area {area:.6}  euler {}  genus {genus}",
+            topo.euler
+        );
+        println!(
+            "  bbox min {:?} max {:?}",
+            b.min.to_array(),
+            b.max.to_array()
+        );
+    }
+    Ok(())
+}

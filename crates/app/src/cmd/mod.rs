@@ -1,0 +1,9 @@
+//! One module per command.
+
+pub mod collide;
+pub mod diffcoords;
+pub mod info;
+pub mod render;
+pub mod sample_points;
+pub mod sdf;
+pub mod smooth;

@@ -1,0 +1,56 @@
+//! `levelsets`: command-line tools for level sets of triangle meshes (see SPEC.md).
+//! Exit codes: 0 success, 1 bad input, 2 usage error (clap's own).
+
+mod backend;
+mod cmd;
+mod output;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Level sets of triangle meshes: smoothing, exact signed distance fields, collisions.
+#[derive(Parser)]
+#[command(name = "levelsets", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Counts, box, closedness, boundary and non-manifold edges, components, volume and genus.
+    Info(cmd::info::Args),
+    /// Differential coordinates δ = v − mean(one-ring): a coloured PLY and the raw δ as .npy.
+    Diffcoords(cmd::diffcoords::Args),
+    /// Taubin shrinking, inflation or λ|μ smoothing.
+    Smooth(cmd::smooth::Args),
+    /// Signed distance grid (and vector force field) over the mesh's padded box.
+    Sdf(cmd::sdf::Args),
+    /// Does mesh B, moved, touch mesh A? Mesh and SDF methods, penalty forces on B.
+    Collide(cmd::collide::Args),
+    /// Oriented point cloud sampled on the surface, area-weighted.
+    SamplePoints(cmd::sample_points::Args),
+    /// A headless picture of a mesh (optionally coloured by |δ|).
+    Render(cmd::render::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info(a) => cmd::info::run(a),
+        Command::Diffcoords(a) => cmd::diffcoords::run(a),
+        Command::Smooth(a) => cmd::smooth::run(a),
+        Command::Sdf(a) => cmd::sdf::run(a),
+        Command::Collide(a) => cmd::collide::run(a),
+        Command::SamplePoints(a) => cmd::sample_points::run(a),
+        Command::Render(a) => cmd::render::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

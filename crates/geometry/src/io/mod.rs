@@ -1,0 +1,109 @@
+//! Reading and writing meshes (OBJ, OFF, PLY, STL), `.npy` arrays and point clouds, by extension.
+//! Every error names the file and the line or byte; outputs are written to a temporary file in the
+//! same folder and renamed into place, so no reader ever sees a partial file.
+
+mod error;
+mod npy;
+mod obj;
+mod off;
+mod ply;
+mod stl;
+mod text;
+
+pub use error::{IoResult, Location, MeshIoError};
+pub use npy::{npy_f32_bytes, parse_npy_f32};
+pub use obj::{obj_string, parse_obj};
+pub use off::parse_off;
+pub use ply::{PlyData, parse_ply, parse_ply_data, ply_bytes};
+pub use stl::{parse_stl, stl_bytes};
+
+use crate::mesh::Mesh;
+use std::path::Path;
+
+/// A mesh file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Wavefront OBJ.
+    Obj,
+    /// Object File Format.
+    Off,
+    /// Stanford PLY.
+    Ply,
+    /// STL.
+    Stl,
+}
+
+impl Format {
+    /// The format named by a path's extension (case-insensitive).
+    pub fn from_path(path: &Path) -> IoResult<Format> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        Ok(match ext.as_str() {
+            "obj" => Format::Obj,
+            "off" => Format::Off,
+            "ply" => Format::Ply,
+            "stl" => Format::Stl,
+            _ => {
+                return Err(MeshIoError::whole(format!(
+                    "unknown mesh extension '.{ext}' (use .obj, .off, .ply or .stl)"
+                ))
+                .in_file(path));
+            }
+        })
+    }
+}
+
+/// Parses mesh bytes in a given format.
+pub fn parse_mesh(bytes: &[u8], format: Format) -> IoResult<Mesh> {
+    match format {
+        Format::Obj => parse_obj(bytes),
+        Format::Off => parse_off(bytes),
+        Format::Ply => parse_ply(bytes),
+        Format::Stl => parse_stl(bytes),
+    }
+}
+
+/// Reads a mesh file, the format chosen by its extension. Nothing is merged or reordered.
+pub fn read_mesh(path: &Path) -> IoResult<Mesh> {
+    let format = Format::from_path(path)?;
+    let bytes = read_file(path)?;
+    parse_mesh(&bytes, format).map_err(|e| e.in_file(path))
+}
+
+/// Reads a whole file, the error naming it.
+pub fn read_file(path: &Path) -> IoResult<Vec<u8>> {
+    std::fs::read(path).map_err(|e| MeshIoError::whole(format!("cannot read: {e}")).in_file(path))
+}
+
+/// Writes a mesh as OBJ or PLY (by extension; PLY carries `colors` when given, OBJ ignores them).
+pub fn write_mesh(path: &Path, mesh: &Mesh, colors: Option<&[[u8; 3]]>) -> IoResult<()> {
+    let bytes = match Format::from_path(path)? {
+        Format::Obj => obj_string(mesh).into_bytes(),
+        Format::Ply => ply_bytes(mesh, colors),
+        Format::Stl => stl_bytes(mesh),
+        Format::Off => {
+            return Err(
+                MeshIoError::whole("meshes are written as .obj, .ply or .stl").in_file(path),
+            );
+        }
+    };
+    write_atomic(path, &bytes)
+}
+
+/// Writes `bytes` to a temporary file beside `path`, then renames it into place.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> IoResult<()> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let fail = |e: std::io::Error| MeshIoError::whole(format!("cannot write: {e}")).in_file(path);
+    std::fs::write(&tmp, bytes).map_err(fail)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        fail(e)
+    })
+}

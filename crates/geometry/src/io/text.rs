@@ -1,0 +1,131 @@
+//! Whitespace tokens of a text file with their line numbers, shared by the OFF, OBJ, PLY and XYZ
+//! readers so that every parse error names its line.
+
+use super::error::{IoResult, MeshIoError};
+
+/// Splits `bytes` into lines (1-based numbers), dropping `#` comments.
+pub(crate) fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
+    bytes.split(|&b| b == b'\n').enumerate().map(|(i, l)| {
+        let l = match l.iter().position(|&b| b == b'#') {
+            Some(p) => &l[..p],
+            None => l,
+        };
+        (i + 1, l)
+    })
+}
+
+/// The whitespace-separated tokens of one line.
+pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
+    line.split(|b| b.is_ascii_whitespace())
+        .filter(|t| !t.is_empty())
+}
+
+/// A stream of tokens across lines, remembering the line of the last token.
+pub(crate) struct Tokens<'a> {
+    lines: Box<dyn Iterator<Item = (usize, &'a [u8])> + 'a>,
+    current: std::vec::IntoIter<&'a [u8]>,
+    /// Line of the token last returned (or the last line read at the end).
+    pub line: usize,
+    offset: usize,
+}
+
+impl<'a> Tokens<'a> {
+    pub(crate) fn new(bytes: &'a [u8]) -> Self {
+        Self::with_offset(bytes, 0)
+    }
+
+    /// Tokens of `bytes` whose first line is line `offset + 1` of the file.
+    pub(crate) fn with_offset(bytes: &'a [u8], offset: usize) -> Self {
+        Self {
+            lines: Box::new(lines(bytes)),
+            current: Vec::new().into_iter(),
+            line: offset,
+            offset,
+        }
+    }
+
+    /// The next token, or an error saying what was expected when the file ends.
+    pub(crate) fn next_tok(&mut self, what: &str) -> IoResult<&'a [u8]> {
+        loop {
+            if let Some(t) = self.current.next() {
+                return Ok(t);
+            }
+            match self.lines.next() {
+                Some((n, l)) => {
+                    self.line = n + self.offset;
+                    self.current = tokens(l).collect::<Vec<_>>().into_iter();
+                }
+                None => {
+                    return Err(MeshIoError::line(
+                        self.line,
+                        format!("file ends where {what} was expected"),
+                    ));
+                }
+            }
+        }
+    }
+
+    /// The rest of the current line's tokens, consumed.
+    pub(crate) fn rest_of_line(&mut self) -> Vec<&'a [u8]> {
+        self.current.by_ref().collect()
+    }
+
+    /// Whether any token remains.
+    pub(crate) fn at_end(&mut self) -> bool {
+        loop {
+            if self.current.len() > 0 {
+                return false;
+            }
+            match self.lines.next() {
+                Some((n, l)) => {
+                    self.line = n + self.offset;
+                    self.current = tokens(l).collect::<Vec<_>>().into_iter();
+                }
+                None => return true,
+            }
+        }
+    }
+}
+
+/// Parses a finite f32, naming the line and the token when it is not one.
+pub(crate) fn parse_f32(tok: &[u8], line: usize, what: &str) -> IoResult<f32> {
+    let s = std::str::from_utf8(tok)
+        .map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
+    let v: f32 = s
+        .parse()
+        .map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a number", clip(s))))?;
+    if !v.is_finite() {
+        return Err(MeshIoError::line(
+            line,
+            format!("{what}: '{}' is not finite", clip(s)),
+        ));
+    }
+    Ok(v)
+}
+
+/// Parses an unsigned integer, naming the line and the token when it is not one.
+pub(crate) fn parse_usize(tok: &[u8], line: usize, what: &str) -> IoResult<usize> {
+    let s = std::str::from_utf8(tok)
+        .map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
+    s.parse().map_err(|_| {
+        MeshIoError::line(
+            line,
+            format!("{what}: '{}' is not a non-negative integer", clip(s)),
+        )
+    })
+}
+
+/// At most 32 characters of a token, for messages about binary garbage.
+pub(crate) fn clip(s: &str) -> String {
+    if s.chars().count() > 32 {
+        format!("{}…", s.chars().take(32).collect::<String>())
+    } else {
+        s.to_string()
+    }
+}
+
+/// A capacity that never exceeds what `remaining` bytes could hold at `min_bytes` per item, so a
+/// header claiming billions of elements allocates nothing before the data is seen.
+pub(crate) fn bounded_capacity(claimed: usize, remaining: usize, min_bytes: usize) -> usize {
+    claimed.min(remaining / min_bytes.max(1))
+}

@@ -1,0 +1,18 @@
+//! levelsets' CPU geometry: meshes and their files, topology, one-ring adjacency, differential
+//! coordinates, Taubin smoothing, exact signed distance through a BVH, and collision.
+//!
+//! Conventions everywhere: f32 positions in the mesh's own units; triangles counter-clockwise
+//! seen from outside; signed distances negative inside.
+
+pub mod io;
+pub mod mesh;
+
+pub use mesh::{Bounds, Mesh, MeshError};
+pub mod adjacency;
+pub mod laplacian;
+pub mod taubin;
+pub mod topology;
+mod union_find;
+
+pub use adjacency::Adjacency;
+pub use topology::Topology;

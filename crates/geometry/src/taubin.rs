@@ -1,0 +1,292 @@
+//! Taubin smoothing by SPEC's conventions, on the uniform Laplacian δ:
+//! - shrink:  v ← v − λ δ(v)
+//! - inflate: v′ = v + μ δ(v), then v ← v′ − λ δ(v′)
+//! - taubin:  v′ = v − λ δ(v), then v ← v′ + μ δ(v′)   (μ > λ > 0, k_PB = 1/λ − 1/μ > 0)
+//!
+//! One pass is a parallel CSR sweep into a second buffer; the buffers swap, so iterating
+//! allocates nothing.
+
+use crate::adjacency::Adjacency;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::fmt;
+use std::str::FromStr;
+
+/// Which filter `smooth` applies each iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// v ← v − λδ.
+    Shrink,
+    /// v + μδ, then − λδ.
+    Inflate,
+    /// Taubin's λ|μ: − λδ, then + μδ.
+    Taubin,
+}
+
+impl Mode {
+    /// Checks λ and μ against the mode's range (shrink 0<λ<1; inflate 0<λ,μ<1; taubin μ>λ>0).
+    pub fn check(self, lambda: f32, mu: f32) -> Result<(), String> {
+        let unit = |x: f32| x > 0.0 && x < 1.0;
+        match self {
+            Mode::Shrink if !unit(lambda) => {
+                Err(format!("shrink needs 0 < lambda < 1, got {lambda}"))
+            }
+            Mode::Inflate if !unit(lambda) || !unit(mu) => Err(format!(
+                "inflate needs 0 < lambda, mu < 1, got lambda {lambda}, mu {mu}"
+            )),
+            Mode::Taubin if !(lambda > 0.0 && mu > lambda) => Err(format!(
+                "taubin needs mu > lambda > 0 (k_PB = 1/lambda - 1/mu > 0), got lambda {lambda}, mu {mu}"
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "shrink" => Ok(Mode::Shrink),
+            "inflate" => Ok(Mode::Inflate),
+            "taubin" => Ok(Mode::Taubin),
+            _ => Err(format!("unknown mode '{s}' (shrink, inflate or taubin)")),
+        }
+    }
+}
+
+/// λ per iteration: runs of `count × λ`, then one λ for every later iteration.
+/// Text form: `10x0.1,0.5` (ten at 0.1, then 0.5); a plain `0.3` is constant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    runs: Vec<(usize, f32)>,
+    rest: f32,
+}
+
+impl Schedule {
+    /// The same λ at every iteration.
+    pub fn constant(lambda: f32) -> Schedule {
+        Schedule {
+            runs: Vec::new(),
+            rest: lambda,
+        }
+    }
+
+    /// λ at iteration `it` (0-based).
+    pub fn lambda_at(&self, it: usize) -> f32 {
+        let mut start = 0;
+        for &(n, l) in &self.runs {
+            if it < start + n {
+                return l;
+            }
+            start += n;
+        }
+        self.rest
+    }
+
+    /// Every distinct λ the schedule can give (for range checks).
+    pub fn lambdas(&self) -> impl Iterator<Item = f32> + '_ {
+        self.runs
+            .iter()
+            .map(|r| r.1)
+            .chain(std::iter::once(self.rest))
+    }
+}
+
+impl FromStr for Schedule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        let num = |t: &str| -> Result<f32, String> {
+            t.parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("schedule '{s}': '{t}' is not a number"))
+        };
+        let mut runs = Vec::new();
+        let mut rest = None;
+        for (k, p) in parts.iter().enumerate() {
+            match p.split_once('x') {
+                Some((n, l)) => {
+                    let n: usize = n
+                        .parse()
+                        .map_err(|_| format!("schedule '{s}': '{n}' is not a count"))?;
+                    runs.push((n, num(l)?));
+                }
+                None if k + 1 == parts.len() => rest = Some(num(p)?),
+                None => {
+                    return Err(format!(
+                        "schedule '{s}': only the last entry may omit 'COUNTx'"
+                    ));
+                }
+            }
+        }
+        // Without a trailing λ the last run's λ continues.
+        let rest = match rest.or_else(|| runs.last().map(|r| r.1)) {
+            Some(r) => r,
+            None => return Err(format!("schedule '{s}' is empty")),
+        };
+        Ok(Schedule { runs, rest })
+    }
+}
+
+impl fmt::Display for Schedule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (n, l) in &self.runs {
+            write!(f, "{n}x{l},")?;
+        }
+        write!(f, "{}", self.rest)
+    }
+}
+
+/// One pass dst_i = src_i − factor · δ_i(src), in parallel; vertices without neighbours keep
+/// their position. `factor = λ` shrinks, `factor = −μ` inflates.
+pub fn laplacian_pass(src: &[Vec3], dst: &mut [Vec3], adj: &Adjacency, factor: f32) {
+    const CHUNK: usize = 1024;
+    dst.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+        let base = c * CHUNK;
+        for (k, d) in out.iter_mut().enumerate() {
+            let i = base + k;
+            let ring = adj.neighbors(i);
+            let p = src[i];
+            *d = if ring.is_empty() {
+                p
+            } else {
+                let mut sum = Vec3::ZERO;
+                for &j in ring {
+                    sum += src[j as usize];
+                }
+                let delta = p - sum / ring.len() as f32;
+                p - factor * delta
+            };
+        }
+    });
+}
+
+/// A smoothing state: the adjacency and two position buffers. `step` advances one iteration of a
+/// mode without allocating, so the window can call it every frame with a λ the user changes.
+pub struct Smoother {
+    adj: Adjacency,
+    cur: Vec<Vec3>,
+    tmp: Vec<Vec3>,
+}
+
+impl Smoother {
+    /// A smoother starting at `positions` over `adj` (same vertex count).
+    pub fn new(positions: &[Vec3], adj: Adjacency) -> Smoother {
+        assert_eq!(
+            positions.len(),
+            adj.len(),
+            "adjacency and positions disagree on the vertex count"
+        );
+        Smoother {
+            adj,
+            cur: positions.to_vec(),
+            tmp: positions.to_vec(),
+        }
+    }
+
+    /// The current positions.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.cur
+    }
+
+    /// The adjacency in use.
+    pub fn adjacency(&self) -> &Adjacency {
+        &self.adj
+    }
+
+    /// Restarts from `positions` (same vertex count).
+    pub fn reset(&mut self, positions: &[Vec3]) {
+        self.cur.copy_from_slice(positions);
+    }
+
+    fn pass(&mut self, factor: f32) {
+        laplacian_pass(&self.cur, &mut self.tmp, &self.adj, factor);
+        std::mem::swap(&mut self.cur, &mut self.tmp);
+    }
+
+    /// One iteration of `mode` with λ and μ (μ unused by shrink).
+    pub fn step(&mut self, mode: Mode, lambda: f32, mu: f32) {
+        match mode {
+            Mode::Shrink => self.pass(lambda),
+            Mode::Inflate => {
+                self.pass(-mu);
+                self.pass(lambda);
+            }
+            Mode::Taubin => {
+                self.pass(lambda);
+                self.pass(-mu);
+            }
+        }
+    }
+
+    /// `iterations` iterations, λ from the schedule.
+    pub fn run(&mut self, mode: Mode, schedule: &Schedule, mu: f32, iterations: usize) {
+        for it in 0..iterations {
+            self.step(mode, schedule.lambda_at(it), mu);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+
+    #[test]
+    fn schedule_parses_and_continues() {
+        let s: Schedule = "10x0.1,0.5".parse().unwrap();
+        assert_eq!(
+            (
+                s.lambda_at(0),
+                s.lambda_at(9),
+                s.lambda_at(10),
+                s.lambda_at(1000)
+            ),
+            (0.1, 0.1, 0.5, 0.5)
+        );
+        let s: Schedule = "2x0.2,3x0.4".parse().unwrap();
+        assert_eq!(
+            (s.lambda_at(1), s.lambda_at(4), s.lambda_at(9)),
+            (0.2, 0.4, 0.4)
+        );
+        assert!("0.1,0.5".parse::<Schedule>().is_err());
+        assert!("x".parse::<Schedule>().is_err());
+    }
+
+    #[test]
+    fn mode_ranges() {
+        assert!(Mode::Taubin.check(0.6307, 0.6732).is_ok());
+        assert!(Mode::Taubin.check(0.6, 0.5).is_err());
+        assert!(Mode::Shrink.check(1.5, 0.0).is_err());
+        assert!(Mode::Inflate.check(0.25, 0.30).is_ok());
+    }
+
+    #[test]
+    fn one_shrink_step_on_the_cube_by_hand() {
+        // Unit cube as 12 triangles (quads split along one diagonal). Vertex 0 = (0,0,0) has, with
+        // the diagonals below, the ring {1, 2, 3, 4, 5, 6}; its mean is (3,3,3)/6... computed next.
+        let p: Vec<Vec3> = (0..8)
+            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let polys: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
+        let m = Mesh::from_polygons(p.clone(), &polys).unwrap();
+        let adj = Adjacency::from_mesh(&m);
+        // Fans from each quad's first corner: vertex 0 touches 2,3,1 (bottom), 1,5,4 (front), 4,6,2 (left).
+        assert_eq!(adj.neighbors(0), &[1, 2, 3, 4, 5, 6]);
+        let mean = [1, 2, 3, 4, 5, 6].iter().map(|&j| p[j]).sum::<Vec3>() / 6.0; // (3,3,3)/6 = 0.5
+        assert_eq!(mean, Vec3::splat(0.5));
+        let mut s = Smoother::new(&m.positions, adj);
+        s.step(Mode::Shrink, 0.5, 0.0);
+        // v − λδ = 0 − 0.5·(0 − 0.5) = 0.25 on every axis.
+        assert!((s.positions()[0] - Vec3::splat(0.25)).length() < 1e-7);
+    }
+}
