@@ -5,6 +5,7 @@ mod backend;
 mod cmd;
 mod output;
 mod render;
+mod slice;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

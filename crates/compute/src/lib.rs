@@ -5,7 +5,7 @@
 //! One [`GpuContext`] holds the device and queue; every pass is built once from it and then only
 //! writes buffers and records dispatches, so the window can share its device.
 
-// pub mod bake;
+pub mod bake;
 // pub mod collide;
 pub mod context;
 pub mod shaders;

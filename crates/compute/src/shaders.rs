@@ -2,5 +2,8 @@
 
 /// One Laplacian pass on the CSR one-ring (Taubin).
 pub const TAUBIN: &str = include_str!("../../../shaders/taubin.wgsl");
+/// Whole-grid exact SDF and VFF: BVH closest point and parity rays or the winding number.
+pub const BAKE: &str = include_str!("../../../shaders/bake.wgsl");
+
 /// Every shader with its file name, for validation.
-pub const ALL: [(&str, &str); 1] = [("taubin.wgsl", TAUBIN)];
+pub const ALL: [(&str, &str); 2] = [("taubin.wgsl", TAUBIN), ("bake.wgsl", BAKE)];

@@ -16,3 +16,13 @@ mod union_find;
 
 pub use adjacency::Adjacency;
 pub use topology::Topology;
+pub mod bake;
+pub mod bvh;
+pub mod closest_point;
+pub mod distance;
+pub mod grid;
+pub mod nearest_vertex;
+pub mod sign;
+
+pub use distance::MeshDistance;
+pub use grid::{GridSpec, SdfGrid};

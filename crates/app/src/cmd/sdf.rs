@@ -1,5 +1,208 @@
+//! `levelsets sdf MESH -o GRID.npy --samples-x N [--padding P] [--sign auto|parity|winding]
+//! [--method exact|nearest-vertex] [--vff VFF.npy] [--slice AXIS=T --png SLICE.png]`.
+
+use crate::backend::{Backend, Choice};
+use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_output};
+use crate::slice::{SliceAt, render_slice};
+use anyhow::{Result, bail};
+use geometry::bake::{DistanceMethod, bake, bake_nearest_vertex};
+use geometry::io::npy_f32_bytes;
+use geometry::nearest_vertex::NearestVertex;
+use geometry::sign::SignMethod;
+use geometry::{GridSpec, MeshDistance, SdfGrid, Topology};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
 #[derive(clap::Args)]
-pub struct Args {}
-pub fn run(_a: Args) -> anyhow::Result<()> {
-    anyhow::bail!("todo")
+pub struct Args {
+    /// The mesh.
+    mesh: PathBuf,
+    /// The grid: float32 (nx, ny, nz) .npy; GRID.json is written beside it.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Samples along x; y and z keep the box's proportions.
+    #[arg(long, default_value_t = 64)]
+    samples_x: u32,
+    /// Padding added to every side of the box, in mesh units (default 5 % of its largest side).
+    #[arg(long)]
+    padding: Option<f32>,
+    /// auto (parity if closed, else winding), parity or winding.
+    #[arg(long, default_value = "auto")]
+    sign: SignMethod,
+    /// exact (BVH closest point) or nearest-vertex (the seed's approximation).
+    #[arg(long, default_value = "exact")]
+    method: DistanceMethod,
+    /// Also write the vector force field, float32 (nx, ny, nz, 3).
+    #[arg(long)]
+    vff: Option<PathBuf>,
+    /// A slice to draw, AXIS=T with T a fraction of the grid (e.g. z=0.5); needs --png.
+    #[arg(long)]
+    slice: Option<SliceAt>,
+    /// Where to write the slice picture.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// cpu, gpu or auto.
+    #[arg(long, default_value = "auto")]
+    backend: Backend,
+    /// Refuse grids needing more memory than this (bytes; K, M, G suffixes). Default: a quarter of
+    /// physical memory.
+    #[arg(long)]
+    max_memory: Option<String>,
+    /// Merge bit-identical vertices first.
+    #[arg(long)]
+    merge: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress or notes on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    check_extension(&a.output, &["npy"], "the grid")?;
+    if let Some(v) = &a.vff {
+        check_extension(v, &["npy"], "--vff")?;
+    }
+    if let Some(p) = &a.png {
+        check_extension(p, &["png"], "--png")?;
+    }
+    if a.png.is_some() != a.slice.is_some() {
+        bail!("--slice and --png go together");
+    }
+    let limit = match &a.max_memory {
+        Some(s) => parse_bytes(s).map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?,
+        None => physical_memory() / 4,
+    };
+    let mesh = load_mesh(&a.mesh, a.merge, a.quiet)?;
+    let spec = GridSpec::for_bounds(&mesh.bounds(), a.samples_x, a.padding)?;
+    let need = spec.bytes_needed(a.vff.is_some());
+    if need > limit as u128 {
+        bail!(
+            "the grid {}x{}x{} ({} samples) needs about {} but the limit is {} (a quarter of physical memory unless --max-memory says otherwise)",
+            spec.dims.x,
+            spec.dims.y,
+            spec.dims.z,
+            spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128,
+            human(need),
+            human(limit as u128)
+        );
+    }
+    let t0 = Instant::now();
+    let closed = Topology::of(&mesh).closed;
+    let sign = a.sign.resolve(closed);
+    if a.method == DistanceMethod::Exact && !a.quiet {
+        let why = if a.sign == SignMethod::Auto { if closed { " (auto: the mesh is closed)" } else { " (auto: the mesh is open)" } } else { "" };
+        eprintln!("sign: {sign}{why}");
+    }
+    let rows = spec.dims.x as u64 * spec.dims.y as u64;
+    let pb = progress(rows, a.quiet, "sdf");
+    let tick = |n: usize| {
+        if n % 64 == 0 {
+            pb.set_position(n as u64);
+        }
+    };
+    let with_vff = a.vff.is_some();
+    let (grid, t_build, backend_name) = match a.method {
+        DistanceMethod::NearestVertex => {
+            let nv = NearestVertex::new(&mesh);
+            let tb = ms_since(t0);
+            (bake_nearest_vertex(&nv, spec, with_vff, &tick), tb, "cpu".to_string())
+        }
+        DistanceMethod::Exact => {
+            let md = MeshDistance::with_closed(&mesh, sign, closed);
+            let tb = ms_since(t0);
+            let choice = crate::backend::choose(a.backend, a.quiet)?;
+            let g = match &choice {
+                Choice::Gpu(ctx) => gpu_bake(ctx, &md, spec, with_vff)?,
+                Choice::Cpu => bake(&md, spec, with_vff, &tick),
+            };
+            (g, tb, choice.name())
+        }
+    };
+    pb.finish_and_clear();
+    let total = ms_since(t0);
+    let (min, max) = grid.values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let inside = grid.values.iter().filter(|&&v| v < 0.0).count();
+    let sign_name = if a.method == DistanceMethod::NearestVertex { "vertex-normals".to_string() } else { sign.to_string() };
+    let ms = json!({"total": total, "build": t_build, "bake": total - t_build});
+    let info = json!({
+        "origin": spec.origin.to_array(), "spacing": spec.spacing, "dims": spec.dims.to_array(),
+        "sign": sign_name, "method": a.method.to_string(), "mesh": a.mesh.display().to_string(),
+        "ms": ms,
+    });
+    write_grid(&a.output, &grid, &info)?;
+    if let (Some(v), Some(vff)) = (&a.vff, &grid.vff) {
+        let flat: Vec<f32> = vff.iter().flat_map(|d| d.to_array()).collect();
+        let d = spec.dims;
+        write_output(v, &npy_f32_bytes(&flat, &[d.x as usize, d.y as usize, d.z as usize, 3]))?;
+    }
+    if let (Some(at), Some(png)) = (a.slice, &a.png) {
+        let img = render_slice(&grid, at, 512);
+        let mut bytes = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+        write_output(png, &bytes)?;
+    }
+    let samples = spec.len().unwrap_or(0);
+    if !a.quiet && !a.json {
+        eprintln!(
+            "{}x{}x{} samples, h = {}, min {min:.6} max {max:.6}, {inside} inside, {total:.1} ms ({:.2} M samples/s) on {backend_name}",
+            spec.dims.x,
+            spec.dims.y,
+            spec.dims.z,
+            spec.spacing,
+            samples as f64 / (total - t_build).max(1e-9) / 1e3
+        );
+    }
+    emit_json(
+        a.json,
+        &json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
+                "sign": sign_name, "method": a.method.to_string(), "min": min, "max": max,
+                "inside_samples": inside, "samples": samples, "backend": backend_name, "ms": ms}),
+    );
+    Ok(())
+}
+
+/// Writes GRID.npy and GRID.json beside it.
+fn write_grid(path: &Path, grid: &SdfGrid, info: &serde_json::Value) -> Result<()> {
+    let d = grid.spec.dims;
+    write_output(path, &npy_f32_bytes(&grid.values, &[d.x as usize, d.y as usize, d.z as usize]))?;
+    let json_path = path.with_extension("json");
+    write_output(&json_path, serde_json::to_string_pretty(info)?.as_bytes())
+}
+
+fn gpu_bake(ctx: &compute::GpuContext, md: &MeshDistance, spec: GridSpec, with_vff: bool) -> Result<SdfGrid> {
+    let baker = compute::bake::GpuBaker::new(ctx, md)?;
+    Ok(baker.bake(spec, with_vff)?)
+}
+
+/// "4G", "512M", "1000000" → bytes.
+fn parse_bytes(s: &str) -> Result<u64, String> {
+    let s = s.trim();
+    let (num, mul) = match s.chars().last() {
+        Some('K' | 'k') => (&s[..s.len() - 1], 1u64 << 10),
+        Some('M' | 'm') => (&s[..s.len() - 1], 1 << 20),
+        Some('G' | 'g') => (&s[..s.len() - 1], 1 << 30),
+        Some('T' | 't') => (&s[..s.len() - 1], 1 << 40),
+        _ => (s, 1),
+    };
+    let v: f64 = num.parse().map_err(|_| format!("'{s}' is not a size such as 4G"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("'{s}' is not a positive size"));
+    }
+    Ok((v * mul as f64) as u64)
+}
+
+/// MemTotal from /proc/meminfo, or 8 GiB when it cannot be read.
+fn physical_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("MemTotal:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
+        .map_or(8 << 30, |kb| kb * 1024)
+}
+
+fn human(b: u128) -> String {
+    let g = b as f64 / (1u64 << 30) as f64;
+    if g >= 1.0 { format!("{g:.2} GiB") } else { format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64) }
 }

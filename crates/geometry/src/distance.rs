@@ -1,0 +1,82 @@
+//! `MeshDistance`: a mesh prepared for exact signed-distance and containment queries (BVH plus
+//! sign method), reusable across many single queries and by the grid bake.
+
+use crate::bvh::MeshBvh;
+use crate::closest_point::{ClosestHit, closest_point};
+use crate::mesh::{Bounds, Mesh};
+use crate::sign::SignMethod;
+use crate::sign::parity::inside_by_parity;
+use crate::sign::winding::{DEFAULT_BETA, WindingTree};
+use crate::topology::Topology;
+use glam::Vec3;
+
+/// A signed closest-point answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignedHit {
+    /// Signed distance: negative inside.
+    pub distance: f32,
+    /// The nearest surface point, the triangle and its feature.
+    pub hit: ClosestHit,
+}
+
+/// A mesh ready for queries: its BVH, its box, and how signs are decided.
+pub struct MeshDistance {
+    /// The BVH over the triangles.
+    pub bvh: MeshBvh,
+    /// The mesh's box.
+    pub bounds: Bounds,
+    /// The sign method in use (never `Auto`).
+    pub sign: SignMethod,
+    /// Whether the mesh is closed (no boundary or non-manifold edge).
+    pub closed: bool,
+    winding: Option<WindingTree>,
+}
+
+impl MeshDistance {
+    /// Builds the BVH and, for the winding method, its dipole tree. `Auto` becomes parity on a
+    /// closed mesh and winding otherwise.
+    pub fn new(mesh: &Mesh, sign: SignMethod) -> MeshDistance {
+        let closed = Topology::of(mesh).closed;
+        Self::with_closed(mesh, sign, closed)
+    }
+
+    /// As [`MeshDistance::new`] when closedness is already known.
+    pub fn with_closed(mesh: &Mesh, sign: SignMethod, closed: bool) -> MeshDistance {
+        let bvh = MeshBvh::new(mesh);
+        let sign = sign.resolve(closed);
+        let winding = (sign == SignMethod::Winding).then(|| WindingTree::new(&bvh, DEFAULT_BETA));
+        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, winding }
+    }
+
+    /// The winding number's dipole tree (the winding method only).
+    pub fn winding_tree(&self) -> Option<&WindingTree> {
+        self.winding.as_ref()
+    }
+
+    /// The nearest surface point (unsigned).
+    pub fn closest(&self, p: Vec3) -> ClosestHit {
+        // An unbounded search over a non-empty tree always finds a triangle.
+        closest_point(&self.bvh, p, f32::INFINITY).expect("a mesh has at least one triangle")
+    }
+
+    /// Whether `p` is inside, by the sign method. Points outside the mesh's box are outside
+    /// without any ray or sum (for parity; the winding number of an open mesh is evaluated).
+    pub fn inside(&self, p: Vec3) -> bool {
+        match &self.winding {
+            Some(w) => w.winding_number(&self.bvh, p) > 0.5,
+            None => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
+        }
+    }
+
+    /// The winding number at `p` (hierarchical), building nothing: `None` for the parity method.
+    pub fn winding_number(&self, p: Vec3) -> Option<f32> {
+        self.winding.as_ref().map(|w| w.winding_number(&self.bvh, p))
+    }
+
+    /// Signed distance and nearest point.
+    pub fn signed(&self, p: Vec3) -> SignedHit {
+        let hit = self.closest(p);
+        let s = if hit.distance > 0.0 && self.inside(p) { -1.0 } else { 1.0 };
+        SignedHit { distance: s * hit.distance, hit }
+    }
+}

@@ -1,0 +1,244 @@
+//! The sampling grid over a mesh's padded box (SPEC's rule), and the `SdfGrid` of φ (and
+//! optionally the vector force field) with trilinear and inverse-distance lookups.
+//!
+//! Layout: value[i, j, k] is at `origin + h·(i, j, k)`, stored in C order (k fastest), exactly as
+//! the `.npy` files hold it.
+
+use crate::mesh::Bounds;
+use glam::{UVec3, Vec3};
+
+/// Where the samples are: origin, one spacing on all axes, and the counts per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridSpec {
+    /// Position of sample (0, 0, 0).
+    pub origin: Vec3,
+    /// Distance between neighbouring samples, the same on every axis.
+    pub spacing: f32,
+    /// Samples per axis (nx, ny, nz), each at least 2.
+    pub dims: UVec3,
+}
+
+/// Why a grid cannot be laid out.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GridError {
+    /// Fewer than 2 samples along x.
+    #[error("--samples-x must be at least 2, got {0}")]
+    TooFewSamples(u32),
+    /// The padding is negative or not finite.
+    #[error("the padding must be a finite number >= 0, got {0}")]
+    BadPadding(f32),
+    /// The mesh's box has zero length along x and no padding.
+    #[error("the mesh's padded box has zero length along x")]
+    Flat,
+    /// The counts overflow.
+    #[error("the grid would have more than 2^32 samples along an axis or 2^63 in total")]
+    Overflow,
+}
+
+impl GridSpec {
+    /// SPEC's rule: the box grown by `padding` on every side (`None`: 5 % of its largest side),
+    /// h = padded x length / (N − 1), and along y and z n = ceil(padded length / h) + 1.
+    pub fn for_bounds(bounds: &Bounds, samples_x: u32, padding: Option<f32>) -> Result<GridSpec, GridError> {
+        if samples_x < 2 {
+            return Err(GridError::TooFewSamples(samples_x));
+        }
+        let pad = padding.unwrap_or(0.05 * bounds.size().max_element());
+        if !(pad.is_finite() && pad >= 0.0) {
+            return Err(GridError::BadPadding(pad));
+        }
+        let min = bounds.min - Vec3::splat(pad);
+        let len = bounds.size() + Vec3::splat(2.0 * pad);
+        if len.x <= 0.0 {
+            return Err(GridError::Flat);
+        }
+        let h = len.x / (samples_x - 1) as f32;
+        let count = |l: f32| -> Result<u32, GridError> {
+            let n = (l / h).ceil() as f64 + 1.0;
+            if n > u32::MAX as f64 { Err(GridError::Overflow) } else { Ok(n as u32) }
+        };
+        let dims = UVec3::new(samples_x, count(len.y)?.max(2), count(len.z)?.max(2));
+        let spec = GridSpec { origin: min, spacing: h, dims };
+        spec.len().ok_or(GridError::Overflow)?;
+        Ok(spec)
+    }
+
+    /// Total samples nx·ny·nz (None on overflow).
+    pub fn len(&self) -> Option<usize> {
+        (self.dims.x as usize).checked_mul(self.dims.y as usize)?.checked_mul(self.dims.z as usize)
+    }
+
+    /// Whether the grid has no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == Some(0)
+    }
+
+    /// Bytes a bake needs: 4 per sample for φ, 12 more with the VFF, and the same again for the
+    /// file written (the `.npy` bytes are assembled in memory).
+    pub fn bytes_needed(&self, with_vff: bool) -> u128 {
+        let n = self.dims.x as u128 * self.dims.y as u128 * self.dims.z as u128;
+        let per = if with_vff { 16 } else { 4 };
+        n * per * 2
+    }
+
+    /// Linear index of sample (i, j, k) in C order.
+    #[inline(always)]
+    pub fn index(&self, i: u32, j: u32, k: u32) -> usize {
+        (i as usize * self.dims.y as usize + j as usize) * self.dims.z as usize + k as usize
+    }
+
+    /// Position of sample (i, j, k).
+    #[inline(always)]
+    pub fn point(&self, i: u32, j: u32, k: u32) -> Vec3 {
+        self.origin + self.spacing * Vec3::new(i as f32, j as f32, k as f32)
+    }
+
+    /// The box the samples span.
+    pub fn bounds(&self) -> Bounds {
+        Bounds { min: self.origin, max: self.point(self.dims.x - 1, self.dims.y - 1, self.dims.z - 1) }
+    }
+
+    /// The cell holding `p` and the fractions within it, or `None` when `p` is outside the grid.
+    #[inline(always)]
+    pub fn locate(&self, p: Vec3) -> Option<(UVec3, Vec3)> {
+        let g = (p - self.origin) / self.spacing;
+        let max = (self.dims - UVec3::ONE).as_vec3();
+        if !(g.cmpge(Vec3::ZERO).all() && g.cmple(max).all()) {
+            return None;
+        }
+        // The last sample belongs to the last cell, so the cell index stops at dims − 2.
+        let cell = g.floor().min(max - Vec3::ONE).max(Vec3::ZERO);
+        Some((cell.as_uvec3(), g - cell))
+    }
+}
+
+/// A sampled signed distance field: φ at every sample (negative inside) and, optionally, the
+/// vector force field (unit vector toward the nearest surface point at inside samples, else 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SdfGrid {
+    /// Where the samples are.
+    pub spec: GridSpec,
+    /// φ per sample, C order.
+    pub values: Vec<f32>,
+    /// The VFF per sample, C order, when baked.
+    pub vff: Option<Vec<Vec3>>,
+}
+
+/// How a value between samples is interpolated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interp {
+    /// Trilinear over the 8 corners of the cell.
+    Trilinear,
+    /// The seed's inverse-distance weights w_i = 1/|p − corner_i| (a corner hit exactly takes its value).
+    Idw,
+}
+
+impl std::str::FromStr for Interp {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "trilinear" => Ok(Interp::Trilinear),
+            "idw" => Ok(Interp::Idw),
+            _ => Err(format!("unknown interpolation '{s}' (trilinear or idw)")),
+        }
+    }
+}
+
+impl SdfGrid {
+    /// The 8 corner weights of `p`'s cell (same order as [`SdfGrid::corner_indices`]), or `None`
+    /// outside the grid.
+    #[inline(always)]
+    pub fn weights(&self, p: Vec3, interp: Interp) -> Option<([usize; 8], [f32; 8])> {
+        let (c, f) = self.spec.locate(p)?;
+        let idx = self.corner_indices(c);
+        let w = match interp {
+            Interp::Trilinear => {
+                let (x, y, z) = (f.x, f.y, f.z);
+                let (ix, iy, iz) = (1.0 - x, 1.0 - y, 1.0 - z);
+                [ix * iy * iz, ix * iy * z, ix * y * iz, ix * y * z, x * iy * iz, x * iy * z, x * y * iz, x * y * z]
+            }
+            Interp::Idw => idw_weights(f, self.spec.spacing),
+        };
+        Some((idx, w))
+    }
+
+    /// Linear indices of the 8 corners of cell `c`: (di, dj, dk) in binary order 000, 001, …, 111.
+    #[inline(always)]
+    pub fn corner_indices(&self, c: UVec3) -> [usize; 8] {
+        let base = self.spec.index(c.x, c.y, c.z);
+        let (sz, sy) = (1usize, self.spec.dims.z as usize);
+        let sx = sy * self.spec.dims.y as usize;
+        [base, base + sz, base + sy, base + sy + sz, base + sx, base + sx + sz, base + sx + sy, base + sx + sy + sz]
+    }
+
+    /// φ at `p` (None outside the grid).
+    #[inline]
+    pub fn sample(&self, p: Vec3, interp: Interp) -> Option<f32> {
+        let (idx, w) = self.weights(p, interp)?;
+        Some((0..8).map(|k| w[k] * self.values[idx[k]]).sum())
+    }
+
+    /// The VFF at `p`, interpolated the same way (None outside the grid or without a VFF).
+    #[inline]
+    pub fn sample_vff(&self, p: Vec3, interp: Interp) -> Option<Vec3> {
+        let vff = self.vff.as_ref()?;
+        let (idx, w) = self.weights(p, interp)?;
+        Some((0..8).map(|k| w[k] * vff[idx[k]]).sum())
+    }
+}
+
+/// Inverse-distance weights of the 8 corners for fractions `f` in a cell of side `h`, normalised.
+#[inline]
+fn idw_weights(f: Vec3, h: f32) -> [f32; 8] {
+    let mut w = [0.0f32; 8];
+    let mut sum = 0.0;
+    for (k, wk) in w.iter_mut().enumerate() {
+        let corner = Vec3::new(((k >> 2) & 1) as f32, ((k >> 1) & 1) as f32, (k & 1) as f32);
+        let d = ((f - corner) * h).length();
+        if d == 0.0 {
+            let mut exact = [0.0; 8];
+            exact[k] = 1.0;
+            return exact;
+        }
+        *wk = 1.0 / d;
+        sum += *wk;
+    }
+    w.iter_mut().for_each(|x| *x /= sum);
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spec_rule_by_hand() {
+        let b = Bounds { min: Vec3::ZERO, max: Vec3::new(2.0, 1.0, 0.5) };
+        let g = GridSpec::for_bounds(&b, 11, Some(0.0)).unwrap();
+        assert_eq!(g.spacing, 0.2);
+        // y: ceil(1.0 / 0.2) + 1 = 6; z: ceil(0.5 / 0.2) + 1 = 4.
+        assert_eq!(g.dims, UVec3::new(11, 6, 4));
+        let g = GridSpec::for_bounds(&b, 11, None).unwrap();
+        assert!((g.origin - Vec3::splat(-0.1)).length() < 1e-7);
+        assert!(GridSpec::for_bounds(&b, 1, None).is_err());
+    }
+
+    #[test]
+    fn trilinear_reproduces_a_linear_field_and_idw_hits_corners() {
+        let spec = GridSpec { origin: Vec3::ZERO, spacing: 0.5, dims: UVec3::new(3, 4, 5) };
+        let f = |p: Vec3| 1.0 + 2.0 * p.x - 3.0 * p.y + 0.5 * p.z;
+        let mut values = vec![0.0; spec.len().unwrap()];
+        for i in 0..3 {
+            for j in 0..4 {
+                for k in 0..5 {
+                    values[spec.index(i, j, k)] = f(spec.point(i, j, k));
+                }
+            }
+        }
+        let g = SdfGrid { spec, values, vff: None };
+        for p in [Vec3::new(0.3, 0.7, 1.1), Vec3::new(1.0, 1.5, 2.0), Vec3::ZERO] {
+            assert!((g.sample(p, Interp::Trilinear).unwrap() - f(p)).abs() < 1e-5, "{p}");
+        }
+        assert_eq!(g.sample(Vec3::new(0.5, 1.0, 1.5), Interp::Idw).unwrap(), f(Vec3::new(0.5, 1.0, 1.5)));
+        assert!(g.sample(Vec3::new(-0.1, 0.0, 0.0), Interp::Trilinear).is_none());
+    }
+}

@@ -1,0 +1,48 @@
+//! The seed's approximation, kept to measure against: the distance to the nearest *vertex* (not
+//! the nearest surface point), signed by the normals of the faces around that vertex. It
+//! overestimates distances near faces and can flip signs on flat regions.
+
+use crate::bvh::MeshBvh;
+use crate::closest_point::closest_point;
+use crate::mesh::Mesh;
+use glam::Vec3;
+
+/// Nearest-vertex queries: a BVH over the vertices and each vertex's summed face normal.
+pub struct NearestVertex {
+    tree: MeshBvh,
+    normals: Vec<Vec3>,
+    positions: Vec<Vec3>,
+}
+
+impl NearestVertex {
+    /// Builds the vertex tree (points as degenerate triangles) and the area-weighted vertex normals.
+    pub fn new(mesh: &Mesh) -> NearestVertex {
+        let tris = (0..mesh.vertex_count() as u32).map(|i| [i, i, i]).collect();
+        let points = Mesh { positions: mesh.positions.clone(), triangles: tris };
+        let tree = MeshBvh::new(&points);
+        let mut normals = vec![Vec3::ZERO; mesh.vertex_count()];
+        for t in 0..mesh.triangle_count() {
+            let [a, b, c] = mesh.corners(t);
+            let n = (b - a).cross(c - a);
+            for &i in &mesh.triangles[t] {
+                normals[i as usize] += n;
+            }
+        }
+        NearestVertex { tree, normals, positions: mesh.positions.clone() }
+    }
+
+    /// (signed distance to the nearest vertex, that vertex): negative when p − v points against
+    /// the vertex normal.
+    pub fn signed(&self, p: Vec3) -> (f32, u32) {
+        // Non-empty tree: the unbounded search always finds a vertex.
+        let hit = closest_point(&self.tree, p, f32::INFINITY).expect("a mesh has vertices");
+        let v = hit.triangle;
+        let s = if (p - self.positions[v as usize]).dot(self.normals[v as usize]) < 0.0 { -1.0 } else { 1.0 };
+        (s * hit.distance, v)
+    }
+
+    /// The nearest vertex's position.
+    pub fn position(&self, v: u32) -> Vec3 {
+        self.positions[v as usize]
+    }
+}

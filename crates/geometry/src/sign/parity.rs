@@ -1,0 +1,173 @@
+//! Inside/outside by ray parity: rays from the point through the BVH, every crossing counted with
+//! the watertight ray–triangle test of Woop, Benthin and Wald (JCGT 2013), and a majority vote
+//! over three rays in different directions.
+//!
+//! Watertightness alone counts a ray through a shared edge twice; here an edge function that is
+//! exactly zero counts as a hit only on one side of the edge (a top-left rule on the edge's
+//! direction in ray space, taken in the triangle's facing), so a ray through an edge or a vertex
+//! crosses once, and grazing a silhouette edge counts 0 or 2 times. Meaningful on closed meshes.
+
+use crate::bvh::{MeshBvh, NodeStack};
+use glam::{DVec2, Vec3, Vec3A};
+
+/// The three ray directions: generic (no two components equal, none zero), so rays from grid
+/// samples do not run along grid lines, faces or edges of axis-aligned boxes.
+pub const RAY_DIRECTIONS: [Vec3; 3] = [
+    Vec3::new(0.826_393_9, 0.453_154_6, 0.334_357_2),
+    Vec3::new(-0.398_734_1, 0.770_211_3, -0.497_778_6),
+    Vec3::new(0.262_876_6, -0.582_917_8, 0.768_879_3),
+];
+
+/// A ray prepared for the watertight test: the axis permutation and shear constants.
+#[derive(Clone, Copy)]
+pub struct WatertightRay {
+    origin: Vec3A,
+    inv_dir: Vec3A,
+    k: [usize; 3],
+    shear: [f32; 3],
+}
+
+impl WatertightRay {
+    /// Prepares the ray from `origin` along `dir` (need not be unit).
+    pub fn new(origin: Vec3, dir: Vec3) -> WatertightRay {
+        let d = dir.to_array();
+        let abs = dir.abs();
+        let kz = if abs.x >= abs.y && abs.x >= abs.z {
+            0
+        } else if abs.y >= abs.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        // Keep the triangles' winding under the permutation.
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let shear = [d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]];
+        WatertightRay { origin: origin.into(), inv_dir: Vec3A::ONE / Vec3A::from(dir), k: [kx, ky, kz], shear }
+    }
+
+    /// The signed crossing of triangle (a, b, c): +1 or −1 (by facing) when the ray's open half
+    /// line `t > 0` crosses it, 0 when it does not.
+    #[inline]
+    pub fn crossing(&self, a: Vec3A, b: Vec3A, c: Vec3A) -> i32 {
+        let [kx, ky, kz] = self.k;
+        let [sx, sy, sz] = self.shear;
+        let (a, b, c) = (a - self.origin, b - self.origin, c - self.origin);
+        let (a, b, c) = (a.to_array(), b.to_array(), c.to_array());
+        let ax = a[kx] - sx * a[kz];
+        let ay = a[ky] - sy * a[kz];
+        let bx = b[kx] - sx * b[kz];
+        let by = b[ky] - sy * b[kz];
+        let cx = c[kx] - sx * c[kz];
+        let cy = c[ky] - sy * c[kz];
+        let mut u = (cx * by - cy * bx) as f64;
+        let mut v = (ax * cy - ay * cx) as f64;
+        let mut w = (bx * ay - by * ax) as f64;
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            // Redo the edge functions in f64 so exact zeros are real (the paper's fallback).
+            let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
+            u = cx * by - cy * bx;
+            v = ax * cy - ay * cx;
+            w = bx * ay - by * ax;
+        }
+        let det = u + v + w;
+        if det == 0.0 {
+            return 0;
+        }
+        let s = det.signum();
+        let p = [DVec2::new(ax as f64, ay as f64), DVec2::new(bx as f64, by as f64), DVec2::new(cx as f64, cy as f64)];
+        // Edge functions in the triangle's facing: u for b→c, v for c→a, w for a→b.
+        for (e, (from, to)) in [(u, (1, 2)), (v, (2, 0)), (w, (0, 1))] {
+            let e = e * s;
+            if e < 0.0 {
+                return 0;
+            }
+            if e == 0.0 {
+                let d = (p[to] - p[from]) * s;
+                // Top-left rule: of the two triangles on either side of an edge, which traverse it
+                // in opposite directions, exactly one accepts.
+                if !(d.y > 0.0 || (d.y == 0.0 && d.x > 0.0)) {
+                    return 0;
+                }
+            }
+        }
+        let az = sz * a[kz];
+        let bz = sz * b[kz];
+        let cz = sz * c[kz];
+        let t = u * az as f64 + v * bz as f64 + w * cz as f64;
+        if t * s > 0.0 { s as i32 } else { 0 }
+    }
+}
+
+/// Slab test: whether the ray's half line meets the box.
+#[inline(always)]
+fn hits_box(r: &WatertightRay, min: Vec3A, max: Vec3A) -> bool {
+    let t1 = (min - r.origin) * r.inv_dir;
+    let t2 = (max - r.origin) * r.inv_dir;
+    let tmin = t1.min(t2).max_element().max(0.0);
+    let tmax = t1.max(t2).min_element();
+    // A small relative margin so a ray through a box's face is never culled by rounding.
+    tmin <= tmax * (1.0 + 4.0 * f32::EPSILON)
+}
+
+/// Number of triangles the ray's half line crosses.
+pub fn count_crossings(bvh: &MeshBvh, ray: &WatertightRay) -> u32 {
+    let nodes = &bvh.bvh.nodes;
+    let mut count = 0;
+    let mut stack = NodeStack::new();
+    stack.push(0);
+    while let Some(n) = stack.pop() {
+        let node = &nodes[n as usize];
+        if !hits_box(ray, node.aabb.min, node.aabb.max) {
+            continue;
+        }
+        if node.prim_count > 0 {
+            let s = node.first_index as usize;
+            for t in &bvh.triangles[s..s + node.prim_count as usize] {
+                count += (ray.crossing(t.a, t.b, t.c) != 0) as u32;
+            }
+        } else {
+            stack.push(node.first_index);
+            stack.push(node.first_index + 1);
+        }
+    }
+    count
+}
+
+/// Whether `p` is inside the (closed) mesh: odd crossings along at least two of the three rays.
+pub fn inside_by_parity(bvh: &MeshBvh, p: Vec3) -> bool {
+    let mut odd = 0;
+    for (k, d) in RAY_DIRECTIONS.iter().enumerate() {
+        odd += count_crossings(bvh, &WatertightRay::new(p, *d)) & 1;
+        // Two votes either way decide.
+        if odd >= 2 || (odd == 0 && k == 1) {
+            break;
+        }
+    }
+    odd >= 2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossing_interior_and_shared_edge_counts_once() {
+        // Two triangles of the square [0,1]^2 at z = 1 sharing the diagonal (0,0)–(1,1).
+        let (p00, p10, p11, p01) = (Vec3A::new(0.0, 0.0, 1.0), Vec3A::new(1.0, 0.0, 1.0), Vec3A::new(1.0, 1.0, 1.0), Vec3A::new(0.0, 1.0, 1.0));
+        let up = WatertightRay::new(Vec3::new(0.5, 0.5, 0.0), Vec3::Z);
+        let hits = up.crossing(p00, p10, p11).abs() + up.crossing(p00, p11, p01).abs();
+        assert_eq!(hits, 1, "a ray through the shared diagonal crosses once");
+        let corner = WatertightRay::new(Vec3::new(1.0, 1.0, 0.0), Vec3::Z);
+        // The shared corner (1,1) of the two triangles: on the square's boundary, counted at most once.
+        let c = corner.crossing(p00, p10, p11).abs() + corner.crossing(p00, p11, p01).abs();
+        assert!(c <= 1);
+        let miss = WatertightRay::new(Vec3::new(2.0, 0.5, 0.0), Vec3::Z);
+        assert_eq!(miss.crossing(p00, p10, p11), 0);
+        let behind = WatertightRay::new(Vec3::new(0.5, 0.2, 2.0), Vec3::Z);
+        assert_eq!(behind.crossing(p00, p10, p11), 0, "t > 0 only");
+    }
+}

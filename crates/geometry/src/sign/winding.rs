@@ -1,0 +1,151 @@
+//! The generalized winding number w(q) = Σ Ω_t(q) / 4π (Jacobson, Kavan and Sorkine-Hornung 2013),
+//! evaluated hierarchically on the BVH as in Barill et al. 2018 ("Fast Winding Numbers"): a
+//! subtree far from q (|q − p̃| > β·r) contributes its dipole (p̃ − q)·N / (4π|p̃ − q|³), with N its
+//! area-weighted normal sum, p̃ its area-weighted centroid and r the radius of a ball around p̃
+//! holding its triangles; near subtrees are summed exactly. About O(log F) per query.
+//!
+//! w ≈ 1 inside a closed outward-oriented mesh, 0 outside, and degrades gracefully on open,
+//! non-manifold and self-intersecting meshes: inside means w > 0.5.
+
+use crate::bvh::{MeshBvh, NodeStack};
+use crate::mesh::Mesh;
+use glam::{DVec3, Vec3, Vec3A};
+
+/// Default accuracy β: a subtree is approximated when the query is farther than β times its radius.
+pub const DEFAULT_BETA: f32 = 2.0;
+
+/// Per-node dipole data for the hierarchical evaluation.
+pub struct WindingTree {
+    /// Area-weighted normal sum N per node (half the cross products, outward).
+    normal: Vec<Vec3A>,
+    /// Area-weighted centroid p̃ per node.
+    center: Vec<Vec3A>,
+    /// Radius r per node, squared, times β².
+    far2: Vec<f32>,
+    beta: f32,
+}
+
+impl WindingTree {
+    /// Computes each node's N, p̃ and r bottom-up, for accuracy `beta` (larger is more exact).
+    pub fn new(bvh: &MeshBvh, beta: f32) -> WindingTree {
+        let n = bvh.bvh.nodes.len();
+        let mut normal = vec![Vec3A::ZERO; n];
+        let mut center = vec![Vec3A::ZERO; n];
+        let mut area = vec![0.0f32; n];
+        let mut far2 = vec![0.0f32; n];
+        if n == 0 {
+            return WindingTree { normal, center, far2, beta };
+        }
+        // Post-order walk: children before parents.
+        let mut order = Vec::with_capacity(n);
+        let mut stack = vec![0u32];
+        while let Some(i) = stack.pop() {
+            order.push(i);
+            let node = &bvh.bvh.nodes[i as usize];
+            if node.prim_count == 0 {
+                stack.push(node.first_index);
+                stack.push(node.first_index + 1);
+            }
+        }
+        for &i in order.iter().rev() {
+            let node = &bvh.bvh.nodes[i as usize];
+            let i = i as usize;
+            if node.prim_count > 0 {
+                let s = node.first_index as usize;
+                let tris = &bvh.triangles[s..s + node.prim_count as usize];
+                let (mut nsum, mut csum, mut asum) = (Vec3A::ZERO, Vec3A::ZERO, 0.0);
+                for t in tris {
+                    let nt = 0.5 * (t.b - t.a).cross(t.c - t.a);
+                    let at = nt.length();
+                    nsum += nt;
+                    csum += at * (t.a + t.b + t.c) / 3.0;
+                    asum += at;
+                }
+                let c = if asum > 0.0 { csum / asum } else { tris[0].a };
+                let r2 = tris.iter().flat_map(|t| [t.a, t.b, t.c]).map(|v| (v - c).length_squared()).fold(0.0, f32::max);
+                normal[i] = nsum;
+                center[i] = c;
+                area[i] = asum;
+                far2[i] = r2;
+            } else {
+                let (l, r) = (node.first_index as usize, node.first_index as usize + 1);
+                let asum = area[l] + area[r];
+                let c = if asum > 0.0 { (center[l] * area[l] + center[r] * area[r]) / asum } else { center[l] };
+                normal[i] = normal[l] + normal[r];
+                center[i] = c;
+                area[i] = asum;
+                // A ball around c holding both children's balls.
+                let rl = (center[l] - c).length() + far2[l].sqrt();
+                let rr = (center[r] - c).length() + far2[r].sqrt();
+                far2[i] = rl.max(rr).powi(2);
+            }
+        }
+        let b2 = beta * beta;
+        far2.iter_mut().for_each(|r2| *r2 *= b2);
+        WindingTree { normal, center, far2, beta }
+    }
+
+    /// Per node: (N, β²r², p̃), the data a GPU evaluation needs, in node order.
+    pub fn node_data(&self) -> impl Iterator<Item = (Vec3A, f32, Vec3A)> + '_ {
+        (0..self.normal.len()).map(|i| (self.normal[i], self.far2[i], self.center[i]))
+    }
+
+    /// The accuracy β this tree was built with.
+    pub fn beta(&self) -> f32 {
+        self.beta
+    }
+
+    /// w(q), hierarchically.
+    pub fn winding_number(&self, bvh: &MeshBvh, q: Vec3) -> f32 {
+        let qa = Vec3A::from(q);
+        let nodes = &bvh.bvh.nodes;
+        if nodes.is_empty() {
+            return 0.0;
+        }
+        let mut sum = 0.0f64;
+        let mut stack = NodeStack::new();
+        stack.push(0);
+        while let Some(i) = stack.pop() {
+            let iu = i as usize;
+            let d = self.center[iu] - qa;
+            let d2 = d.length_squared();
+            if d2 > self.far2[iu] {
+                sum += (d.dot(self.normal[iu]) / (d2 * d2.sqrt())) as f64 / (4.0 * std::f64::consts::PI);
+                continue;
+            }
+            let node = &nodes[iu];
+            if node.prim_count > 0 {
+                let s = node.first_index as usize;
+                for t in &bvh.triangles[s..s + node.prim_count as usize] {
+                    sum += solid_angle(q.as_dvec3(), Vec3::from(t.a).as_dvec3(), Vec3::from(t.b).as_dvec3(), Vec3::from(t.c).as_dvec3());
+                }
+            } else {
+                stack.push(node.first_index);
+                stack.push(node.first_index + 1);
+            }
+        }
+        sum as f32
+    }
+}
+
+/// Ω_t(q)/4π for one triangle (Van Oosterom and Strackee 1983), in f64: positive when q sees the
+/// triangle's back, i.e. q is on the inner side of an outward-facing triangle.
+#[inline]
+pub fn solid_angle(q: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (a, b, c) = (a - q, b - q, c - q);
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let det = a.dot(b.cross(c));
+    let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    2.0 * det.atan2(den) / (4.0 * std::f64::consts::PI)
+}
+
+/// w(q) summed exactly over every triangle: the O(F) reference.
+pub fn winding_number_brute(mesh: &Mesh, q: Vec3) -> f64 {
+    let q = q.as_dvec3();
+    (0..mesh.triangle_count())
+        .map(|t| {
+            let [a, b, c] = mesh.corners(t).map(|p| p.as_dvec3());
+            solid_angle(q, a, b, c)
+        })
+        .sum()
+}

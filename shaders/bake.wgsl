@@ -1,0 +1,300 @@
+// Whole-grid exact signed distance and vector force field, one invocation per sample.
+// Mirrors geometry::bake: closest point on the BVH (nearer child first, boxes pruned against the
+// best squared distance, Ericson's point-triangle test), then the sign by three watertight parity
+// rays with a majority vote (closed meshes) or the hierarchical winding number (open meshes).
+
+struct Node {
+    min: vec3<f32>,
+    prim_count: u32,
+    max: vec3<f32>,
+    first_index: u32,
+}
+
+struct Params {
+    origin: vec3<f32>,
+    spacing: f32,
+    dims: vec3<u32>,
+    // 0 = parity, 1 = winding
+    sign_mode: u32,
+    first_row: u32,   // slab start, in rows of nz samples: row = i * ny + j
+    sample_count: u32,
+    with_vff: u32,
+    _pad: u32,
+    box_min: vec3<f32>,
+    _pad1: f32,
+    box_max: vec3<f32>,
+    _pad2: f32,
+}
+
+@group(0) @binding(0) var<storage, read> nodes: array<Node>;
+@group(0) @binding(1) var<storage, read> tris: array<vec4<f32>>;       // 3 per triangle, leaf order
+@group(0) @binding(2) var<storage, read> wind: array<vec4<f32>>;       // 2 per node: (N, far2), (centre, 0)
+@group(0) @binding(3) var<uniform> params: Params;
+@group(0) @binding(4) var<storage, read_write> values: array<f32>;
+@group(0) @binding(5) var<storage, read_write> vff: array<vec4<f32>>;
+
+const STACK: u32 = 64u;
+const PI: f32 = 3.14159265358979;
+
+fn box_d2(p: vec3<f32>, mn: vec3<f32>, mx: vec3<f32>) -> f32 {
+    let d = max(max(mn - p, p - mx), vec3<f32>(0.0));
+    return dot(d, d);
+}
+
+fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) { return a; }
+    let bp = p - b;
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) { return b; }
+    let vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) { return a + (d1 / (d1 - d3)) * ab; }
+    let cp = p - c;
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) { return c; }
+    let vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) { return a + (d2 / (d2 - d6)) * ac; }
+    let va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+        return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+    }
+    let denom = va + vb + vc;
+    if (abs(denom) <= 1.17549435e-38) {
+        // Collinear corners: the best of the three edges.
+        var best = a;
+        var bd = 3.4e38;
+        for (var e = 0u; e < 3u; e = e + 1u) {
+            var s = a; var t = b;
+            if (e == 1u) { s = b; t = c; }
+            if (e == 2u) { s = c; t = a; }
+            let d = t - s;
+            let l = dot(d, d);
+            var u = 0.0;
+            if (l > 0.0) { u = clamp(dot(p - s, d) / l, 0.0, 1.0); }
+            let q = s + d * u;
+            let qd = dot(q - p, q - p);
+            if (qd < bd) { bd = qd; best = q; }
+        }
+        return best;
+    }
+    let inv = 1.0 / denom;
+    return a + ab * (vb * inv) + ac * (vc * inv);
+}
+
+// Closest surface point to p.
+fn closest_point(p: vec3<f32>) -> vec3<f32> {
+    var stack: array<u32, 64>;
+    var sp = 1u;
+    stack[0] = 0u;
+    var best_d2 = 3.4e38;
+    var best = p;
+    loop {
+        if (sp == 0u) { break; }
+        sp = sp - 1u;
+        let node = nodes[stack[sp]];
+        if (box_d2(p, node.min, node.max) > best_d2) { continue; }
+        if (node.prim_count > 0u) {
+            for (var k = node.first_index; k < node.first_index + node.prim_count; k = k + 1u) {
+                let q = closest_on_triangle(p, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz);
+                let d2 = dot(q - p, q - p);
+                if (d2 <= best_d2) { best_d2 = d2; best = q; }
+            }
+            continue;
+        }
+        let l = node.first_index;
+        let r = l + 1u;
+        let dl = box_d2(p, nodes[l].min, nodes[l].max);
+        let dr = box_d2(p, nodes[r].min, nodes[r].max);
+        var near = l; var far = r; var dn = dl; var df = dr;
+        if (dr < dl) { near = r; far = l; dn = dr; df = dl; }
+        if (df <= best_d2 && sp < STACK) { stack[sp] = far; sp = sp + 1u; }
+        if (dn <= best_d2 && sp < STACK) { stack[sp] = near; sp = sp + 1u; }
+    }
+    return best;
+}
+
+struct WRay {
+    origin: vec3<f32>,
+    inv_dir: vec3<f32>,
+    k: vec3<u32>,
+    shear: vec3<f32>,
+}
+
+fn comp(v: vec3<f32>, i: u32) -> f32 {
+    if (i == 0u) { return v.x; }
+    if (i == 1u) { return v.y; }
+    return v.z;
+}
+
+fn make_ray(o: vec3<f32>, d: vec3<f32>) -> WRay {
+    let ad = abs(d);
+    var kz = 2u;
+    if (ad.x >= ad.y && ad.x >= ad.z) { kz = 0u; } else if (ad.y >= ad.z) { kz = 1u; }
+    var kx = (kz + 1u) % 3u;
+    var ky = (kx + 1u) % 3u;
+    if (comp(d, kz) < 0.0) { let t = kx; kx = ky; ky = t; }
+    var r: WRay;
+    r.origin = o;
+    r.inv_dir = vec3<f32>(1.0) / d;
+    r.k = vec3<u32>(kx, ky, kz);
+    let dz = comp(d, kz);
+    r.shear = vec3<f32>(comp(d, kx) / dz, comp(d, ky) / dz, 1.0 / dz);
+    return r;
+}
+
+// Top-left rule on an edge whose edge function is exactly zero (see geometry::sign::parity).
+fn top_left(d: vec2<f32>) -> bool {
+    return d.y > 0.0 || (d.y == 0.0 && d.x > 0.0);
+}
+
+fn crosses(r: WRay, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> bool {
+    let a = a0 - r.origin;
+    let b = b0 - r.origin;
+    let c = c0 - r.origin;
+    let ax = comp(a, r.k.x) - r.shear.x * comp(a, r.k.z);
+    let ay = comp(a, r.k.y) - r.shear.y * comp(a, r.k.z);
+    let bx = comp(b, r.k.x) - r.shear.x * comp(b, r.k.z);
+    let by = comp(b, r.k.y) - r.shear.y * comp(b, r.k.z);
+    let cx = comp(c, r.k.x) - r.shear.x * comp(c, r.k.z);
+    let cy = comp(c, r.k.y) - r.shear.y * comp(c, r.k.z);
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    let det = u + v + w;
+    if (det == 0.0) { return false; }
+    let s = sign(det);
+    let pa = vec2<f32>(ax, ay);
+    let pb = vec2<f32>(bx, by);
+    let pc = vec2<f32>(cx, cy);
+    let us = u * s; let vs = v * s; let ws = w * s;
+    if (us < 0.0 || vs < 0.0 || ws < 0.0) { return false; }
+    if (us == 0.0 && !top_left((pc - pb) * s)) { return false; }
+    if (vs == 0.0 && !top_left((pa - pc) * s)) { return false; }
+    if (ws == 0.0 && !top_left((pb - pa) * s)) { return false; }
+    let t = u * (r.shear.z * comp(a, r.k.z)) + v * (r.shear.z * comp(b, r.k.z)) + w * (r.shear.z * comp(c, r.k.z));
+    return t * s > 0.0;
+}
+
+fn hits_box(r: WRay, mn: vec3<f32>, mx: vec3<f32>) -> bool {
+    let t1 = (mn - r.origin) * r.inv_dir;
+    let t2 = (mx - r.origin) * r.inv_dir;
+    let lo = min(t1, t2);
+    let hi = max(t1, t2);
+    let tmin = max(max(max(lo.x, lo.y), lo.z), 0.0);
+    let tmax = min(min(hi.x, hi.y), hi.z);
+    return tmin <= tmax * (1.0 + 4.0 * 1.1920929e-7);
+}
+
+fn crossings(r: WRay) -> u32 {
+    var stack: array<u32, 64>;
+    var sp = 1u;
+    stack[0] = 0u;
+    var count = 0u;
+    loop {
+        if (sp == 0u) { break; }
+        sp = sp - 1u;
+        let node = nodes[stack[sp]];
+        if (!hits_box(r, node.min, node.max)) { continue; }
+        if (node.prim_count > 0u) {
+            for (var k = node.first_index; k < node.first_index + node.prim_count; k = k + 1u) {
+                if (crosses(r, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz)) { count = count + 1u; }
+            }
+        } else if (sp + 2u <= STACK) {
+            stack[sp] = node.first_index;
+            stack[sp + 1u] = node.first_index + 1u;
+            sp = sp + 2u;
+        }
+    }
+    return count;
+}
+
+const DIRS = array<vec3<f32>, 3>(
+    vec3<f32>(0.8263939, 0.4531546, 0.3343572),
+    vec3<f32>(-0.3987341, 0.7702113, -0.4977786),
+    vec3<f32>(0.2628766, -0.5829178, 0.7688793),
+);
+
+fn inside_parity(p: vec3<f32>) -> bool {
+    if (any(p < params.box_min) || any(p > params.box_max)) { return false; }
+    var odd = 0u;
+    for (var k = 0u; k < 3u; k = k + 1u) {
+        odd = odd + (crossings(make_ray(p, DIRS[k])) & 1u);
+        if (odd >= 2u || (odd == 0u && k == 1u)) { break; }
+    }
+    return odd >= 2u;
+}
+
+fn solid_angle(q: vec3<f32>, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> f32 {
+    let a = a0 - q;
+    let b = b0 - q;
+    let c = c0 - q;
+    let la = length(a);
+    let lb = length(b);
+    let lc = length(c);
+    let det = dot(a, cross(b, c));
+    let den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+    return 2.0 * atan2(det, den) / (4.0 * PI);
+}
+
+fn winding_number(q: vec3<f32>) -> f32 {
+    var stack: array<u32, 64>;
+    var sp = 1u;
+    stack[0] = 0u;
+    var sum = 0.0;
+    loop {
+        if (sp == 0u) { break; }
+        sp = sp - 1u;
+        let i = stack[sp];
+        let nf = wind[2u * i];
+        let d = wind[2u * i + 1u].xyz - q;
+        let d2 = dot(d, d);
+        if (d2 > nf.w) {
+            sum = sum + dot(d, nf.xyz) / (d2 * sqrt(d2)) / (4.0 * PI);
+            continue;
+        }
+        let node = nodes[i];
+        if (node.prim_count > 0u) {
+            for (var k = node.first_index; k < node.first_index + node.prim_count; k = k + 1u) {
+                sum = sum + solid_angle(q, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz);
+            }
+        } else if (sp + 2u <= STACK) {
+            stack[sp] = node.first_index;
+            stack[sp + 1u] = node.first_index + 1u;
+            sp = sp + 2u;
+        }
+    }
+    return sum;
+}
+
+@compute @workgroup_size(64)
+fn bake(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let s = gid.x + gid.y * nwg.x * 64u;
+    if (s >= params.sample_count) { return; }
+    let nz = params.dims.z;
+    let ny = params.dims.y;
+    let row = params.first_row + s / nz;
+    let k = s % nz;
+    let i = row / ny;
+    let j = row % ny;
+    let p = params.origin + params.spacing * vec3<f32>(f32(i), f32(j), f32(k));
+    let q = closest_point(p);
+    let d = length(q - p);
+    var inside = false;
+    if (d > 0.0) {
+        if (params.sign_mode == 0u) { inside = inside_parity(p); } else { inside = winding_number(p) > 0.5; }
+    }
+    var phi = d;
+    if (inside) { phi = -d; }
+    values[s] = phi;
+    if (params.with_vff != 0u) {
+        var dir = vec3<f32>(0.0);
+        if (inside && d > 0.0) { dir = (q - p) / d; }
+        vff[s] = vec4<f32>(dir, 0.0);
+    }
+}
