@@ -28,7 +28,7 @@ struct Params {
 
 @group(0) @binding(0) var<storage, read> nodes: array<Node>;
 @group(0) @binding(1) var<storage, read> tris: array<vec4<f32>>;       // 3 per triangle, leaf order
-@group(0) @binding(2) var<storage, read> wind: array<vec4<f32>>;       // 2 per node: (N, far2), (centre, 0)
+@group(0) @binding(2) var<storage, read> wind: array<vec4<f32>>;       // 5 per node: (N, far2), (centre, 0), M's columns
 @group(0) @binding(3) var<uniform> params: Params;
 @group(0) @binding(4) var<storage, read_write> values: array<f32>;
 @group(0) @binding(5) var<storage, read_write> vff: array<vec4<f32>>;
@@ -251,11 +251,18 @@ fn winding_number(q: vec3<f32>) -> f32 {
         if (sp == 0u) { break; }
         sp = sp - 1u;
         let i = stack[sp];
-        let nf = wind[2u * i];
-        let d = wind[2u * i + 1u].xyz - q;
+        let nf = wind[5u * i];
+        let d = wind[5u * i + 1u].xyz - q;
         let d2 = dot(d, d);
         if (d2 > nf.w) {
-            sum = sum + dot(d, nf.xyz) / (d2 * sqrt(d2)) / (4.0 * PI);
+            // Dipole plus second order, as geometry::sign::winding::far_field.
+            let m0 = wind[5u * i + 2u].xyz;
+            let m1 = wind[5u * i + 3u].xyz;
+            let m2 = wind[5u * i + 4u].xyz;
+            let inv3 = 1.0 / (d2 * sqrt(d2));
+            let md = m0 * d.x + m1 * d.y + m2 * d.z;
+            let second = (m0.x + m1.y + m2.z) * inv3 - 3.0 * dot(d, md) * inv3 / d2;
+            sum = sum + (dot(d, nf.xyz) * inv3 + second) / (4.0 * PI);
             continue;
         }
         let node = nodes[i];

@@ -1,0 +1,302 @@
+//! Exact signed distance: analytic shapes, brute force, two sign methods against each other, the
+//! grid-aligned cube, open meshes.
+
+mod common;
+use common::*;
+use geometry::bake::bake;
+use geometry::bvh::MeshBvh;
+use geometry::closest_point::{closest_point, closest_point_brute};
+use geometry::sign::SignMethod;
+use geometry::sign::parity::{WatertightRay, count_crossings};
+use geometry::sign::winding::winding_number_brute;
+use geometry::{GridSpec, MeshDistance, Topology};
+use glam::Vec3;
+
+fn no_progress(_: usize) {}
+
+fn box_sdf(p: Vec3, min: Vec3, max: Vec3) -> f32 {
+    let c = (min + max) * 0.5;
+    let q = (p - c).abs() - (max - min) * 0.5;
+    q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
+}
+
+#[test]
+fn box_grid_matches_the_analytic_sdf() {
+    let (min, max) = (Vec3::new(-0.3, 0.1, -1.0), Vec3::new(0.9, 0.5, 0.2));
+    let m = box_mesh(min, max);
+    let md = MeshDistance::new(&m, SignMethod::Parity);
+    let spec = GridSpec::for_bounds(&m.bounds(), 40, Some(0.2)).unwrap();
+    let g = bake(&md, spec, true, &no_progress);
+    let diag = m.bounds().diagonal();
+    let mut worst = 0.0f32;
+    for i in 0..spec.dims.x {
+        for j in 0..spec.dims.y {
+            for k in 0..spec.dims.z {
+                let p = spec.point(i, j, k);
+                let exact = box_sdf(p, min, max);
+                let got = g.values[spec.index(i, j, k)];
+                worst = worst.max((got - exact).abs());
+                if exact.abs() > 1e-5 * diag {
+                    assert_eq!(got < 0.0, exact < 0.0, "sign at {p}");
+                }
+            }
+        }
+    }
+    assert!(
+        worst <= 1e-5 * diag,
+        "largest error {worst} > 1e-5 of the diagonal {diag}"
+    );
+}
+
+#[test]
+fn icosphere_grid_matches_analytic_bounds() {
+    let r = 1.0;
+    let m = icosphere(r, 3);
+    // Inside a convex polyhedron φ is exactly max over faces of the plane distance; the polyhedron
+    // lies between the sphere and the sphere shrunk by the sagitta.
+    let planes: Vec<(Vec3, f32)> = (0..m.triangle_count())
+        .map(|t| {
+            let [a, b, c] = m.corners(t);
+            let n = (b - a).cross(c - a).normalize();
+            (n, n.dot(a))
+        })
+        .collect();
+    let sagitta = r - planes.iter().map(|p| p.1).fold(f32::INFINITY, f32::min);
+    let md = MeshDistance::new(&m, SignMethod::Auto);
+    assert_eq!(md.sign, SignMethod::Parity);
+    let spec = GridSpec::for_bounds(&m.bounds(), 33, None).unwrap();
+    let g = bake(&md, spec, false, &no_progress);
+    let diag = m.bounds().diagonal();
+    for i in 0..spec.dims.x {
+        for j in 0..spec.dims.y {
+            for k in 0..spec.dims.z {
+                let p = spec.point(i, j, k);
+                let got = g.values[spec.index(i, j, k)];
+                let plane = planes
+                    .iter()
+                    .map(|(n, d)| n.dot(p) - d)
+                    .fold(f32::NEG_INFINITY, f32::max);
+                if plane < 0.0 {
+                    assert!(
+                        (got - plane).abs() <= 1e-5 * diag,
+                        "inside at {p}: {got} vs {plane}"
+                    );
+                }
+                let sphere = p.length() - r;
+                assert!(
+                    got >= sphere - 1e-5 * diag && got <= sphere + sagitta + 1e-5 * diag,
+                    "{p}: {got} vs sphere {sphere}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn closest_points_equal_brute_force_on_every_shared_mesh() {
+    let mut rng = Rng(42);
+    for name in CLOSED.iter().chain(&[
+        "teapot_open.obj",
+        "bunny_scan_res4_open.ply",
+        "suzanne.obj",
+        "cube.off",
+        "icosahedron.off",
+    ]) {
+        let m = load(name);
+        let bvh = MeshBvh::new(&m);
+        let b = m.bounds().padded(0.2 * m.bounds().diagonal());
+        let diag = m.bounds().diagonal();
+        let n = if m.triangle_count() > 20000 { 60 } else { 200 };
+        for _ in 0..n {
+            let p = rng.in_box(b.min, b.max);
+            let fast = closest_point(&bvh, p, f32::INFINITY).unwrap();
+            let slow = closest_point_brute(&m, p);
+            assert!(
+                (fast.distance - slow.distance).abs() <= 1e-6 * diag,
+                "{name} at {p}: {} vs {}",
+                fast.distance,
+                slow.distance
+            );
+            assert!(((fast.point - p).length() - fast.distance).abs() <= 1e-5 * diag);
+            // A bound below the true distance finds nothing; one above finds the same distance.
+            let below = slow.distance * 0.99 - 1e-6 * diag;
+            assert!(below < 0.0 || closest_point(&bvh, p, below).is_none());
+            let bounded = closest_point(&bvh, p, slow.distance * 1.01 + 1e-6 * diag).unwrap();
+            assert!((bounded.distance - slow.distance).abs() <= 1e-6 * diag);
+        }
+    }
+}
+
+#[test]
+fn parity_and_winding_agree_at_every_sample_of_closed_meshes() {
+    for name in CLOSED {
+        let m = load(name);
+        let parity = MeshDistance::new(&m, SignMethod::Parity);
+        let winding = MeshDistance::new(&m, SignMethod::Winding);
+        let spec = GridSpec::for_bounds(&m.bounds(), 24, None).unwrap();
+        let gp = bake(&parity, spec, false, &no_progress);
+        let gw = bake(&winding, spec, false, &no_progress);
+        let mut inside = 0;
+        for (a, b) in gp.values.iter().zip(&gw.values) {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "{name}: parity {a} vs winding {b}"
+            );
+            inside += (*a < 0.0) as usize;
+        }
+        assert!(inside > 0, "{name}: no inside sample at all");
+    }
+}
+
+#[test]
+fn sign_propagation_equals_per_sample_rays() {
+    // The bake copies signs along rows far from the surface; per-sample queries decide each alone.
+    for name in ["armadillo.off", "spot.ply", "knot.off"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Parity);
+        let spec = GridSpec::for_bounds(&m.bounds(), 20, None).unwrap();
+        let g = bake(&md, spec, false, &no_progress);
+        for i in 0..spec.dims.x {
+            for j in 0..spec.dims.y {
+                for k in 0..spec.dims.z {
+                    let p = spec.point(i, j, k);
+                    assert_eq!(
+                        g.values[spec.index(i, j, k)],
+                        md.signed(p).distance,
+                        "{name} at {p}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn grid_aligned_cube_has_exact_signs() {
+    // Cube [0,1]^3, padding 0.25, h = 0.125: its vertices, edges and faces fall on grid samples.
+    let m = box_mesh(Vec3::ZERO, Vec3::ONE);
+    let md = MeshDistance::new(&m, SignMethod::Parity);
+    let spec = GridSpec::for_bounds(&m.bounds(), 13, Some(0.25)).unwrap();
+    assert_eq!(spec.spacing, 0.125);
+    let g = bake(&md, spec, false, &no_progress);
+    for i in 0..spec.dims.x {
+        for j in 0..spec.dims.y {
+            for k in 0..spec.dims.z {
+                let p = spec.point(i, j, k);
+                let exact = box_sdf(p, Vec3::ZERO, Vec3::ONE);
+                let got = g.values[spec.index(i, j, k)];
+                assert!((got - exact).abs() < 1e-6, "{p}: {got} vs {exact}");
+                if exact != 0.0 {
+                    assert_eq!(got < 0.0, exact < 0.0, "{p}");
+                }
+            }
+        }
+    }
+    // Rays along the grid axes, the worst case: through face diagonals (shared edges), edges and
+    // corners. From inside each crosses exactly once; grazing rays from outside cross an even number.
+    let bvh = MeshBvh::new(&m);
+    for i in 0..=8 {
+        for j in 0..=8 {
+            let (u, v) = (i as f32 / 8.0, j as f32 / 8.0);
+            for (o, d) in [
+                (Vec3::new(-1.0, u, v), Vec3::X),
+                (Vec3::new(u, -1.0, v), Vec3::Y),
+                (Vec3::new(u, v, 2.0), -Vec3::Z),
+            ] {
+                let c = count_crossings(&bvh, &WatertightRay::new(o, d));
+                let interior = (0.0 < u && u < 1.0) && (0.0 < v && v < 1.0);
+                if interior {
+                    assert_eq!(c, 2, "through the cube from {o} along {d}");
+                } else {
+                    assert_eq!(c % 2, 0, "grazing from {o} along {d}: {c}");
+                }
+            }
+        }
+    }
+    let centre = Vec3::splat(0.5);
+    for d in [
+        Vec3::X,
+        -Vec3::Y,
+        Vec3::Z,
+        Vec3::ONE,
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(-1.0, 1.0, -1.0),
+        Vec3::new(0.0, 1.0, 1.0),
+    ] {
+        assert_eq!(
+            count_crossings(&bvh, &WatertightRay::new(centre, d)),
+            1,
+            "from the centre along {d}"
+        );
+    }
+}
+
+#[test]
+fn winding_puts_deep_points_of_open_meshes_inside() {
+    for (name, inside, outside) in [
+        (
+            "teapot_open.obj",
+            vec![
+                Vec3::new(0.2, 1.3, 0.0),
+                Vec3::new(-0.3, 1.3, 0.33),
+                Vec3::new(0.0, 0.9, 0.0),
+            ],
+            vec![Vec3::new(0.0, 5.0, 0.0), Vec3::new(3.0, 0.5, 1.8)],
+        ),
+        (
+            "bunny_scan_res4_open.ply",
+            vec![
+                Vec3::new(-0.005, 0.083, 0.010),
+                Vec3::new(0.0077, 0.071, 0.010),
+            ],
+            vec![Vec3::new(0.0, 0.3, 0.0)],
+        ),
+    ] {
+        let m = load(name);
+        assert!(!Topology::of(&m).closed);
+        let md = MeshDistance::new(&m, SignMethod::Auto);
+        assert_eq!(
+            md.sign,
+            SignMethod::Winding,
+            "{name}: auto picks winding on open meshes"
+        );
+        for p in inside {
+            let exact = winding_number_brute(&m, p);
+            let fast = md.winding_number(p).unwrap();
+            assert!(exact > 0.9, "{name} {p}: exact winding {exact}");
+            assert!(
+                (fast as f64 - exact).abs() < 0.02,
+                "{name} {p}: fast {fast} vs exact {exact}"
+            );
+            assert!(md.signed(p).distance < 0.0, "{name} {p} should be inside");
+        }
+        for p in outside {
+            assert!(md.signed(p).distance > 0.0, "{name} {p} should be outside");
+        }
+    }
+}
+
+#[test]
+fn fast_winding_number_tracks_the_exact_sum() {
+    let mut rng = Rng(3);
+    for name in [
+        "spot.ply",
+        "teapot_open.obj",
+        "bunny_scan_res4_open.ply",
+        "suzanne.obj",
+    ] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Winding);
+        let b = m.bounds().padded(0.1 * m.bounds().diagonal());
+        let mut worst = 0.0f64;
+        for _ in 0..300 {
+            let p = rng.in_box(b.min, b.max);
+            let exact = winding_number_brute(&m, p);
+            let fast = md.winding_number(p).unwrap() as f64;
+            worst = worst.max((fast - exact).abs());
+        }
+        println!("{name}: largest |fast - exact| winding error {worst:.2e}");
+        assert!(worst < 0.012, "{name}: {worst}");
+    }
+}
