@@ -2,6 +2,7 @@
 //! Exit codes: 0 success, 1 bad input, 2 usage error (clap's own).
 
 mod backend;
+mod cache;
 mod cmd;
 mod output;
 mod render;

@@ -24,10 +24,7 @@ pub fn load_mesh(path: &Path, merge: bool, quiet: bool) -> Result<Mesh> {
 /// Prints the summary: pretty JSON on stdout with `--json`.
 pub fn emit_json(json: bool, value: &serde_json::Value) {
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(value).unwrap_or_default()
-        );
+        println!("{}", serde_json::to_string_pretty(value).unwrap_or_default());
     }
 }
 
@@ -38,20 +35,12 @@ pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Checks that an output's extension is one of `allowed` before any work is done.
 pub fn check_extension(path: &Path, allowed: &[&str], what: &str) -> Result<()> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     if !allowed.contains(&ext.as_str()) {
         bail!(
             "{}: {what} must end in {}",
             path.display(),
-            allowed
-                .iter()
-                .map(|a| format!(".{a}"))
-                .collect::<Vec<_>>()
-                .join(" or ")
+            allowed.iter().map(|a| format!(".{a}")).collect::<Vec<_>>().join(" or ")
         );
     }
     Ok(())
@@ -68,9 +57,7 @@ pub fn progress(len: u64, quiet: bool, msg: &'static str) -> indicatif::Progress
         return indicatif::ProgressBar::hidden();
     }
     let pb = indicatif::ProgressBar::new(len);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})")
-    {
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})") {
         pb.set_style(style.progress_chars("=> "));
     }
     pb.set_message(msg);
@@ -81,9 +68,7 @@ pub fn progress(len: u64, quiet: bool, msg: &'static str) -> indicatif::Progress
 pub fn parse_vec3(s: &str) -> Result<glam::Vec3, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
-        return Err(format!(
-            "'{s}': expected three comma-separated numbers X,Y,Z"
-        ));
+        return Err(format!("'{s}': expected three comma-separated numbers X,Y,Z"));
     }
     let mut v = [0.0f32; 3];
     for (k, p) in parts.iter().enumerate() {
@@ -94,16 +79,4 @@ pub fn parse_vec3(s: &str) -> Result<glam::Vec3, String> {
             .ok_or_else(|| format!("'{s}': '{p}' is not a finite number"))?;
     }
     Ok(glam::Vec3::from_array(v))
-}
-
-/// Context naming a file, for errors of things that are not `MeshIoError`s.
-pub trait FileContext<T> {
-    /// Adds "PATH: " before the error.
-    fn in_file(self, path: &Path) -> Result<T>;
-}
-
-impl<T, E: std::fmt::Display> FileContext<T> for std::result::Result<T, E> {
-    fn in_file(self, path: &Path) -> Result<T> {
-        self.map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
-    }
 }

@@ -16,19 +16,14 @@ pub struct SliceAt {
 impl std::str::FromStr for SliceAt {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (a, t) = s
-            .split_once('=')
-            .ok_or_else(|| format!("'{s}': expected AXIS=T, e.g. z=0.5"))?;
+        let (a, t) = s.split_once('=').ok_or_else(|| format!("'{s}': expected AXIS=T, e.g. z=0.5"))?;
         let axis = match a.trim() {
             "x" => 0,
             "y" => 1,
             "z" => 2,
             other => return Err(format!("'{s}': axis '{other}' is not x, y or z")),
         };
-        let t: f32 = t
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}': '{t}' is not a number"))?;
+        let t: f32 = t.trim().parse().map_err(|_| format!("'{s}': '{t}' is not a number"))?;
         if !(0.0..=1.0).contains(&t) {
             return Err(format!("'{s}': the position must be a fraction in [0, 1]"));
         }
@@ -59,11 +54,7 @@ pub fn render_slice(grid: &SdfGrid, at: SliceAt, min_side: u32) -> RgbImage {
     for u in 0..nu {
         for v in 0..nv {
             let (x, _) = value(u, v);
-            if x >= 0.0 {
-                max_out = max_out.max(x)
-            } else {
-                max_in = max_in.max(-x)
-            }
+            if x >= 0.0 { max_out = max_out.max(x) } else { max_in = max_in.max(-x) }
         }
     }
     let scale = (min_side / nu.max(nv)).max(1);
@@ -93,10 +84,7 @@ pub fn render_slice(grid: &SdfGrid, at: SliceAt, min_side: u32) -> RgbImage {
             let crosses = (u + 1 < nu && (value(u + 1, v).0 < 0.0) != (x < 0.0))
                 || (v + 1 < nv && (value(u, v + 1).0 < 0.0) != (x < 0.0));
             if crosses {
-                let (cx, cy) = (
-                    (u * scale + scale / 2) as i64,
-                    ((nv - 1 - v) * scale + scale / 2) as i64,
-                );
+                let (cx, cy) = ((u * scale + scale / 2) as i64, ((nv - 1 - v) * scale + scale / 2) as i64);
                 for dy in -1..=1 {
                     for dx in -1..=1 {
                         put(&mut img, cx + dx, cy + dy, [0, 0, 0]);
@@ -117,18 +105,8 @@ pub fn render_slice(grid: &SdfGrid, at: SliceAt, min_side: u32) -> RgbImage {
                 }
                 let dv = vff[idx].to_array();
                 let (du, dvv) = (dv[u_ax], dv[v_ax]);
-                let (x0, y0) = (
-                    (u * scale + scale / 2) as f32,
-                    ((nv - 1 - v) * scale + scale / 2) as f32,
-                );
-                arrow(
-                    &mut img,
-                    x0,
-                    y0,
-                    x0 + du * len,
-                    y0 - dvv * len,
-                    [255, 255, 255],
-                );
+                let (x0, y0) = ((u * scale + scale / 2) as f32, ((nv - 1 - v) * scale + scale / 2) as f32);
+                arrow(&mut img, x0, y0, x0 + du * len, y0 - dvv * len, [255, 255, 255]);
             }
         }
     }
@@ -161,11 +139,6 @@ fn line(img: &mut RgbImage, x0: f32, y0: f32, x1: f32, y1: f32, c: [u8; 3]) {
     let n = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
     for s in 0..=n {
         let t = s as f32 / n as f32;
-        put(
-            img,
-            (x0 + (x1 - x0) * t).round() as i64,
-            (y0 + (y1 - y0) * t).round() as i64,
-            c,
-        );
+        put(img, (x0 + (x1 - x0) * t).round() as i64, (y0 + (y1 - y0) * t).round() as i64, c);
     }
 }

@@ -70,12 +70,8 @@ impl GpuBaker {
                 first_index: n.first_index,
             })
             .collect();
-        let tris: Vec<Vec4> = md
-            .bvh
-            .triangles
-            .iter()
-            .flat_map(|t| [t.a, t.b, t.c].map(|v| Vec3::from(v).extend(0.0)))
-            .collect();
+        let tris: Vec<Vec4> =
+            md.bvh.triangles.iter().flat_map(|t| [t.a, t.b, t.c].map(|v| Vec3::from(v).extend(0.0))).collect();
         let wind: Vec<Vec4> = match md.winding_tree() {
             Some(w) => w
                 .node_data()
@@ -91,10 +87,7 @@ impl GpuBaker {
                 .collect(),
             None => vec![Vec4::ZERO; 5],
         };
-        for (what, bytes) in [
-            ("BVH nodes", nodes.len() * 32),
-            ("triangles", tris.len() * 16),
-        ] {
+        for (what, bytes) in [("BVH nodes", nodes.len() * 32), ("triangles", tris.len() * 16)] {
             if bytes as u64 > ctx.max_binding() {
                 return Err(GpuError::TooLarge(format!(
                     "{what} take {bytes} bytes, over this device's storage binding of {}",
@@ -116,31 +109,19 @@ impl GpuBaker {
 
     /// Bakes φ (and the VFF) on `spec`, slab by slab, and reads it back.
     pub fn bake(&self, spec: GridSpec, with_vff: bool) -> Result<SdfGrid, GpuError> {
-        let n = spec
-            .len()
-            .ok_or_else(|| GpuError::TooLarge("grid too large".into()))?;
+        let n = spec.len().ok_or_else(|| GpuError::TooLarge("grid too large".into()))?;
         let nz = spec.dims.z as usize;
         let rows = spec.dims.x as usize * spec.dims.y as usize;
         let per_sample = if with_vff { 16 } else { 4 };
         // Whole rows per slab, as many as one binding (and 2^31 invocations) allows.
-        let max_rows = ((self.ctx.max_binding() / per_sample) as usize / nz)
-            .clamp(1, (1usize << 31) / nz.max(1));
+        let max_rows = ((self.ctx.max_binding() / per_sample) as usize / nz).clamp(1, (1usize << 31) / nz.max(1));
         let slab_rows = max_rows.min(rows);
         let slab_samples = slab_rows * nz;
-        let values_buf = storage_empty(
-            &self.ctx,
-            "values",
-            (slab_samples * 4) as u64,
-            wgpu::BufferUsages::empty(),
-        );
+        let values_buf = storage_empty(&self.ctx, "values", (slab_samples * 4) as u64, wgpu::BufferUsages::empty());
         let vff_buf = storage_empty(
             &self.ctx,
             "vff",
-            if with_vff {
-                (slab_samples * 16) as u64
-            } else {
-                16
-            },
+            if with_vff { (slab_samples * 16) as u64 } else { 16 },
             wgpu::BufferUsages::empty(),
         );
         let params_buf = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -150,24 +131,10 @@ impl GpuBaker {
             mapped_at_creation: false,
         });
         let layout = self.pipeline.get_bind_group_layout(0);
-        let group = bind(
-            &self.ctx,
-            &layout,
-            &[
-                &self.nodes,
-                &self.tris,
-                &self.wind,
-                &params_buf,
-                &values_buf,
-                &vff_buf,
-            ],
-        );
+        let group =
+            bind(&self.ctx, &layout, &[&self.nodes, &self.tris, &self.wind, &params_buf, &values_buf, &vff_buf]);
         let mut values = Vec::with_capacity(n);
-        let mut vff = if with_vff {
-            Vec::with_capacity(n)
-        } else {
-            Vec::new()
-        };
+        let mut vff = if with_vff { Vec::with_capacity(n) } else { Vec::new() };
         let mut row = 0;
         while row < rows {
             let count = slab_rows.min(rows - row);
@@ -186,9 +153,7 @@ impl GpuBaker {
                 box_max: self.bounds.max.to_array(),
                 _pad2: 0.0,
             };
-            self.ctx
-                .queue
-                .write_buffer(&params_buf, 0, bytemuck::bytes_of(&p));
+            self.ctx.queue.write_buffer(&params_buf, 0, bytemuck::bytes_of(&p));
             let mut enc = self.ctx.device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
@@ -200,18 +165,10 @@ impl GpuBaker {
             self.ctx.queue.submit([enc.finish()]);
             values.extend(read_back::<f32>(&self.ctx, &values_buf, 0, samples)?);
             if with_vff {
-                vff.extend(
-                    read_back::<Vec4>(&self.ctx, &vff_buf, 0, samples)?
-                        .into_iter()
-                        .map(|v| v.truncate()),
-                );
+                vff.extend(read_back::<Vec4>(&self.ctx, &vff_buf, 0, samples)?.into_iter().map(|v| v.truncate()));
             }
             row += count;
         }
-        Ok(SdfGrid {
-            spec,
-            values,
-            vff: with_vff.then_some(vff),
-        })
+        Ok(SdfGrid { spec, values, vff: with_vff.then_some(vff) })
     }
 }

@@ -1,6 +1,6 @@
 //! The wgpu device and queue every pass is built on, created headless or taken from a window.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// Why the GPU path could not run.
 #[derive(Debug, thiserror::Error)]
@@ -28,6 +28,8 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// What the adapter says of itself (name, backend, device type).
     pub info: Arc<wgpu::AdapterInfo>,
+    /// The first validation or device error wgpu reported, instead of its default panic.
+    errors: Arc<Mutex<Option<String>>>,
 }
 
 impl GpuContext {
@@ -38,8 +40,7 @@ impl GpuContext {
     }
 
     async fn new_async() -> Result<GpuContext, GpuError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = match wgpu::util::initialize_adapter_from_env(&instance, None).await {
             Ok(a) => a,
             Err(_) => instance
@@ -68,32 +69,33 @@ impl GpuContext {
             })
             .await
             .map_err(|e| GpuError::Device(e.to_string()))?;
-        Ok(GpuContext {
-            device,
-            queue,
-            info: Arc::new(info),
-        })
+        Ok(Self::from_device(device, queue, info))
     }
 
     /// Wraps a device the window (eframe / egui-wgpu) already created, so both share it.
-    pub fn from_device(
-        device: wgpu::Device,
-        queue: wgpu::Queue,
-        info: wgpu::AdapterInfo,
-    ) -> GpuContext {
-        GpuContext {
-            device,
-            queue,
-            info: Arc::new(info),
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> GpuContext {
+        let errors = Arc::new(Mutex::new(None));
+        let sink = errors.clone();
+        // wgpu's default handler panics; keep the first error and report it as a GpuError.
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut slot) = sink.lock() {
+                slot.get_or_insert_with(|| e.to_string());
+            }
+        }));
+        GpuContext { device, queue, info: Arc::new(info), errors }
+    }
+
+    /// The first error wgpu reported since the device opened, if any.
+    pub fn check(&self) -> Result<(), GpuError> {
+        match self.errors.lock().ok().and_then(|e| e.clone()) {
+            Some(e) => Err(GpuError::Failed(e)),
+            None => Ok(()),
         }
     }
 
     /// "NAME (backend, device type)", as the commands print it.
     pub fn describe(&self) -> String {
-        format!(
-            "{} ({:?}, {:?})",
-            self.info.name, self.info.backend, self.info.device_type
-        )
+        format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
     }
 
     /// The largest storage buffer binding this device allows, in bytes.

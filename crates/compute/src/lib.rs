@@ -6,7 +6,7 @@
 //! writes buffers and records dispatches, so the window can share its device.
 
 pub mod bake;
-// pub mod collide;
+pub mod collide;
 pub mod context;
 pub mod shaders;
 pub mod taubin;

@@ -5,5 +5,8 @@ pub const TAUBIN: &str = include_str!("../../../shaders/taubin.wgsl");
 /// Whole-grid exact SDF and VFF: BVH closest point and parity rays or the winding number.
 pub const BAKE: &str = include_str!("../../../shaders/bake.wgsl");
 
+/// Per-vertex transform, φ / VFF lookup, penalty force and its reduction.
+pub const COLLIDE: &str = include_str!("../../../shaders/collide.wgsl");
+
 /// Every shader with its file name, for validation.
-pub const ALL: [(&str, &str); 2] = [("taubin.wgsl", TAUBIN), ("bake.wgsl", BAKE)];
+pub const ALL: [(&str, &str); 3] = [("taubin.wgsl", TAUBIN), ("bake.wgsl", BAKE), ("collide.wgsl", COLLIDE)];

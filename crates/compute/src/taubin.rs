@@ -4,9 +4,7 @@
 
 use crate::context::{GpuContext, GpuError};
 use crate::shaders;
-use crate::util::{
-    Slot, bind, groups, layout, pipeline_with, read_back, storage, storage_empty, wait,
-};
+use crate::util::{Slot, bind, groups, layout, pipeline_with, read_back, storage, storage_empty, wait};
 use geometry::Adjacency;
 use geometry::taubin::{Mode, Schedule};
 use glam::{Vec3, Vec4};
@@ -42,16 +40,10 @@ pub struct GpuSmoother {
 
 impl GpuSmoother {
     /// Uploads positions (as vec4) and the adjacency.
-    pub fn new(
-        ctx: &GpuContext,
-        positions: &[Vec3],
-        adj: &Adjacency,
-    ) -> Result<GpuSmoother, GpuError> {
+    pub fn new(ctx: &GpuContext, positions: &[Vec3], adj: &Adjacency) -> Result<GpuSmoother, GpuError> {
         let n = positions.len();
         if adj.len() != n {
-            return Err(GpuError::Failed(
-                "adjacency and positions disagree on the vertex count".into(),
-            ));
+            return Err(GpuError::Failed("adjacency and positions disagree on the vertex count".into()));
         }
         let bytes = (n as u64) * 16;
         if bytes > ctx.max_binding() || adj.neighbors.len() as u64 * 4 > ctx.max_binding() {
@@ -62,27 +54,13 @@ impl GpuSmoother {
         }
         let g0 = layout(ctx, &[Slot::Read, Slot::Read, Slot::Read, Slot::ReadWrite]);
         let g1 = layout(ctx, &[Slot::UniformDynamic(16)]);
-        let pipeline = pipeline_with(
-            ctx,
-            "taubin",
-            shaders::TAUBIN,
-            "laplacian_pass",
-            &[&g0, &g1],
-        );
+        let pipeline = pipeline_with(ctx, "taubin", shaders::TAUBIN, "laplacian_pass", &[&g0, &g1]);
         let v4: Vec<Vec4> = positions.iter().map(|p| p.extend(0.0)).collect();
         let a = storage(ctx, "pos a", &v4, wgpu::BufferUsages::COPY_SRC);
         let b = storage_empty(ctx, "pos b", bytes, wgpu::BufferUsages::empty());
         let offsets = storage(ctx, "offsets", &adj.offsets, wgpu::BufferUsages::empty());
-        let neighbors = storage(
-            ctx,
-            "neighbors",
-            &adj.neighbors,
-            wgpu::BufferUsages::empty(),
-        );
-        let groups = [
-            bind(ctx, &g0, &[&offsets, &neighbors, &a, &b]),
-            bind(ctx, &g0, &[&offsets, &neighbors, &b, &a]),
-        ];
+        let neighbors = storage(ctx, "neighbors", &adj.neighbors, wgpu::BufferUsages::empty());
+        let groups = [bind(ctx, &g0, &[&offsets, &neighbors, &a, &b]), bind(ctx, &g0, &[&offsets, &neighbors, &b, &a])];
         let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("taubin params"),
             size: PARAM_STRIDE * PASSES_PER_SUBMIT as u64,
@@ -118,19 +96,11 @@ impl GpuSmoother {
     fn passes(&mut self, factors: &[f32]) {
         for chunk in factors.chunks(PASSES_PER_SUBMIT) {
             for (k, &f) in chunk.iter().enumerate() {
-                let p = PassParams {
-                    factor: f,
-                    count: self.n,
-                    _pad: [0; 2],
-                };
+                let p = PassParams { factor: f, count: self.n, _pad: [0; 2] };
                 let at = k * PARAM_STRIDE as usize;
                 self.staged[at..at + 16].copy_from_slice(bytemuck::bytes_of(&p));
             }
-            self.ctx.queue.write_buffer(
-                &self.params,
-                0,
-                &self.staged[..chunk.len() * PARAM_STRIDE as usize],
-            );
+            self.ctx.queue.write_buffer(&self.params, 0, &self.staged[..chunk.len() * PARAM_STRIDE as usize]);
             let mut enc = self.ctx.device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());

@@ -13,11 +13,7 @@ pub(crate) fn storage<T: bytemuck::Pod>(
 ) -> wgpu::Buffer {
     // wgpu rejects zero-sized bindings: keep at least 16 bytes.
     let bytes: &[u8] = bytemuck::cast_slice(data);
-    let contents = if bytes.len() < 16 {
-        &[0u8; 16][..]
-    } else {
-        bytes
-    };
+    let contents = if bytes.len() < 16 { &[0u8; 16][..] } else { bytes };
     let mut padded;
     let contents = if contents.len() % 4 != 0 {
         padded = contents.to_vec();
@@ -26,28 +22,19 @@ pub(crate) fn storage<T: bytemuck::Pod>(
     } else {
         contents
     };
-    ctx.device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | extra,
-        })
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | extra,
+    })
 }
 
 /// An uninitialised storage buffer of `size` bytes.
-pub(crate) fn storage_empty(
-    ctx: &GpuContext,
-    label: &str,
-    size: u64,
-    extra: wgpu::BufferUsages,
-) -> wgpu::Buffer {
+pub(crate) fn storage_empty(ctx: &GpuContext, label: &str, size: u64, extra: wgpu::BufferUsages) -> wgpu::Buffer {
     ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: size.max(16).next_multiple_of(4),
-        usage: wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_DST
-            | wgpu::BufferUsages::COPY_SRC
-            | extra,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC | extra,
         mapped_at_creation: false,
     })
 }
@@ -59,6 +46,7 @@ pub(crate) fn read_back<T: bytemuck::Pod>(
     offset: u64,
     count: usize,
 ) -> Result<Vec<T>, GpuError> {
+    ctx.check()?;
     let size = (count * std::mem::size_of::<T>()) as u64;
     if size == 0 {
         return Ok(Vec::new());
@@ -77,15 +65,9 @@ pub(crate) fn read_back<T: bytemuck::Pod>(
     slice.map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Failed(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| GpuError::Failed(e.to_string()))?
-        .map_err(|e| GpuError::Failed(e.to_string()))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| GpuError::Failed(e.to_string()))?;
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Failed(e.to_string()))?;
+    rx.recv().map_err(|e| GpuError::Failed(e.to_string()))?.map_err(|e| GpuError::Failed(e.to_string()))?;
+    let data = slice.get_mapped_range().map_err(|e| GpuError::Failed(e.to_string()))?;
     let out = bytemuck::cast_slice(&data).to_vec();
     drop(data);
     staging.unmap();
@@ -94,66 +76,40 @@ pub(crate) fn read_back<T: bytemuck::Pod>(
 
 /// Waits for all submitted work.
 pub(crate) fn wait(ctx: &GpuContext) -> Result<(), GpuError> {
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map(|_| ())
-        .map_err(|e| GpuError::Failed(e.to_string()))
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| GpuError::Failed(e.to_string()))
 }
 
 /// A compute pipeline from WGSL source and entry point, with its layout inferred from the shader.
-pub(crate) fn pipeline(
-    ctx: &GpuContext,
-    label: &str,
-    source: &str,
-    entry: &str,
-) -> wgpu::ComputePipeline {
-    let module = ctx
-        .device
-        .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-    ctx.device
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: None,
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        })
+pub(crate) fn pipeline(ctx: &GpuContext, label: &str, source: &str, entry: &str) -> wgpu::ComputePipeline {
+    let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        module: &module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
 }
 
 /// Workgroup counts (x, y) covering `n` invocations of `size` each, x at most 65535 (the shader
 /// folds y back into a linear index as `gid.x + gid.y * nwg.x * size`).
 pub(crate) fn groups(n: u32, size: u32) -> (u32, u32) {
     let total = n.div_ceil(size).max(1);
-    if total <= 65535 {
-        (total, 1)
-    } else {
-        (65535, total.div_ceil(65535))
-    }
+    if total <= 65535 { (total, 1) } else { (65535, total.div_ceil(65535)) }
 }
 
 /// A bind group over whole buffers at bindings 0, 1, 2…
-pub(crate) fn bind(
-    ctx: &GpuContext,
-    layout: &wgpu::BindGroupLayout,
-    buffers: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
+pub(crate) fn bind(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
     let entries: Vec<wgpu::BindGroupEntry> = buffers
         .iter()
         .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
+        .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
         .collect();
-    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout,
-        entries: &entries,
-    })
+    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
 }
 
 /// What a binding holds, for explicit bind-group layouts.
@@ -177,9 +133,7 @@ pub(crate) fn layout(ctx: &GpuContext, slots: &[Slot]) -> wgpu::BindGroupLayout 
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: match *s {
                 Slot::Read | Slot::ReadWrite => wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage {
-                        read_only: matches!(s, Slot::Read),
-                    },
+                    ty: wgpu::BufferBindingType::Storage { read_only: matches!(s, Slot::Read) },
                     has_dynamic_offset: false,
                     min_binding_size: None,
                 },
@@ -192,11 +146,7 @@ pub(crate) fn layout(ctx: &GpuContext, slots: &[Slot]) -> wgpu::BindGroupLayout 
             count: None,
         })
         .collect();
-    ctx.device
-        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: None,
-            entries: &entries,
-        })
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: None, entries: &entries })
 }
 
 /// A compute pipeline over explicit bind-group layouts.
@@ -207,27 +157,22 @@ pub(crate) fn pipeline_with(
     entry: &str,
     layouts: &[&wgpu::BindGroupLayout],
 ) -> wgpu::ComputePipeline {
-    let module = ctx
-        .device
-        .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
+    let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
     let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|l| Some(*l)).collect();
-    let pl = ctx
-        .device
-        .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(label),
-            bind_group_layouts: &layouts,
-            immediate_size: 0,
-        });
-    ctx.device
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: Some(&pl),
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        })
+    let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &layouts,
+        immediate_size: 0,
+    });
+    ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(&pl),
+        module: &module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
 }

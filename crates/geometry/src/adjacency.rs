@@ -62,10 +62,7 @@ impl Adjacency {
         }
         raw.truncate(write);
         raw.shrink_to_fit();
-        Adjacency {
-            offsets,
-            neighbors: raw,
-        }
+        Adjacency { offsets, neighbors: raw }
     }
 
     /// Number of vertices.

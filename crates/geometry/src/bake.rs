@@ -54,11 +54,7 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
     let nz = spec.dims.z as usize;
     let n = spec.len().unwrap_or(0);
     let mut values = vec![0.0f32; n];
-    let mut vff = if with_vff {
-        vec![Vec3::ZERO; n]
-    } else {
-        Vec::new()
-    };
+    let mut vff = if with_vff { vec![Vec3::ZERO; n] } else { Vec::new() };
     let done = AtomicUsize::new(0);
     // Rounding margin for the neighbour bound and the sign copy (distances are f32).
     let h = spec.spacing;
@@ -71,8 +67,7 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
         for k in 0..nz {
             let p = spec.point(i, j, k as u32);
             let bound = prev.map_or(f32::INFINITY, |(d, _)| d + h + slack);
-            let hit = closest_point(&md.bvh, p, bound)
-                .or_else(|| closest_point(&md.bvh, p, f32::INFINITY));
+            let hit = closest_point(&md.bvh, p, bound).or_else(|| closest_point(&md.bvh, p, f32::INFINITY));
             // A non-empty tree always yields a hit without a bound.
             let hit = hit.expect("a mesh has at least one triangle");
             let d = hit.distance;
@@ -81,50 +76,28 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
             } else {
                 match (md.sign, prev) {
                     (SignMethod::Parity, Some((pd, pin))) if pd.max(d) > h + slack => pin,
-                    (SignMethod::Parity, _) => {
-                        md.bounds.contains(p) && inside_by_parity(&md.bvh, p)
-                    }
+                    (SignMethod::Parity, _) => md.bounds.contains(p) && inside_by_parity(&md.bvh, p),
                     _ => md.inside(p),
                 }
             };
             vals[k] = if inside { -d } else { d };
             if let Some(dv) = dirs.as_deref_mut() {
-                dv[k] = if inside && d > 0.0 {
-                    (hit.point - p) / d
-                } else {
-                    Vec3::ZERO
-                };
+                dv[k] = if inside && d > 0.0 { (hit.point - p) / d } else { Vec3::ZERO };
             }
             prev = Some((d, inside));
         }
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
     if with_vff {
-        values
-            .par_chunks_mut(nz)
-            .zip(vff.par_chunks_mut(nz))
-            .enumerate()
-            .for_each(|(r, (v, d))| row(r, v, Some(d)));
+        values.par_chunks_mut(nz).zip(vff.par_chunks_mut(nz)).enumerate().for_each(|(r, (v, d))| row(r, v, Some(d)));
     } else {
-        values
-            .par_chunks_mut(nz)
-            .enumerate()
-            .for_each(|(r, v)| row(r, v, None));
+        values.par_chunks_mut(nz).enumerate().for_each(|(r, v)| row(r, v, None));
     }
-    SdfGrid {
-        spec,
-        values,
-        vff: with_vff.then_some(vff),
-    }
+    SdfGrid { spec, values, vff: with_vff.then_some(vff) }
 }
 
 /// The seed's nearest-vertex φ and VFF (unit vector toward the nearest vertex at inside samples).
-pub fn bake_nearest_vertex(
-    nv: &NearestVertex,
-    spec: GridSpec,
-    with_vff: bool,
-    progress: Progress,
-) -> SdfGrid {
+pub fn bake_nearest_vertex(nv: &NearestVertex, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
     let nz = spec.dims.z as usize;
     let ny = spec.dims.y as usize;
     let n = spec.len().unwrap_or(0);
@@ -138,30 +111,15 @@ pub fn bake_nearest_vertex(
             let (d, v) = nv.signed(p);
             vals[k] = d;
             if let Some(dv) = dirs.as_deref_mut() {
-                dv[k] = if d < 0.0 {
-                    (nv.position(v) - p).normalize_or_zero()
-                } else {
-                    Vec3::ZERO
-                };
+                dv[k] = if d < 0.0 { (nv.position(v) - p).normalize_or_zero() } else { Vec3::ZERO };
             }
         }
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
     if with_vff {
-        values
-            .par_chunks_mut(nz)
-            .zip(vff.par_chunks_mut(nz))
-            .enumerate()
-            .for_each(|(r, (v, d))| row(r, v, Some(d)));
+        values.par_chunks_mut(nz).zip(vff.par_chunks_mut(nz)).enumerate().for_each(|(r, (v, d))| row(r, v, Some(d)));
     } else {
-        values
-            .par_chunks_mut(nz)
-            .enumerate()
-            .for_each(|(r, v)| row(r, v, None));
+        values.par_chunks_mut(nz).enumerate().for_each(|(r, v)| row(r, v, None));
     }
-    SdfGrid {
-        spec,
-        values,
-        vff: with_vff.then_some(vff),
-    }
+    SdfGrid { spec, values, vff: with_vff.then_some(vff) }
 }

@@ -45,17 +45,10 @@ impl MeshBvh {
         let tris: Vec<Triangle> = (0..mesh.triangle_count())
             .map(|t| {
                 let [a, b, c] = mesh.corners(t);
-                Triangle {
-                    v0: a.into(),
-                    v1: b.into(),
-                    v2: c.into(),
-                }
+                Triangle { v0: a.into(), v1: b.into(), v2: c.into() }
             })
             .collect();
-        let params = BvhBuildParams {
-            max_prims_per_leaf: MAX_LEAF,
-            ..BvhBuildParams::fast_build()
-        };
+        let params = BvhBuildParams { max_prims_per_leaf: MAX_LEAF, ..BvhBuildParams::fast_build() };
         let mut build_time = std::time::Duration::ZERO;
         let bvh = build_bvh2(&tris, params, &mut build_time);
         let triangle_ids = bvh.primitive_indices.clone();
@@ -63,20 +56,11 @@ impl MeshBvh {
             .iter()
             .map(|&i| {
                 let t = &tris[i as usize];
-                LeafTriangle {
-                    a: t.v0,
-                    b: t.v1,
-                    c: t.v2,
-                }
+                LeafTriangle { a: t.v0, b: t.v1, c: t.v2 }
             })
             .collect();
         let max_depth = tree_depth(&bvh) + 1;
-        MeshBvh {
-            bvh,
-            triangles,
-            triangle_ids,
-            max_depth,
-        }
+        MeshBvh { bvh, triangles, triangle_ids, max_depth }
     }
 
     /// Number of nodes.
@@ -120,11 +104,7 @@ pub(crate) struct NodeStack {
 impl NodeStack {
     #[inline(always)]
     pub(crate) fn new() -> Self {
-        NodeStack {
-            inline: [0; 64],
-            len: 0,
-            spill: Vec::new(),
-        }
+        NodeStack { inline: [0; 64], len: 0, spill: Vec::new() }
     }
     #[inline(always)]
     pub(crate) fn push(&mut self, v: u32) {

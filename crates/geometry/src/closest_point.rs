@@ -70,18 +70,10 @@ fn closest_on_degenerate(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feat
     let seg = |s: Vec3A, e: Vec3A| {
         let d = e - s;
         let l = d.dot(d);
-        let t = if l > 0.0 {
-            ((p - s).dot(d) / l).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let t = if l > 0.0 { ((p - s).dot(d) / l).clamp(0.0, 1.0) } else { 0.0 };
         s + d * t
     };
-    let cands = [
-        (seg(a, b), Feature::Edge(0)),
-        (seg(b, c), Feature::Edge(1)),
-        (seg(c, a), Feature::Edge(2)),
-    ];
+    let cands = [(seg(a, b), Feature::Edge(0)), (seg(b, c), Feature::Edge(1)), (seg(c, a), Feature::Edge(2))];
     let mut best = cands[0];
     for c in &cands[1..] {
         if (c.0 - p).length_squared() < (best.0 - p).length_squared() {
@@ -114,11 +106,7 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
         return None;
     }
     let p = Vec3A::from(p);
-    let mut best_d2 = if bound.is_finite() {
-        bound * bound
-    } else {
-        f32::INFINITY
-    };
+    let mut best_d2 = if bound.is_finite() { bound * bound } else { f32::INFINITY };
     let mut best: Option<(Vec3A, u32, Feature)> = None;
     let nodes = &bvh.bvh.nodes;
     if nodes.is_empty() {
@@ -177,23 +165,13 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
 /// The closest point by brute force over every triangle (the reference the tests use).
 pub fn closest_point_brute(mesh: &crate::Mesh, p: Vec3) -> ClosestHit {
     let pa = Vec3A::from(p);
-    let mut best = ClosestHit {
-        distance: f32::INFINITY,
-        point: p,
-        triangle: 0,
-        feature: Feature::Face,
-    };
+    let mut best = ClosestHit { distance: f32::INFINITY, point: p, triangle: 0, feature: Feature::Face };
     for t in 0..mesh.triangle_count() {
         let [a, b, c] = mesh.corners(t).map(Vec3A::from);
         let (q, f) = closest_on_triangle(pa, a, b, c);
         let d = (q - pa).length();
         if d < best.distance {
-            best = ClosestHit {
-                distance: d,
-                point: q.into(),
-                triangle: t as u32,
-                feature: f,
-            };
+            best = ClosestHit { distance: d, point: q.into(), triangle: t as u32, feature: f };
         }
     }
     best
@@ -207,29 +185,13 @@ mod tests {
     fn regions_of_a_right_triangle() {
         let (a, b, c) = (Vec3A::ZERO, Vec3A::X, Vec3A::Y);
         let cases = [
-            (
-                Vec3A::new(0.2, 0.2, 1.0),
-                Vec3A::new(0.2, 0.2, 0.0),
-                Feature::Face,
-            ),
+            (Vec3A::new(0.2, 0.2, 1.0), Vec3A::new(0.2, 0.2, 0.0), Feature::Face),
             (Vec3A::new(-1.0, -1.0, 0.0), a, Feature::Vertex(0)),
             (Vec3A::new(2.0, -0.5, 0.0), b, Feature::Vertex(1)),
             (Vec3A::new(-0.5, 3.0, 0.0), c, Feature::Vertex(2)),
-            (
-                Vec3A::new(0.5, -1.0, 0.3),
-                Vec3A::new(0.5, 0.0, 0.0),
-                Feature::Edge(0),
-            ),
-            (
-                Vec3A::new(1.0, 1.0, 0.0),
-                Vec3A::new(0.5, 0.5, 0.0),
-                Feature::Edge(1),
-            ),
-            (
-                Vec3A::new(-1.0, 0.5, 0.0),
-                Vec3A::new(0.0, 0.5, 0.0),
-                Feature::Edge(2),
-            ),
+            (Vec3A::new(0.5, -1.0, 0.3), Vec3A::new(0.5, 0.0, 0.0), Feature::Edge(0)),
+            (Vec3A::new(1.0, 1.0, 0.0), Vec3A::new(0.5, 0.5, 0.0), Feature::Edge(1)),
+            (Vec3A::new(-1.0, 0.5, 0.0), Vec3A::new(0.0, 0.5, 0.0), Feature::Edge(2)),
         ];
         for (p, q, f) in cases {
             let (got, gf) = closest_on_triangle(p, a, b, c);
@@ -240,12 +202,7 @@ mod tests {
 
     #[test]
     fn degenerate_triangle_is_a_segment() {
-        let (q, _) = closest_on_triangle(
-            Vec3A::new(0.5, 1.0, 0.0),
-            Vec3A::ZERO,
-            Vec3A::X,
-            Vec3A::X * 2.0,
-        );
+        let (q, _) = closest_on_triangle(Vec3A::new(0.5, 1.0, 0.0), Vec3A::ZERO, Vec3A::X, Vec3A::X * 2.0);
         assert!((q - Vec3A::new(0.5, 0.0, 0.0)).length() < 1e-6);
     }
 }

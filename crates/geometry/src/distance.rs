@@ -45,13 +45,7 @@ impl MeshDistance {
         let bvh = MeshBvh::new(mesh);
         let sign = sign.resolve(closed);
         let winding = (sign == SignMethod::Winding).then(|| WindingTree::new(&bvh, DEFAULT_BETA));
-        MeshDistance {
-            bvh,
-            bounds: mesh.bounds(),
-            sign,
-            closed,
-            winding,
-        }
+        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, winding }
     }
 
     /// The winding number's dipole tree (the winding method only).
@@ -76,22 +70,13 @@ impl MeshDistance {
 
     /// The winding number at `p` (hierarchical), building nothing: `None` for the parity method.
     pub fn winding_number(&self, p: Vec3) -> Option<f32> {
-        self.winding
-            .as_ref()
-            .map(|w| w.winding_number(&self.bvh, p))
+        self.winding.as_ref().map(|w| w.winding_number(&self.bvh, p))
     }
 
     /// Signed distance and nearest point.
     pub fn signed(&self, p: Vec3) -> SignedHit {
         let hit = self.closest(p);
-        let s = if hit.distance > 0.0 && self.inside(p) {
-            -1.0
-        } else {
-            1.0
-        };
-        SignedHit {
-            distance: s * hit.distance,
-            hit,
-        }
+        let s = if hit.distance > 0.0 && self.inside(p) { -1.0 } else { 1.0 };
+        SignedHit { distance: s * hit.distance, hit }
     }
 }

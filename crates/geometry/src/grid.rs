@@ -38,11 +38,7 @@ pub enum GridError {
 impl GridSpec {
     /// SPEC's rule: the box grown by `padding` on every side (`None`: 5 % of its largest side),
     /// h = padded x length / (N − 1), and along y and z n = ceil(padded length / h) + 1.
-    pub fn for_bounds(
-        bounds: &Bounds,
-        samples_x: u32,
-        padding: Option<f32>,
-    ) -> Result<GridSpec, GridError> {
+    pub fn for_bounds(bounds: &Bounds, samples_x: u32, padding: Option<f32>) -> Result<GridSpec, GridError> {
         if samples_x < 2 {
             return Err(GridError::TooFewSamples(samples_x));
         }
@@ -58,27 +54,17 @@ impl GridSpec {
         let h = len.x / (samples_x - 1) as f32;
         let count = |l: f32| -> Result<u32, GridError> {
             let n = (l / h).ceil() as f64 + 1.0;
-            if n > u32::MAX as f64 {
-                Err(GridError::Overflow)
-            } else {
-                Ok(n as u32)
-            }
+            if n > u32::MAX as f64 { Err(GridError::Overflow) } else { Ok(n as u32) }
         };
         let dims = UVec3::new(samples_x, count(len.y)?.max(2), count(len.z)?.max(2));
-        let spec = GridSpec {
-            origin: min,
-            spacing: h,
-            dims,
-        };
+        let spec = GridSpec { origin: min, spacing: h, dims };
         spec.len().ok_or(GridError::Overflow)?;
         Ok(spec)
     }
 
     /// Total samples nx·ny·nz (None on overflow).
     pub fn len(&self) -> Option<usize> {
-        (self.dims.x as usize)
-            .checked_mul(self.dims.y as usize)?
-            .checked_mul(self.dims.z as usize)
+        (self.dims.x as usize).checked_mul(self.dims.y as usize)?.checked_mul(self.dims.z as usize)
     }
 
     /// Whether the grid has no samples.
@@ -108,10 +94,7 @@ impl GridSpec {
 
     /// The box the samples span.
     pub fn bounds(&self) -> Bounds {
-        Bounds {
-            min: self.origin,
-            max: self.point(self.dims.x - 1, self.dims.y - 1, self.dims.z - 1),
-        }
+        Bounds { min: self.origin, max: self.point(self.dims.x - 1, self.dims.y - 1, self.dims.z - 1) }
     }
 
     /// The cell holding `p` and the fractions within it, or `None` when `p` is outside the grid.
@@ -171,16 +154,7 @@ impl SdfGrid {
             Interp::Trilinear => {
                 let (x, y, z) = (f.x, f.y, f.z);
                 let (ix, iy, iz) = (1.0 - x, 1.0 - y, 1.0 - z);
-                [
-                    ix * iy * iz,
-                    ix * iy * z,
-                    ix * y * iz,
-                    ix * y * z,
-                    x * iy * iz,
-                    x * iy * z,
-                    x * y * iz,
-                    x * y * z,
-                ]
+                [ix * iy * iz, ix * iy * z, ix * y * iz, ix * y * z, x * iy * iz, x * iy * z, x * y * iz, x * y * z]
             }
             Interp::Idw => idw_weights(f, self.spec.spacing),
         };
@@ -193,16 +167,7 @@ impl SdfGrid {
         let base = self.spec.index(c.x, c.y, c.z);
         let (sz, sy) = (1usize, self.spec.dims.z as usize);
         let sx = sy * self.spec.dims.y as usize;
-        [
-            base,
-            base + sz,
-            base + sy,
-            base + sy + sz,
-            base + sx,
-            base + sx + sz,
-            base + sx + sy,
-            base + sx + sy + sz,
-        ]
+        [base, base + sz, base + sy, base + sy + sz, base + sx, base + sx + sz, base + sx + sy, base + sx + sy + sz]
     }
 
     /// φ at `p` (None outside the grid).
@@ -247,10 +212,7 @@ mod tests {
 
     #[test]
     fn spec_rule_by_hand() {
-        let b = Bounds {
-            min: Vec3::ZERO,
-            max: Vec3::new(2.0, 1.0, 0.5),
-        };
+        let b = Bounds { min: Vec3::ZERO, max: Vec3::new(2.0, 1.0, 0.5) };
         let g = GridSpec::for_bounds(&b, 11, Some(0.0)).unwrap();
         assert_eq!(g.spacing, 0.2);
         // y: ceil(1.0 / 0.2) + 1 = 6; z: ceil(0.5 / 0.2) + 1 = 4.
@@ -262,11 +224,7 @@ mod tests {
 
     #[test]
     fn trilinear_reproduces_a_linear_field_and_idw_hits_corners() {
-        let spec = GridSpec {
-            origin: Vec3::ZERO,
-            spacing: 0.5,
-            dims: UVec3::new(3, 4, 5),
-        };
+        let spec = GridSpec { origin: Vec3::ZERO, spacing: 0.5, dims: UVec3::new(3, 4, 5) };
         let f = |p: Vec3| 1.0 + 2.0 * p.x - 3.0 * p.y + 0.5 * p.z;
         let mut values = vec![0.0; spec.len().unwrap()];
         for i in 0..3 {
@@ -276,28 +234,11 @@ mod tests {
                 }
             }
         }
-        let g = SdfGrid {
-            spec,
-            values,
-            vff: None,
-        };
-        for p in [
-            Vec3::new(0.3, 0.7, 1.1),
-            Vec3::new(1.0, 1.5, 2.0),
-            Vec3::ZERO,
-        ] {
-            assert!(
-                (g.sample(p, Interp::Trilinear).unwrap() - f(p)).abs() < 1e-5,
-                "{p}"
-            );
+        let g = SdfGrid { spec, values, vff: None };
+        for p in [Vec3::new(0.3, 0.7, 1.1), Vec3::new(1.0, 1.5, 2.0), Vec3::ZERO] {
+            assert!((g.sample(p, Interp::Trilinear).unwrap() - f(p)).abs() < 1e-5, "{p}");
         }
-        assert_eq!(
-            g.sample(Vec3::new(0.5, 1.0, 1.5), Interp::Idw).unwrap(),
-            f(Vec3::new(0.5, 1.0, 1.5))
-        );
-        assert!(
-            g.sample(Vec3::new(-0.1, 0.0, 0.0), Interp::Trilinear)
-                .is_none()
-        );
+        assert_eq!(g.sample(Vec3::new(0.5, 1.0, 1.5), Interp::Idw).unwrap(), f(Vec3::new(0.5, 1.0, 1.5)));
+        assert!(g.sample(Vec3::new(-0.1, 0.0, 0.0), Interp::Trilinear).is_none());
     }
 }

@@ -47,11 +47,7 @@ pub fn delta_colors(deltas: &[Vec3], scale: f32) -> Vec<[u8; 3]> {
     deltas
         .iter()
         .map(|d| {
-            let t = if scale > 0.0 {
-                (d.length() / scale).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let t = if scale > 0.0 { (d.length() / scale).clamp(0.0, 1.0) } else { 0.0 };
             let rg = (255.0 * (1.0 - t)).round() as u8;
             [rg, rg, 255]
         })
@@ -67,16 +63,7 @@ mod tests {
     fn octahedron_delta_by_hand() {
         // Regular octahedron, vertices at ±e_k. The ring of +X is {±Y, ±Z}: mean 0, so δ = +X.
         let p = vec![Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
-        let t = vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ];
+        let t = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
         let m = Mesh::new(p, t).unwrap();
         let adj = Adjacency::from_mesh(&m);
         let d = differential_coordinates(&m.positions, &adj);

@@ -26,3 +26,8 @@ pub mod sign;
 
 pub use distance::MeshDistance;
 pub use grid::{GridSpec, SdfGrid};
+pub mod collide;
+pub mod force;
+pub mod placement;
+
+pub use placement::Placement;

@@ -13,10 +13,7 @@ pub struct Bounds {
 
 impl Bounds {
     /// The empty box (min = +inf, max = -inf): growing it by a point gives that point.
-    pub const EMPTY: Bounds = Bounds {
-        min: Vec3::INFINITY,
-        max: Vec3::NEG_INFINITY,
-    };
+    pub const EMPTY: Bounds = Bounds { min: Vec3::INFINITY, max: Vec3::NEG_INFINITY };
 
     /// The smallest box holding every point (EMPTY for none).
     pub fn of_points<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> Bounds {
@@ -24,10 +21,7 @@ impl Bounds {
     }
     /// This box grown to hold `p`.
     pub fn grow(self, p: Vec3) -> Bounds {
-        Bounds {
-            min: self.min.min(p),
-            max: self.max.max(p),
-        }
+        Bounds { min: self.min.min(p), max: self.max.max(p) }
     }
     /// Side lengths.
     pub fn size(&self) -> Vec3 {
@@ -51,10 +45,7 @@ impl Bounds {
     }
     /// The box grown by `d` on every side.
     pub fn padded(&self, d: f32) -> Bounds {
-        Bounds {
-            min: self.min - Vec3::splat(d),
-            max: self.max + Vec3::splat(d),
-        }
+        Bounds { min: self.min - Vec3::splat(d), max: self.max + Vec3::splat(d) }
     }
 }
 
@@ -78,11 +69,7 @@ pub enum MeshError {
     Empty { vertices: usize, triangles: usize },
     /// A triangle names a vertex that does not exist.
     #[error("triangle {triangle} uses vertex {index}, but there are only {vertices} vertices")]
-    IndexOutOfRange {
-        triangle: usize,
-        index: u32,
-        vertices: usize,
-    },
+    IndexOutOfRange { triangle: usize, index: u32, vertices: usize },
     /// A coordinate is NaN or infinite.
     #[error("vertex {vertex} has a coordinate that is not finite")]
     NotFinite { vertex: usize },
@@ -95,10 +82,7 @@ impl Mesh {
     /// Checks the invariants and builds the mesh.
     pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<Mesh, MeshError> {
         if positions.is_empty() || triangles.is_empty() {
-            return Err(MeshError::Empty {
-                vertices: positions.len(),
-                triangles: triangles.len(),
-            });
+            return Err(MeshError::Empty { vertices: positions.len(), triangles: triangles.len() });
         }
         if positions.len() > u32::MAX as usize {
             return Err(MeshError::TooManyVertices(positions.len()));
@@ -109,17 +93,10 @@ impl Mesh {
         let n = positions.len();
         for (t, tri) in triangles.iter().enumerate() {
             if let Some(&i) = tri.iter().find(|&&i| i as usize >= n) {
-                return Err(MeshError::IndexOutOfRange {
-                    triangle: t,
-                    index: i,
-                    vertices: n,
-                });
+                return Err(MeshError::IndexOutOfRange { triangle: t, index: i, vertices: n });
             }
         }
-        Ok(Mesh {
-            positions,
-            triangles,
-        })
+        Ok(Mesh { positions, triangles })
     }
 
     /// Number of vertices.
@@ -136,11 +113,7 @@ impl Mesh {
     #[inline]
     pub fn corners(&self, t: usize) -> [Vec3; 3] {
         let [a, b, c] = self.triangles[t];
-        [
-            self.positions[a as usize],
-            self.positions[b as usize],
-            self.positions[c as usize],
-        ]
+        [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
     }
 
     /// The box of the vertices that triangles use and of those they do not.
@@ -175,11 +148,7 @@ impl Mesh {
             vol += v;
             acc += v * (a + b + c) / 4.0;
         }
-        if vol.abs() < 1e-300 {
-            self.bounds().center()
-        } else {
-            (acc / vol).as_vec3()
-        }
+        if vol.abs() < 1e-300 { self.bounds().center() } else { (acc / vol).as_vec3() }
     }
 
     /// A copy with vertices of bit-identical positions merged into the first one, triangles remapped
@@ -190,9 +159,7 @@ impl Mesh {
         let mut remap = Vec::with_capacity(self.positions.len());
         let mut positions = Vec::new();
         for p in &self.positions {
-            let key = p
-                .to_array()
-                .map(|c| if c == 0.0 { 0u32 } else { c.to_bits() });
+            let key = p.to_array().map(|c| if c == 0.0 { 0u32 } else { c.to_bits() });
             let next = positions.len() as u32;
             let id = *map.entry(key).or_insert_with(|| {
                 positions.push(*p);
@@ -200,19 +167,9 @@ impl Mesh {
             });
             remap.push(id);
         }
-        let triangles = self
-            .triangles
-            .iter()
-            .map(|t| t.map(|i| remap[i as usize]))
-            .collect();
+        let triangles = self.triangles.iter().map(|t| t.map(|i| remap[i as usize])).collect();
         let removed = self.positions.len() - positions.len();
-        (
-            Mesh {
-                positions,
-                triangles,
-            },
-            removed,
-        )
+        (Mesh { positions, triangles }, removed)
     }
 
     /// Builds a mesh from polygons by fan triangulation around each polygon's first corner.
@@ -251,17 +208,8 @@ mod tests {
 
     /// The unit cube [0,1]^3 as 12 outward triangles.
     pub(crate) fn unit_cube() -> Mesh {
-        let p = (0..8)
-            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
+        let p = (0..8).map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32)).collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         let polys: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
         Mesh::from_polygons(p, &polys).unwrap()
     }
@@ -276,10 +224,7 @@ mod tests {
 
     #[test]
     fn rejects_bad_meshes() {
-        assert!(matches!(
-            Mesh::new(vec![], vec![]),
-            Err(MeshError::Empty { .. })
-        ));
+        assert!(matches!(Mesh::new(vec![], vec![]), Err(MeshError::Empty { .. })));
         let e = Mesh::new(vec![Vec3::ZERO; 3], vec![[0, 1, 3]]).unwrap_err();
         assert!(e.to_string().contains("vertex 3"), "{e}");
         let e = Mesh::new(vec![Vec3::ZERO, Vec3::NAN, Vec3::ONE], vec![[0, 1, 2]]).unwrap_err();
@@ -288,11 +233,7 @@ mod tests {
 
     #[test]
     fn merge_duplicates() {
-        let m = Mesh::new(
-            vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::X],
-            vec![[0, 1, 2], [0, 3, 2]],
-        )
-        .unwrap();
+        let m = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::X], vec![[0, 1, 2], [0, 3, 2]]).unwrap();
         let (mm, removed) = m.merged_duplicates();
         assert_eq!(removed, 1);
         assert_eq!(mm.triangles, vec![[0, 1, 2], [0, 1, 2]]);

@@ -18,10 +18,7 @@ impl NearestVertex {
     /// Builds the vertex tree (points as degenerate triangles) and the area-weighted vertex normals.
     pub fn new(mesh: &Mesh) -> NearestVertex {
         let tris = (0..mesh.vertex_count() as u32).map(|i| [i, i, i]).collect();
-        let points = Mesh {
-            positions: mesh.positions.clone(),
-            triangles: tris,
-        };
+        let points = Mesh { positions: mesh.positions.clone(), triangles: tris };
         let tree = MeshBvh::new(&points);
         let mut normals = vec![Vec3::ZERO; mesh.vertex_count()];
         for t in 0..mesh.triangle_count() {
@@ -31,11 +28,7 @@ impl NearestVertex {
                 normals[i as usize] += n;
             }
         }
-        NearestVertex {
-            tree,
-            normals,
-            positions: mesh.positions.clone(),
-        }
+        NearestVertex { tree, normals, positions: mesh.positions.clone() }
     }
 
     /// (signed distance to the nearest vertex, that vertex): negative when p − v points against
@@ -44,11 +37,7 @@ impl NearestVertex {
         // Non-empty tree: the unbounded search always finds a vertex.
         let hit = closest_point(&self.tree, p, f32::INFINITY).expect("a mesh has vertices");
         let v = hit.triangle;
-        let s = if (p - self.positions[v as usize]).dot(self.normals[v as usize]) < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
+        let s = if (p - self.positions[v as usize]).dot(self.normals[v as usize]) < 0.0 { -1.0 } else { 1.0 };
         (s * hit.distance, v)
     }
 

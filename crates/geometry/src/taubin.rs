@@ -28,15 +28,13 @@ impl Mode {
     pub fn check(self, lambda: f32, mu: f32) -> Result<(), String> {
         let unit = |x: f32| x > 0.0 && x < 1.0;
         match self {
-            Mode::Shrink if !unit(lambda) => {
-                Err(format!("shrink needs 0 < lambda < 1, got {lambda}"))
+            Mode::Shrink if !unit(lambda) => Err(format!("shrink needs 0 < lambda < 1, got {lambda}")),
+            Mode::Inflate if !unit(lambda) || !unit(mu) => {
+                Err(format!("inflate needs 0 < lambda, mu < 1, got lambda {lambda}, mu {mu}"))
             }
-            Mode::Inflate if !unit(lambda) || !unit(mu) => Err(format!(
-                "inflate needs 0 < lambda, mu < 1, got lambda {lambda}, mu {mu}"
-            )),
-            Mode::Taubin if !(lambda > 0.0 && mu > lambda) => Err(format!(
-                "taubin needs mu > lambda > 0 (k_PB = 1/lambda - 1/mu > 0), got lambda {lambda}, mu {mu}"
-            )),
+            Mode::Taubin if !(lambda > 0.0 && mu > lambda) => {
+                Err(format!("taubin needs mu > lambda > 0 (k_PB = 1/lambda - 1/mu > 0), got lambda {lambda}, mu {mu}"))
+            }
             _ => Ok(()),
         }
     }
@@ -65,10 +63,7 @@ pub struct Schedule {
 impl Schedule {
     /// The same λ at every iteration.
     pub fn constant(lambda: f32) -> Schedule {
-        Schedule {
-            runs: Vec::new(),
-            rest: lambda,
-        }
+        Schedule { runs: Vec::new(), rest: lambda }
     }
 
     /// λ at iteration `it` (0-based).
@@ -85,10 +80,7 @@ impl Schedule {
 
     /// Every distinct λ the schedule can give (for range checks).
     pub fn lambdas(&self) -> impl Iterator<Item = f32> + '_ {
-        self.runs
-            .iter()
-            .map(|r| r.1)
-            .chain(std::iter::once(self.rest))
+        self.runs.iter().map(|r| r.1).chain(std::iter::once(self.rest))
     }
 }
 
@@ -107,16 +99,12 @@ impl FromStr for Schedule {
         for (k, p) in parts.iter().enumerate() {
             match p.split_once('x') {
                 Some((n, l)) => {
-                    let n: usize = n
-                        .parse()
-                        .map_err(|_| format!("schedule '{s}': '{n}' is not a count"))?;
+                    let n: usize = n.parse().map_err(|_| format!("schedule '{s}': '{n}' is not a count"))?;
                     runs.push((n, num(l)?));
                 }
                 None if k + 1 == parts.len() => rest = Some(num(p)?),
                 None => {
-                    return Err(format!(
-                        "schedule '{s}': only the last entry may omit 'COUNTx'"
-                    ));
+                    return Err(format!("schedule '{s}': only the last entry may omit 'COUNTx'"));
                 }
             }
         }
@@ -173,16 +161,8 @@ pub struct Smoother {
 impl Smoother {
     /// A smoother starting at `positions` over `adj` (same vertex count).
     pub fn new(positions: &[Vec3], adj: Adjacency) -> Smoother {
-        assert_eq!(
-            positions.len(),
-            adj.len(),
-            "adjacency and positions disagree on the vertex count"
-        );
-        Smoother {
-            adj,
-            cur: positions.to_vec(),
-            tmp: positions.to_vec(),
-        }
+        assert_eq!(positions.len(), adj.len(), "adjacency and positions disagree on the vertex count");
+        Smoother { adj, cur: positions.to_vec(), tmp: positions.to_vec() }
     }
 
     /// The current positions.
@@ -236,20 +216,9 @@ mod tests {
     #[test]
     fn schedule_parses_and_continues() {
         let s: Schedule = "10x0.1,0.5".parse().unwrap();
-        assert_eq!(
-            (
-                s.lambda_at(0),
-                s.lambda_at(9),
-                s.lambda_at(10),
-                s.lambda_at(1000)
-            ),
-            (0.1, 0.1, 0.5, 0.5)
-        );
+        assert_eq!((s.lambda_at(0), s.lambda_at(9), s.lambda_at(10), s.lambda_at(1000)), (0.1, 0.1, 0.5, 0.5));
         let s: Schedule = "2x0.2,3x0.4".parse().unwrap();
-        assert_eq!(
-            (s.lambda_at(1), s.lambda_at(4), s.lambda_at(9)),
-            (0.2, 0.4, 0.4)
-        );
+        assert_eq!((s.lambda_at(1), s.lambda_at(4), s.lambda_at(9)), (0.2, 0.4, 0.4));
         assert!("0.1,0.5".parse::<Schedule>().is_err());
         assert!("x".parse::<Schedule>().is_err());
     }
@@ -266,17 +235,9 @@ mod tests {
     fn one_shrink_step_on_the_cube_by_hand() {
         // Unit cube as 12 triangles (quads split along one diagonal). Vertex 0 = (0,0,0) has, with
         // the diagonals below, the ring {1, 2, 3, 4, 5, 6}; its mean is (3,3,3)/6... computed next.
-        let p: Vec<Vec3> = (0..8)
-            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
+        let p: Vec<Vec3> =
+            (0..8).map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32)).collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         let polys: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
         let m = Mesh::from_polygons(p.clone(), &polys).unwrap();
         let adj = Adjacency::from_mesh(&m);

@@ -81,8 +81,7 @@ impl Topology {
             f * 3 + slot as u32
         };
         let mut comps = UnionFind::new(n);
-        let (mut edges, mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) =
-            (0, 0, 0, 0);
+        let (mut edges, mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) = (0, 0, 0, 0);
         let mut i = 0;
         while i < half.len() {
             let key = half[i].0;
@@ -130,9 +129,7 @@ impl Topology {
             comps.union(t[0], t[1]);
             comps.union(t[1], t[2]);
         }
-        let components = (0..n as u32)
-            .filter(|&v| used[v as usize] && comps.find(v) == v)
-            .count();
+        let components = (0..n as u32).filter(|&v| used[v as usize] && comps.find(v) == v).count();
         let closed = boundary_edges == 0 && nonmanifold_edges == 0;
         let euler = used_vertices as i64 - edges as i64 + tris.len() as i64;
         let genus = (closed && inconsistent_edges == 0).then(|| components as i64 - euler / 2);
@@ -166,10 +163,7 @@ mod tests {
     #[test]
     fn tetrahedron_is_a_closed_sphere() {
         let t = Topology::of(&tetra());
-        assert_eq!(
-            (t.edges, t.boundary_edges, t.components, t.euler, t.genus),
-            (6, 0, 1, 2, Some(0))
-        );
+        assert_eq!((t.edges, t.boundary_edges, t.components, t.euler, t.genus), (6, 0, 1, 2, Some(0)));
         assert!(t.closed);
         assert_eq!(t.nonmanifold_vertices, 0);
     }
@@ -180,28 +174,13 @@ mod tests {
         let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, -Vec3::X, -Vec3::Y];
         let m = Mesh::new(p, vec![[0, 1, 2], [0, 3, 4]]).unwrap();
         let t = Topology::of(&m);
-        assert_eq!(
-            (
-                t.boundary_edges,
-                t.nonmanifold_vertices,
-                t.components,
-                t.genus
-            ),
-            (6, 1, 1, None)
-        );
+        assert_eq!((t.boundary_edges, t.nonmanifold_vertices, t.components, t.genus), (6, 1, 1, None));
         assert!(!t.closed);
     }
 
     #[test]
     fn fin_is_nonmanifold_edge_and_degenerate_counted() {
-        let p = vec![
-            Vec3::ZERO,
-            Vec3::X,
-            Vec3::Y,
-            Vec3::Z,
-            -Vec3::Y,
-            Vec3::X * 2.0,
-        ];
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z, -Vec3::Y, Vec3::X * 2.0];
         let m = Mesh::new(p, vec![[0, 1, 2], [1, 0, 3], [0, 1, 4], [0, 1, 5]]).unwrap();
         let t = Topology::of(&m);
         assert_eq!(t.nonmanifold_edges, 1);

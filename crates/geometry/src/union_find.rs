@@ -8,10 +8,7 @@ pub(crate) struct UnionFind {
 
 impl UnionFind {
     pub(crate) fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-            size: vec![1; n],
-        }
+        Self { parent: (0..n as u32).collect(), size: vec![1; n] }
     }
 
     pub(crate) fn find(&mut self, mut x: u32) -> u32 {

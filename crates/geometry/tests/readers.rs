@@ -31,13 +31,13 @@ fn malformed_inputs_name_the_line_or_byte() {
     assert_eq!(e.at, Some(Location::Line(1)));
     // A PLY header that claims two billion vertices in a tiny file allocates nothing and says so.
     let e = err(b"ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0", Format::Ply);
-    assert!(
-        matches!(e.at, Some(Location::Byte(_))) && e.msg.contains("claims"),
-        "{e}"
-    );
+    assert!(matches!(e.at, Some(Location::Byte(_))) && e.msg.contains("claims"), "{e}");
     let e = err(b"ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n", Format::Ply);
     assert!(e.msg.contains("file ends"), "{e}");
-    let e = err(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\nendsolid\n", Format::Stl);
+    let e = err(
+        b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\nendsolid\n",
+        Format::Stl,
+    );
     assert!(e.msg.contains("2 vertices"), "{e}");
     let mut stl = vec![0u8; 84];
     stl[80] = 5;
@@ -49,17 +49,9 @@ fn malformed_inputs_name_the_line_or_byte() {
 
 #[test]
 fn polygons_are_triangulated() {
-    let m = parse_mesh(
-        b"OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n",
-        Format::Off,
-    )
-    .unwrap();
+    let m = parse_mesh(b"OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n", Format::Off).unwrap();
     assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
-    let m = parse_mesh(
-        b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1/1 2/2/2 3/3/3 -1\n",
-        Format::Obj,
-    )
-    .unwrap();
+    let m = parse_mesh(b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1/1 2/2/2 3/3/3 -1\n", Format::Obj).unwrap();
     assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
 }
 
@@ -84,8 +76,7 @@ fn arb_mesh() -> impl Strategy<Value = Mesh> {
     (3usize..40).prop_flat_map(|n| {
         let pts = prop::collection::vec(prop::array::uniform3(-1e6f32..1e6f32), n);
         let tris = prop::collection::vec(prop::array::uniform3(0u32..n as u32), 1..60);
-        (pts, tris)
-            .prop_map(|(p, t)| Mesh::new(p.into_iter().map(Vec3::from_array).collect(), t).unwrap())
+        (pts, tris).prop_map(|(p, t)| Mesh::new(p.into_iter().map(Vec3::from_array).collect(), t).unwrap())
     })
 }
 

@@ -42,10 +42,7 @@ fn box_grid_matches_the_analytic_sdf() {
             }
         }
     }
-    assert!(
-        worst <= 1e-5 * diag,
-        "largest error {worst} > 1e-5 of the diagonal {diag}"
-    );
+    assert!(worst <= 1e-5 * diag, "largest error {worst} > 1e-5 of the diagonal {diag}");
 }
 
 #[test]
@@ -72,15 +69,9 @@ fn icosphere_grid_matches_analytic_bounds() {
             for k in 0..spec.dims.z {
                 let p = spec.point(i, j, k);
                 let got = g.values[spec.index(i, j, k)];
-                let plane = planes
-                    .iter()
-                    .map(|(n, d)| n.dot(p) - d)
-                    .fold(f32::NEG_INFINITY, f32::max);
+                let plane = planes.iter().map(|(n, d)| n.dot(p) - d).fold(f32::NEG_INFINITY, f32::max);
                 if plane < 0.0 {
-                    assert!(
-                        (got - plane).abs() <= 1e-5 * diag,
-                        "inside at {p}: {got} vs {plane}"
-                    );
+                    assert!((got - plane).abs() <= 1e-5 * diag, "inside at {p}: {got} vs {plane}");
                 }
                 let sphere = p.length() - r;
                 assert!(
@@ -138,11 +129,7 @@ fn parity_and_winding_agree_at_every_sample_of_closed_meshes() {
         let gw = bake(&winding, spec, false, &no_progress);
         let mut inside = 0;
         for (a, b) in gp.values.iter().zip(&gw.values) {
-            assert_eq!(
-                a.to_bits(),
-                b.to_bits(),
-                "{name}: parity {a} vs winding {b}"
-            );
+            assert_eq!(a.to_bits(), b.to_bits(), "{name}: parity {a} vs winding {b}");
             inside += (*a < 0.0) as usize;
         }
         assert!(inside > 0, "{name}: no inside sample at all");
@@ -161,11 +148,7 @@ fn sign_propagation_equals_per_sample_rays() {
             for j in 0..spec.dims.y {
                 for k in 0..spec.dims.z {
                     let p = spec.point(i, j, k);
-                    assert_eq!(
-                        g.values[spec.index(i, j, k)],
-                        md.signed(p).distance,
-                        "{name} at {p}"
-                    );
+                    assert_eq!(g.values[spec.index(i, j, k)], md.signed(p).distance, "{name} at {p}");
                 }
             }
         }
@@ -199,11 +182,9 @@ fn grid_aligned_cube_has_exact_signs() {
     for i in 0..=8 {
         for j in 0..=8 {
             let (u, v) = (i as f32 / 8.0, j as f32 / 8.0);
-            for (o, d) in [
-                (Vec3::new(-1.0, u, v), Vec3::X),
-                (Vec3::new(u, -1.0, v), Vec3::Y),
-                (Vec3::new(u, v, 2.0), -Vec3::Z),
-            ] {
+            for (o, d) in
+                [(Vec3::new(-1.0, u, v), Vec3::X), (Vec3::new(u, -1.0, v), Vec3::Y), (Vec3::new(u, v, 2.0), -Vec3::Z)]
+            {
                 let c = count_crossings(&bvh, &WatertightRay::new(o, d));
                 let interior = (0.0 < u && u < 1.0) && (0.0 < v && v < 1.0);
                 if interior {
@@ -224,11 +205,7 @@ fn grid_aligned_cube_has_exact_signs() {
         Vec3::new(-1.0, 1.0, -1.0),
         Vec3::new(0.0, 1.0, 1.0),
     ] {
-        assert_eq!(
-            count_crossings(&bvh, &WatertightRay::new(centre, d)),
-            1,
-            "from the centre along {d}"
-        );
+        assert_eq!(count_crossings(&bvh, &WatertightRay::new(centre, d)), 1, "from the centre along {d}");
     }
 }
 
@@ -237,38 +214,24 @@ fn winding_puts_deep_points_of_open_meshes_inside() {
     for (name, inside, outside) in [
         (
             "teapot_open.obj",
-            vec![
-                Vec3::new(0.2, 1.3, 0.0),
-                Vec3::new(-0.3, 1.3, 0.33),
-                Vec3::new(0.0, 0.9, 0.0),
-            ],
+            vec![Vec3::new(0.2, 1.3, 0.0), Vec3::new(-0.3, 1.3, 0.33), Vec3::new(0.0, 0.9, 0.0)],
             vec![Vec3::new(0.0, 5.0, 0.0), Vec3::new(3.0, 0.5, 1.8)],
         ),
         (
             "bunny_scan_res4_open.ply",
-            vec![
-                Vec3::new(-0.005, 0.083, 0.010),
-                Vec3::new(0.0077, 0.071, 0.010),
-            ],
+            vec![Vec3::new(-0.005, 0.083, 0.010), Vec3::new(0.0077, 0.071, 0.010)],
             vec![Vec3::new(0.0, 0.3, 0.0)],
         ),
     ] {
         let m = load(name);
         assert!(!Topology::of(&m).closed);
         let md = MeshDistance::new(&m, SignMethod::Auto);
-        assert_eq!(
-            md.sign,
-            SignMethod::Winding,
-            "{name}: auto picks winding on open meshes"
-        );
+        assert_eq!(md.sign, SignMethod::Winding, "{name}: auto picks winding on open meshes");
         for p in inside {
             let exact = winding_number_brute(&m, p);
             let fast = md.winding_number(p).unwrap();
             assert!(exact > 0.9, "{name} {p}: exact winding {exact}");
-            assert!(
-                (fast as f64 - exact).abs() < 0.02,
-                "{name} {p}: fast {fast} vs exact {exact}"
-            );
+            assert!((fast as f64 - exact).abs() < 0.02, "{name} {p}: fast {fast} vs exact {exact}");
             assert!(md.signed(p).distance < 0.0, "{name} {p} should be inside");
         }
         for p in outside {
@@ -280,12 +243,7 @@ fn winding_puts_deep_points_of_open_meshes_inside() {
 #[test]
 fn fast_winding_number_tracks_the_exact_sum() {
     let mut rng = Rng(3);
-    for name in [
-        "spot.ply",
-        "teapot_open.obj",
-        "bunny_scan_res4_open.ply",
-        "suzanne.obj",
-    ] {
+    for name in ["spot.ply", "teapot_open.obj", "bunny_scan_res4_open.ply", "suzanne.obj"] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);
         let b = m.bounds().padded(0.1 * m.bounds().diagonal());

@@ -7,13 +7,7 @@ use geometry::{Adjacency, Topology};
 
 #[test]
 fn closed_meshes_and_genus() {
-    for (name, genus) in [
-        ("armadillo.off", 0),
-        ("bunny.off", 0),
-        ("spot.ply", 0),
-        ("knot.off", 1),
-        ("eight.off", 2),
-    ] {
+    for (name, genus) in [("armadillo.off", 0), ("bunny.off", 0), ("spot.ply", 0), ("knot.off", 1), ("eight.off", 2)] {
         let t = Topology::of(&load(name));
         assert!(t.closed, "{name} should be closed");
         assert_eq!(t.genus, Some(genus), "{name}");
@@ -65,17 +59,10 @@ fn icosphere_volume_under_each_mode() {
     assert!(geometry::mesh::signed_volume(s.positions(), &m.triangles) > m.signed_volume());
     // Taubin λ|μ keeps the volume within 1 % over 50 iterations of a noisy sphere, while |δ| falls.
     let mut rng = Rng(7);
-    let noisy: Vec<_> = m
-        .positions
-        .iter()
-        .map(|p| *p * (1.0 + 0.004 * (rng.f32() - 0.5)))
-        .collect();
+    let noisy: Vec<_> = m.positions.iter().map(|p| *p * (1.0 + 0.004 * (rng.f32() - 0.5))).collect();
     let v0 = geometry::mesh::signed_volume(&noisy, &m.triangles);
     let norm = |p: &[glam::Vec3]| {
-        geometry::laplacian::differential_coordinates(p, &adj)
-            .iter()
-            .map(|d| d.length() as f64)
-            .sum::<f64>()
+        geometry::laplacian::differential_coordinates(p, &adj).iter().map(|d| d.length() as f64).sum::<f64>()
     };
     let n0 = norm(&noisy);
     let mut s = Smoother::new(&noisy, adj.clone());
@@ -83,10 +70,7 @@ fn icosphere_volume_under_each_mode() {
     let v1 = geometry::mesh::signed_volume(s.positions(), &m.triangles);
     assert!(((v1 - v0) / v0).abs() < 0.01, "taubin volume {v0} -> {v1}");
     let n1 = norm(s.positions());
-    assert!(
-        n1 < 0.8 * n0,
-        "taubin must smooth the noise: sum |δ| {n0} -> {n1}"
-    );
+    assert!(n1 < 0.8 * n0, "taubin must smooth the noise: sum |δ| {n0} -> {n1}");
 }
 
 #[test]
@@ -95,15 +79,9 @@ fn adjacency_is_symmetric_sorted_and_unique_on_bunny() {
     let a = Adjacency::from_mesh(&m);
     for i in 0..a.len() {
         let r = a.neighbors(i);
-        assert!(
-            r.windows(2).all(|w| w[0] < w[1]),
-            "row {i} sorted and unique"
-        );
+        assert!(r.windows(2).all(|w| w[0] < w[1]), "row {i} sorted and unique");
         for &j in r {
-            assert!(
-                a.neighbors(j as usize).binary_search(&(i as u32)).is_ok(),
-                "{i} <-> {j}"
-            );
+            assert!(a.neighbors(j as usize).binary_search(&(i as u32)).is_ok(), "{i} <-> {j}");
         }
     }
     // Closed manifold: 2E neighbour entries.

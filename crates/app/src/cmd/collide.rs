@@ -1,5 +1,203 @@
+//! `levelsets collide MESH_A MESH_B [--translate X,Y,Z] [--rotate RX,RY,RZ] [--scale S]
+//! [--method mesh|sdf|both] [--samples-x N] [--interp trilinear|idw] [--k K] [--indices]`.
+
+use crate::backend::{Backend, Choice};
+use crate::cache;
+use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
+use anyhow::{Result, bail};
+use geometry::bake::bake;
+use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::force::{penalty, total_and_torque};
+use geometry::grid::Interp;
+use geometry::sign::SignMethod;
+use geometry::{GridSpec, MeshDistance, Placement, SdfGrid};
+use glam::Vec3;
+use serde_json::{Value, json};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Method {
+    Mesh,
+    Sdf,
+    Both,
+}
+
 #[derive(clap::Args)]
-pub struct Args {}
-pub fn run(_a: Args) -> anyhow::Result<()> {
-    anyhow::bail!("todo")
+pub struct Args {
+    /// The central mesh A.
+    mesh_a: PathBuf,
+    /// The moving mesh B.
+    mesh_b: PathBuf,
+    /// Translation of B, X,Y,Z in mesh units.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    translate: Vec3,
+    /// Rotation of B in degrees about X, then Y, then Z, about B's box centre.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    rotate: Vec3,
+    /// Uniform scale of B about its box centre.
+    #[arg(long, default_value_t = 1.0)]
+    scale: f32,
+    /// mesh (containment both ways and triangle intersections), sdf (A's grid), or both.
+    #[arg(long, value_enum, default_value = "both")]
+    method: Method,
+    /// Samples along x of A's grid (SDF method).
+    #[arg(long, default_value_t = 64)]
+    samples_x: u32,
+    /// Padding of A's grid in mesh units (default 5 % of the box's largest side).
+    #[arg(long)]
+    padding: Option<f32>,
+    /// trilinear, or idw (the seed's inverse-distance weights).
+    #[arg(long, default_value = "trilinear")]
+    interp: Interp,
+    /// Elasticity k of the penalty force F = −k·φ·VFF.
+    #[arg(long, default_value_t = 1.0)]
+    k: f32,
+    /// Also list the inside vertices' indices.
+    #[arg(long)]
+    indices: bool,
+    /// How containment is decided: auto (parity if closed, else winding), parity or winding.
+    #[arg(long, default_value = "auto")]
+    sign: SignMethod,
+    /// cpu, gpu or auto (the SDF method's bake and lookups).
+    #[arg(long, default_value = "auto")]
+    backend: Backend,
+    /// Bake A's grid even if a cached one exists.
+    #[arg(long)]
+    no_cache: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No notes on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    if !(a.scale.is_finite() && a.scale > 0.0) {
+        bail!("--scale must be a positive number, got {}", a.scale);
+    }
+    if !a.k.is_finite() {
+        bail!("--k must be a finite number");
+    }
+    let mesh_a = load_mesh(&a.mesh_a, false, a.quiet)?;
+    let mesh_b = load_mesh(&a.mesh_b, false, a.quiet)?;
+    let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
+    let t0 = Instant::now();
+    let mut out = serde_json::Map::new();
+    let mut aabb_overlap = false;
+    let mut force: Option<Value> = None;
+
+    if a.method != Method::Sdf {
+        let tb = Instant::now();
+        let mut mc = MeshCollider::new(&mesh_a, &mesh_b, a.sign);
+        let build = ms_since(tb);
+        let mut c = MeshContact::default();
+        let tq = Instant::now();
+        mc.query(&placement, &mut c);
+        let ms = ms_since(tq);
+        aabb_overlap = c.aabb_overlap;
+        let mut m = json!({"colliding": c.colliding, "b_in_a": c.b_in_a.len(), "a_in_b": c.a_in_b.len(),
+                           "touching": c.touching, "sign": mc.a().sign.to_string(), "ms": ms, "build_ms": build});
+        if a.indices {
+            m["b_in_a_indices"] = json!(c.b_in_a);
+            m["a_in_b_indices"] = json!(c.a_in_b);
+        }
+        out.insert("mesh".into(), m);
+        if a.method == Method::Mesh {
+            force = Some(exact_force(mc.a(), mc.b_world(), &c, a.k, &mesh_b, &placement));
+        }
+    }
+    if a.method != Method::Mesh {
+        let tb = Instant::now();
+        let spec = GridSpec::for_bounds(&mesh_a.bounds(), a.samples_x, a.padding)?;
+        let closed = geometry::Topology::of(&mesh_a).closed;
+        let sign = a.sign.resolve(closed);
+        let settings = format!("{:?}|{:?}|{}", spec, a.padding.map(f32::to_bits), sign);
+        let key = cache::key(&mesh_a, &settings);
+        let cached = if a.no_cache { None } else { cache::load(&key).filter(|g| g.spec == spec && g.vff.is_some()) };
+        let was_cached = cached.is_some();
+        let choice = crate::backend::choose(a.backend, a.quiet)?;
+        let grid: SdfGrid = match cached {
+            Some(g) => g,
+            None => {
+                let md = MeshDistance::with_closed(&mesh_a, sign, closed);
+                let g = match &choice {
+                    Choice::Gpu(ctx) => compute::bake::GpuBaker::new(ctx, &md)?.bake(spec, true)?,
+                    Choice::Cpu => bake(&md, spec, true, &|_| {}),
+                };
+                cache::store(&key, &g);
+                g
+            }
+        };
+        let bake_ms = ms_since(tb);
+        let mut sc = SdfCollider::new(grid, mesh_a.bounds(), &mesh_b);
+        let mut c = SdfContact::default();
+        let ts = Instant::now();
+        let mut gpu = match &choice {
+            Choice::Gpu(ctx) => Some(compute::collide::GpuCollider::new(ctx, sc.grid(), mesh_a.bounds(), &mesh_b)?),
+            Choice::Cpu => None,
+        };
+        let setup_ms = ms_since(ts);
+        let tq = Instant::now();
+        match gpu.as_mut() {
+            Some(g) => g.query(&placement, a.interp, a.k, &mut c)?,
+            None => sc.query(&placement, a.interp, a.k, &mut c),
+        }
+        let ms = ms_since(tq);
+        aabb_overlap = c.aabb_overlap;
+        let mut s = json!({"colliding": !c.b_in_a.is_empty(), "b_in_a": c.b_in_a.len(), "ms": ms, "bake_ms": bake_ms,
+                           "cached": was_cached, "gpu_setup_ms": setup_ms, "interp": format!("{:?}", a.interp).to_lowercase(), "backend": choice.name(),
+                           "dims": spec.dims.to_array()});
+        if a.indices {
+            s["b_in_a_indices"] = json!(c.b_in_a);
+        }
+        out.insert("sdf".into(), s);
+        force = Some(
+            json!({"total": c.total.to_array(), "point": c.point.to_array(), "torque": c.torque.to_array(), "k": a.k,
+                            "centroid": c.centroid.to_array(), "torque_about_centroid": c.torque_about_centroid.to_array(),
+                            "source": "sdf"}),
+        );
+    }
+    out.insert("aabb_overlap".into(), json!(aabb_overlap));
+    if let Some(f) = force {
+        out.insert("force".into(), f);
+    }
+    out.insert("ms".into(), json!({"total": ms_since(t0)}));
+    let v = Value::Object(out);
+    if !a.json && !a.quiet {
+        eprintln!("{}", serde_json::to_string_pretty(&v)?);
+    }
+    emit_json(a.json, &v);
+    Ok(())
+}
+
+/// The penalty force with exact φ and directions from A's BVH, for `--method mesh`.
+fn exact_force(
+    a: &MeshDistance,
+    b_world: &[Vec3],
+    c: &MeshContact,
+    k: f32,
+    mesh_b: &geometry::Mesh,
+    placement: &Placement,
+) -> Value {
+    let forces: Vec<Vec3> = c
+        .b_in_a
+        .iter()
+        .map(|&i| {
+            let p = b_world[i as usize];
+            let hit = a.closest(p);
+            let dir = if hit.distance > 0.0 { (hit.point - p) / hit.distance } else { Vec3::ZERO };
+            penalty(-hit.distance, dir, k)
+        })
+        .collect();
+    let xf = placement.transform(mesh_b.bounds().center());
+    let point = geometry::Bounds::of_points(b_world).center();
+    let centroid = xf.apply(mesh_b.volume_centroid());
+    let pts = || c.b_in_a.iter().map(|&i| b_world[i as usize]);
+    let (total, torque) = total_and_torque(pts(), &forces, point);
+    let (_, torque_c) = total_and_torque(pts(), &forces, centroid);
+    json!({"total": total.to_array(), "point": point.to_array(), "torque": torque.to_array(), "k": k,
+           "centroid": centroid.to_array(), "torque_about_centroid": torque_c.to_array(), "source": "exact"})
 }

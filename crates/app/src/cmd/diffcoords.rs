@@ -58,10 +58,7 @@ pub fn run(a: Args) -> Result<()> {
         write_output(v, &npy_f32_bytes(&flat, &[deltas.len(), 3]))?;
     }
     if !a.quiet && !a.json {
-        eprintln!(
-            "mean |δ| {mean:.6}  max |δ| {max:.6}  colour scale (q{}) {scale:.6}",
-            a.quantile
-        );
+        eprintln!("mean |δ| {mean:.6}  max |δ| {max:.6}  colour scale (q{}) {scale:.6}", a.quantile);
     }
     emit_json(
         a.json,

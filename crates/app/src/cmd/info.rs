@@ -54,12 +54,7 @@ pub fn run(a: Args) -> Result<()> {
         emit_json(true, &v);
     } else {
         println!("{}", a.mesh.display());
-        println!(
-            "  vertices {}  faces {}  edges {}",
-            mesh.vertex_count(),
-            mesh.triangle_count(),
-            topo.edges
-        );
+        println!("  vertices {}  faces {}  edges {}", mesh.vertex_count(), mesh.triangle_count(), topo.edges);
         println!(
             "  {}  boundary edges {}  non-manifold edges {}  non-manifold vertices {}",
             if topo.closed { "closed" } else { "open" },
@@ -71,18 +66,9 @@ pub fn run(a: Args) -> Result<()> {
             "  components {}  degenerate faces {}  isolated vertices {}  inconsistently oriented edges {}",
             topo.components, topo.degenerate_faces, topo.isolated_vertices, topo.inconsistent_edges
         );
-        let genus = topo
-            .genus
-            .map_or("n/a (open)".to_string(), |g| g.to_string());
-        println!(
-            "  volume {volume:.6}  area {area:.6}  euler {}  genus {genus}",
-            topo.euler
-        );
-        println!(
-            "  bbox min {:?} max {:?}",
-            b.min.to_array(),
-            b.max.to_array()
-        );
+        let genus = topo.genus.map_or("n/a (open)".to_string(), |g| g.to_string());
+        println!("  volume {volume:.6}  area {area:.6}  euler {}  genus {genus}", topo.euler);
+        println!("  bbox min {:?} max {:?}", b.min.to_array(), b.max.to_array());
     }
     Ok(())
 }

@@ -94,11 +94,7 @@ pub fn run(a: Args) -> Result<()> {
     let sign = a.sign.resolve(closed);
     if a.method == DistanceMethod::Exact && !a.quiet {
         let why = if a.sign == SignMethod::Auto {
-            if closed {
-                " (auto: the mesh is closed)"
-            } else {
-                " (auto: the mesh is open)"
-            }
+            if closed { " (auto: the mesh is closed)" } else { " (auto: the mesh is open)" }
         } else {
             ""
         };
@@ -116,11 +112,7 @@ pub fn run(a: Args) -> Result<()> {
         DistanceMethod::NearestVertex => {
             let nv = NearestVertex::new(&mesh);
             let tb = ms_since(t0);
-            (
-                bake_nearest_vertex(&nv, spec, with_vff, &tick),
-                tb,
-                "cpu".to_string(),
-            )
+            (bake_nearest_vertex(&nv, spec, with_vff, &tick), tb, "cpu".to_string())
         }
         DistanceMethod::Exact => {
             let md = MeshDistance::with_closed(&mesh, sign, closed);
@@ -135,18 +127,10 @@ pub fn run(a: Args) -> Result<()> {
     };
     pb.finish_and_clear();
     let total = ms_since(t0);
-    let (min, max) = grid
-        .values
-        .iter()
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
+    let (min, max) = grid.values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     let inside = grid.values.iter().filter(|&&v| v < 0.0).count();
-    let sign_name = if a.method == DistanceMethod::NearestVertex {
-        "vertex-normals".to_string()
-    } else {
-        sign.to_string()
-    };
+    let sign_name =
+        if a.method == DistanceMethod::NearestVertex { "vertex-normals".to_string() } else { sign.to_string() };
     let ms = json!({"total": total, "build": t_build, "bake": total - t_build});
     let info = json!({
         "origin": spec.origin.to_array(), "spacing": spec.spacing, "dims": spec.dims.to_array(),
@@ -157,18 +141,12 @@ pub fn run(a: Args) -> Result<()> {
     if let (Some(v), Some(vff)) = (&a.vff, &grid.vff) {
         let flat: Vec<f32> = vff.iter().flat_map(|d| d.to_array()).collect();
         let d = spec.dims;
-        write_output(
-            v,
-            &npy_f32_bytes(&flat, &[d.x as usize, d.y as usize, d.z as usize, 3]),
-        )?;
+        write_output(v, &npy_f32_bytes(&flat, &[d.x as usize, d.y as usize, d.z as usize, 3]))?;
     }
     if let (Some(at), Some(png)) = (a.slice, &a.png) {
         let img = render_slice(&grid, at, 512);
         let mut bytes = Vec::new();
-        img.write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )?;
+        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
         write_output(png, &bytes)?;
     }
     let samples = spec.len().unwrap_or(0);
@@ -194,20 +172,12 @@ pub fn run(a: Args) -> Result<()> {
 /// Writes GRID.npy and GRID.json beside it.
 fn write_grid(path: &Path, grid: &SdfGrid, info: &serde_json::Value) -> Result<()> {
     let d = grid.spec.dims;
-    write_output(
-        path,
-        &npy_f32_bytes(&grid.values, &[d.x as usize, d.y as usize, d.z as usize]),
-    )?;
+    write_output(path, &npy_f32_bytes(&grid.values, &[d.x as usize, d.y as usize, d.z as usize]))?;
     let json_path = path.with_extension("json");
     write_output(&json_path, serde_json::to_string_pretty(info)?.as_bytes())
 }
 
-fn gpu_bake(
-    ctx: &compute::GpuContext,
-    md: &MeshDistance,
-    spec: GridSpec,
-    with_vff: bool,
-) -> Result<SdfGrid> {
+fn gpu_bake(ctx: &compute::GpuContext, md: &MeshDistance, spec: GridSpec, with_vff: bool) -> Result<SdfGrid> {
     let baker = compute::bake::GpuBaker::new(ctx, md)?;
     Ok(baker.bake(spec, with_vff)?)
 }
@@ -222,9 +192,7 @@ fn parse_bytes(s: &str) -> Result<u64, String> {
         Some('T' | 't') => (&s[..s.len() - 1], 1 << 40),
         _ => (s, 1),
     };
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("'{s}' is not a size such as 4G"))?;
+    let v: f64 = num.parse().map_err(|_| format!("'{s}' is not a size such as 4G"))?;
     if !(v.is_finite() && v > 0.0) {
         return Err(format!("'{s}' is not a positive size"));
     }
@@ -245,9 +213,5 @@ fn physical_memory() -> u64 {
 
 fn human(b: u128) -> String {
     let g = b as f64 / (1u64 << 30) as f64;
-    if g >= 1.0 {
-        format!("{g:.2} GiB")
-    } else {
-        format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64)
-    }
+    if g >= 1.0 { format!("{g:.2} GiB") } else { format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64) }
 }

@@ -87,16 +87,9 @@ pub fn run(a: Args) -> Result<()> {
     let t_iter = ms_since(t1);
     let total = ms_since(t0);
     let volume_after = signed_volume(&positions, &mesh.triangles);
-    let out = Mesh {
-        positions,
-        triangles: mesh.triangles,
-    };
+    let out = Mesh { positions, triangles: mesh.triangles };
     write_mesh(&a.output, &out, None)?;
-    let per_iteration = if a.iterations > 0 {
-        t_iter / a.iterations as f64
-    } else {
-        0.0
-    };
+    let per_iteration = if a.iterations > 0 { t_iter / a.iterations as f64 } else { 0.0 };
     if !a.quiet && !a.json {
         eprintln!(
             "{} iterations of {:?} on {}: volume {volume_before:.6} -> {volume_after:.6}, {per_iteration:.3} ms/iteration",

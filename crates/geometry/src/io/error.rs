@@ -28,27 +28,15 @@ pub struct MeshIoError {
 impl MeshIoError {
     /// An error at a line of a text file.
     pub fn line(line: usize, msg: impl Into<String>) -> Self {
-        Self {
-            path: PathBuf::new(),
-            at: Some(Location::Line(line)),
-            msg: msg.into(),
-        }
+        Self { path: PathBuf::new(), at: Some(Location::Line(line)), msg: msg.into() }
     }
     /// An error at a byte offset of a binary file.
     pub fn byte(offset: u64, msg: impl Into<String>) -> Self {
-        Self {
-            path: PathBuf::new(),
-            at: Some(Location::Byte(offset)),
-            msg: msg.into(),
-        }
+        Self { path: PathBuf::new(), at: Some(Location::Byte(offset)), msg: msg.into() }
     }
     /// An error about the whole file.
     pub fn whole(msg: impl Into<String>) -> Self {
-        Self {
-            path: PathBuf::new(),
-            at: None,
-            msg: msg.into(),
-        }
+        Self { path: PathBuf::new(), at: None, msg: msg.into() }
     }
     /// The same error, naming `path`.
     pub fn in_file(mut self, path: &Path) -> Self {

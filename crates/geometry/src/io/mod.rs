@@ -36,11 +36,7 @@ pub enum Format {
 impl Format {
     /// The format named by a path's extension (case-insensitive).
     pub fn from_path(path: &Path) -> IoResult<Format> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         Ok(match ext.as_str() {
             "obj" => Format::Obj,
             "off" => Format::Off,
@@ -85,9 +81,7 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, colors: Option<&[[u8; 3]]>) -> IoRes
         Format::Ply => ply_bytes(mesh, colors),
         Format::Stl => stl_bytes(mesh),
         Format::Off => {
-            return Err(
-                MeshIoError::whole("meshes are written as .obj, .ply or .stl").in_file(path),
-            );
+            return Err(MeshIoError::whole("meshes are written as .obj, .ply or .stl").in_file(path));
         }
     };
     write_atomic(path, &bytes)
@@ -95,10 +89,7 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, colors: Option<&[[u8; 3]]>) -> IoRes
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it into place.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> IoResult<()> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
     let fail = |e: std::io::Error| MeshIoError::whole(format!("cannot write: {e}")).in_file(path);
     std::fs::write(&tmp, bytes).map_err(fail)?;

@@ -23,10 +23,7 @@ pub fn parse_obj(bytes: &[u8]) -> IoResult<Mesh> {
                 let mut c = [0.0f32; 3];
                 for (k, slot) in c.iter_mut().enumerate() {
                     let t = tok.next().ok_or_else(|| {
-                        MeshIoError::line(
-                            ln,
-                            format!("vertex {}: {k} coordinates, 3 needed", positions.len()),
-                        )
+                        MeshIoError::line(ln, format!("vertex {}: {k} coordinates, 3 needed", positions.len()))
                     })?;
                     *slot = parse_f32(t, ln, &format!("vertex {}", positions.len()))?;
                 }
@@ -41,10 +38,7 @@ pub fn parse_obj(bytes: &[u8]) -> IoResult<Mesh> {
                     let i: i64 = s.parse().map_err(|_| {
                         MeshIoError::line(
                             ln,
-                            format!(
-                                "face: '{}' is not a vertex index",
-                                clip(&String::from_utf8_lossy(t))
-                            ),
+                            format!("face: '{}' is not a vertex index", clip(&String::from_utf8_lossy(t))),
                         )
                     })?;
                     let n = positions.len() as i64;

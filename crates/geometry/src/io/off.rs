@@ -16,10 +16,7 @@ pub fn parse_off(bytes: &[u8]) -> IoResult<Mesh> {
     if !head_str.ends_with("OFF") || head_str.len() > 6 {
         return Err(MeshIoError::line(
             t.line,
-            format!(
-                "expected the keyword OFF, found '{}'",
-                super::text::clip(&head_str)
-            ),
+            format!("expected the keyword OFF, found '{}'", super::text::clip(&head_str)),
         ));
     }
     let nv = parse_usize(t.next_tok("the vertex count")?, t.line, "vertex count")?;
@@ -34,10 +31,7 @@ pub fn parse_off(bytes: &[u8]) -> IoResult<Mesh> {
         let y = parse_f32(t.next_tok(&what)?, t.line, &what)?;
         let z = parse_f32(t.next_tok(&what)?, t.line, &what)?;
         if t.line != line {
-            return Err(MeshIoError::line(
-                line,
-                format!("{what}: fewer than 3 coordinates"),
-            ));
+            return Err(MeshIoError::line(line, format!("{what}: fewer than 3 coordinates")));
         }
         positions.push(Vec3::new(x, y, z));
         t.rest_of_line();
@@ -49,26 +43,17 @@ pub fn parse_off(bytes: &[u8]) -> IoResult<Mesh> {
         let n = parse_usize(t.next_tok(&what)?, t.line, &what)?;
         let line = t.line;
         if n < 3 {
-            return Err(MeshIoError::line(
-                line,
-                format!("{what} has {n} corners; a face needs at least 3"),
-            ));
+            return Err(MeshIoError::line(line, format!("{what} has {n} corners; a face needs at least 3")));
         }
         poly.clear();
         for _ in 0..n {
             let tok = t.next_tok(&what)?;
             if t.line != line {
-                return Err(MeshIoError::line(
-                    line,
-                    format!("{what}: fewer than the {n} indices it announces"),
-                ));
+                return Err(MeshIoError::line(line, format!("{what}: fewer than the {n} indices it announces")));
             }
             let i = parse_usize(tok, line, &what)?;
             if i >= nv {
-                return Err(MeshIoError::line(
-                    line,
-                    format!("{what}: index {i} out of range (only {nv} vertices)"),
-                ));
+                return Err(MeshIoError::line(line, format!("{what}: index {i} out of range (only {nv} vertices)")));
             }
             poly.push(i as u32);
         }

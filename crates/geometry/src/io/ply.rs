@@ -75,9 +75,7 @@ impl Element {
             .sum()
     }
     fn scalar_index(&self, name: &str) -> Option<usize> {
-        self.props
-            .iter()
-            .position(|p| matches!(p, Property::Scalar(n, _) if n == name))
+        self.props.iter().position(|p| matches!(p, Property::Scalar(n, _) if n == name))
     }
 }
 
@@ -105,9 +103,7 @@ pub fn parse_ply_data(bytes: &[u8]) -> IoResult<PlyData> {
     let mut out = PlyData::default();
     match encoding {
         Encoding::Ascii => read_ascii(data, header_lines, &elements, &mut out)?,
-        Encoding::Little | Encoding::Big => {
-            read_binary(data, data_start as u64, encoding, &elements, &mut out)?
-        }
+        Encoding::Little | Encoding::Big => read_binary(data, data_start as u64, encoding, &elements, &mut out)?,
     }
     Ok(out)
 }
@@ -124,15 +120,11 @@ fn parse_header(bytes: &[u8]) -> IoResult<(Encoding, Vec<Element>, usize, usize)
         };
         let raw = &bytes[pos..pos + rel];
         pos += rel + 1;
-        let line = std::str::from_utf8(raw)
-            .map_err(|_| MeshIoError::line(ln, "header line is not text"))?;
+        let line = std::str::from_utf8(raw).map_err(|_| MeshIoError::line(ln, "header line is not text"))?;
         let words: Vec<&str> = line.split_whitespace().collect();
         if ln == 1 {
             if words != ["ply"] {
-                return Err(MeshIoError::line(
-                    1,
-                    format!("not a PLY file: expected 'ply', found '{}'", clip(line)),
-                ));
+                return Err(MeshIoError::line(1, format!("not a PLY file: expected 'ply', found '{}'", clip(line))));
             }
             continue;
         }
@@ -145,50 +137,34 @@ fn parse_header(bytes: &[u8]) -> IoResult<(Encoding, Vec<Element>, usize, usize)
                     "binary_little_endian" => Encoding::Little,
                     "binary_big_endian" => Encoding::Big,
                     other => {
-                        return Err(MeshIoError::line(
-                            ln,
-                            format!("unknown format '{}'", clip(other)),
-                        ));
+                        return Err(MeshIoError::line(ln, format!("unknown format '{}'", clip(other))));
                     }
                 });
             }
             ["element", name, count] => {
                 let count = parse_usize(count.as_bytes(), ln, "element count")?;
-                elements.push(Element {
-                    name: name.to_string(),
-                    count,
-                    props: Vec::new(),
-                });
+                elements.push(Element { name: name.to_string(), count, props: Vec::new() });
             }
             ["property", "list", c, i, name] => {
-                let el = elements
-                    .last_mut()
-                    .ok_or_else(|| MeshIoError::line(ln, "property before any element"))?;
+                let el = elements.last_mut().ok_or_else(|| MeshIoError::line(ln, "property before any element"))?;
                 let (Some(c), Some(i)) = (Scalar::parse(c), Scalar::parse(i)) else {
                     return Err(MeshIoError::line(ln, "unknown list property type"));
                 };
                 el.props.push(Property::List(name.to_string(), c, i));
             }
             ["property", t, name] => {
-                let el = elements
-                    .last_mut()
-                    .ok_or_else(|| MeshIoError::line(ln, "property before any element"))?;
-                let s = Scalar::parse(t).ok_or_else(|| {
-                    MeshIoError::line(ln, format!("unknown property type '{}'", clip(t)))
-                })?;
+                let el = elements.last_mut().ok_or_else(|| MeshIoError::line(ln, "property before any element"))?;
+                let s = Scalar::parse(t)
+                    .ok_or_else(|| MeshIoError::line(ln, format!("unknown property type '{}'", clip(t))))?;
                 el.props.push(Property::Scalar(name.to_string(), s));
             }
             ["end_header"] => break,
             _ => {
-                return Err(MeshIoError::line(
-                    ln,
-                    format!("unexpected header line '{}'", clip(line)),
-                ));
+                return Err(MeshIoError::line(ln, format!("unexpected header line '{}'", clip(line))));
             }
         }
     }
-    let encoding =
-        encoding.ok_or_else(|| MeshIoError::line(ln, "the header has no format line"))?;
+    let encoding = encoding.ok_or_else(|| MeshIoError::line(ln, "the header has no format line"))?;
     Ok((encoding, elements, pos, ln))
 }
 
@@ -199,74 +175,41 @@ fn vertex_fields(el: &Element) -> Result<([usize; 3], Option<[usize; 3]>), Strin
         return Err("the vertex element lacks an x, y or z property".into());
     };
     let n = ["nx", "ny", "nz"].map(|n| el.scalar_index(n));
-    let normals = if let [Some(a), Some(b), Some(c)] = n {
-        Some([a, b, c])
-    } else {
-        None
-    };
+    let normals = if let [Some(a), Some(b), Some(c)] = n { Some([a, b, c]) } else { None };
     Ok(([x, y, z], normals))
 }
 
 /// Index of the face element's index list: `vertex_indices`, `vertex_index`, or the first list.
 fn face_list(el: &Element) -> Option<usize> {
-    let named = el.props.iter().position(
-        |p| matches!(p, Property::List(n, ..) if n == "vertex_indices" || n == "vertex_index"),
-    );
-    named.or_else(|| {
-        el.props
-            .iter()
-            .position(|p| matches!(p, Property::List(..)))
-    })
+    let named = el
+        .props
+        .iter()
+        .position(|p| matches!(p, Property::List(n, ..) if n == "vertex_indices" || n == "vertex_index"));
+    named.or_else(|| el.props.iter().position(|p| matches!(p, Property::List(..))))
 }
 
 /// Collects one vertex record's values into the output, checking finiteness.
-fn push_vertex(
-    vals: &[f64],
-    xyz: [usize; 3],
-    nrm: Option<[usize; 3]>,
-    out: &mut PlyData,
-) -> Result<(), String> {
-    let p = Vec3::new(
-        vals[xyz[0]] as f32,
-        vals[xyz[1]] as f32,
-        vals[xyz[2]] as f32,
-    );
+fn push_vertex(vals: &[f64], xyz: [usize; 3], nrm: Option<[usize; 3]>, out: &mut PlyData) -> Result<(), String> {
+    let p = Vec3::new(vals[xyz[0]] as f32, vals[xyz[1]] as f32, vals[xyz[2]] as f32);
     if !p.is_finite() {
-        return Err(format!(
-            "vertex {} has a coordinate that is not finite",
-            out.positions.len()
-        ));
+        return Err(format!("vertex {} has a coordinate that is not finite", out.positions.len()));
     }
     out.positions.push(p);
     if let (Some(n), Some(normals)) = (nrm, out.normals.as_mut()) {
-        normals.push(Vec3::new(
-            vals[n[0]] as f32,
-            vals[n[1]] as f32,
-            vals[n[2]] as f32,
-        ));
+        normals.push(Vec3::new(vals[n[0]] as f32, vals[n[1]] as f32, vals[n[2]] as f32));
     }
     Ok(())
 }
 
-fn push_face(
-    list: &[f64],
-    nv: usize,
-    poly: &mut Vec<u32>,
-    out: &mut PlyData,
-) -> Result<(), String> {
+fn push_face(list: &[f64], nv: usize, poly: &mut Vec<u32>, out: &mut PlyData) -> Result<(), String> {
     let f = out.triangles.len();
     if list.len() < 3 {
-        return Err(format!(
-            "a face has {} corners; a face needs at least 3",
-            list.len()
-        ));
+        return Err(format!("a face has {} corners; a face needs at least 3", list.len()));
     }
     poly.clear();
     for &i in list {
         if !(i >= 0.0 && i < nv as f64 && i.fract() == 0.0) {
-            return Err(format!(
-                "face index {i} out of range (only {nv} vertices) near triangle {f}"
-            ));
+            return Err(format!("face index {i} out of range (only {nv} vertices) near triangle {f}"));
         }
         poly.push(i as u32);
     }
@@ -274,38 +217,22 @@ fn push_face(
     Ok(())
 }
 
-fn read_ascii(
-    data: &[u8],
-    header_lines: usize,
-    elements: &[Element],
-    out: &mut PlyData,
-) -> IoResult<()> {
+fn read_ascii(data: &[u8], header_lines: usize, elements: &[Element], out: &mut PlyData) -> IoResult<()> {
     let mut t = Tokens::with_offset(data, header_lines);
-    let nv = elements
-        .iter()
-        .find(|e| e.name == "vertex")
-        .map_or(0, |e| e.count);
+    let nv = elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
     let mut vals = Vec::new();
     let mut list = Vec::new();
     let mut poly = Vec::new();
     for el in elements {
         let is_vertex = el.name == "vertex";
         let is_face = el.name == "face";
-        let fields = if is_vertex {
-            Some(vertex_fields(el).map_err(|m| MeshIoError::line(header_lines, m))?)
-        } else {
-            None
-        };
+        let fields =
+            if is_vertex { Some(vertex_fields(el).map_err(|m| MeshIoError::line(header_lines, m))?) } else { None };
         let flist = if is_face { face_list(el) } else { None };
         if is_vertex {
-            out.positions
-                .reserve(bounded_capacity(el.count, data.len(), 6));
+            out.positions.reserve(bounded_capacity(el.count, data.len(), 6));
             if fields.is_some_and(|f| f.1.is_some()) {
-                out.normals = Some(Vec::with_capacity(bounded_capacity(
-                    el.count,
-                    data.len(),
-                    6,
-                )));
+                out.normals = Some(Vec::with_capacity(bounded_capacity(el.count, data.len(), 6)));
             }
         }
         for r in 0..el.count {
@@ -313,9 +240,7 @@ fn read_ascii(
             for (pi, p) in el.props.iter().enumerate() {
                 let what = format!("{} {r}", el.name);
                 match p {
-                    Property::Scalar(..) => {
-                        vals.push(ascii_number(t.next_tok(&what)?, t.line, &what)?)
-                    }
+                    Property::Scalar(..) => vals.push(ascii_number(t.next_tok(&what)?, t.line, &what)?),
                     Property::List(..) => {
                         let n = parse_usize(t.next_tok(&what)?, t.line, &what)?;
                         let line = t.line;
@@ -352,10 +277,8 @@ fn read_ascii(
 }
 
 fn ascii_number(tok: &[u8], line: usize, what: &str) -> IoResult<f64> {
-    let s = std::str::from_utf8(tok)
-        .map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
-    s.parse::<f64>()
-        .map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a number", clip(s))))
+    let s = std::str::from_utf8(tok).map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
+    s.parse::<f64>().map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a number", clip(s))))
 }
 
 /// A cursor over binary data that names the absolute byte offset when it runs out.
@@ -370,10 +293,7 @@ impl Cursor<'_> {
     fn read(&mut self, s: Scalar) -> IoResult<f64> {
         let n = s.size();
         let Some(b) = self.data.get(self.pos..self.pos + n) else {
-            return Err(MeshIoError::byte(
-                self.base + self.pos as u64,
-                "the file ends inside the data (truncated)",
-            ));
+            return Err(MeshIoError::byte(self.base + self.pos as u64, "the file ends inside the data (truncated)"));
         };
         self.pos += n;
         let mut a = [0u8; 8];
@@ -394,23 +314,9 @@ impl Cursor<'_> {
     }
 }
 
-fn read_binary(
-    data: &[u8],
-    base: u64,
-    enc: Encoding,
-    elements: &[Element],
-    out: &mut PlyData,
-) -> IoResult<()> {
-    let mut c = Cursor {
-        data,
-        pos: 0,
-        base,
-        big: enc == Encoding::Big,
-    };
-    let nv = elements
-        .iter()
-        .find(|e| e.name == "vertex")
-        .map_or(0, |e| e.count);
+fn read_binary(data: &[u8], base: u64, enc: Encoding, elements: &[Element], out: &mut PlyData) -> IoResult<()> {
+    let mut c = Cursor { data, pos: 0, base, big: enc == Encoding::Big };
+    let nv = elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
     let mut vals = Vec::new();
     let mut list = Vec::new();
     let mut poly = Vec::new();
@@ -427,16 +333,8 @@ fn read_binary(
             ));
         }
         let is_vertex = el.name == "vertex";
-        let fields = if is_vertex {
-            Some(vertex_fields(el).map_err(|m| MeshIoError::byte(base, m))?)
-        } else {
-            None
-        };
-        let flist = if el.name == "face" {
-            face_list(el)
-        } else {
-            None
-        };
+        let fields = if is_vertex { Some(vertex_fields(el).map_err(|m| MeshIoError::byte(base, m))?) } else { None };
+        let flist = if el.name == "face" { face_list(el) } else { None };
         if is_vertex {
             out.positions.reserve(el.count);
             if fields.is_some_and(|f| f.1.is_some()) {
@@ -497,10 +395,7 @@ pub fn ply_bytes(mesh: &Mesh, colors: Option<&[[u8; 3]]>) -> Vec<u8> {
     if colors.is_some() {
         h.push_str("property uchar red\nproperty uchar green\nproperty uchar blue\n");
     }
-    h.push_str(&format!(
-        "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
-        mesh.triangles.len()
-    ));
+    h.push_str(&format!("element face {}\nproperty list uchar int vertex_indices\nend_header\n", mesh.triangles.len()));
     let mut b = h.into_bytes();
     b.reserve(mesh.positions.len() * 15 + mesh.triangles.len() * 13);
     for (i, p) in mesh.positions.iter().enumerate() {

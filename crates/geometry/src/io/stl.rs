@@ -14,12 +14,7 @@ pub fn parse_stl(bytes: &[u8]) -> IoResult<Mesh> {
             return parse_binary(bytes, n as usize);
         }
     }
-    let head = bytes
-        .iter()
-        .skip_while(|b| b.is_ascii_whitespace())
-        .take(5)
-        .copied()
-        .collect::<Vec<_>>();
+    let head = bytes.iter().skip_while(|b| b.is_ascii_whitespace()).take(5).copied().collect::<Vec<_>>();
     if head == b"solid" {
         return parse_ascii(bytes);
     }
@@ -60,9 +55,7 @@ fn parse_binary(bytes: &[u8], n: usize) -> IoResult<Mesh> {
             positions.push(p);
         }
     }
-    let triangles = (0..n as u32)
-        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
-        .collect();
+    let triangles = (0..n as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
     Mesh::new(positions, triangles).map_err(|e| MeshIoError::whole(e.to_string()))
 }
 
@@ -80,10 +73,7 @@ fn parse_ascii(bytes: &[u8]) -> IoResult<Mesh> {
                 for v in &mut c {
                     *v = parse_f32(t.next_tok(&what)?, t.line, &what)?;
                     if t.line != line {
-                        return Err(MeshIoError::line(
-                            line,
-                            format!("{what}: fewer than 3 coordinates"),
-                        ));
+                        return Err(MeshIoError::line(line, format!("{what}: fewer than 3 coordinates")));
                     }
                 }
                 positions.push(Vec3::from_array(c));
@@ -111,10 +101,7 @@ fn parse_ascii(bytes: &[u8]) -> IoResult<Mesh> {
             other => {
                 return Err(MeshIoError::line(
                     t.line,
-                    format!(
-                        "unexpected '{}' in ASCII STL",
-                        super::text::clip(&String::from_utf8_lossy(other))
-                    ),
+                    format!("unexpected '{}' in ASCII STL", super::text::clip(&String::from_utf8_lossy(other))),
                 ));
             }
         }

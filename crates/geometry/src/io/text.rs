@@ -16,8 +16,7 @@ pub(crate) fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
 
 /// The whitespace-separated tokens of one line.
 pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
-    line.split(|b| b.is_ascii_whitespace())
-        .filter(|t| !t.is_empty())
+    line.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty())
 }
 
 /// A stream of tokens across lines, remembering the line of the last token.
@@ -36,12 +35,7 @@ impl<'a> Tokens<'a> {
 
     /// Tokens of `bytes` whose first line is line `offset + 1` of the file.
     pub(crate) fn with_offset(bytes: &'a [u8], offset: usize) -> Self {
-        Self {
-            lines: Box::new(lines(bytes)),
-            current: Vec::new().into_iter(),
-            line: offset,
-            offset,
-        }
+        Self { lines: Box::new(lines(bytes)), current: Vec::new().into_iter(), line: offset, offset }
     }
 
     /// The next token, or an error saying what was expected when the file ends.
@@ -56,10 +50,7 @@ impl<'a> Tokens<'a> {
                     self.current = tokens(l).collect::<Vec<_>>().into_iter();
                 }
                 None => {
-                    return Err(MeshIoError::line(
-                        self.line,
-                        format!("file ends where {what} was expected"),
-                    ));
+                    return Err(MeshIoError::line(self.line, format!("file ends where {what} was expected")));
                 }
             }
         }
@@ -89,39 +80,23 @@ impl<'a> Tokens<'a> {
 
 /// Parses a finite f32, naming the line and the token when it is not one.
 pub(crate) fn parse_f32(tok: &[u8], line: usize, what: &str) -> IoResult<f32> {
-    let s = std::str::from_utf8(tok)
-        .map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
-    let v: f32 = s
-        .parse()
-        .map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a number", clip(s))))?;
+    let s = std::str::from_utf8(tok).map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
+    let v: f32 = s.parse().map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a number", clip(s))))?;
     if !v.is_finite() {
-        return Err(MeshIoError::line(
-            line,
-            format!("{what}: '{}' is not finite", clip(s)),
-        ));
+        return Err(MeshIoError::line(line, format!("{what}: '{}' is not finite", clip(s))));
     }
     Ok(v)
 }
 
 /// Parses an unsigned integer, naming the line and the token when it is not one.
 pub(crate) fn parse_usize(tok: &[u8], line: usize, what: &str) -> IoResult<usize> {
-    let s = std::str::from_utf8(tok)
-        .map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
-    s.parse().map_err(|_| {
-        MeshIoError::line(
-            line,
-            format!("{what}: '{}' is not a non-negative integer", clip(s)),
-        )
-    })
+    let s = std::str::from_utf8(tok).map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
+    s.parse().map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a non-negative integer", clip(s))))
 }
 
 /// At most 32 characters of a token, for messages about binary garbage.
 pub(crate) fn clip(s: &str) -> String {
-    if s.chars().count() > 32 {
-        format!("{}…", s.chars().take(32).collect::<String>())
-    } else {
-        s.to_string()
-    }
+    if s.chars().count() > 32 { format!("{}…", s.chars().take(32).collect::<String>()) } else { s.to_string() }
 }
 
 /// A capacity that never exceeds what `remaining` bytes could hold at `min_bytes` per item, so a

@@ -24,9 +24,7 @@ impl FromStr for SignMethod {
             "parity" => Ok(SignMethod::Parity),
             "winding" => Ok(SignMethod::Winding),
             "auto" => Ok(SignMethod::Auto),
-            _ => Err(format!(
-                "unknown sign method '{s}' (auto, parity or winding)"
-            )),
+            _ => Err(format!("unknown sign method '{s}' (auto, parity or winding)")),
         }
     }
 }

@@ -46,12 +46,7 @@ impl WatertightRay {
             std::mem::swap(&mut kx, &mut ky);
         }
         let shear = [d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]];
-        WatertightRay {
-            origin: origin.into(),
-            inv_dir: Vec3A::ONE / Vec3A::from(dir),
-            k: [kx, ky, kz],
-            shear,
-        }
+        WatertightRay { origin: origin.into(), inv_dir: Vec3A::ONE / Vec3A::from(dir), k: [kx, ky, kz], shear }
     }
 
     /// The signed crossing of triangle (a, b, c): +1 or −1 (by facing) when the ray's open half
@@ -73,9 +68,7 @@ impl WatertightRay {
         let mut w = (bx * ay - by * ax) as f64;
         if u == 0.0 || v == 0.0 || w == 0.0 {
             // Redo the edge functions in f64 so exact zeros are real (the paper's fallback).
-            let (ax, ay, bx, by, cx, cy) = (
-                ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64,
-            );
+            let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
             u = cx * by - cy * bx;
             v = ax * cy - ay * cx;
             w = bx * ay - by * ax;
@@ -85,11 +78,7 @@ impl WatertightRay {
             return 0;
         }
         let s = det.signum();
-        let p = [
-            DVec2::new(ax as f64, ay as f64),
-            DVec2::new(bx as f64, by as f64),
-            DVec2::new(cx as f64, cy as f64),
-        ];
+        let p = [DVec2::new(ax as f64, ay as f64), DVec2::new(bx as f64, by as f64), DVec2::new(cx as f64, cy as f64)];
         // Edge functions in the triangle's facing: u for b→c, v for c→a, w for a→b.
         for (e, (from, to)) in [(u, (1, 2)), (v, (2, 0)), (w, (0, 1))] {
             let e = e * s;

@@ -41,13 +41,7 @@ impl WindingTree {
         let mut far2 = vec![0.0f32; n];
         let mut moment = vec![Mat3A::ZERO; n];
         if n == 0 {
-            return WindingTree {
-                normal,
-                center,
-                far2,
-                moment,
-                beta,
-            };
+            return WindingTree { normal, center, far2, moment, beta };
         }
         // Post-order walk: children before parents.
         let mut order = Vec::with_capacity(n);
@@ -75,11 +69,8 @@ impl WindingTree {
                     asum += at;
                 }
                 let c = if asum > 0.0 { csum / asum } else { tris[0].a };
-                let r2 = tris
-                    .iter()
-                    .flat_map(|t| [t.a, t.b, t.c])
-                    .map(|v| (v - c).length_squared())
-                    .fold(0.0, f32::max);
+                let r2 =
+                    tris.iter().flat_map(|t| [t.a, t.b, t.c]).map(|v| (v - c).length_squared()).fold(0.0, f32::max);
                 let mut m = Mat3A::ZERO;
                 for t in tris {
                     let nt = 0.5 * (t.b - t.a).cross(t.c - t.a);
@@ -93,16 +84,9 @@ impl WindingTree {
             } else {
                 let (l, r) = (node.first_index as usize, node.first_index as usize + 1);
                 let asum = area[l] + area[r];
-                let c = if asum > 0.0 {
-                    (center[l] * area[l] + center[r] * area[r]) / asum
-                } else {
-                    center[l]
-                };
+                let c = if asum > 0.0 { (center[l] * area[l] + center[r] * area[r]) / asum } else { center[l] };
                 normal[i] = normal[l] + normal[r];
-                moment[i] = moment[l]
-                    + outer(normal[l], center[l] - c)
-                    + moment[r]
-                    + outer(normal[r], center[r] - c);
+                moment[i] = moment[l] + outer(normal[l], center[l] - c) + moment[r] + outer(normal[r], center[r] - c);
                 center[i] = c;
                 area[i] = asum;
                 // A ball around c holding both children's balls.
@@ -113,19 +97,12 @@ impl WindingTree {
         }
         let b2 = beta * beta;
         far2.iter_mut().for_each(|r2| *r2 *= b2);
-        WindingTree {
-            normal,
-            center,
-            far2,
-            moment,
-            beta,
-        }
+        WindingTree { normal, center, far2, moment, beta }
     }
 
     /// Per node: (N, β²r², p̃, M), the data a GPU evaluation needs, in node order.
     pub fn node_data(&self) -> impl Iterator<Item = (Vec3A, f32, Vec3A, Mat3A)> + '_ {
-        (0..self.normal.len())
-            .map(|i| (self.normal[i], self.far2[i], self.center[i], self.moment[i]))
+        (0..self.normal.len()).map(|i| (self.normal[i], self.far2[i], self.center[i], self.moment[i]))
     }
 
     /// The accuracy β this tree was built with.

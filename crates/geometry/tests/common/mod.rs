@@ -8,9 +8,7 @@ use std::path::PathBuf;
 
 /// Path of a file in the top-level `assets/` folder.
 pub fn asset(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets")
-        .join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(name)
 }
 
 /// Reads an asset mesh.
@@ -103,14 +101,7 @@ pub fn box_mesh(min: Vec3, max: Vec3) -> Mesh {
             )
         })
         .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
     let polys: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
     Mesh::from_polygons(p, &polys).unwrap()
 }

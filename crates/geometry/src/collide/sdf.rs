@@ -1,0 +1,100 @@
+//! The SDF method: every vertex of B inside A's grid looks up φ (trilinear or the seed's
+//! inverse-distance weights over the cell's 8 corners); φ < 0 means contact. The penalty force
+//! uses the VFF interpolated the same way.
+
+use super::broad_phase;
+use crate::force::{penalty, total_and_torque};
+use crate::grid::{Interp, SdfGrid};
+use crate::mesh::{Bounds, Mesh};
+use crate::placement::Placement;
+use glam::Vec3;
+
+/// What the SDF method found, and the penalty force on B.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SdfContact {
+    /// Whether A's box and B's moved box overlap (nothing else is computed when not).
+    pub aabb_overlap: bool,
+    /// Indices of B's vertices with φ < 0.
+    pub b_in_a: Vec<u32>,
+    /// φ at each of those vertices (same order).
+    pub phi: Vec<f32>,
+    /// The penalty force on each of those vertices (same order).
+    pub forces: Vec<Vec3>,
+    /// The sum of the forces.
+    pub total: Vec3,
+    /// Torque of the forces about `point`.
+    pub torque: Vec3,
+    /// Where the total is applied: the centre of B's moved box (the seed's choice).
+    pub point: Vec3,
+    /// B's moved volume centroid (an alternative point of application).
+    pub centroid: Vec3,
+    /// Torque about `centroid`.
+    pub torque_about_centroid: Vec3,
+}
+
+/// A's grid and VFF with B's vertices, ready for per-frame queries without allocation.
+pub struct SdfCollider {
+    grid: SdfGrid,
+    a_bounds: Bounds,
+    b_local: Vec<Vec3>,
+    b_centre: Vec3,
+    b_centroid: Vec3,
+    b_world: Vec<Vec3>,
+}
+
+impl SdfCollider {
+    /// Takes A's baked grid (it must carry the VFF), A's box and B.
+    pub fn new(grid: SdfGrid, a_bounds: Bounds, b: &Mesh) -> SdfCollider {
+        assert!(grid.vff.is_some(), "the SDF collider needs a grid baked with its VFF");
+        SdfCollider {
+            grid,
+            a_bounds,
+            b_local: b.positions.clone(),
+            b_centre: b.bounds().center(),
+            b_centroid: b.volume_centroid(),
+            b_world: Vec::with_capacity(b.vertex_count()),
+        }
+    }
+
+    /// A's grid.
+    pub fn grid(&self) -> &SdfGrid {
+        &self.grid
+    }
+
+    /// B's vertices in world coordinates after the last query.
+    pub fn b_world(&self) -> &[Vec3] {
+        &self.b_world
+    }
+
+    /// Tests B placed by `placement`, with interpolation `interp` and elasticity `k`.
+    pub fn query(&mut self, placement: &Placement, interp: Interp, k: f32, out: &mut SdfContact) {
+        let xf = placement.transform(self.b_centre);
+        out.b_in_a.clear();
+        out.phi.clear();
+        out.forces.clear();
+        let bp = broad_phase(&self.b_local, &xf, &self.a_bounds, &mut self.b_world);
+        out.aabb_overlap = bp.overlap;
+        out.point = bp.b_world.center();
+        out.centroid = xf.apply(self.b_centroid);
+        if bp.overlap {
+            for (i, p) in self.b_world.iter().enumerate() {
+                let Some((idx, w)) = self.grid.weights(*p, interp) else { continue };
+                let phi: f32 = (0..8).map(|c| w[c] * self.grid.values[idx[c]]).sum();
+                if phi < 0.0 {
+                    // The VFF exists: checked in `new`.
+                    let vff = self.grid.vff.as_deref().unwrap_or(&[]);
+                    let v: Vec3 = (0..8).map(|c| w[c] * vff[idx[c]]).sum();
+                    out.b_in_a.push(i as u32);
+                    out.phi.push(phi);
+                    out.forces.push(penalty(phi, v, k));
+                }
+            }
+        }
+        let pts = || out.b_in_a.iter().map(|&i| self.b_world[i as usize]);
+        let (total, torque) = total_and_torque(pts(), &out.forces, out.point);
+        let (_, torque_c) = total_and_torque(pts(), &out.forces, out.centroid);
+        out.total = total;
+        out.torque = torque;
+        out.torque_about_centroid = torque_c;
+    }
+}
