@@ -63,7 +63,7 @@ impl MeshDistance {
     /// without any ray or sum (for parity; the winding number of an open mesh is evaluated).
     pub fn inside(&self, p: Vec3) -> bool {
         match &self.winding {
-            Some(w) => w.winding_number(&self.bvh, p) > 0.5,
+            Some(w) => w.inside(&self.bvh, p),
             None => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
         }
     }

@@ -18,6 +18,10 @@ use glam::{DVec3, Mat3A, Vec3, Vec3A};
 /// 8e-4), so only points within about 1 % of the surface's features can be misclassified.
 pub const DEFAULT_BETA: f32 = 4.0;
 
+/// Hierarchical values closer than this to 0.5 are recomputed exactly (the approximation's error
+/// at [`DEFAULT_BETA`] stays below 0.012 on the shared meshes).
+pub const AMBIGUOUS: f32 = 0.05;
+
 /// Per-node dipole data for the hierarchical evaluation.
 pub struct WindingTree {
     /// Area-weighted normal sum N per node (half the cross products, outward).
@@ -112,6 +116,17 @@ impl WindingTree {
 
     /// w(q), hierarchically.
     pub fn winding_number(&self, bvh: &MeshBvh, q: Vec3) -> f32 {
+        self.evaluate(bvh, q, true)
+    }
+
+    /// Whether w(q) > 0.5, exactly: the hierarchical value decides unless it lies within
+    /// [`AMBIGUOUS`] of 0.5 (beyond the approximation's error), where the exact sum is taken.
+    pub fn inside(&self, bvh: &MeshBvh, q: Vec3) -> bool {
+        let w = self.evaluate(bvh, q, true);
+        if (w - 0.5).abs() > AMBIGUOUS { w > 0.5 } else { self.evaluate(bvh, q, false) > 0.5 }
+    }
+
+    fn evaluate(&self, bvh: &MeshBvh, q: Vec3, approximate: bool) -> f32 {
         let qa = Vec3A::from(q);
         let nodes = &bvh.bvh.nodes;
         if nodes.is_empty() {
@@ -124,7 +139,7 @@ impl WindingTree {
             let iu = i as usize;
             let d = self.center[iu] - qa;
             let d2 = d.length_squared();
-            if d2 > self.far2[iu] {
+            if approximate && d2 > self.far2[iu] {
                 sum += far_field(d, self.normal[iu], &self.moment[iu]) as f64;
                 continue;
             }
