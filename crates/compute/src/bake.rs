@@ -47,6 +47,7 @@ pub struct GpuBaker {
     wind: wgpu::Buffer,
     sign_mode: u32,
     bounds: geometry::Bounds,
+    binding_limit: u64,
 }
 
 impl GpuBaker {
@@ -103,8 +104,16 @@ impl GpuBaker {
             wind: storage(ctx, "winding", &wind, none),
             sign_mode: if md.sign == SignMethod::Winding { 1 } else { 0 },
             bounds: md.bounds,
+            binding_limit: ctx.max_binding(),
             ctx: ctx.clone(),
         })
+    }
+
+    /// Caps the bytes of one output binding (below the device's own limit), so tests can force
+    /// the slab path on small grids.
+    pub fn with_binding_limit(mut self, bytes: u64) -> GpuBaker {
+        self.binding_limit = bytes.min(self.ctx.max_binding()).max(4);
+        self
     }
 
     /// Bakes φ (and the VFF) on `spec`, slab by slab, and reads it back.
@@ -114,7 +123,7 @@ impl GpuBaker {
         let rows = spec.dims.x as usize * spec.dims.y as usize;
         let per_sample = if with_vff { 16 } else { 4 };
         // Whole rows per slab, as many as one binding (and 2^31 invocations) allows.
-        let max_rows = ((self.ctx.max_binding() / per_sample) as usize / nz).clamp(1, (1usize << 31) / nz.max(1));
+        let max_rows = ((self.binding_limit / per_sample) as usize / nz).clamp(1, (1usize << 31) / nz.max(1));
         let slab_rows = max_rows.min(rows);
         let slab_samples = slab_rows * nz;
         let values_buf = storage_empty(&self.ctx, "values", (slab_samples * 4) as u64, wgpu::BufferUsages::empty());

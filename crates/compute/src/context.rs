@@ -101,6 +101,6 @@ impl GpuContext {
     /// The largest storage buffer binding this device allows, in bytes.
     pub fn max_binding(&self) -> u64 {
         let l = self.device.limits();
-        (l.max_storage_buffer_binding_size as u64).min(l.max_buffer_size)
+        l.max_storage_buffer_binding_size.min(l.max_buffer_size)
     }
 }

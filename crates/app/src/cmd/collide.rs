@@ -37,7 +37,7 @@ pub struct Args {
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
     rotate: Vec3,
     /// Uniform scale of B about its box centre.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     scale: f32,
     /// mesh (containment both ways and triangle intersections), sdf (A's grid), or both.
     #[arg(long, value_enum, default_value = "both")]
@@ -52,7 +52,7 @@ pub struct Args {
     #[arg(long, default_value = "trilinear")]
     interp: Interp,
     /// Elasticity k of the penalty force F = −k·φ·VFF.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     k: f32,
     /// Also list the inside vertices' indices.
     #[arg(long)]

@@ -103,7 +103,7 @@ pub fn run(a: Args) -> Result<()> {
     let rows = spec.dims.x as u64 * spec.dims.y as u64;
     let pb = progress(rows, a.quiet, "sdf");
     let tick = |n: usize| {
-        if n % 64 == 0 {
+        if n.is_multiple_of(64) {
             pb.set_position(n as u64);
         }
     };

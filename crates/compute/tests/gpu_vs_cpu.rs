@@ -1,0 +1,119 @@
+//! The GPU passes against the CPU reference on the shared meshes. Each test needs an adapter: it
+//! skips with a message when none exists, and fails instead when LEVELSETS_REQUIRE_GPU=1 (CI).
+
+use compute::GpuContext;
+use compute::bake::GpuBaker;
+use compute::collide::{GpuCollider, GridStorage};
+use compute::taubin::GpuSmoother;
+use geometry::bake::bake;
+use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::grid::Interp;
+use geometry::io::read_mesh;
+use geometry::sign::SignMethod;
+use geometry::taubin::{Mode, Schedule, Smoother};
+use geometry::{Adjacency, GridSpec, Mesh, MeshDistance, Placement};
+use glam::Vec3;
+use std::path::PathBuf;
+
+fn load(name: &str) -> Mesh {
+    read_mesh(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(name)).unwrap()
+}
+
+/// The adapter, or `None` after saying why (a panic when the GPU is required).
+fn gpu() -> Option<GpuContext> {
+    match GpuContext::new() {
+        Ok(c) => {
+            eprintln!("GPU test on {}", c.describe());
+            Some(c)
+        }
+        Err(e) if std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1") => panic!("LEVELSETS_REQUIRE_GPU=1 but {e}"),
+        Err(e) => {
+            eprintln!("SKIPPED: {e}");
+            None
+        }
+    }
+}
+
+#[test]
+fn bake_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    for (name, n) in [("armadillo.off", 40), ("bunny.off", 32), ("spot.ply", 32), ("knot.off", 32), ("teapot_open.obj", 32), ("bunny_scan_res4_open.ply", 24)] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Auto);
+        let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
+        let cpu = bake(&md, spec, true, &|_| {});
+        let gpu = GpuBaker::new(&ctx, &md).unwrap().bake(spec, true).unwrap();
+        let diag = m.bounds().diagonal();
+        let cv = cpu.vff.as_ref().unwrap();
+        let gv = gpu.vff.as_ref().unwrap();
+        for i in 0..cpu.values.len() {
+            let (c, g) = (cpu.values[i], gpu.values[i]);
+            assert!((c - g).abs() <= 1e-5 * diag, "{name} sample {i}: cpu {c} gpu {g}");
+            assert_eq!(c < 0.0, g < 0.0, "{name} sample {i}: sign differs (cpu {c}, gpu {g}, sign {})", md.sign);
+            assert!((cv[i] - gv[i]).length() < 1e-3, "{name} sample {i}: vff {} vs {}", cv[i], gv[i]);
+        }
+    }
+}
+
+#[test]
+fn bake_in_slabs_equals_one_pass() {
+    let Some(ctx) = gpu() else { return };
+    let m = load("spot.ply");
+    let md = MeshDistance::new(&m, SignMethod::Auto);
+    let spec = GridSpec::for_bounds(&m.bounds(), 24, None).unwrap();
+    let whole = GpuBaker::new(&ctx, &md).unwrap().bake(spec, false).unwrap();
+    // A binding limit of a few rows forces many slabs.
+    let slabbed = GpuBaker::new(&ctx, &md).unwrap().with_binding_limit(4 * spec.dims.z as u64 * 7).bake(spec, false).unwrap();
+    assert_eq!(whole.values, slabbed.values);
+}
+
+#[test]
+fn collide_matches_the_cpu_in_buffers_and_textures() {
+    let Some(ctx) = gpu() else { return };
+    let a = load("armadillo.off");
+    let md = MeshDistance::new(&a, SignMethod::Auto);
+    let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 48, None).unwrap(), true, &|_| {});
+    for b_name in ["sphere_162.off", "suzanne.obj", "cube_7526.off"] {
+        let b = load(b_name);
+        let scale = 0.3 * a.bounds().diagonal() / b.bounds().diagonal();
+        let mut cpu = SdfCollider::new(grid.clone(), a.bounds(), &b);
+        for storage in [GridStorage::Buffer, GridStorage::Texture] {
+            let mut g = GpuCollider::with_storage(&ctx, &grid, a.bounds(), &b, storage).unwrap();
+            for (t, rot) in [(a.positions[100], Vec3::new(10.0, 20.0, 30.0)), (a.positions[9000], Vec3::ZERO), (Vec3::splat(500.0), Vec3::ZERO)] {
+                let pl = Placement { scale, rotation_deg: rot, translation: t - b.bounds().center() };
+                for interp in [Interp::Trilinear, Interp::Idw] {
+                    let (mut c, mut gc) = (SdfContact::default(), SdfContact::default());
+                    cpu.query(&pl, interp, 2.0, &mut c);
+                    g.query(&pl, interp, 2.0, &mut gc).unwrap();
+                    assert_eq!(c.aabb_overlap, gc.aabb_overlap);
+                    assert_eq!(c.b_in_a, gc.b_in_a, "{b_name} {storage:?} {interp:?}");
+                    let scale_f = c.total.length().max(1e-3);
+                    assert!((c.total - gc.total).length() <= 1e-4 * scale_f + 1e-5, "{b_name}: {} vs {}", c.total, gc.total);
+                    let tscale = c.torque.length().max(scale_f * a.bounds().diagonal());
+                    assert!((c.torque - gc.torque).length() <= 1e-3 * tscale, "{b_name}: torque {} vs {}", c.torque, gc.torque);
+                    assert!((c.point - gc.point).length() <= 1e-5 * a.bounds().diagonal());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn taubin_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    for name in ["bunny.off", "spot.ply", "teapot_open.obj"] {
+        let m = load(name);
+        let adj = Adjacency::from_mesh(&m);
+        for (mode, l, mu) in [(Mode::Taubin, 0.6307, 0.6732), (Mode::Shrink, 0.5, 0.0), (Mode::Inflate, 0.25, 0.30)] {
+            let sched = Schedule::constant(l);
+            let mut cpu = Smoother::new(&m.positions, adj.clone());
+            cpu.run(mode, &sched, mu, 300);
+            let mut gpu = GpuSmoother::new(&ctx, &m.positions, &adj).unwrap();
+            gpu.run(mode, &sched, mu, 300);
+            let got = gpu.read_positions().unwrap();
+            let diag = m.bounds().diagonal();
+            let worst = cpu.positions().iter().zip(&got).map(|(a, b)| (*a - *b).length()).fold(0.0, f32::max);
+            assert!(worst <= 1e-5 * diag, "{name} {mode:?}: largest difference {worst} (diag {diag})");
+        }
+    }
+}
