@@ -9,7 +9,11 @@ fn asset(name: &str) -> String {
 }
 
 fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_levelsets")).args(args).env("LEVELSETS_CACHE", std::env::temp_dir().join("levelsets-test-cache")).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_levelsets"))
+        .args(args)
+        .env("LEVELSETS_CACHE", std::env::temp_dir().join("levelsets-test-cache"))
+        .output()
+        .unwrap()
 }
 
 fn json(args: &[&str]) -> Value {
@@ -33,7 +37,21 @@ fn npy_shape(path: &Path) -> Vec<usize> {
 #[test]
 fn info_keys() {
     let v = json(&["info", &asset("knot.off"), "--json"]);
-    for k in ["vertices", "faces", "closed", "boundary_edges", "nonmanifold_edges", "nonmanifold_vertices", "components", "degenerate_faces", "volume", "euler", "genus", "bbox", "ms"] {
+    for k in [
+        "vertices",
+        "faces",
+        "closed",
+        "boundary_edges",
+        "nonmanifold_edges",
+        "nonmanifold_vertices",
+        "components",
+        "degenerate_faces",
+        "volume",
+        "euler",
+        "genus",
+        "bbox",
+        "ms",
+    ] {
         assert!(v.get(k).is_some(), "info lacks {k}");
     }
     assert_eq!(v["genus"], 1);
@@ -47,16 +65,56 @@ fn diffcoords_and_smooth_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let ply = dir.path().join("d.ply");
     let npy = dir.path().join("d.npy");
-    let v = json(&["diffcoords", &asset("spot.ply"), "-o", ply.to_str().unwrap(), "--values", npy.to_str().unwrap(), "--json"]);
-    assert!(v["mean_norm"].as_f64().unwrap() > 0.0 && v["max_norm"].as_f64().unwrap() >= v["mean_norm"].as_f64().unwrap());
+    let v = json(&[
+        "diffcoords",
+        &asset("spot.ply"),
+        "-o",
+        ply.to_str().unwrap(),
+        "--values",
+        npy.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        v["mean_norm"].as_f64().unwrap() > 0.0 && v["max_norm"].as_f64().unwrap() >= v["mean_norm"].as_f64().unwrap()
+    );
     assert_eq!(npy_shape(&npy), vec![2930, 3]);
     assert_eq!(geometry::io::read_mesh(&ply).unwrap().vertex_count(), 2930);
     let out = dir.path().join("s.obj");
-    let v = json(&["smooth", &asset("spot.ply"), "-o", out.to_str().unwrap(), "--mode", "shrink", "--lambda", "0.5", "--iterations", "5", "--backend", "cpu", "--json"]);
+    let v = json(&[
+        "smooth",
+        &asset("spot.ply"),
+        "-o",
+        out.to_str().unwrap(),
+        "--mode",
+        "shrink",
+        "--lambda",
+        "0.5",
+        "--iterations",
+        "5",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     assert_eq!(v["iterations"], 5);
     assert!(v["volume_after"].as_f64().unwrap() < v["volume_before"].as_f64().unwrap());
     assert!(v["ms"]["per_iteration"].as_f64().is_some());
-    let v = json(&["smooth", &asset("spot.ply"), "-o", out.to_str().unwrap(), "--mode", "taubin", "--schedule", "3x0.5,0.6", "--mu", "0.7", "--iterations", "5", "--backend", "cpu", "--json"]);
+    let v = json(&[
+        "smooth",
+        &asset("spot.ply"),
+        "-o",
+        out.to_str().unwrap(),
+        "--mode",
+        "taubin",
+        "--schedule",
+        "3x0.5,0.6",
+        "--mu",
+        "0.7",
+        "--iterations",
+        "5",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     assert_eq!(v["schedule"], "3x0.5,0.6");
 }
 
@@ -66,7 +124,23 @@ fn sdf_writes_grid_json_vff_and_slice() {
     let grid = dir.path().join("g.npy");
     let vff = dir.path().join("v.npy");
     let png = dir.path().join("s.png");
-    let v = json(&["sdf", &asset("spot.ply"), "-o", grid.to_str().unwrap(), "--samples-x", "16", "--vff", vff.to_str().unwrap(), "--slice", "z=0.5", "--png", png.to_str().unwrap(), "--backend", "cpu", "--json"]);
+    let v = json(&[
+        "sdf",
+        &asset("spot.ply"),
+        "-o",
+        grid.to_str().unwrap(),
+        "--samples-x",
+        "16",
+        "--vff",
+        vff.to_str().unwrap(),
+        "--slice",
+        "z=0.5",
+        "--png",
+        png.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     for k in ["dims", "origin", "spacing", "sign", "method", "min", "max", "ms"] {
         assert!(v.get(k).is_some(), "sdf lacks {k}");
     }
@@ -79,9 +153,29 @@ fn sdf_writes_grid_json_vff_and_slice() {
     assert_eq!(side["method"], "exact");
     assert_eq!(side["dims"], v["dims"]);
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
-    let v = json(&["sdf", &asset("teapot_open.obj"), "-o", grid.to_str().unwrap(), "--samples-x", "12", "--backend", "cpu", "--json"]);
+    let v = json(&[
+        "sdf",
+        &asset("teapot_open.obj"),
+        "-o",
+        grid.to_str().unwrap(),
+        "--samples-x",
+        "12",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     assert_eq!(v["sign"], "winding", "auto picks winding for an open mesh");
-    let v = json(&["sdf", &asset("spot.ply"), "-o", grid.to_str().unwrap(), "--samples-x", "12", "--method", "nearest-vertex", "--json"]);
+    let v = json(&[
+        "sdf",
+        &asset("spot.ply"),
+        "-o",
+        grid.to_str().unwrap(),
+        "--samples-x",
+        "12",
+        "--method",
+        "nearest-vertex",
+        "--json",
+    ]);
     assert_eq!(v["method"], "nearest-vertex");
 }
 
@@ -90,7 +184,11 @@ fn sdf_refuses_grids_over_the_memory_limit_before_allocating() {
     let dir = tempfile::tempdir().unwrap();
     let grid = dir.path().join("g.npy");
     fails(&["sdf", &asset("spot.ply"), "-o", grid.to_str().unwrap(), "--samples-x", "100000"], 1, "needs about");
-    fails(&["sdf", &asset("spot.ply"), "-o", grid.to_str().unwrap(), "--samples-x", "64", "--max-memory", "1K"], 1, "limit");
+    fails(
+        &["sdf", &asset("spot.ply"), "-o", grid.to_str().unwrap(), "--samples-x", "64", "--max-memory", "1K"],
+        1,
+        "limit",
+    );
     assert!(!grid.exists(), "no partial output");
 }
 
@@ -98,14 +196,53 @@ fn sdf_refuses_grids_over_the_memory_limit_before_allocating() {
 fn collide_json_and_negative_vectors() {
     let a = asset("armadillo.off");
     let b = asset("sphere_162.off");
-    let v = json(&["collide", &a, &b, "--translate", "-2,30,0", "--scale", "20", "--samples-x", "32", "--indices", "--backend", "cpu", "--json"]);
+    let v = json(&[
+        "collide",
+        &a,
+        &b,
+        "--translate",
+        "-2,30,0",
+        "--scale",
+        "20",
+        "--samples-x",
+        "32",
+        "--indices",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     assert_eq!(v["aabb_overlap"], true);
-    for (obj, k) in [("mesh", "colliding"), ("mesh", "b_in_a"), ("mesh", "a_in_b"), ("mesh", "ms"), ("sdf", "colliding"), ("sdf", "b_in_a"), ("sdf", "ms"), ("sdf", "bake_ms"), ("force", "total"), ("force", "point"), ("force", "torque"), ("force", "k")] {
+    for (obj, k) in [
+        ("mesh", "colliding"),
+        ("mesh", "b_in_a"),
+        ("mesh", "a_in_b"),
+        ("mesh", "ms"),
+        ("sdf", "colliding"),
+        ("sdf", "b_in_a"),
+        ("sdf", "ms"),
+        ("sdf", "bake_ms"),
+        ("force", "total"),
+        ("force", "point"),
+        ("force", "torque"),
+        ("force", "k"),
+    ] {
         assert!(v[obj].get(k).is_some(), "collide lacks {obj}.{k}");
     }
     assert_eq!(v["mesh"]["b_in_a_indices"].as_array().unwrap().len() as u64, v["mesh"]["b_in_a"].as_u64().unwrap());
     assert!(v["sdf"]["b_in_a_indices"].is_array() && v["mesh"]["a_in_b_indices"].is_array());
-    let w = json(&["collide", &a, &b, "--translate=-2,30,0", "--scale", "20", "--samples-x", "32", "--backend", "cpu", "--json"]);
+    let w = json(&[
+        "collide",
+        &a,
+        &b,
+        "--translate=-2,30,0",
+        "--scale",
+        "20",
+        "--samples-x",
+        "32",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     assert_eq!(v["mesh"]["b_in_a"], w["mesh"]["b_in_a"]);
     let far = json(&["collide", &a, &b, "--translate", "1000,0,0", "--method", "mesh", "--json"]);
     assert_eq!(far["aabb_overlap"], false);
@@ -128,7 +265,22 @@ fn bad_input_is_exit_1_naming_the_file() {
     std::fs::write(&garbage, [0u8, 159, 146, 150, 1, 2, 3]).unwrap();
     fails(&["info", garbage.to_str().unwrap()], 1, "g.ply");
     fails(&["info", &asset("SOURCES.md")], 1, "unknown mesh extension");
-    fails(&["smooth", &asset("spot.ply"), "-o", out.to_str().unwrap(), "--mode", "taubin", "--lambda", "0.7", "--mu", "0.6"], 1, "mu > lambda");
+    fails(
+        &[
+            "smooth",
+            &asset("spot.ply"),
+            "-o",
+            out.to_str().unwrap(),
+            "--mode",
+            "taubin",
+            "--lambda",
+            "0.7",
+            "--mu",
+            "0.6",
+        ],
+        1,
+        "mu > lambda",
+    );
     fails(&["sdf", &asset("spot.ply"), "-o", dir.path().join("x.txt").to_str().unwrap()], 1, ".npy");
     fails(&["collide", &asset("spot.ply"), &asset("cube.off"), "--scale", "-1"], 1, "--scale");
     // Usage errors are clap's: exit 2.

@@ -26,7 +26,9 @@ fn gpu() -> Option<GpuContext> {
             eprintln!("GPU test on {}", c.describe());
             Some(c)
         }
-        Err(e) if std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1") => panic!("LEVELSETS_REQUIRE_GPU=1 but {e}"),
+        Err(e) if std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
+            panic!("LEVELSETS_REQUIRE_GPU=1 but {e}")
+        }
         Err(e) => {
             eprintln!("SKIPPED: {e}");
             None
@@ -37,7 +39,14 @@ fn gpu() -> Option<GpuContext> {
 #[test]
 fn bake_matches_the_cpu() {
     let Some(ctx) = gpu() else { return };
-    for (name, n) in [("armadillo.off", 40), ("bunny.off", 32), ("spot.ply", 32), ("knot.off", 32), ("teapot_open.obj", 32), ("bunny_scan_res4_open.ply", 24)] {
+    for (name, n) in [
+        ("armadillo.off", 40),
+        ("bunny.off", 32),
+        ("spot.ply", 32),
+        ("knot.off", 32),
+        ("teapot_open.obj", 32),
+        ("bunny_scan_res4_open.ply", 24),
+    ] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Auto);
         let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
@@ -63,7 +72,8 @@ fn bake_in_slabs_equals_one_pass() {
     let spec = GridSpec::for_bounds(&m.bounds(), 24, None).unwrap();
     let whole = GpuBaker::new(&ctx, &md).unwrap().bake(spec, false).unwrap();
     // A binding limit of a few rows forces many slabs.
-    let slabbed = GpuBaker::new(&ctx, &md).unwrap().with_binding_limit(4 * spec.dims.z as u64 * 7).bake(spec, false).unwrap();
+    let slabbed =
+        GpuBaker::new(&ctx, &md).unwrap().with_binding_limit(4 * spec.dims.z as u64 * 7).bake(spec, false).unwrap();
     assert_eq!(whole.values, slabbed.values);
 }
 
@@ -79,7 +89,11 @@ fn collide_matches_the_cpu_in_buffers_and_textures() {
         let mut cpu = SdfCollider::new(grid.clone(), a.bounds(), &b);
         for storage in [GridStorage::Buffer, GridStorage::Texture] {
             let mut g = GpuCollider::with_storage(&ctx, &grid, a.bounds(), &b, storage).unwrap();
-            for (t, rot) in [(a.positions[100], Vec3::new(10.0, 20.0, 30.0)), (a.positions[9000], Vec3::ZERO), (Vec3::splat(500.0), Vec3::ZERO)] {
+            for (t, rot) in [
+                (a.positions[100], Vec3::new(10.0, 20.0, 30.0)),
+                (a.positions[9000], Vec3::ZERO),
+                (Vec3::splat(500.0), Vec3::ZERO),
+            ] {
                 let pl = Placement { scale, rotation_deg: rot, translation: t - b.bounds().center() };
                 for interp in [Interp::Trilinear, Interp::Idw] {
                     let (mut c, mut gc) = (SdfContact::default(), SdfContact::default());
@@ -88,9 +102,19 @@ fn collide_matches_the_cpu_in_buffers_and_textures() {
                     assert_eq!(c.aabb_overlap, gc.aabb_overlap);
                     assert_eq!(c.b_in_a, gc.b_in_a, "{b_name} {storage:?} {interp:?}");
                     let scale_f = c.total.length().max(1e-3);
-                    assert!((c.total - gc.total).length() <= 1e-4 * scale_f + 1e-5, "{b_name}: {} vs {}", c.total, gc.total);
+                    assert!(
+                        (c.total - gc.total).length() <= 1e-4 * scale_f + 1e-5,
+                        "{b_name}: {} vs {}",
+                        c.total,
+                        gc.total
+                    );
                     let tscale = c.torque.length().max(scale_f * a.bounds().diagonal());
-                    assert!((c.torque - gc.torque).length() <= 1e-3 * tscale, "{b_name}: torque {} vs {}", c.torque, gc.torque);
+                    assert!(
+                        (c.torque - gc.torque).length() <= 1e-3 * tscale,
+                        "{b_name}: torque {} vs {}",
+                        c.torque,
+                        gc.torque
+                    );
                     assert!((c.point - gc.point).length() <= 1e-5 * a.bounds().diagonal());
                 }
             }

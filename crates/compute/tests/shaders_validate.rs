@@ -12,14 +12,19 @@ fn every_shader_validates() {
             continue;
         }
         let src = std::fs::read_to_string(&path).unwrap();
-        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+        let module = naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
             .validate(&module)
             .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
         seen += 1;
     }
     // Every shader the crate embeds is one of the files checked.
-    assert_eq!(seen, compute::shaders::ALL.len(), "a shader in shaders/ is not listed in compute::shaders::ALL, or the reverse");
+    assert_eq!(
+        seen,
+        compute::shaders::ALL.len(),
+        "a shader in shaders/ is not listed in compute::shaders::ALL, or the reverse"
+    );
     for (name, _) in compute::shaders::ALL {
         assert!(dir.join(name).exists(), "{name}");
     }

@@ -29,5 +29,6 @@ pub use grid::{GridSpec, SdfGrid};
 pub mod collide;
 pub mod force;
 pub mod placement;
+pub mod sample;
 
 pub use placement::Placement;

@@ -2,6 +2,7 @@
 //! Every error names the file and the line or byte; outputs are written to a temporary file in the
 //! same folder and renamed into place, so no reader ever sees a partial file.
 
+mod cloud;
 mod error;
 mod npy;
 mod obj;
@@ -10,6 +11,7 @@ mod ply;
 mod stl;
 mod text;
 
+pub use cloud::{parse_xyz, xyz_string};
 pub use error::{IoResult, Location, MeshIoError};
 pub use npy::{npy_f32_bytes, parse_npy_f32};
 pub use obj::{obj_string, parse_obj};
@@ -72,6 +74,22 @@ pub fn read_mesh(path: &Path) -> IoResult<Mesh> {
 /// Reads a whole file, the error naming it.
 pub fn read_file(path: &Path) -> IoResult<Vec<u8>> {
     std::fs::read(path).map_err(|e| MeshIoError::whole(format!("cannot read: {e}")).in_file(path))
+}
+
+/// Reads an oriented point cloud: `.xyz`, `.pwn` or `.ply` (with nx ny nz), by extension.
+pub fn read_cloud(path: &Path) -> IoResult<Vec<(glam::Vec3, glam::Vec3)>> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let bytes = read_file(path)?;
+    let r = match ext.as_str() {
+        "xyz" => parse_xyz(&bytes, false),
+        "pwn" => parse_xyz(&bytes, true),
+        "ply" => parse_ply_data(&bytes).and_then(|d| match d.normals {
+            Some(n) if !d.positions.is_empty() => Ok(d.positions.into_iter().zip(n).collect()),
+            _ => Err(MeshIoError::whole("the PLY file has no points with nx ny nz")),
+        }),
+        _ => Err(MeshIoError::whole(format!("unknown point cloud extension '.{ext}' (use .xyz, .pwn or .ply)"))),
+    };
+    r.map_err(|e| e.in_file(path))
 }
 
 /// Writes a mesh as OBJ or PLY (by extension; PLY carries `colors` when given, OBJ ignores them).
