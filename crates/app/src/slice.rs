@@ -60,11 +60,25 @@ pub fn render_slice(grid: &SdfGrid, at: SliceAt, min_side: u32) -> RgbImage {
     let scale = (min_side / nu.max(nv)).max(1);
     let (w, h) = (nu * scale, nv * scale);
     let mut img = RgbImage::new(w, h);
+    // φ at a pixel, bilinear between the slice's samples (pixel centres map to sample space).
+    let at = |px: u32, py: u32| -> f32 {
+        let u = ((px as f32 + 0.5) / scale as f32 - 0.5).clamp(0.0, (nu - 1) as f32);
+        let v = ((h - 1 - py) as f32 + 0.5) / scale as f32 - 0.5;
+        let v = v.clamp(0.0, (nv - 1) as f32);
+        let (u0, v0) = ((u.floor() as u32).min(nu.saturating_sub(2)), (v.floor() as u32).min(nv.saturating_sub(2)));
+        let (fu, fv) = (u - u0 as f32, v - v0 as f32);
+        let (a, b) = (value(u0, v0).0, value(u0 + 1, v0).0);
+        let (c, d) = (value(u0, v0 + 1).0, value(u0 + 1, v0 + 1).0);
+        (a * (1.0 - fu) + b * fu) * (1.0 - fv) + (c * (1.0 - fu) + d * fu) * fv
+    };
+    // Half a pixel in mesh units: where |φ| is below it, the pixel is on the zero contour.
+    let half_pixel = grid.spec.spacing / scale as f32 * 0.75;
     for py in 0..h {
         for px in 0..w {
-            let (u, v) = (px / scale, nv - 1 - py / scale);
-            let (x, _) = value(u, v);
-            let c = if x >= 0.0 {
+            let x = at(px, py);
+            let c = if x.abs() < half_pixel {
+                [0.0, 0.0, 0.0]
+            } else if x >= 0.0 {
                 let t = (x / max_out).sqrt();
                 // Blue near the surface toward cyan far away, darker toward zero.
                 let b = 0.35 + 0.65 * t;
@@ -75,22 +89,6 @@ pub fn render_slice(grid: &SdfGrid, at: SliceAt, min_side: u32) -> RgbImage {
                 [255.0 * b, 40.0 * t * b, 40.0 * t * b]
             };
             img.put_pixel(px, py, Rgb(c.map(|c| c.round().clamp(0.0, 255.0) as u8)));
-        }
-    }
-    // Zero contour: pixels whose sample differs in sign from the next sample right or up.
-    for u in 0..nu {
-        for v in 0..nv {
-            let (x, _) = value(u, v);
-            let crosses = (u + 1 < nu && (value(u + 1, v).0 < 0.0) != (x < 0.0))
-                || (v + 1 < nv && (value(u, v + 1).0 < 0.0) != (x < 0.0));
-            if crosses {
-                let (cx, cy) = ((u * scale + scale / 2) as i64, ((nv - 1 - v) * scale + scale / 2) as i64);
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        put(&mut img, cx + dx, cy + dy, [0, 0, 0]);
-                    }
-                }
-            }
         }
     }
     if let Some(vff) = &grid.vff {

@@ -29,6 +29,7 @@ pub use grid::{GridSpec, SdfGrid};
 pub mod collide;
 pub mod force;
 pub mod placement;
+pub mod reorder;
 pub mod sample;
 
 pub use placement::Placement;

@@ -7,7 +7,8 @@
 //! allocates nothing.
 
 use crate::adjacency::Adjacency;
-use glam::Vec3;
+use crate::reorder::morton_order;
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 use std::fmt;
 use std::str::FromStr;
@@ -129,64 +130,154 @@ impl fmt::Display for Schedule {
 /// One pass dst_i = src_i − factor · δ_i(src), in parallel; vertices without neighbours keep
 /// their position. `factor = λ` shrinks, `factor = −μ` inflates.
 pub fn laplacian_pass(src: &[Vec3], dst: &mut [Vec3], adj: &Adjacency, factor: f32) {
-    const CHUNK: usize = 1024;
+    const CHUNK: usize = 2048;
+    assert!(src.len() == adj.len() && dst.len() == adj.len(), "positions and adjacency disagree on the vertex count");
     dst.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
         let base = c * CHUNK;
+        let offs = &adj.offsets[base..base + out.len() + 1];
         for (k, d) in out.iter_mut().enumerate() {
-            let i = base + k;
-            let ring = adj.neighbors(i);
-            let p = src[i];
-            *d = if ring.is_empty() {
-                p
-            } else {
-                let mut sum = Vec3::ZERO;
-                for &j in ring {
-                    sum += src[j as usize];
-                }
-                let delta = p - sum / ring.len() as f32;
-                p - factor * delta
-            };
+            let (b, e) = (offs[k] as usize, offs[k + 1] as usize);
+            let p = Vec3A::from(src[base + k]);
+            if b == e {
+                *d = p.into();
+                continue;
+            }
+            let mut sum = Vec3A::ZERO;
+            for &j in &adj.neighbors[b..e] {
+                sum += Vec3A::from(src[j as usize]);
+            }
+            // v − f·(v − mean) = (1 − f)·v + f·mean, with one division per vertex.
+            *d = (p * (1.0 - factor) + sum * (factor / (e - b) as f32)).into();
         }
     });
 }
 
+/// Neighbours stored eight to a vertex (ELLPACK style), padded with a sentinel index that reads
+/// a zero position, plus the rare neighbours beyond eight in a side list. The sweep then runs
+/// without data-dependent branches: with CSR rows of varying length (5, 6, 7…) the loop exit
+/// mispredicts on most vertices, which costs more than the gathers themselves.
+struct Padded8 {
+    /// Eight neighbour indices per vertex; unused slots hold `n` (the zero sentinel).
+    slots: Vec<[u32; 8]>,
+    /// 1 / d_i (0 for isolated vertices).
+    inv_degree: Vec<f32>,
+    /// `extra[i]..extra[i + 1]` indexes `extra_neighbors` for vertex i (empty for nearly all).
+    extra: Vec<u32>,
+    extra_neighbors: Vec<u32>,
+}
+
+impl Padded8 {
+    fn new(adj: &Adjacency) -> Padded8 {
+        let n = adj.len();
+        let mut slots = vec![[n as u32; 8]; n];
+        let mut inv_degree = vec![0.0; n];
+        let mut extra = Vec::with_capacity(n + 1);
+        let mut extra_neighbors = Vec::new();
+        extra.push(0);
+        for i in 0..n {
+            let r = adj.neighbors(i);
+            let k = r.len().min(8);
+            slots[i][..k].copy_from_slice(&r[..k]);
+            extra_neighbors.extend_from_slice(&r[k..]);
+            extra.push(extra_neighbors.len() as u32);
+            inv_degree[i] = if r.is_empty() { 0.0 } else { 1.0 / r.len() as f32 };
+        }
+        Padded8 { slots, inv_degree, extra, extra_neighbors }
+    }
+
+    /// dst_i = src_i − factor·δ_i over `src[..n]`; `src[n]` must be the zero sentinel.
+    fn pass(&self, src: &[Vec3A], dst: &mut [Vec3A], factor: f32) {
+        const CHUNK: usize = 2048;
+        let n = self.slots.len();
+        dst[..n].par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+            let base = c * CHUNK;
+            for (k, d) in out.iter_mut().enumerate() {
+                let i = base + k;
+                let s = &self.slots[i];
+                // Two accumulators halve the dependent add chain.
+                let mut a = src[s[0] as usize] + src[s[2] as usize];
+                let mut b = src[s[1] as usize] + src[s[3] as usize];
+                a += src[s[4] as usize] + src[s[6] as usize];
+                b += src[s[5] as usize] + src[s[7] as usize];
+                let (e0, e1) = (self.extra[i] as usize, self.extra[i + 1] as usize);
+                if e0 != e1 {
+                    for &j in &self.extra_neighbors[e0..e1] {
+                        a += src[j as usize];
+                    }
+                }
+                let p = src[i];
+                let w = self.inv_degree[i];
+                // Isolated vertices (w = 0) keep p: (1 − f·[w > 0])·p + f·w·Σ.
+                let keep = if w > 0.0 { 1.0 - factor } else { 1.0 };
+                *d = p * keep + (a + b) * (factor * w);
+            }
+        });
+    }
+}
+
 /// A smoothing state: the adjacency and two position buffers. `step` advances one iteration of a
 /// mode without allocating, so the window can call it every frame with a λ the user changes.
+///
+/// Internally the vertices are renumbered along a Morton curve so the sweep's neighbour gathers
+/// stay in cache (on bunny this makes a pass several times faster); `positions` gives them back in
+/// the input's order.
 pub struct Smoother {
     adj: Adjacency,
-    cur: Vec<Vec3>,
-    tmp: Vec<Vec3>,
+    sweep: Padded8,
+    order: Vec<u32>,
+    /// Internal positions plus the zero sentinel at the end.
+    cur: Vec<Vec3A>,
+    tmp: Vec<Vec3A>,
+    out: Vec<Vec3>,
 }
 
 impl Smoother {
     /// A smoother starting at `positions` over `adj` (same vertex count).
     pub fn new(positions: &[Vec3], adj: Adjacency) -> Smoother {
         assert_eq!(positions.len(), adj.len(), "adjacency and positions disagree on the vertex count");
-        Smoother { adj, cur: positions.to_vec(), tmp: positions.to_vec() }
+        let order = morton_order(positions);
+        let adj = adj.permuted(&order);
+        let mut cur: Vec<Vec3A> = order.iter().map(|&o| Vec3A::from(positions[o as usize])).collect();
+        cur.push(Vec3A::ZERO);
+        Smoother { sweep: Padded8::new(&adj), adj, tmp: cur.clone(), cur, order, out: positions.to_vec() }
     }
 
-    /// The current positions.
+    /// The current positions, in the input's order.
     pub fn positions(&self) -> &[Vec3] {
-        &self.cur
+        &self.out
     }
 
-    /// The adjacency in use.
+    /// The adjacency in use (in the internal, Morton order; see [`Smoother::order`]).
     pub fn adjacency(&self) -> &Adjacency {
         &self.adj
     }
 
-    /// Restarts from `positions` (same vertex count).
+    /// The internal order: internal vertex `a` is input vertex `order()[a]`.
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Restarts from `positions` (same vertex count, input order).
     pub fn reset(&mut self, positions: &[Vec3]) {
-        self.cur.copy_from_slice(positions);
+        for (c, &o) in self.cur.iter_mut().zip(&self.order) {
+            *c = positions[o as usize].into();
+        }
+        self.out.copy_from_slice(positions);
     }
 
     fn pass(&mut self, factor: f32) {
-        laplacian_pass(&self.cur, &mut self.tmp, &self.adj, factor);
+        self.sweep.pass(&self.cur, &mut self.tmp, factor);
         std::mem::swap(&mut self.cur, &mut self.tmp);
     }
 
-    /// One iteration of `mode` with λ and μ (μ unused by shrink).
-    pub fn step(&mut self, mode: Mode, lambda: f32, mu: f32) {
+    /// Writes the internal positions back in the input's order.
+    fn publish(&mut self) {
+        for (p, &o) in self.cur.iter().zip(&self.order) {
+            self.out[o as usize] = (*p).into();
+        }
+    }
+
+    fn iterate(&mut self, mode: Mode, lambda: f32, mu: f32) {
         match mode {
             Mode::Shrink => self.pass(lambda),
             Mode::Inflate => {
@@ -200,11 +291,18 @@ impl Smoother {
         }
     }
 
+    /// One iteration of `mode` with λ and μ (μ unused by shrink).
+    pub fn step(&mut self, mode: Mode, lambda: f32, mu: f32) {
+        self.iterate(mode, lambda, mu);
+        self.publish();
+    }
+
     /// `iterations` iterations, λ from the schedule.
     pub fn run(&mut self, mode: Mode, schedule: &Schedule, mu: f32, iterations: usize) {
         for it in 0..iterations {
-            self.step(mode, schedule.lambda_at(it), mu);
+            self.iterate(mode, schedule.lambda_at(it), mu);
         }
+        self.publish();
     }
 }
 

@@ -1,0 +1,95 @@
+//! The seed's timing table redone: sphere_162, cube_7526 and suzanne against armadillo, placed to
+//! overlap its surface, by the mesh method and the SDF method; plus the per-point costs the peers
+//! are measured by (point containment; trilinear lookups of the Nx=128 grid on one core).
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use geometry::bake::bake;
+use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::grid::Interp;
+use geometry::sign::SignMethod;
+use geometry::{GridSpec, MeshDistance, Placement};
+use glam::Vec3;
+use levelsets_bench::asset;
+use rayon::prelude::*;
+use std::hint::black_box;
+
+/// B scaled to a fifth of A's diagonal, centred on one of A's surface vertices.
+fn placement(a: &geometry::Mesh, b: &geometry::Mesh) -> Placement {
+    let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
+    Placement { scale, rotation_deg: Vec3::new(20.0, 30.0, 40.0), translation: a.positions[1000] - b.bounds().center() }
+}
+
+fn bench(c: &mut Criterion) {
+    let a = asset("armadillo.off");
+    let md = MeshDistance::new(&a, SignMethod::Parity);
+    let spec = GridSpec::for_bounds(&a.bounds(), 64, None).unwrap();
+    let grid = bake(&md, spec, true, &|_| {});
+    let mut g = c.benchmark_group("collide/armadillo");
+    for b_name in ["sphere_162.off", "cube_7526.off", "suzanne.obj"] {
+        let b = asset(b_name);
+        let pl = placement(&a, &b);
+        let mut mc = MeshCollider::new(&a, &b, SignMethod::Auto);
+        let mut mcon = MeshContact::default();
+        g.bench_function(format!("mesh/{b_name}"), |bch| bch.iter(|| mc.query(&pl, &mut mcon)));
+        let mut sc = SdfCollider::new(grid.clone(), a.bounds(), &b);
+        let mut scon = SdfContact::default();
+        g.bench_function(format!("sdf/{b_name}"), |bch| bch.iter(|| sc.query(&pl, Interp::Trilinear, 1.0, &mut scon)));
+    }
+    // Point containment per point, as Open3D's compute_occupancy is measured: B's vertices in A.
+    let probe = asset("sphere_642.obj");
+    let pts: Vec<Vec3> = (0..10242)
+        .map(|i| {
+            let p = probe.positions[i % probe.vertex_count()];
+            a.bounds().center() + p * (0.3 + 0.1 * (i as f32 / 10242.0)) * a.bounds().size()
+        })
+        .collect();
+    g.throughput(Throughput::Elements(pts.len() as u64));
+    g.bench_function("contains/10242_points_all_threads", |bch| {
+        bch.iter(|| black_box(pts.par_iter().filter(|p| md.inside(**p)).count()))
+    });
+    g.bench_function("contains/armadillo_vertices_in_spot", |bch| {
+        let spot = asset("spot.ply");
+        let sd = MeshDistance::new(&spot, SignMethod::Parity);
+        let s = 0.8 * spot.bounds().diagonal() / a.bounds().diagonal();
+        let moved: Vec<Vec3> =
+            a.positions.iter().map(|p| spot.bounds().center() + (*p - a.bounds().center()) * s).collect();
+        bch.iter(|| black_box(moved.par_iter().filter(|p| sd.inside(**p)).count()))
+    });
+    g.finish();
+
+    // Trilinear φ of the Nx=128 grid at 1e6 random points in the grid, one core (scipy's
+    // map_coordinates(order=1) is measured the same way).
+    let spec128 = GridSpec::for_bounds(&a.bounds(), 128, None).unwrap();
+    let grid128 = bake(&md, spec128, true, &|_| {});
+    let bb = spec128.bounds();
+    let mut s = 0x2545F4914F6CDD1Du64;
+    let mut rnd = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let q: Vec<Vec3> = (0..1_000_000).map(|_| bb.min + bb.size() * Vec3::new(rnd(), rnd(), rnd())).collect();
+    let mut g = c.benchmark_group("interp/armadillo_128");
+    g.throughput(Throughput::Elements(q.len() as u64));
+    g.bench_function("trilinear_phi_1e6_one_core", |bch| {
+        bch.iter(|| black_box(q.iter().map(|p| grid128.sample(*p, Interp::Trilinear).unwrap_or(0.0)).sum::<f32>()))
+    });
+    // The SDF method per vertex on one core: 1e6 vertices, all inside the grid, half inside A.
+    let cloud = geometry::Mesh { positions: q.clone(), triangles: vec![[0, 1, 2]] };
+    let mut sc = SdfCollider::new(grid128.clone(), a.bounds(), &cloud);
+    let mut scon = SdfContact::default();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    g.bench_function("sdf_method_per_vertex_1e6_one_core", |bch| {
+        bch.iter(|| pool.install(|| sc.query(&Placement::default(), Interp::Trilinear, 1.0, &mut scon)))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
+criterion_main!(benches);

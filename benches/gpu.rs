@@ -1,0 +1,86 @@
+//! GPU against CPU for the three operations, labelled with the adapter's name. On lavapipe the
+//! figures only show that it runs and how it scales; on a real GPU they are the targets' figures.
+
+use compute::GpuContext;
+use compute::bake::GpuBaker;
+use compute::collide::{GpuCollider, GridStorage};
+use compute::taubin::GpuSmoother;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use geometry::bake::bake;
+use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::grid::Interp;
+use geometry::sign::SignMethod;
+use geometry::taubin::{Mode, Smoother};
+use geometry::{Adjacency, GridSpec, MeshDistance, Placement};
+use glam::Vec3;
+use levelsets_bench::{asset, torus};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let ctx = match GpuContext::new() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("SKIPPED gpu benches: {e}");
+            return;
+        }
+    };
+    let adapter = ctx.info.name.replace(' ', "_");
+    let big: u32 = std::env::var("LEVELSETS_BENCH_GPU_SAMPLES").ok().and_then(|s| s.parse().ok()).unwrap_or(128);
+
+    let a = asset("armadillo.off");
+    let md = MeshDistance::new(&a, SignMethod::Parity);
+    let baker = GpuBaker::new(&ctx, &md).unwrap();
+    let mut g = c.benchmark_group(format!("gpu/{adapter}/bake_armadillo"));
+    for n in [64, big] {
+        let spec = GridSpec::for_bounds(&a.bounds(), n, None).unwrap();
+        g.throughput(Throughput::Elements(spec.len().unwrap() as u64));
+        g.bench_function(format!("gpu/{n}"), |b| b.iter(|| black_box(baker.bake(spec, false).unwrap())));
+        g.bench_function(format!("cpu/{n}"), |b| b.iter(|| black_box(bake(&md, spec, false, &|_| {}))));
+    }
+    g.finish();
+
+    // 1M vertices of a torus moved into armadillo's grid.
+    let b = torus(1000);
+    let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 128, None).unwrap(), true, &|_| {});
+    let pl = Placement {
+        scale: 0.3 * a.bounds().diagonal() / b.bounds().diagonal(),
+        rotation_deg: Vec3::new(10.0, 0.0, 0.0),
+        translation: a.bounds().center() - b.bounds().center(),
+    };
+    let mut g = c.benchmark_group(format!("gpu/{adapter}/collide_1M_vertices"));
+    g.throughput(Throughput::Elements(b.vertex_count() as u64));
+    for storage in [GridStorage::Buffer, GridStorage::Texture] {
+        let gc = GpuCollider::with_storage(&ctx, &grid, a.bounds(), &b, storage).unwrap();
+        g.bench_function(format!("gpu_{storage:?}_totals"), |bch| {
+            bch.iter(|| black_box(gc.query_totals(&pl, Interp::Trilinear, 1.0).unwrap()))
+        });
+    }
+    let mut sc = SdfCollider::new(grid.clone(), a.bounds(), &b);
+    let mut con = SdfContact::default();
+    g.bench_function("cpu", |bch| bch.iter(|| sc.query(&pl, Interp::Trilinear, 1.0, &mut con)));
+    g.finish();
+
+    // One λ|μ iteration on 1M vertices; 20 iterations per sample, submitted together.
+    let adj = Adjacency::from_mesh(&b);
+    let mut gs = GpuSmoother::new(&ctx, &b.positions, &adj).unwrap();
+    let mut cs = Smoother::new(&b.positions, adj);
+    let mut g = c.benchmark_group(format!("gpu/{adapter}/taubin_1M_vertices_x20"));
+    g.throughput(Throughput::Elements(20 * b.vertex_count() as u64));
+    g.bench_function("gpu", |bch| {
+        bch.iter(|| {
+            for _ in 0..20 {
+                gs.step(Mode::Taubin, 0.5, 0.53);
+            }
+            gs.finish().unwrap();
+        })
+    });
+    g.bench_function("cpu", |bch| bch.iter(|| (0..20).for_each(|_| cs.step(Mode::Taubin, 0.5, 0.53))));
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);

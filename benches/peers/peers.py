@@ -1,0 +1,134 @@
+"""Peers measured next to levelsets on the same machine, points and threads.
+
+Usage (after `cargo build --release`):
+    python benches/peers/peers.py --levelsets target/release/levelsets --out peers.json
+
+It needs numpy, scipy, trimesh, open3d-cpu (0.20) and libigl (2.6): see benches/peers/requirements.txt.
+Every figure is the median of several runs. Outputs one JSON object with the figures and the
+accuracy of levelsets' grids against libigl's exact signed distance (pseudonormal signs).
+"""
+import argparse, json, os, subprocess, sys, tempfile, time
+import numpy as np
+
+ASSETS = os.path.join(os.path.dirname(__file__), "..", "..", "assets")
+
+
+def median_time(f, runs=3):
+    ts = []
+    for _ in range(runs):
+        t = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t)
+    return float(np.median(ts))
+
+
+def load(name):
+    import trimesh
+    m = trimesh.load(os.path.join(ASSETS, name), process=False, force="mesh")
+    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+
+
+def taubin(results):
+    import trimesh, open3d as o3d
+    for name in ["armadillo.off", "bunny.off"]:
+        v, f = load(name)
+        r = {}
+        def tm():
+            m = trimesh.Trimesh(v.copy(), f, process=False)
+            trimesh.smoothing.filter_taubin(m, lamb=0.5, nu=0.53, iterations=20)  # 20 passes = 10 lambda|mu
+        r["trimesh_filter_taubin_ms_per_iteration"] = median_time(tm) * 1e3 / 10
+        om = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(f.astype(np.int32)))
+        r["open3d_filter_smooth_taubin_ms_per_iteration"] = median_time(lambda: om.filter_smooth_taubin(number_of_iterations=10, lambda_filter=0.5, mu=-0.53)) * 1e3 / 10
+        results["taubin"][name] = r
+
+
+def grid_points(meta):
+    o, h, d = np.array(meta["origin"]), meta["spacing"], meta["dims"]
+    i, j, k = np.meshgrid(np.arange(d[0]), np.arange(d[1]), np.arange(d[2]), indexing="ij")
+    return (o + h * np.stack([i, j, k], -1).reshape(-1, 3)).astype(np.float64)
+
+
+def sdf(results, exe, tmp):
+    import open3d as o3d, igl
+    for name in ["armadillo.off", "bunny.off"]:
+        v, f = load(name)
+        diag = float(np.linalg.norm(v.max(0) - v.min(0)))
+        for n in [64, 128]:
+            out = os.path.join(tmp, f"{name}_{n}.npy")
+            r = {}
+            t = time.perf_counter()
+            subprocess.run([exe, "sdf", os.path.join(ASSETS, name), "-o", out, "--samples-x", str(n), "--backend", "cpu", "-q"], check=True)
+            r["levelsets_exact_cli_s"] = time.perf_counter() - t
+            ours = np.load(out).reshape(-1).astype(np.float64)
+            meta = json.load(open(out[:-4] + ".json"))
+            nv_out = os.path.join(tmp, f"{name}_{n}_nv.npy")
+            subprocess.run([exe, "sdf", os.path.join(ASSETS, name), "-o", nv_out, "--samples-x", str(n), "--method", "nearest-vertex", "-q"], check=True)
+            nv = np.load(nv_out).reshape(-1).astype(np.float64)
+            pts = grid_points(meta)
+            r["samples"] = len(pts)
+            scene = o3d.t.geometry.RaycastingScene()
+            scene.add_triangles(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32)))
+            q = o3d.core.Tensor(pts.astype(np.float32))
+            o3d_d = None
+            def o3d_run():
+                nonlocal o3d_d
+                o3d_d = scene.compute_signed_distance(q, nsamples=3).numpy().astype(np.float64)
+            r["open3d_signed_distance_nsamples3_s"] = median_time(o3d_run, 3 if n == 64 else 1)
+            ref = None
+            def igl_run():
+                nonlocal ref
+                ref = igl.signed_distance(pts, v, f, sign_type=igl.SIGNED_DISTANCE_TYPE_PSEUDONORMAL)[0]
+            r["libigl_pseudonormal_s"] = median_time(igl_run, 3 if n == 64 else 1)
+            tiny = 1e-7 * diag
+            for label, d in [("levelsets_exact", ours), ("levelsets_nearest_vertex", nv), ("open3d_nsamples3", o3d_d)]:
+                far = np.abs(ref) > tiny
+                r[f"{label}_max_abs_error_over_diag"] = float(np.max(np.abs(np.abs(d) - np.abs(ref))) / diag)
+                r[f"{label}_sign_errors"] = int(np.sum((d[far] < 0) != (ref[far] < 0)))
+            results["sdf"][f"{name}/{n}"] = r
+
+
+def contains(results):
+    import open3d as o3d
+    v, f = load("armadillo.off")
+    pv, _ = load("sphere_642.obj")
+    lo, hi = v.min(0), v.max(0)
+    c, size = (lo + hi) / 2, hi - lo
+    i = np.arange(10242)
+    pts = c + pv[i % len(pv)] * (0.3 + 0.1 * (i / 10242.0))[:, None] * size
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32)))
+    q = o3d.core.Tensor(pts.astype(np.float32))
+    t = median_time(lambda: scene.compute_occupancy(q), 5)
+    t3 = median_time(lambda: scene.compute_occupancy(q, nsamples=3), 5)
+    results["contains"] = {"points": len(pts), "open3d_compute_occupancy_us_per_point": t / len(pts) * 1e6,
+                           "open3d_compute_occupancy_nsamples3_us_per_point": t3 / len(pts) * 1e6}
+
+
+def interp(results, tmp):
+    from scipy.ndimage import map_coordinates
+    grid = np.load(os.path.join(tmp, "armadillo.off_128.npy")).astype(np.float64)
+    rng = np.random.default_rng(0)
+    coords = rng.random((3, 1_000_000)) * (np.array(grid.shape)[:, None] - 1)
+    t = median_time(lambda: map_coordinates(grid, coords, order=1), 3)
+    results["interp"] = {"scipy_map_coordinates_order1_ns_per_point": t / 1e6 * 1e9, "grid": list(grid.shape)}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--levelsets", default="target/release/levelsets")
+    ap.add_argument("--out", default="peers.json")
+    a = ap.parse_args()
+    import numpy, scipy, trimesh, open3d
+    results = {"versions": {"numpy": numpy.__version__, "scipy": scipy.__version__, "trimesh": trimesh.__version__, "open3d": open3d.__version__},
+               "cpu_count": os.cpu_count(), "taubin": {}, "sdf": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        taubin(results)
+        sdf(results, a.levelsets, tmp)
+        contains(results)
+        interp(results, tmp)
+    json.dump(results, open(a.out, "w"), indent=2)
+    print(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

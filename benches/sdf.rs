@@ -1,0 +1,45 @@
+//! Whole-grid SDF on armadillo and bunny at samples-x 64 and 128, all threads: exact (BVH, parity
+//! signs), exact with winding-number signs, and the seed's nearest-vertex approximation.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use geometry::bake::{bake, bake_nearest_vertex};
+use geometry::nearest_vertex::NearestVertex;
+use geometry::sign::SignMethod;
+use geometry::{GridSpec, MeshDistance};
+use levelsets_bench::asset;
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    for name in ["armadillo.off", "bunny.off"] {
+        let m = asset(name);
+        let parity = MeshDistance::new(&m, SignMethod::Parity);
+        let winding = MeshDistance::new(&m, SignMethod::Winding);
+        let nv = NearestVertex::new(&m);
+        let mut g = c.benchmark_group(format!("sdf/{name}"));
+        g.bench_function("build_bvh", |b| b.iter(|| black_box(MeshDistance::new(&m, SignMethod::Parity))));
+        for n in [64, 128] {
+            let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
+            g.throughput(Throughput::Elements(spec.len().unwrap() as u64));
+            g.bench_function(format!("exact_parity/{n}"), |b| {
+                b.iter(|| black_box(bake(&parity, spec, false, &|_| {})))
+            });
+            g.bench_function(format!("exact_parity_vff/{n}"), |b| {
+                b.iter(|| black_box(bake(&parity, spec, true, &|_| {})))
+            });
+            g.bench_function(format!("exact_winding/{n}"), |b| {
+                b.iter(|| black_box(bake(&winding, spec, false, &|_| {})))
+            });
+            g.bench_function(format!("nearest_vertex/{n}"), |b| {
+                b.iter(|| black_box(bake_nearest_vertex(&nv, spec, false, &|_| {})))
+            });
+        }
+        g.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);
