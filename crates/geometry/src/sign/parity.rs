@@ -137,10 +137,22 @@ pub fn count_crossings(bvh: &MeshBvh, ray: &WatertightRay) -> u32 {
     count
 }
 
-/// Whether `p` is inside the (closed) mesh: odd crossings along at least two of the three rays.
+/// Whether `p` is inside the (closed) mesh: odd crossings along at least two of three rays.
+///
+/// The three rays are the shortest ways out of the mesh's box among [`RAY_DIRECTIONS`] and their
+/// opposites (all six generic), so each traversal visits as few nodes as it can.
 pub fn inside_by_parity(bvh: &MeshBvh, p: Vec3) -> bool {
+    let Some(root) = bvh.bvh.nodes.first() else { return false };
+    let (lo, hi) = (Vec3::from(root.aabb.min), Vec3::from(root.aabb.max));
+    let mut cands = [(0.0f32, Vec3::ZERO); 6];
+    for (k, d) in RAY_DIRECTIONS.iter().flat_map(|d| [*d, -*d]).enumerate() {
+        // Distance along d to the box's exit.
+        let t = Vec3::select(d.cmpgt(Vec3::ZERO), (hi - p) / d, (lo - p) / d).min_element();
+        cands[k] = (t, d);
+    }
+    cands.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
     let mut odd = 0;
-    for (k, d) in RAY_DIRECTIONS.iter().enumerate() {
+    for (k, (_, d)) in cands[..3].iter().enumerate() {
         odd += count_crossings(bvh, &WatertightRay::new(p, *d)) & 1;
         // Two votes either way decide.
         if odd >= 2 || (odd == 0 && k == 1) {
