@@ -170,6 +170,39 @@ impl SdfGrid {
         [base, base + sz, base + sy, base + sy + sz, base + sx, base + sx + sz, base + sx + sy, base + sx + sy + sz]
     }
 
+    /// The linear index of the cell's (0, 0, 0) corner and the fractions within it, or `None`
+    /// outside the grid: the fast path the per-vertex loops use.
+    #[inline(always)]
+    pub fn cell(&self, p: Vec3) -> Option<(usize, Vec3)> {
+        // Division, not a reciprocal: the same rounding as `GridSpec::locate` and the shader.
+        let g = (p - self.spec.origin) / self.spec.spacing;
+        let max = (self.spec.dims - UVec3::ONE).as_vec3();
+        if !(g.cmpge(Vec3::ZERO).all() && g.cmple(max).all()) {
+            return None;
+        }
+        let c = g.floor().min(max - Vec3::ONE).max(Vec3::ZERO);
+        let cu = c.as_uvec3();
+        Some((self.spec.index(cu.x, cu.y, cu.z), g - c))
+    }
+
+    /// Trilinear interpolation of `data` (φ or the VFF) in the cell at `base` with fractions `f`,
+    /// as seven lerps.
+    #[inline(always)]
+    pub fn lerp_cell<T>(&self, data: &[T], base: usize, f: Vec3) -> T
+    where
+        T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
+    {
+        let sz = 1;
+        let sy = self.spec.dims.z as usize;
+        let sx = sy * self.spec.dims.y as usize;
+        let l = |a: T, b: T, t: f32| a + (b - a) * t;
+        let c00 = l(data[base], data[base + sz], f.z);
+        let c01 = l(data[base + sy], data[base + sy + sz], f.z);
+        let c10 = l(data[base + sx], data[base + sx + sz], f.z);
+        let c11 = l(data[base + sx + sy], data[base + sx + sy + sz], f.z);
+        l(l(c00, c01, f.y), l(c10, c11, f.y), f.x)
+    }
+
     /// φ at `p` (None outside the grid).
     #[inline]
     pub fn sample(&self, p: Vec3, interp: Interp) -> Option<f32> {

@@ -68,8 +68,8 @@ mod tests {
         }
         let adj = Adjacency::from_triangles(4, &[[0, 1, 2], [0, 2, 3]]);
         let q = adj.permuted(&order);
-        for new in 0..4 {
-            let old = order[new] as usize;
+        for (new, &old) in order.iter().enumerate() {
+            let old = old as usize;
             let mut mapped: Vec<u32> = adj.neighbors(old).iter().map(|&j| rank[j as usize]).collect();
             mapped.sort_unstable();
             assert_eq!(q.neighbors(new), &mapped[..]);

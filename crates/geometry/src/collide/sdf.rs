@@ -77,16 +77,33 @@ impl SdfCollider {
         out.point = bp.b_world.center();
         out.centroid = xf.apply(self.b_centroid);
         if bp.overlap {
-            for (i, p) in self.b_world.iter().enumerate() {
-                let Some((idx, w)) = self.grid.weights(*p, interp) else { continue };
-                let phi: f32 = (0..8).map(|c| w[c] * self.grid.values[idx[c]]).sum();
-                if phi < 0.0 {
-                    // The VFF exists: checked in `new`.
-                    let vff = self.grid.vff.as_deref().unwrap_or(&[]);
-                    let v: Vec3 = (0..8).map(|c| w[c] * vff[idx[c]]).sum();
-                    out.b_in_a.push(i as u32);
-                    out.phi.push(phi);
-                    out.forces.push(penalty(phi, v, k));
+            // The VFF exists: checked in `new`.
+            let vff = self.grid.vff.as_deref().unwrap_or(&[]);
+            let values = &self.grid.values;
+            match interp {
+                Interp::Trilinear => {
+                    for (i, p) in self.b_world.iter().enumerate() {
+                        let Some((base, f)) = self.grid.cell(*p) else { continue };
+                        let phi = self.grid.lerp_cell(values, base, f);
+                        if phi < 0.0 {
+                            let v = self.grid.lerp_cell(vff, base, f);
+                            out.b_in_a.push(i as u32);
+                            out.phi.push(phi);
+                            out.forces.push(penalty(phi, v, k));
+                        }
+                    }
+                }
+                Interp::Idw => {
+                    for (i, p) in self.b_world.iter().enumerate() {
+                        let Some((idx, w)) = self.grid.weights(*p, interp) else { continue };
+                        let phi: f32 = (0..8).map(|c| w[c] * values[idx[c]]).sum();
+                        if phi < 0.0 {
+                            let v: Vec3 = (0..8).map(|c| w[c] * vff[idx[c]]).sum();
+                            out.b_in_a.push(i as u32);
+                            out.phi.push(phi);
+                            out.forces.push(penalty(phi, v, k));
+                        }
+                    }
                 }
             }
         }

@@ -63,22 +63,32 @@ impl WatertightRay {
         let by = b[ky] - sy * b[kz];
         let cx = c[kx] - sx * c[kz];
         let cy = c[ky] - sy * c[kz];
-        let mut u = (cx * by - cy * bx) as f64;
-        let mut v = (ax * cy - ay * cx) as f64;
-        let mut w = (bx * ay - by * ax) as f64;
-        if u == 0.0 || v == 0.0 || w == 0.0 {
-            // Redo the edge functions in f64 so exact zeros are real (the paper's fallback).
-            let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
-            u = cx * by - cy * bx;
-            v = ax * cy - ay * cx;
-            w = bx * ay - by * ax;
+        let (u, v, w) = (cx * by - cy * bx, ax * cy - ay * cx, bx * ay - by * ax);
+        // Mixed signs: the ray passes outside. This decides nearly every miss in f32, and it is
+        // consistent across a shared edge, whose edge function is computed from the same two
+        // projected corners in both triangles and so comes out exactly negated.
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return 0;
         }
+        let (az, bz, cz) = (sz * a[kz], sz * b[kz], sz * c[kz]);
+        if u != 0.0 && v != 0.0 && w != 0.0 {
+            let det = u + v + w;
+            let t = u * az + v * bz + w * cz;
+            // Same signs all round: a hit when t > 0, i.e. t and det agree in sign.
+            return if (t > 0.0) == (det > 0.0) && t != 0.0 { det.signum() as i32 } else { 0 };
+        }
+        // An edge function is exactly zero: redo them in f64 (the paper's fallback) so the zeros
+        // are real, then break ties on the edge's direction.
+        let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
         let det = u + v + w;
         if det == 0.0 {
             return 0;
         }
         let s = det.signum();
-        let p = [DVec2::new(ax as f64, ay as f64), DVec2::new(bx as f64, by as f64), DVec2::new(cx as f64, cy as f64)];
+        let p = [DVec2::new(ax, ay), DVec2::new(bx, by), DVec2::new(cx, cy)];
         // Edge functions in the triangle's facing: u for b→c, v for c→a, w for a→b.
         for (e, (from, to)) in [(u, (1, 2)), (v, (2, 0)), (w, (0, 1))] {
             let e = e * s;
@@ -94,9 +104,6 @@ impl WatertightRay {
                 }
             }
         }
-        let az = sz * a[kz];
-        let bz = sz * b[kz];
-        let cz = sz * c[kz];
         let t = u * az as f64 + v * bz as f64 + w * cz as f64;
         if t * s > 0.0 { s as i32 } else { 0 }
     }
