@@ -38,6 +38,25 @@ fn bench(c: &mut Criterion) {
         });
         g.finish();
     }
+    // Main-memory bandwidth with the same read/write mix, on a 192 MiB working set that no cache
+    // holds: the bound for meshes too large for the cache.
+    let mut g = c.benchmark_group("taubin/memory");
+    let words = 48usize << 20;
+    let src: Vec<u32> = (0..words * 2 / 3).map(|i| i as u32).collect();
+    let mut dst = vec![0u32; words / 3];
+    g.throughput(Throughput::Bytes(words as u64 * 4));
+    g.sample_size(10);
+    g.bench_function("stream_192MiB", |b| {
+        b.iter(|| {
+            dst.par_chunks_mut(1 << 16).zip(src.par_chunks(1 << 17)).for_each(|(d, s)| {
+                for (x, pair) in d.iter_mut().zip(s.chunks_exact(2)) {
+                    *x = pair[0].wrapping_add(pair[1]);
+                }
+            });
+            black_box(&dst);
+        })
+    });
+    g.finish();
 }
 
 criterion_group! {

@@ -94,20 +94,20 @@ pub fn box_distance_squared(p: Vec3A, min: Vec3A, max: Vec3A) -> f32 {
     d.dot(d)
 }
 
-/// A fixed-capacity stack of node indices that falls back to the heap only for very deep trees.
-pub(crate) struct NodeStack {
-    inline: [u32; 64],
+/// A fixed-capacity stack that falls back to the heap only for very deep trees.
+pub(crate) struct Stack<T: Copy + Default> {
+    inline: [T; 64],
     len: usize,
-    spill: Vec<u32>,
+    spill: Vec<T>,
 }
 
-impl NodeStack {
+impl<T: Copy + Default> Stack<T> {
     #[inline(always)]
     pub(crate) fn new() -> Self {
-        NodeStack { inline: [0; 64], len: 0, spill: Vec::new() }
+        Stack { inline: [T::default(); 64], len: 0, spill: Vec::new() }
     }
     #[inline(always)]
-    pub(crate) fn push(&mut self, v: u32) {
+    pub(crate) fn push(&mut self, v: T) {
         if self.len < 64 {
             self.inline[self.len] = v;
             self.len += 1;
@@ -116,7 +116,7 @@ impl NodeStack {
         }
     }
     #[inline(always)]
-    pub(crate) fn pop(&mut self) -> Option<u32> {
+    pub(crate) fn pop(&mut self) -> Option<T> {
         if let Some(v) = self.spill.pop() {
             return Some(v);
         }
@@ -127,6 +127,9 @@ impl NodeStack {
         Some(self.inline[self.len])
     }
 }
+
+/// A stack of node indices.
+pub(crate) type NodeStack = Stack<u32>;
 
 /// Converts glam's `Vec3` to the SIMD-friendly `Vec3A` the traversals use.
 #[inline(always)]

@@ -105,9 +105,10 @@ impl GridSpec {
         if !(g.cmpge(Vec3::ZERO).all() && g.cmple(max).all()) {
             return None;
         }
-        // The last sample belongs to the last cell, so the cell index stops at dims − 2.
-        let cell = g.floor().min(max - Vec3::ONE).max(Vec3::ZERO);
-        Some((cell.as_uvec3(), g - cell))
+        // The last sample belongs to the last cell, so the cell index stops at dims − 2; g ≥ 0,
+        // so truncation is floor (and avoids a libm call per lane on baseline x86-64).
+        let cell = g.as_uvec3().min(self.dims.saturating_sub(UVec3::splat(2)));
+        Some((cell, g - cell.as_vec3()))
     }
 }
 
@@ -180,9 +181,9 @@ impl SdfGrid {
         if !(g.cmpge(Vec3::ZERO).all() && g.cmple(max).all()) {
             return None;
         }
-        let c = g.floor().min(max - Vec3::ONE).max(Vec3::ZERO);
-        let cu = c.as_uvec3();
-        Some((self.spec.index(cu.x, cu.y, cu.z), g - c))
+        // g ≥ 0 here, so truncation is floor; it avoids a libm call per lane on baseline x86-64.
+        let cu = g.as_uvec3().min(self.spec.dims.saturating_sub(UVec3::splat(2)));
+        Some((self.spec.index(cu.x, cu.y, cu.z), g - cu.as_vec3()))
     }
 
     /// Trilinear interpolation of `data` (φ or the VFF) in the cell at `base` with fractions `f`,
