@@ -287,3 +287,94 @@ fn bad_input_is_exit_1_naming_the_file() {
     fails(&["smooth", &asset("spot.ply")], 2, "--output");
     fails(&["collide", &asset("spot.ply"), &asset("cube.off"), "--translate", "1,2"], 2, "three");
 }
+
+#[test]
+fn sample_points_and_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let xyz = dir.path().join("c.xyz");
+    let v =
+        json(&["sample-points", &asset("spot.ply"), "-n", "500", "-o", xyz.to_str().unwrap(), "--seed", "3", "--json"]);
+    assert_eq!(v["points"], 500);
+    let cloud = geometry::io::read_cloud(&xyz).unwrap();
+    assert_eq!(cloud.len(), 500);
+    assert!(cloud.iter().all(|(_, n)| (n.length() - 1.0).abs() < 1e-4), "unit normals");
+    let png = dir.path().join("r.png");
+    let out = run(&["render", &asset("spot.ply"), "-o", png.to_str().unwrap(), "--color", "delta", "--size", "64x48"]);
+    assert!(out.status.success());
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    fails(&["render", &asset("spot.ply"), "-o", png.to_str().unwrap(), "--size", "big"], 1, "--size");
+}
+
+#[test]
+fn gpu_backend_matches_cpu_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (g, c) = (dir.path().join("g.npy"), dir.path().join("c.npy"));
+    let out =
+        run(&["sdf", &asset("spot.ply"), "-o", g.to_str().unwrap(), "--samples-x", "20", "--backend", "gpu", "--json"]);
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            std::env::var("LEVELSETS_REQUIRE_GPU").ok().as_deref() != Some("1"),
+            "LEVELSETS_REQUIRE_GPU=1 but: {err}"
+        );
+        eprintln!("SKIPPED: {err}");
+        return;
+    }
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_ne!(v["backend"], "cpu");
+    json(&["sdf", &asset("spot.ply"), "-o", c.to_str().unwrap(), "--samples-x", "20", "--backend", "cpu", "--json"]);
+    let (_, gv) = geometry::io::parse_npy_f32(&std::fs::read(&g).unwrap()).unwrap();
+    let (_, cv) = geometry::io::parse_npy_f32(&std::fs::read(&c).unwrap()).unwrap();
+    let diag = geometry::io::read_mesh(Path::new(&asset("spot.ply"))).unwrap().bounds().diagonal();
+    for (a, b) in gv.iter().zip(&cv) {
+        assert!((a - b).abs() <= 1e-5 * diag && (*a < 0.0) == (*b < 0.0), "gpu {a} cpu {b}");
+    }
+    let m = dir.path().join("m.obj");
+    let v = json(&[
+        "smooth",
+        &asset("spot.ply"),
+        "-o",
+        m.to_str().unwrap(),
+        "--iterations",
+        "20",
+        "--backend",
+        "gpu",
+        "--json",
+    ]);
+    assert_ne!(v["backend"], "cpu");
+    let v = json(&[
+        "collide",
+        &asset("armadillo.off"),
+        &asset("sphere_162.off"),
+        "--translate",
+        "-2,30,0",
+        "--scale",
+        "20",
+        "--samples-x",
+        "24",
+        "--method",
+        "sdf",
+        "--backend",
+        "gpu",
+        "--no-cache",
+        "--json",
+    ]);
+    let w = json(&[
+        "collide",
+        &asset("armadillo.off"),
+        &asset("sphere_162.off"),
+        "--translate",
+        "-2,30,0",
+        "--scale",
+        "20",
+        "--samples-x",
+        "24",
+        "--method",
+        "sdf",
+        "--backend",
+        "cpu",
+        "--no-cache",
+        "--json",
+    ]);
+    assert_eq!(v["sdf"]["b_in_a"], w["sdf"]["b_in_a"]);
+}
