@@ -8,6 +8,25 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
+/// Flags every computing command shares.
+#[derive(clap::Args, Clone, Copy)]
+pub struct Common {
+    /// Print one JSON object on stdout (human text goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bars or notes on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Reading the input mesh.
+#[derive(clap::Args, Clone, Copy)]
+pub struct Input {
+    /// Merge vertices with bit-identical positions first (STL files need it to be closed).
+    #[arg(long)]
+    pub merge: bool,
+}
+
 /// Reads a mesh, optionally merging bit-identical vertices (and saying so on stderr).
 pub fn load_mesh(path: &Path, merge: bool, quiet: bool) -> Result<Mesh> {
     let mesh = read_mesh(path)?;

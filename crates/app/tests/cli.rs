@@ -342,39 +342,11 @@ fn gpu_backend_matches_cpu_from_the_command_line() {
         "--json",
     ]);
     assert_ne!(v["backend"], "cpu");
-    let v = json(&[
-        "collide",
-        &asset("armadillo.off"),
-        &asset("sphere_162.off"),
-        "--translate",
-        "-2,30,0",
-        "--scale",
-        "20",
-        "--samples-x",
-        "24",
-        "--method",
-        "sdf",
-        "--backend",
-        "gpu",
-        "--no-cache",
-        "--json",
-    ]);
-    let w = json(&[
-        "collide",
-        &asset("armadillo.off"),
-        &asset("sphere_162.off"),
-        "--translate",
-        "-2,30,0",
-        "--scale",
-        "20",
-        "--samples-x",
-        "24",
-        "--method",
-        "sdf",
-        "--backend",
-        "cpu",
-        "--no-cache",
-        "--json",
-    ]);
-    assert_eq!(v["sdf"]["b_in_a"], w["sdf"]["b_in_a"]);
+    let (a, b) = (asset("armadillo.off"), asset("sphere_162.off"));
+    let collide = |backend: &str| {
+        let args =
+            ["collide", &a, &b, "--translate", "-2,30,0", "--scale", "20", "--samples-x", "24", "--method", "sdf"];
+        json(&[&args[..], &["--backend", backend, "--no-cache", "--json"]].concat())
+    };
+    assert_eq!(collide("gpu")["sdf"]["b_in_a"], collide("cpu")["sdf"]["b_in_a"]);
 }

@@ -52,9 +52,6 @@ pub type Progress<'a> = &'a (dyn Fn(usize) + Sync);
 /// Exact φ (negative inside) at every sample of `spec`, and the VFF when `with_vff`.
 pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
     let nz = spec.dims.z as usize;
-    let n = spec.len().unwrap_or(0);
-    let mut values = vec![0.0f32; n];
-    let mut vff = if with_vff { vec![Vec3::ZERO; n] } else { Vec::new() };
     let done = AtomicUsize::new(0);
     // Rounding margin for the neighbour bound and the sign copy (distances are f32).
     let h = spec.spacing;
@@ -88,21 +85,13 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
         }
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
-    if with_vff {
-        values.par_chunks_mut(nz).zip(vff.par_chunks_mut(nz)).enumerate().for_each(|(r, (v, d))| row(r, v, Some(d)));
-    } else {
-        values.par_chunks_mut(nz).enumerate().for_each(|(r, v)| row(r, v, None));
-    }
-    SdfGrid { spec, values, vff: with_vff.then_some(vff) }
+    for_each_row(spec, with_vff, row)
 }
 
 /// The seed's nearest-vertex φ and VFF (unit vector toward the nearest vertex at inside samples).
 pub fn bake_nearest_vertex(nv: &NearestVertex, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
     let nz = spec.dims.z as usize;
     let ny = spec.dims.y as usize;
-    let n = spec.len().unwrap_or(0);
-    let mut values = vec![0.0f32; n];
-    let mut vff = vec![Vec3::ZERO; if with_vff { n } else { 0 }];
     let done = AtomicUsize::new(0);
     let row = |r: usize, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
         let (i, j) = ((r / ny) as u32, (r % ny) as u32);
@@ -116,6 +105,20 @@ pub fn bake_nearest_vertex(nv: &NearestVertex, spec: GridSpec, with_vff: bool, p
         }
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
+    for_each_row(spec, with_vff, row)
+}
+
+/// Allocates φ (and the VFF) for `spec` and fills them row by row (rows of nz samples along z,
+/// `row(r, values, vff)` with r = i·ny + j) on all threads.
+fn for_each_row(
+    spec: GridSpec,
+    with_vff: bool,
+    row: impl Fn(usize, &mut [f32], Option<&mut [Vec3]>) + Sync,
+) -> SdfGrid {
+    let nz = spec.dims.z as usize;
+    let n = spec.len().unwrap_or(0);
+    let mut values = vec![0.0f32; n];
+    let mut vff = if with_vff { vec![Vec3::ZERO; n] } else { Vec::new() };
     if with_vff {
         values.par_chunks_mut(nz).zip(vff.par_chunks_mut(nz)).enumerate().for_each(|(r, (v, d))| row(r, v, Some(d)));
     } else {

@@ -2,7 +2,7 @@
 //! mesh through its BVH (nearer child first, subtrees pruned by their box's squared distance
 //! against the best so far).
 
-use crate::bvh::{MeshBvh, Stack, box_distance_squared};
+use crate::bvh::{MeshBvh, NodeStack, box_distance_squared};
 use glam::{Vec3, Vec3A};
 
 /// Which part of a triangle the closest point lies on.
@@ -112,16 +112,13 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
     if nodes.is_empty() {
         return None;
     }
-    // Each entry carries its box's squared distance, computed once when it was pushed; by the time
-    // it is popped the best may have shrunk below it.
-    let mut stack: Stack<(u32, f32)> = Stack::new();
-    let root = &nodes[0];
-    stack.push((0, box_distance_squared(p, root.aabb.min, root.aabb.max)));
-    while let Some((n, dn2)) = stack.pop() {
-        if dn2 > best_d2 {
+    let mut stack = NodeStack::new();
+    stack.push(0);
+    while let Some(n) = stack.pop() {
+        let node = &nodes[n as usize];
+        if box_distance_squared(p, node.aabb.min, node.aabb.max) > best_d2 {
             continue;
         }
-        let node = &nodes[n as usize];
         if node.prim_count > 0 {
             let start = node.first_index as usize;
             for k in start..start + node.prim_count as usize {
@@ -141,12 +138,20 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
         let dl = box_distance_squared(p, ln.aabb.min, ln.aabb.max);
         let dr = box_distance_squared(p, rn.aabb.min, rn.aabb.max);
         // Push the farther child first so the nearer is visited first.
-        let ((near, dn), (far, df)) = if dl <= dr { ((l, dl), (r, dr)) } else { ((r, dr), (l, dl)) };
-        if df <= best_d2 {
-            stack.push((far, df));
-        }
-        if dn <= best_d2 {
-            stack.push((near, dn));
+        if dl <= dr {
+            if dr <= best_d2 {
+                stack.push(r);
+            }
+            if dl <= best_d2 {
+                stack.push(l);
+            }
+        } else {
+            if dl <= best_d2 {
+                stack.push(l);
+            }
+            if dr <= best_d2 {
+                stack.push(r);
+            }
         }
     }
     best.map(|(q, k, f)| ClosestHit {

@@ -66,12 +66,8 @@ pub struct Args {
     /// Bake A's grid even if a cached one exists.
     #[arg(long)]
     no_cache: bool,
-    /// Print one JSON object on stdout.
-    #[arg(long)]
-    json: bool,
-    /// No notes on stderr.
-    #[arg(long, short)]
-    quiet: bool,
+    #[command(flatten)]
+    common: crate::output::Common,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -81,8 +77,8 @@ pub fn run(a: Args) -> Result<()> {
     if !a.k.is_finite() {
         bail!("--k must be a finite number");
     }
-    let mesh_a = load_mesh(&a.mesh_a, false, a.quiet)?;
-    let mesh_b = load_mesh(&a.mesh_b, false, a.quiet)?;
+    let mesh_a = load_mesh(&a.mesh_a, false, a.common.quiet)?;
+    let mesh_b = load_mesh(&a.mesh_b, false, a.common.quiet)?;
     let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
     let t0 = Instant::now();
     let mut out = serde_json::Map::new();
@@ -118,7 +114,7 @@ pub fn run(a: Args) -> Result<()> {
         let key = cache::key(&mesh_a, &settings);
         let cached = if a.no_cache { None } else { cache::load(&key).filter(|g| g.spec == spec && g.vff.is_some()) };
         let was_cached = cached.is_some();
-        let choice = crate::backend::choose(a.backend, a.quiet)?;
+        let choice = crate::backend::choose(a.backend, a.common.quiet)?;
         let grid: SdfGrid = match cached {
             Some(g) => g,
             None => {
@@ -166,10 +162,10 @@ pub fn run(a: Args) -> Result<()> {
     }
     out.insert("ms".into(), json!({"total": ms_since(t0)}));
     let v = Value::Object(out);
-    if !a.json && !a.quiet {
+    if !a.common.json && !a.common.quiet {
         eprintln!("{}", serde_json::to_string_pretty(&v)?);
     }
-    emit_json(a.json, &v);
+    emit_json(a.common.json, &v);
     Ok(())
 }
 

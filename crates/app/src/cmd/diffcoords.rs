@@ -22,15 +22,10 @@ pub struct Args {
     /// Quantile of |δ| that maps to full blue (robust maximum).
     #[arg(long, default_value_t = 0.99)]
     quantile: f32,
-    /// Merge bit-identical vertices first.
-    #[arg(long)]
-    merge: bool,
-    /// Print one JSON object on stdout.
-    #[arg(long)]
-    json: bool,
-    /// No notes on stderr.
-    #[arg(long, short)]
-    quiet: bool,
+    #[command(flatten)]
+    common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -41,7 +36,7 @@ pub fn run(a: Args) -> Result<()> {
     if !(0.0..=1.0).contains(&a.quantile) {
         anyhow::bail!("--quantile must lie in [0, 1], got {}", a.quantile);
     }
-    let mesh = load_mesh(&a.mesh, a.merge, a.quiet)?;
+    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
     let t0 = Instant::now();
     let adj = Adjacency::from_mesh(&mesh);
     let t_adj = ms_since(t0);
@@ -57,11 +52,11 @@ pub fn run(a: Args) -> Result<()> {
         let flat: Vec<f32> = deltas.iter().flat_map(|d| d.to_array()).collect();
         write_output(v, &npy_f32_bytes(&flat, &[deltas.len(), 3]))?;
     }
-    if !a.quiet && !a.json {
+    if !a.common.quiet && !a.common.json {
         eprintln!("mean |δ| {mean:.6}  max |δ| {max:.6}  colour scale (q{}) {scale:.6}", a.quantile);
     }
     emit_json(
-        a.json,
+        a.common.json,
         &json!({"mean_norm": mean, "max_norm": max, "color_scale": scale, "vertices": mesh.vertex_count(),
                 "ms": {"total": total, "adjacency": t_adj}}),
     );

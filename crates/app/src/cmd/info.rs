@@ -11,19 +11,14 @@ use std::time::Instant;
 pub struct Args {
     /// The mesh (.obj, .off, .ply, .stl).
     mesh: PathBuf,
-    /// Print one JSON object on stdout.
-    #[arg(long)]
-    json: bool,
-    /// Merge vertices with bit-identical positions first (STL files need it to be closed).
-    #[arg(long)]
-    merge: bool,
-    /// No progress or notes on stderr.
-    #[arg(long, short)]
-    quiet: bool,
+    #[command(flatten)]
+    common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let mesh = load_mesh(&a.mesh, a.merge, a.quiet)?;
+    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
     let t0 = Instant::now();
     let topo = Topology::of(&mesh);
     let volume = mesh.signed_volume();
@@ -50,7 +45,7 @@ pub fn run(a: Args) -> Result<()> {
         "bbox": {"min": b.min.to_array(), "max": b.max.to_array()},
         "ms": {"total": ms},
     });
-    if a.json {
+    if a.common.json {
         emit_json(true, &v);
     } else {
         println!("{}", a.mesh.display());

@@ -49,15 +49,10 @@ pub struct Args {
     /// physical memory.
     #[arg(long)]
     max_memory: Option<String>,
-    /// Merge bit-identical vertices first.
-    #[arg(long)]
-    merge: bool,
-    /// Print one JSON object on stdout.
-    #[arg(long)]
-    json: bool,
-    /// No progress or notes on stderr.
-    #[arg(long, short)]
-    quiet: bool,
+    #[command(flatten)]
+    common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -75,7 +70,7 @@ pub fn run(a: Args) -> Result<()> {
         Some(s) => parse_bytes(s).map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?,
         None => physical_memory() / 4,
     };
-    let mesh = load_mesh(&a.mesh, a.merge, a.quiet)?;
+    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
     let spec = GridSpec::for_bounds(&mesh.bounds(), a.samples_x, a.padding)?;
     let need = spec.bytes_needed(a.vff.is_some());
     if need > limit as u128 {
@@ -92,7 +87,7 @@ pub fn run(a: Args) -> Result<()> {
     let t0 = Instant::now();
     let closed = Topology::of(&mesh).closed;
     let sign = a.sign.resolve(closed);
-    if a.method == DistanceMethod::Exact && !a.quiet {
+    if a.method == DistanceMethod::Exact && !a.common.quiet {
         let why = if a.sign == SignMethod::Auto {
             if closed { " (auto: the mesh is closed)" } else { " (auto: the mesh is open)" }
         } else {
@@ -101,7 +96,7 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("sign: {sign}{why}");
     }
     let rows = spec.dims.x as u64 * spec.dims.y as u64;
-    let pb = progress(rows, a.quiet, "sdf");
+    let pb = progress(rows, a.common.quiet, "sdf");
     let tick = |n: usize| {
         if n.is_multiple_of(64) {
             pb.set_position(n as u64);
@@ -117,7 +112,7 @@ pub fn run(a: Args) -> Result<()> {
         DistanceMethod::Exact => {
             let md = MeshDistance::with_closed(&mesh, sign, closed);
             let tb = ms_since(t0);
-            let choice = crate::backend::choose(a.backend, a.quiet)?;
+            let choice = crate::backend::choose(a.backend, a.common.quiet)?;
             let g = match &choice {
                 Choice::Gpu(ctx) => gpu_bake(ctx, &md, spec, with_vff)?,
                 Choice::Cpu => bake(&md, spec, with_vff, &tick),
@@ -150,7 +145,7 @@ pub fn run(a: Args) -> Result<()> {
         write_output(png, &bytes)?;
     }
     let samples = spec.len().unwrap_or(0);
-    if !a.quiet && !a.json {
+    if !a.common.quiet && !a.common.json {
         eprintln!(
             "{}x{}x{} samples, h = {}, min {min:.6} max {max:.6}, {inside} inside, {total:.1} ms ({:.2} M samples/s) on {backend_name}",
             spec.dims.x,
@@ -161,7 +156,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     emit_json(
-        a.json,
+        a.common.json,
         &json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
                 "sign": sign_name, "method": a.method.to_string(), "min": min, "max": max,
                 "inside_samples": inside, "samples": samples, "backend": backend_name, "ms": ms}),

@@ -37,15 +37,10 @@ pub struct Args {
     /// cpu, gpu or auto.
     #[arg(long, default_value = "auto")]
     backend: Backend,
-    /// Merge bit-identical vertices first.
-    #[arg(long)]
-    merge: bool,
-    /// Print one JSON object on stdout.
-    #[arg(long)]
-    json: bool,
-    /// No notes on stderr.
-    #[arg(long, short)]
-    quiet: bool,
+    #[command(flatten)]
+    common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -65,12 +60,12 @@ pub fn run(a: Args) -> Result<()> {
             bail!("{e}");
         }
     }
-    let mesh = load_mesh(&a.mesh, a.merge, a.quiet)?;
+    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
     let volume_before = mesh.signed_volume();
     let t0 = Instant::now();
     let adj = Adjacency::from_mesh(&mesh);
     let t_adj = ms_since(t0);
-    let choice = crate::backend::choose(a.backend, a.quiet)?;
+    let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let t1 = Instant::now();
     let positions = match &choice {
         Choice::Gpu(ctx) => {
@@ -90,7 +85,7 @@ pub fn run(a: Args) -> Result<()> {
     let out = Mesh { positions, triangles: mesh.triangles };
     write_mesh(&a.output, &out, None)?;
     let per_iteration = if a.iterations > 0 { t_iter / a.iterations as f64 } else { 0.0 };
-    if !a.quiet && !a.json {
+    if !a.common.quiet && !a.common.json {
         eprintln!(
             "{} iterations of {:?} on {}: volume {volume_before:.6} -> {volume_after:.6}, {per_iteration:.3} ms/iteration",
             a.iterations,
@@ -99,7 +94,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     emit_json(
-        a.json,
+        a.common.json,
         &json!({"iterations": a.iterations, "mode": format!("{:?}", a.mode).to_lowercase(),
                 "schedule": schedule.to_string(), "mu": mu, "backend": choice.name(),
                 "volume_before": volume_before, "volume_after": volume_after,
