@@ -175,7 +175,8 @@ impl SdfGrid {
     /// outside the grid: the fast path the per-vertex loops use.
     #[inline(always)]
     pub fn cell(&self, p: Vec3) -> Option<(usize, Vec3)> {
-        // Division, not a reciprocal: the same rounding as `GridSpec::locate` and the shader.
+        // Division, not a reciprocal: the same rounding as `GridSpec::locate` and the shader, so
+        // CPU and GPU put a vertex on a cell boundary in the same cell.
         let g = (p - self.spec.origin) / self.spec.spacing;
         let max = (self.spec.dims - UVec3::ONE).as_vec3();
         if !(g.cmpge(Vec3::ZERO).all() && g.cmple(max).all()) {
@@ -193,14 +194,15 @@ impl SdfGrid {
     where
         T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
     {
-        let sz = 1;
         let sy = self.spec.dims.z as usize;
         let sx = sy * self.spec.dims.y as usize;
+        // One bounds check for the whole cell: every corner lies in this window.
+        let d = &data[base..base + sx + sy + 2];
         let l = |a: T, b: T, t: f32| a + (b - a) * t;
-        let c00 = l(data[base], data[base + sz], f.z);
-        let c01 = l(data[base + sy], data[base + sy + sz], f.z);
-        let c10 = l(data[base + sx], data[base + sx + sz], f.z);
-        let c11 = l(data[base + sx + sy], data[base + sx + sy + sz], f.z);
+        let c00 = l(d[0], d[1], f.z);
+        let c01 = l(d[sy], d[sy + 1], f.z);
+        let c10 = l(d[sx], d[sx + 1], f.z);
+        let c11 = l(d[sx + sy], d[sx + sy + 1], f.z);
         l(l(c00, c01, f.y), l(c10, c11, f.y), f.x)
     }
 

@@ -7,7 +7,7 @@ pub mod tri_tri;
 
 use crate::mesh::Bounds;
 use crate::placement::RigidTransform;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// The broad phase's answer.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,10 +18,19 @@ pub struct BroadPhase {
     pub b_world: Bounds,
 }
 
-/// Moves B's vertices into `world` (reused buffer) and tests the boxes.
+/// Moves B's vertices into `world` (reused buffer) and tests the boxes, in one pass.
 pub fn broad_phase(b_local: &[Vec3], xf: &RigidTransform, a_bounds: &Bounds, world: &mut Vec<Vec3>) -> BroadPhase {
-    world.clear();
-    world.extend(b_local.iter().map(|p| xf.apply(*p)));
-    let b_world = Bounds::of_points(world.iter());
+    // Resize (a no-op once warm) and write through a zip: several times faster than
+    // clear + extend with a stateful closure.
+    world.resize(b_local.len(), Vec3::ZERO);
+    let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+    let m = xf.forward;
+    for (w, p) in world.iter_mut().zip(b_local) {
+        let q = m.transform_point3a(Vec3A::from(*p));
+        lo = lo.min(q);
+        hi = hi.max(q);
+        *w = q.into();
+    }
+    let b_world = Bounds { min: lo.into(), max: hi.into() };
     BroadPhase { overlap: b_world.overlaps(a_bounds), b_world }
 }
