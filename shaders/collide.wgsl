@@ -129,62 +129,70 @@ fn reduce(lid: u32, group: u32) {
     }
 }
 
+// What both entry points start from: the vertex, whether it exists, where it moved, its cell.
+struct Start {
+    i: u32,
+    live: bool,
+    p: vec3<f32>,
+    c: Cell,
+}
+
+fn start(gid: vec3<u32>, nwg: vec3<u32>) -> Start {
+    var s: Start;
+    s.i = gid.x + gid.y * nwg.x * WG;
+    s.live = s.i < params.count;
+    s.p = vec3<f32>(0.0);
+    s.c.ok = false;
+    if (s.live) {
+        s.p = world(s.i);
+        s.c = locate(s.p);
+    }
+    return s;
+}
+
 @compute @workgroup_size(256)
 fn collide_buffer(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
                   @builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = gid.x + gid.y * nwg.x * WG;
-    let live = i < params.count;
-    var p = vec3<f32>(0.0);
+    let s = start(gid, nwg);
     var phi = 0.0;
     var v = vec3<f32>(0.0);
-    var ok = false;
-    if (live) {
-        p = world(i);
-        let c = locate(p);
-        ok = c.ok;
-        if (ok) {
+    if (s.c.ok) {
+        for (var k = 0u; k < 8u; k = k + 1u) {
+            phi = phi + s.c.w[k] * phi_buf[linear(corner(s.c, k))];
+        }
+        if (phi < 0.0) {
             for (var k = 0u; k < 8u; k = k + 1u) {
-                phi = phi + c.w[k] * phi_buf[linear(corner(c, k))];
-            }
-            if (phi < 0.0) {
-                for (var k = 0u; k < 8u; k = k + 1u) {
-                    let l = linear(corner(c, k));
-                    v = v + c.w[k] * vec3<f32>(vx_buf[l], vy_buf[l], vz_buf[l]);
-                }
+                let l = linear(corner(s.c, k));
+                v = v + s.c.w[k] * vec3<f32>(vx_buf[l], vy_buf[l], vz_buf[l]);
             }
         }
     }
-    finish(lid, live, i, p, ok, phi, v);
+    finish(lid, s.live, s.i, s.p, s.c.ok, phi, v);
     reduce(lid, wid.x + wid.y * nwg.x);
+}
+
+// Texel (x, y, z) = grid (k, j, i): the texture's x runs along the grid's fastest axis.
+fn texel(c: Cell, k: u32) -> vec3<i32> {
+    let g = corner(c, k);
+    return vec3<i32>(i32(g.z), i32(g.y), i32(g.x));
 }
 
 @compute @workgroup_size(256)
 fn collide_texture(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
                    @builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
-    let i = gid.x + gid.y * nwg.x * WG;
-    let live = i < params.count;
-    var p = vec3<f32>(0.0);
+    let s = start(gid, nwg);
     var phi = 0.0;
     var v = vec3<f32>(0.0);
-    var ok = false;
-    if (live) {
-        p = world(i);
-        let c = locate(p);
-        ok = c.ok;
-        if (ok) {
-            // Texel (x, y, z) = grid (k, j, i): the texture's x runs along the grid's fastest axis.
+    if (s.c.ok) {
+        for (var k = 0u; k < 8u; k = k + 1u) {
+            phi = phi + s.c.w[k] * textureLoad(phi_tex, texel(s.c, k), 0).x;
+        }
+        if (phi < 0.0) {
             for (var k = 0u; k < 8u; k = k + 1u) {
-                let g = corner(c, k);
-                phi = phi + c.w[k] * textureLoad(phi_tex, vec3<i32>(i32(g.z), i32(g.y), i32(g.x)), 0).x;
-            }
-            if (phi < 0.0) {
-                for (var k = 0u; k < 8u; k = k + 1u) {
-                    let g = corner(c, k);
-                    v = v + c.w[k] * textureLoad(vff_tex, vec3<i32>(i32(g.z), i32(g.y), i32(g.x)), 0).xyz;
-                }
+                v = v + s.c.w[k] * textureLoad(vff_tex, texel(s.c, k), 0).xyz;
             }
         }
     }
-    finish(lid, live, i, p, ok, phi, v);
+    finish(lid, s.live, s.i, s.p, s.c.ok, phi, v);
     reduce(lid, wid.x + wid.y * nwg.x);
 }

@@ -25,7 +25,7 @@ fn random_placement(rng: &mut Rng, a: &Mesh, b: &Mesh, rel: f32) -> Placement {
 
 #[test]
 fn mesh_method_equals_brute_force_containment() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for a_name in ["armadillo.off", "spot.ply"] {
         let a = load(a_name);
         for b_name in ["sphere_162.off", "cube_7526.off", "suzanne.obj"] {
@@ -66,7 +66,7 @@ fn mesh_method_equals_brute_force_containment() {
 
 #[test]
 fn sdf_method_agrees_but_within_a_voxel_of_the_surface() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     for a_name in ["armadillo.off", "spot.ply"] {
         let a = load(a_name);
         let md = MeshDistance::new(&a, SignMethod::Auto);

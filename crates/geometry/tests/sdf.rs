@@ -85,7 +85,7 @@ fn icosphere_grid_matches_analytic_bounds() {
 
 #[test]
 fn closest_points_equal_brute_force_on_every_shared_mesh() {
-    let mut rng = Rng(42);
+    let mut rng = Rng::new(42);
     for name in CLOSED.iter().chain(&[
         "teapot_open.obj",
         "bunny_scan_res4_open.ply",
@@ -242,7 +242,7 @@ fn winding_puts_deep_points_of_open_meshes_inside() {
 
 #[test]
 fn fast_winding_number_tracks_the_exact_sum() {
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     for name in ["spot.ply", "teapot_open.obj", "bunny_scan_res4_open.ply", "suzanne.obj"] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);

@@ -58,7 +58,7 @@ fn icosphere_volume_under_each_mode() {
     s.run(Mode::Inflate, &Schedule::constant(0.25), 0.30, 10);
     assert!(geometry::mesh::signed_volume(s.positions(), &m.triangles) > m.signed_volume());
     // Taubin λ|μ keeps the volume within 1 % over 50 iterations of a noisy sphere, while |δ| falls.
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let noisy: Vec<_> = m.positions.iter().map(|p| *p * (1.0 + 0.004 * (rng.f32() - 0.5))).collect();
     let v0 = geometry::mesh::signed_volume(&noisy, &m.triangles);
     let norm = |p: &[glam::Vec3]| {

@@ -106,20 +106,19 @@ pub fn box_mesh(min: Vec3, max: Vec3) -> Mesh {
     Mesh::from_polygons(p, &polys).unwrap()
 }
 
-/// A small deterministic generator (SplitMix64) so tests need no RNG crate.
-pub struct Rng(pub u64);
+/// The library's documented generator, with helpers for test points.
+pub struct Rng(geometry::sample::SplitMix64);
 
 impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(geometry::sample::SplitMix64(seed))
+    }
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in [0, 1).
     pub fn f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+        self.0.next_f64() as f32
     }
     /// Uniform in the box.
     pub fn in_box(&mut self, min: Vec3, max: Vec3) -> Vec3 {
