@@ -299,7 +299,13 @@ impl Smoother {
 
     /// `iterations` iterations, λ from the schedule.
     pub fn run(&mut self, mode: Mode, schedule: &Schedule, mu: f32, iterations: usize) {
-        for it in 0..iterations {
+        self.run_range(mode, schedule, mu, 0..iterations);
+    }
+
+    /// Iterations `range` of a longer run (λ from the schedule at those indices), so a caller can
+    /// run in chunks and report progress between them.
+    pub fn run_range(&mut self, mode: Mode, schedule: &Schedule, mu: f32, range: std::ops::Range<usize>) {
+        for it in range {
             self.iterate(mode, schedule.lambda_at(it), mu);
         }
         self.publish();

@@ -121,7 +121,17 @@ pub fn run(a: Args) -> Result<()> {
                 let md = MeshDistance::with_closed(&mesh_a, sign, closed);
                 let g = match &choice {
                     Choice::Gpu(ctx) => compute::bake::GpuBaker::new(ctx, &md)?.bake(spec, true)?,
-                    Choice::Cpu => bake(&md, spec, true, &|_| {}),
+                    Choice::Cpu => {
+                        let pb =
+                            crate::output::progress(spec.dims.x as u64 * spec.dims.y as u64, a.common.quiet, "bake A");
+                        let g = bake(&md, spec, true, &|n| {
+                            if n.is_multiple_of(64) {
+                                pb.set_position(n as u64);
+                            }
+                        });
+                        pb.finish_and_clear();
+                        g
+                    }
                 };
                 cache::store(&key, &g);
                 g

@@ -2,7 +2,7 @@
 //! [--schedule S]`.
 
 use crate::backend::{Backend, Choice};
-use crate::output::{check_extension, emit_json, load_mesh, ms_since};
+use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress};
 use anyhow::{Result, bail};
 use geometry::io::write_mesh;
 use geometry::mesh::signed_volume;
@@ -75,7 +75,13 @@ pub fn run(a: Args) -> Result<()> {
         }
         Choice::Cpu => {
             let mut s = Smoother::new(&mesh.positions, adj);
-            s.run(a.mode, &schedule, mu, a.iterations);
+            let pb = progress(a.iterations as u64, a.common.quiet, "smooth");
+            // Chunks of 64 iterations: a progress bar for long runs at no measurable cost.
+            for start in (0..a.iterations).step_by(64) {
+                s.run_range(a.mode, &schedule, mu, start..(start + 64).min(a.iterations));
+                pb.set_position((start + 64).min(a.iterations) as u64);
+            }
+            pb.finish_and_clear();
             s.positions().to_vec()
         }
     };
