@@ -89,7 +89,7 @@ fn bench(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(20).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(2));
+    config = levelsets_bench::config(20, 2);
     targets = bench
 }
 criterion_main!(benches);

@@ -80,7 +80,7 @@ fn bench(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(10).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(3));
+    config = levelsets_bench::config(10, 3);
     targets = bench
 }
 criterion_main!(benches);

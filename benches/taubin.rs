@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    config = levelsets_bench::config(30, 2);
     targets = bench
 }
 criterion_main!(benches);

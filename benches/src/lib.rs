@@ -31,3 +31,12 @@ pub fn torus(n: u32) -> Mesh {
     }
     Mesh::new(p, t).expect("the torus is a valid mesh")
 }
+
+/// The criterion settings every bench uses: `samples` samples, a short warm-up, `seconds` of
+/// measurement (the 2-core CI class machine cannot afford criterion's defaults on the big grids).
+pub fn config(samples: usize, seconds: u64) -> criterion::Criterion {
+    criterion::Criterion::default()
+        .sample_size(samples)
+        .warm_up_time(std::time::Duration::from_millis(300))
+        .measurement_time(std::time::Duration::from_secs(seconds))
+}

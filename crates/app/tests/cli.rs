@@ -8,7 +8,16 @@ fn asset(name: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(name).display().to_string()
 }
 
-fn run(args: &[&str]) -> Output {
+/// The words of `template`, each `{}` replaced by the next of `vars` (which may hold spaces).
+fn argv(template: &str, vars: &[&str]) -> Vec<String> {
+    let mut vars = vars.iter();
+    template
+        .split_whitespace()
+        .map(|w| if w == "{}" { vars.next().expect("a value per {}").to_string() } else { w.to_string() })
+        .collect()
+}
+
+fn run(args: &[String]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_levelsets"))
         .args(args)
         .env("LEVELSETS_CACHE", std::env::temp_dir().join("levelsets-test-cache"))
@@ -16,16 +25,20 @@ fn run(args: &[&str]) -> Output {
         .unwrap()
 }
 
-fn json(args: &[&str]) -> Value {
-    let out = run(args);
+/// Runs `template` and parses stdout as one JSON object.
+fn json(template: &str, vars: &[&str]) -> Value {
+    let args = argv(template, vars);
+    let out = run(&args);
     assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: stdout is not one JSON object: {e}"))
 }
 
-fn fails(args: &[&str], code: i32, needle: &str) {
-    let out = run(args);
-    assert_eq!(out.status.code(), Some(code), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+/// Runs `template`, expecting exit `code` and `needle` on stderr, and no panic.
+fn fails(template: &str, vars: &[&str], code: i32, needle: &str) {
+    let args = argv(template, vars);
+    let out = run(&args);
     let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
     assert!(err.contains(needle), "{args:?}: stderr lacks '{needle}': {err}");
     assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
 }
@@ -34,9 +47,13 @@ fn npy_shape(path: &Path) -> Vec<usize> {
     geometry::io::parse_npy_f32(&std::fs::read(path).unwrap()).unwrap().0
 }
 
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
 #[test]
 fn info_keys() {
-    let v = json(&["info", &asset("knot.off"), "--json"]);
+    let v = json("info {} --json", &[&asset("knot.off")]);
     for k in [
         "vertices",
         "faces",
@@ -56,91 +73,40 @@ fn info_keys() {
     }
     assert_eq!(v["genus"], 1);
     assert_eq!(v["closed"], true);
-    let v = json(&["info", &asset("teapot_open.obj"), "--json"]);
-    assert_eq!(v["genus"], Value::Null);
+    assert_eq!(json("info {} --json", &[&asset("teapot_open.obj")])["genus"], Value::Null);
 }
 
 #[test]
 fn diffcoords_and_smooth_outputs() {
     let dir = tempfile::tempdir().unwrap();
-    let ply = dir.path().join("d.ply");
-    let npy = dir.path().join("d.npy");
-    let v = json(&[
-        "diffcoords",
-        &asset("spot.ply"),
-        "-o",
-        ply.to_str().unwrap(),
-        "--values",
-        npy.to_str().unwrap(),
-        "--json",
-    ]);
+    let (ply, npy, obj) = (dir.path().join("d.ply"), dir.path().join("d.npy"), dir.path().join("s.obj"));
+    let spot = asset("spot.ply");
+    let v = json("diffcoords {} -o {} --values {} --json", &[&spot, s(&ply), s(&npy)]);
     assert!(
         v["mean_norm"].as_f64().unwrap() > 0.0 && v["max_norm"].as_f64().unwrap() >= v["mean_norm"].as_f64().unwrap()
     );
     assert_eq!(npy_shape(&npy), vec![2930, 3]);
     assert_eq!(geometry::io::read_mesh(&ply).unwrap().vertex_count(), 2930);
-    let out = dir.path().join("s.obj");
-    let v = json(&[
-        "smooth",
-        &asset("spot.ply"),
-        "-o",
-        out.to_str().unwrap(),
-        "--mode",
-        "shrink",
-        "--lambda",
-        "0.5",
-        "--iterations",
-        "5",
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
+    let v = json("smooth {} -o {} --mode shrink --lambda 0.5 --iterations 5 --backend cpu --json", &[&spot, s(&obj)]);
     assert_eq!(v["iterations"], 5);
     assert!(v["volume_after"].as_f64().unwrap() < v["volume_before"].as_f64().unwrap());
     assert!(v["ms"]["per_iteration"].as_f64().is_some());
-    let v = json(&[
-        "smooth",
-        &asset("spot.ply"),
-        "-o",
-        out.to_str().unwrap(),
-        "--mode",
-        "taubin",
-        "--schedule",
-        "3x0.5,0.6",
-        "--mu",
-        "0.7",
-        "--iterations",
-        "5",
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
+    let v = json(
+        "smooth {} -o {} --mode taubin --schedule 3x0.5,0.6 --mu 0.7 --iterations 5 --backend cpu --json",
+        &[&spot, s(&obj)],
+    );
     assert_eq!(v["schedule"], "3x0.5,0.6");
 }
 
 #[test]
 fn sdf_writes_grid_json_vff_and_slice() {
     let dir = tempfile::tempdir().unwrap();
-    let grid = dir.path().join("g.npy");
-    let vff = dir.path().join("v.npy");
-    let png = dir.path().join("s.png");
-    let v = json(&[
-        "sdf",
-        &asset("spot.ply"),
-        "-o",
-        grid.to_str().unwrap(),
-        "--samples-x",
-        "16",
-        "--vff",
-        vff.to_str().unwrap(),
-        "--slice",
-        "z=0.5",
-        "--png",
-        png.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
+    let (grid, vff, png) = (dir.path().join("g.npy"), dir.path().join("v.npy"), dir.path().join("s.png"));
+    let spot = asset("spot.ply");
+    let v = json(
+        "sdf {} -o {} --samples-x 16 --vff {} --slice z=0.5 --png {} --backend cpu --json",
+        &[&spot, s(&grid), s(&vff), s(&png)],
+    );
     for k in ["dims", "origin", "spacing", "sign", "method", "min", "max", "ms"] {
         assert!(v.get(k).is_some(), "sdf lacks {k}");
     }
@@ -153,29 +119,9 @@ fn sdf_writes_grid_json_vff_and_slice() {
     assert_eq!(side["method"], "exact");
     assert_eq!(side["dims"], v["dims"]);
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
-    let v = json(&[
-        "sdf",
-        &asset("teapot_open.obj"),
-        "-o",
-        grid.to_str().unwrap(),
-        "--samples-x",
-        "12",
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
+    let v = json("sdf {} -o {} --samples-x 12 --backend cpu --json", &[&asset("teapot_open.obj"), s(&grid)]);
     assert_eq!(v["sign"], "winding", "auto picks winding for an open mesh");
-    let v = json(&[
-        "sdf",
-        &asset("spot.ply"),
-        "-o",
-        grid.to_str().unwrap(),
-        "--samples-x",
-        "12",
-        "--method",
-        "nearest-vertex",
-        "--json",
-    ]);
+    let v = json("sdf {} -o {} --samples-x 12 --method nearest-vertex --json", &[&spot, s(&grid)]);
     assert_eq!(v["method"], "nearest-vertex");
 }
 
@@ -183,34 +129,17 @@ fn sdf_writes_grid_json_vff_and_slice() {
 fn sdf_refuses_grids_over_the_memory_limit_before_allocating() {
     let dir = tempfile::tempdir().unwrap();
     let grid = dir.path().join("g.npy");
-    fails(&["sdf", &asset("spot.ply"), "-o", grid.to_str().unwrap(), "--samples-x", "100000"], 1, "needs about");
-    fails(
-        &["sdf", &asset("spot.ply"), "-o", grid.to_str().unwrap(), "--samples-x", "64", "--max-memory", "1K"],
-        1,
-        "limit",
-    );
+    let spot = asset("spot.ply");
+    fails("sdf {} -o {} --samples-x 100000", &[&spot, s(&grid)], 1, "needs about");
+    fails("sdf {} -o {} --samples-x 64 --max-memory 1K", &[&spot, s(&grid)], 1, "limit");
     assert!(!grid.exists(), "no partial output");
 }
 
 #[test]
 fn collide_json_and_negative_vectors() {
-    let a = asset("armadillo.off");
-    let b = asset("sphere_162.off");
-    let v = json(&[
-        "collide",
-        &a,
-        &b,
-        "--translate",
-        "-2,30,0",
-        "--scale",
-        "20",
-        "--samples-x",
-        "32",
-        "--indices",
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
+    let (a, b) = (asset("armadillo.off"), asset("sphere_162.off"));
+    let v =
+        json("collide {} {} --translate -2,30,0 --scale 20 --samples-x 32 --indices --backend cpu --json", &[&a, &b]);
     assert_eq!(v["aabb_overlap"], true);
     for (obj, k) in [
         ("mesh", "colliding"),
@@ -230,21 +159,9 @@ fn collide_json_and_negative_vectors() {
     }
     assert_eq!(v["mesh"]["b_in_a_indices"].as_array().unwrap().len() as u64, v["mesh"]["b_in_a"].as_u64().unwrap());
     assert!(v["sdf"]["b_in_a_indices"].is_array() && v["mesh"]["a_in_b_indices"].is_array());
-    let w = json(&[
-        "collide",
-        &a,
-        &b,
-        "--translate=-2,30,0",
-        "--scale",
-        "20",
-        "--samples-x",
-        "32",
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
+    let w = json("collide {} {} --translate=-2,30,0 --scale 20 --samples-x 32 --backend cpu --json", &[&a, &b]);
     assert_eq!(v["mesh"]["b_in_a"], w["mesh"]["b_in_a"]);
-    let far = json(&["collide", &a, &b, "--translate", "1000,0,0", "--method", "mesh", "--json"]);
+    let far = json("collide {} {} --translate 1000,0,0 --method mesh --json", &[&a, &b]);
     assert_eq!(far["aabb_overlap"], false);
     assert_eq!(far["mesh"]["colliding"], false);
 }
@@ -254,63 +171,45 @@ fn bad_input_is_exit_1_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.off");
     std::fs::write(&bad, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 9\n").unwrap();
-    let b = bad.to_str().unwrap();
-    fails(&["info", b], 1, "bad.off: line 6");
+    fails("info {}", &[s(&bad)], 1, "bad.off: line 6");
     let out = dir.path().join("o.ply");
-    fails(&["diffcoords", b, "-o", out.to_str().unwrap()], 1, "bad.off");
+    fails("diffcoords {} -o {}", &[s(&bad), s(&out)], 1, "bad.off");
     assert!(!out.exists());
-    let missing = dir.path().join("missing.obj");
-    fails(&["info", missing.to_str().unwrap()], 1, "missing.obj");
+    fails("info {}", &[s(&dir.path().join("missing.obj"))], 1, "missing.obj");
     let garbage = dir.path().join("g.ply");
     std::fs::write(&garbage, [0u8, 159, 146, 150, 1, 2, 3]).unwrap();
-    fails(&["info", garbage.to_str().unwrap()], 1, "g.ply");
-    fails(&["info", &asset("SOURCES.md")], 1, "unknown mesh extension");
-    fails(
-        &[
-            "smooth",
-            &asset("spot.ply"),
-            "-o",
-            out.to_str().unwrap(),
-            "--mode",
-            "taubin",
-            "--lambda",
-            "0.7",
-            "--mu",
-            "0.6",
-        ],
-        1,
-        "mu > lambda",
-    );
-    fails(&["sdf", &asset("spot.ply"), "-o", dir.path().join("x.txt").to_str().unwrap()], 1, ".npy");
-    fails(&["collide", &asset("spot.ply"), &asset("cube.off"), "--scale", "-1"], 1, "--scale");
+    fails("info {}", &[s(&garbage)], 1, "g.ply");
+    fails("info {}", &[&asset("SOURCES.md")], 1, "unknown mesh extension");
+    let spot = asset("spot.ply");
+    fails("smooth {} -o {} --mode taubin --lambda 0.7 --mu 0.6", &[&spot, s(&out)], 1, "mu > lambda");
+    fails("sdf {} -o {}", &[&spot, s(&dir.path().join("x.txt"))], 1, ".npy");
+    fails("collide {} {} --scale -1", &[&spot, &asset("cube.off")], 1, "--scale");
     // Usage errors are clap's: exit 2.
-    fails(&["smooth", &asset("spot.ply")], 2, "--output");
-    fails(&["collide", &asset("spot.ply"), &asset("cube.off"), "--translate", "1,2"], 2, "three");
+    fails("smooth {}", &[&spot], 2, "--output");
+    fails("collide {} {} --translate 1,2", &[&spot, &asset("cube.off")], 2, "three");
 }
 
 #[test]
 fn sample_points_and_render() {
     let dir = tempfile::tempdir().unwrap();
-    let xyz = dir.path().join("c.xyz");
-    let v =
-        json(&["sample-points", &asset("spot.ply"), "-n", "500", "-o", xyz.to_str().unwrap(), "--seed", "3", "--json"]);
+    let (xyz, png) = (dir.path().join("c.xyz"), dir.path().join("r.png"));
+    let spot = asset("spot.ply");
+    let v = json("sample-points {} -n 500 -o {} --seed 3 --json", &[&spot, s(&xyz)]);
     assert_eq!(v["points"], 500);
     let cloud = geometry::io::read_cloud(&xyz).unwrap();
     assert_eq!(cloud.len(), 500);
     assert!(cloud.iter().all(|(_, n)| (n.length() - 1.0).abs() < 1e-4), "unit normals");
-    let png = dir.path().join("r.png");
-    let out = run(&["render", &asset("spot.ply"), "-o", png.to_str().unwrap(), "--color", "delta", "--size", "64x48"]);
-    assert!(out.status.success());
+    assert!(run(&argv("render {} -o {} --color delta --size 64x48", &[&spot, s(&png)])).status.success());
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
-    fails(&["render", &asset("spot.ply"), "-o", png.to_str().unwrap(), "--size", "big"], 1, "--size");
+    fails("render {} -o {} --size big", &[&spot, s(&png)], 1, "--size");
 }
 
 #[test]
 fn gpu_backend_matches_cpu_from_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
-    let (g, c) = (dir.path().join("g.npy"), dir.path().join("c.npy"));
-    let out =
-        run(&["sdf", &asset("spot.ply"), "-o", g.to_str().unwrap(), "--samples-x", "20", "--backend", "gpu", "--json"]);
+    let (g, c, m) = (dir.path().join("g.npy"), dir.path().join("c.npy"), dir.path().join("m.obj"));
+    let spot = asset("spot.ply");
+    let out = run(&argv("sdf {} -o {} --samples-x 20 --backend gpu --json", &[&spot, s(&g)]));
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(
@@ -322,31 +221,21 @@ fn gpu_backend_matches_cpu_from_the_command_line() {
     }
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_ne!(v["backend"], "cpu");
-    json(&["sdf", &asset("spot.ply"), "-o", c.to_str().unwrap(), "--samples-x", "20", "--backend", "cpu", "--json"]);
+    json("sdf {} -o {} --samples-x 20 --backend cpu --json", &[&spot, s(&c)]);
     let (_, gv) = geometry::io::parse_npy_f32(&std::fs::read(&g).unwrap()).unwrap();
     let (_, cv) = geometry::io::parse_npy_f32(&std::fs::read(&c).unwrap()).unwrap();
-    let diag = geometry::io::read_mesh(Path::new(&asset("spot.ply"))).unwrap().bounds().diagonal();
+    let diag = geometry::io::read_mesh(Path::new(&spot)).unwrap().bounds().diagonal();
     for (a, b) in gv.iter().zip(&cv) {
         assert!((a - b).abs() <= 1e-5 * diag && (*a < 0.0) == (*b < 0.0), "gpu {a} cpu {b}");
     }
-    let m = dir.path().join("m.obj");
-    let v = json(&[
-        "smooth",
-        &asset("spot.ply"),
-        "-o",
-        m.to_str().unwrap(),
-        "--iterations",
-        "20",
-        "--backend",
-        "gpu",
-        "--json",
-    ]);
+    let v = json("smooth {} -o {} --iterations 20 --backend gpu --json", &[&spot, s(&m)]);
     assert_ne!(v["backend"], "cpu");
     let (a, b) = (asset("armadillo.off"), asset("sphere_162.off"));
     let collide = |backend: &str| {
-        let args =
-            ["collide", &a, &b, "--translate", "-2,30,0", "--scale", "20", "--samples-x", "24", "--method", "sdf"];
-        json(&[&args[..], &["--backend", backend, "--no-cache", "--json"]].concat())
+        json(
+            "collide {} {} --translate -2,30,0 --scale 20 --samples-x 24 --method sdf --backend {} --no-cache --json",
+            &[&a, &b, backend],
+        )
     };
     assert_eq!(collide("gpu")["sdf"]["b_in_a"], collide("cpu")["sdf"]["b_in_a"]);
 }
