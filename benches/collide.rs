@@ -22,11 +22,12 @@ fn placement(a: &geometry::Mesh, b: &geometry::Mesh) -> Placement {
 
 fn bench(c: &mut Criterion) {
     let a = asset("armadillo.off");
-    let md = MeshDistance::new(&a, SignMethod::Parity);
+    let md = MeshDistance::new(&a, SignMethod::Parity).with_occupancy();
     let spec = GridSpec::for_bounds(&a.bounds(), 64, None).unwrap();
     let grid = bake(&md, spec, true, &|_| {});
     let mut g = c.benchmark_group("collide/armadillo");
-    for b_name in ["sphere_162.off", "cube_7526.off", "suzanne.obj"] {
+    // cube.off (8 vertices) is most likely the seed's cube; cube_7526 is the issue's.
+    for b_name in ["sphere_162.off", "cube_7526.off", "cube.off", "suzanne.obj"] {
         let b = asset(b_name);
         let pl = placement(&a, &b);
         let mut mc = MeshCollider::new(&a, &b, SignMethod::Auto);
@@ -50,7 +51,7 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("contains/armadillo_vertices_in_spot", |bch| {
         let spot = asset("spot.ply");
-        let sd = MeshDistance::new(&spot, SignMethod::Parity);
+        let sd = MeshDistance::new(&spot, SignMethod::Parity).with_occupancy();
         let s = 0.8 * spot.bounds().diagonal() / a.bounds().diagonal();
         let moved: Vec<Vec3> =
             a.positions.iter().map(|p| spot.bounds().center() + (*p - a.bounds().center()) * s).collect();

@@ -4,8 +4,9 @@
 use crate::bvh::MeshBvh;
 use crate::closest_point::{ClosestHit, closest_point};
 use crate::mesh::{Bounds, Mesh};
+use crate::occupancy::Occupancy;
 use crate::sign::SignMethod;
-use crate::sign::parity::inside_by_parity;
+use crate::sign::parity::{inside_by_one_ray, inside_by_parity};
 use crate::sign::winding::{DEFAULT_BETA, WindingTree};
 use crate::topology::Topology;
 use glam::Vec3;
@@ -30,6 +31,7 @@ pub struct MeshDistance {
     /// Whether the mesh is closed (no boundary or non-manifold edge).
     pub closed: bool,
     winding: Option<WindingTree>,
+    occupancy: Option<Occupancy>,
 }
 
 impl MeshDistance {
@@ -45,7 +47,28 @@ impl MeshDistance {
         let bvh = MeshBvh::new(mesh);
         let sign = sign.resolve(closed);
         let winding = (sign == SignMethod::Winding).then(|| WindingTree::new(&bvh, DEFAULT_BETA));
-        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, winding }
+        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, winding, occupancy: None }
+    }
+
+    /// Adds an [`Occupancy`] grid for fast containment queries: [`MeshDistance::inside`] then
+    /// answers points in cells the grid decided with one load, with the same answers. For parity
+    /// on a closed mesh the other points cast one ray rather than a vote of three (exact on a
+    /// closed mesh: see [`inside_by_one_ray`]); for winding numbers they are evaluated as before.
+    /// A no-op for parity on an open mesh.
+    pub fn with_occupancy(mut self) -> MeshDistance {
+        if self.occupancy.is_none() {
+            self.occupancy = match (&self.winding, self.closed) {
+                (Some(tree), _) => Occupancy::for_winding(&self.bvh, tree, &self.bounds),
+                (None, true) => Some(Occupancy::new(&self.bvh, &self.bounds)),
+                (None, false) => None,
+            };
+        }
+        self
+    }
+
+    /// The occupancy grid, when [`MeshDistance::with_occupancy`] built one.
+    pub fn occupancy(&self) -> Option<&Occupancy> {
+        self.occupancy.as_ref()
     }
 
     /// The winding number's dipole tree (the winding method only).
@@ -63,8 +86,14 @@ impl MeshDistance {
     /// without any ray or sum (for parity; the winding number of an open mesh is evaluated).
     pub fn inside(&self, p: Vec3) -> bool {
         match &self.winding {
-            Some(w) => w.inside(&self.bvh, p),
-            None => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
+            Some(w) => match &self.occupancy {
+                Some(o) => o.classify(p).unwrap_or_else(|| w.inside(&self.bvh, p)),
+                None => w.inside(&self.bvh, p),
+            },
+            None => match &self.occupancy {
+                Some(o) => o.classify(p).unwrap_or_else(|| inside_by_one_ray(&self.bvh, p)),
+                None => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
+            },
         }
     }
 

@@ -22,7 +22,10 @@ pub mod closest_point;
 pub mod distance;
 pub mod grid;
 pub mod nearest_vertex;
+pub mod occupancy;
+pub mod point_grid;
 pub mod sign;
+pub mod tri_box;
 
 pub use distance::MeshDistance;
 pub use grid::{GridSpec, SdfGrid};

@@ -4,8 +4,9 @@
 mod common;
 use common::*;
 use geometry::bake::bake;
+use geometry::bvh::MeshBvh;
 use geometry::closest_point::closest_point_brute;
-use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::mesh::{MeshCollider, MeshContact, surfaces_intersect};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::sign::SignMethod;
@@ -32,6 +33,7 @@ fn mesh_method_equals_brute_force_containment() {
             let b = load(b_name);
             let mut mc = MeshCollider::new(&a, &b, SignMethod::Auto);
             let mut c = MeshContact::default();
+            let (ba, bb, mut stack) = (MeshBvh::new(&a), MeshBvh::new(&b), Vec::new());
             let mut hits = 0;
             for _ in 0..4 {
                 let pl = random_placement(&mut rng, &a, &b, 0.3);
@@ -58,6 +60,9 @@ fn mesh_method_equals_brute_force_containment() {
                 if !c.b_in_a.is_empty() || !c.a_in_b.is_empty() {
                     assert!(c.colliding);
                 }
+                // `touching` may be inferred from a component partly inside; it must still be
+                // what the triangle–triangle descent alone says.
+                assert_eq!(c.touching, surfaces_intersect(&ba, &bb, &xf, &mut stack), "{b_name} {a_name}");
             }
             assert!(hits > 0, "{b_name} around {a_name}: no placement made contact; the test would prove nothing");
         }

@@ -4,14 +4,22 @@
 //!
 //! B keeps its BVH in its own frame: A's vertices are taken into B's frame by the inverse
 //! placement and B's boxes into A's frame by the forward one, so moving B rebuilds nothing.
+//!
+//! What makes a query cheap: each closed mesh has an [`Occupancy`](crate::occupancy::Occupancy)
+//! grid, so only vertices in cells the other's surface passes through cast rays; A's vertices
+//! sit in a [`PointGrid`], so only those near B's box are visited; and the triangle–triangle
+//! descent is skipped when a connected component of either mesh has vertices both inside and
+//! outside the other, since its edges then cross the other's surface.
 
 use super::broad_phase;
 use super::tri_tri::triangles_intersect;
 use crate::bvh::MeshBvh;
 use crate::distance::MeshDistance;
-use crate::mesh::{Bounds, Mesh};
+use crate::mesh::Mesh;
 use crate::placement::{Placement, RigidTransform};
+use crate::point_grid::PointGrid;
 use crate::sign::SignMethod;
+use crate::union_find::UnionFind;
 use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
@@ -37,23 +45,35 @@ pub struct MeshCollider {
     a_mesh: Mesh,
     b_mesh: Mesh,
     b_centre: Vec3,
+    a_points: PointGrid,
+    a_parts: Components,
+    b_parts: Components,
     /// B's vertices in A's (world) frame, refreshed by each query.
     b_world: Vec<Vec3>,
     flags: Vec<bool>,
+    candidates: Vec<u32>,
+    counts: Vec<u32>,
     pairs: Vec<(u32, u32)>,
 }
 
 impl MeshCollider {
-    /// Builds both BVHs; signs by `sign` (auto: parity for closed meshes, winding for open ones).
+    /// Builds both BVHs, occupancy grids for closed meshes and the bucket grid of A's vertices;
+    /// signs by `sign` (auto: parity for closed meshes, winding for open ones).
     pub fn new(a: &Mesh, b: &Mesh, sign: SignMethod) -> MeshCollider {
+        let n = a.vertex_count().max(b.vertex_count());
         MeshCollider {
-            a: MeshDistance::new(a, sign),
-            b: MeshDistance::new(b, sign),
+            a: MeshDistance::new(a, sign).with_occupancy(),
+            b: MeshDistance::new(b, sign).with_occupancy(),
             a_mesh: a.clone(),
             b_mesh: b.clone(),
             b_centre: b.bounds().center(),
+            a_points: PointGrid::new(&a.positions),
+            a_parts: Components::of(a),
+            b_parts: Components::of(b),
             b_world: Vec::with_capacity(b.vertex_count()),
-            flags: Vec::with_capacity(a.vertex_count().max(b.vertex_count())),
+            flags: Vec::with_capacity(n),
+            candidates: Vec::with_capacity(n),
+            counts: Vec::new(),
             pairs: Vec::with_capacity(256),
         }
     }
@@ -85,30 +105,88 @@ impl MeshCollider {
             out.colliding = false;
             return;
         }
-        // B's vertices inside A, only those within A's box.
-        inside_flags(&self.a, &self.b_world, &self.a.bounds, |p| p, &mut self.flags);
+        // B's vertices inside A (A's occupancy answers those outside A's box too).
+        let a = &self.a;
+        set_flags(&mut self.flags, &self.b_world, grain(a), |p| a.inside(*p));
         out.b_in_a.extend(self.flags.iter().enumerate().filter(|f| *f.1).map(|(i, _)| i as u32));
-        // A's vertices inside B, only those within B's moved box, queried in B's frame.
-        inside_flags(&self.b, &self.a_mesh.positions, &bp.b_world, |p| xf.unapply(p), &mut self.flags);
-        out.a_in_b.extend(self.flags.iter().enumerate().filter(|f| *f.1).map(|(i, _)| i as u32));
-        out.touching = surfaces_intersect(&self.a.bvh, &self.b.bvh, &xf, &mut self.pairs);
+        // A's vertices inside B: those in B's moved box, found through A's buckets, queried in
+        // B's frame.
+        self.candidates.clear();
+        let (pos, cand) = (&self.a_mesh.positions, &mut self.candidates);
+        self.a_points.for_each_near(&bp.b_world, |i| {
+            if bp.b_world.contains(pos[i as usize]) {
+                cand.push(i);
+            }
+        });
+        let b = &self.b;
+        set_flags(&mut self.flags, &self.candidates, grain(b), |&i| b.inside(xf.unapply(pos[i as usize])));
+        out.a_in_b.extend(self.candidates.iter().zip(&self.flags).filter(|f| *f.1).map(|(i, _)| *i));
+        out.a_in_b.sort_unstable();
+        // A component partly inside the other mesh has an edge crossing its surface.
+        out.touching = self.b_parts.partly(&out.b_in_a, &mut self.counts)
+            || self.a_parts.partly(&out.a_in_b, &mut self.counts)
+            || surfaces_intersect(&self.a.bvh, &self.b.bvh, &xf, &mut self.pairs);
         out.colliding = !out.b_in_a.is_empty() || !out.a_in_b.is_empty() || out.touching;
     }
 }
 
-/// flags[i] = points[i] (in the box `within`) is inside `target`, after mapping by `to_target`.
-fn inside_flags(
-    target: &MeshDistance,
-    points: &[Vec3],
-    within: &Bounds,
-    to_target: impl Fn(Vec3) -> Vec3 + Sync,
-    flags: &mut Vec<bool>,
-) {
+/// Items per parallel task for containment in `target`: a few nanoseconds a point with an
+/// occupancy grid (waking the pool would cost more than small inputs take), microseconds by
+/// winding numbers.
+fn grain(target: &MeshDistance) -> usize {
+    if target.occupancy().is_some() { 4096 } else { 64 }
+}
+
+/// flags[i] = test(items[i]), split into tasks of at least `grain` items.
+fn set_flags<T: Sync>(flags: &mut Vec<bool>, items: &[T], grain: usize, test: impl Fn(&T) -> bool + Sync) {
     flags.clear();
-    flags.resize(points.len(), false);
-    flags.par_iter_mut().zip(points.par_iter()).with_min_len(256).for_each(|(f, p)| {
-        *f = within.contains(*p) && target.inside(to_target(*p));
-    });
+    flags.resize(items.len(), false);
+    if items.len() < 2 * grain {
+        flags.iter_mut().zip(items).for_each(|(f, x)| *f = test(x));
+    } else {
+        flags.par_iter_mut().zip(items.par_iter()).with_min_len(grain).for_each(|(f, x)| *f = test(x));
+    }
+}
+
+/// Connected components of a mesh's vertices (through its triangles).
+struct Components {
+    label: Vec<u32>,
+    size: Vec<u32>,
+}
+
+impl Components {
+    fn of(mesh: &Mesh) -> Components {
+        let mut uf = UnionFind::new(mesh.vertex_count());
+        for t in &mesh.triangles {
+            uf.union(t[0], t[1]);
+            uf.union(t[1], t[2]);
+        }
+        let mut root_label = vec![u32::MAX; mesh.vertex_count()];
+        let (mut label, mut size) = (Vec::with_capacity(mesh.vertex_count()), Vec::new());
+        for v in 0..mesh.vertex_count() as u32 {
+            let r = uf.find(v) as usize;
+            if root_label[r] == u32::MAX {
+                root_label[r] = size.len() as u32;
+                size.push(0);
+            }
+            label.push(root_label[r]);
+            size[root_label[r] as usize] += 1;
+        }
+        Components { label, size }
+    }
+
+    /// Whether some component has some but not all of its vertices among `members`.
+    fn partly(&self, members: &[u32], counts: &mut Vec<u32>) -> bool {
+        if members.is_empty() {
+            return false;
+        }
+        counts.clear();
+        counts.resize(self.size.len(), 0);
+        for &m in members {
+            counts[self.label[m as usize] as usize] += 1;
+        }
+        counts.iter().zip(&self.size).any(|(&c, &s)| c > 0 && c < s)
+    }
 }
 
 /// Whether any triangle of A meets any triangle of B (B's BVH in its frame, mapped by `xf`).

@@ -144,20 +144,36 @@ pub fn count_crossings(bvh: &MeshBvh, ray: &WatertightRay) -> u32 {
     count
 }
 
+/// Whether `p` is inside the closed mesh by one ray: the shortest way out of the box among
+/// [`RAY_DIRECTIONS`] and their opposites.
+///
+/// On a closed mesh every ray's parity is the same (the tie rule counts a ray through an edge or
+/// a vertex once, a grazing one twice), so one ray is exact; [`inside_by_parity`]'s vote adds
+/// agreement from independent directions for meshes that are closed only up to rounding.
+pub fn inside_by_one_ray(bvh: &MeshBvh, p: Vec3) -> bool {
+    let Some(root) = bvh.bvh.nodes.first() else { return false };
+    let d = exit_directions(root.aabb.min.into(), root.aabb.max.into(), p)[0].1;
+    count_crossings(bvh, &WatertightRay::new(p, d)) & 1 == 1
+}
+
+/// The six generic directions sorted by the distance along each from `p` to the box's exit.
+fn exit_directions(lo: Vec3, hi: Vec3, p: Vec3) -> [(f32, Vec3); 6] {
+    let mut cands = [(0.0f32, Vec3::ZERO); 6];
+    for (k, d) in RAY_DIRECTIONS.iter().flat_map(|d| [*d, -*d]).enumerate() {
+        let t = Vec3::select(d.cmpgt(Vec3::ZERO), (hi - p) / d, (lo - p) / d).min_element();
+        cands[k] = (t, d);
+    }
+    cands.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    cands
+}
+
 /// Whether `p` is inside the (closed) mesh: odd crossings along at least two of three rays.
 ///
 /// The three rays are the shortest ways out of the mesh's box among [`RAY_DIRECTIONS`] and their
 /// opposites (all six generic), so each traversal visits as few nodes as it can.
 pub fn inside_by_parity(bvh: &MeshBvh, p: Vec3) -> bool {
     let Some(root) = bvh.bvh.nodes.first() else { return false };
-    let (lo, hi) = (Vec3::from(root.aabb.min), Vec3::from(root.aabb.max));
-    let mut cands = [(0.0f32, Vec3::ZERO); 6];
-    for (k, d) in RAY_DIRECTIONS.iter().flat_map(|d| [*d, -*d]).enumerate() {
-        // Distance along d to the box's exit.
-        let t = Vec3::select(d.cmpgt(Vec3::ZERO), (hi - p) / d, (lo - p) / d).min_element();
-        cands[k] = (t, d);
-    }
-    cands.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    let cands = exit_directions(root.aabb.min.into(), root.aabb.max.into(), p);
     let mut odd = 0;
     for (k, (_, d)) in cands[..3].iter().enumerate() {
         odd += count_crossings(bvh, &WatertightRay::new(p, *d)) & 1;

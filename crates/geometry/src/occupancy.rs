@@ -1,0 +1,266 @@
+//! A classification grid over a closed mesh's box: every cell is inside, outside, or meets the
+//! surface. A point in a surface-free cell is answered by one byte load; only points in cells the
+//! surface passes through need a ray.
+//!
+//! Why it is exact: a cell is marked as meeting the surface when any triangle touches its closed
+//! box (padded a little against rounding), so an unmarked cell and the face it shares with an
+//! unmarked neighbour hold no surface point, and ray parity — constant away from a closed
+//! surface — is the same all over a face-connected region of unmarked cells. Each region takes
+//! its answer from one parity query at one cell's centre.
+//!
+//! Open meshes (inside where the winding number w > ½) get the grid too, though w varies off the
+//! surface: its gradient is the Biot–Savart field of the mesh's boundary curve (interior edges,
+//! traversed both ways, cancel), so |∇w(p)| ≤ Σₑ |eₑ| / (4π dₑ(p)²) over the boundary edges e at
+//! distance dₑ. A surface-free cell whose centre's w, minus that bound times the cell's radius,
+//! stays clear of ½ by more than the hierarchical evaluation's error is decided whole.
+
+use crate::bvh::MeshBvh;
+use crate::mesh::Bounds;
+use crate::sign::parity::inside_by_parity;
+use crate::sign::winding::{AMBIGUOUS, WindingTree};
+use crate::tri_box::triangle_overlaps_box;
+use glam::{Vec3, Vec3A};
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+const OUTSIDE: u8 = 0;
+const INSIDE: u8 = 1;
+/// The surface passes through the cell (or, for winding numbers, the bound cannot decide it).
+const SURFACE: u8 = 2;
+const UNKNOWN: u8 = 3;
+
+/// Most cells of a winding-number grid (each costs one hierarchical evaluation to build).
+pub const MAX_WINDING_CELLS: usize = 1 << 16;
+/// Most (cell, boundary edge) pairs the winding-number grid's bounds may cost to build.
+const MAX_WINDING_WORK: usize = 200_000_000;
+
+/// Cells per triangle the automatic resolution aims at (bounded by [`MIN_CELLS`], [`MAX_CELLS`]).
+const CELLS_PER_TRIANGLE: usize = 32;
+/// Fewest cells of an automatic grid.
+pub const MIN_CELLS: usize = 1 << 15;
+/// Most cells of an automatic grid (one byte each: 4 MiB).
+pub const MAX_CELLS: usize = 1 << 22;
+
+/// Inside/outside/surface cells over a closed mesh's box (see the module's comment).
+#[derive(Debug, Clone)]
+pub struct Occupancy {
+    bounds: Bounds,
+    origin: Vec3A,
+    /// Cells per unit length along each axis.
+    inv_cell: Vec3A,
+    dims: [usize; 3],
+    cells: Vec<u8>,
+}
+
+impl Occupancy {
+    /// The grid for a closed mesh's BVH and box, about [`CELLS_PER_TRIANGLE`] cells per
+    /// triangle with near-cubic cells. Costs one pass over the triangles, one over the cells and
+    /// one parity query per connected region of surface-free cells.
+    pub fn new(bvh: &MeshBvh, bounds: &Bounds) -> Occupancy {
+        let target = (bvh.triangles.len() * CELLS_PER_TRIANGLE).clamp(MIN_CELLS, MAX_CELLS);
+        Self::with_cells(bvh, bounds, target)
+    }
+
+    /// As [`Occupancy::new`] with about `target` cells.
+    pub fn with_cells(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> Occupancy {
+        let (mut occ, cell) = Self::marked(bvh, bounds, target);
+        occ.fill(bvh, cell);
+        occ
+    }
+
+    /// The grid for a mesh whose inside is w > ½ (any mesh: open, non-manifold, self-crossing),
+    /// with `tree` built on `bvh`. `None` when the mesh's boundary is so long that bounding the
+    /// cells would cost more than it saves.
+    pub fn for_winding(bvh: &MeshBvh, tree: &WindingTree, bounds: &Bounds) -> Option<Occupancy> {
+        let edges = boundary_edges(bvh);
+        let target = (bvh.triangles.len() * CELLS_PER_TRIANGLE)
+            .clamp(MIN_CELLS, MAX_WINDING_CELLS)
+            .min(MAX_WINDING_WORK / edges.len().max(1));
+        if target < MIN_CELLS / 8 {
+            return None;
+        }
+        let (mut occ, cell) = Self::marked(bvh, bounds, target);
+        // Half the cell's diagonal plus the marking's padding: every point the cell answers for.
+        let radius = (cell * 0.5025).length();
+        let [nx, ny, _] = occ.dims;
+        let origin = occ.origin;
+        occ.cells.par_iter_mut().enumerate().with_min_len(64).for_each(|(idx, c)| {
+            if *c == SURFACE {
+                return;
+            }
+            let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
+            let centre = origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
+            *c = SURFACE;
+            let mut slope = 0.0;
+            for &(a, b, weight) in &edges {
+                let d = segment_distance(centre, a, b) - radius;
+                if d <= 0.0 {
+                    return;
+                }
+                slope += weight * (b - a).length() / (4.0 * std::f32::consts::PI * d * d);
+            }
+            let spread = radius * slope + AMBIGUOUS;
+            if spread >= 0.5 {
+                return;
+            }
+            let w = tree.winding_number(bvh, centre.into());
+            if w - spread > 0.5 {
+                *c = INSIDE;
+            } else if w + spread < 0.5 {
+                *c = OUTSIDE;
+            }
+        });
+        Some(occ)
+    }
+
+    /// An empty grid of about `target` near-cubic cells over `bounds` with the surface's cells
+    /// marked, and the cell's size.
+    fn marked(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> (Occupancy, Vec3A) {
+        let size = bounds.size().max(Vec3::splat(f32::MIN_POSITIVE));
+        let side = (size.x * size.y * size.z / target.max(1) as f32).cbrt().max(size.max_element() / 1024.0);
+        let dims = (size / side).ceil().clamp(Vec3::ONE, Vec3::splat(1024.0)).as_uvec3();
+        let dims = [dims.x as usize, dims.y as usize, dims.z as usize];
+        let cell = size / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
+        let mut occ = Occupancy {
+            bounds: *bounds,
+            origin: bounds.min.into(),
+            inv_cell: (Vec3::ONE / cell).into(),
+            dims,
+            cells: vec![UNKNOWN; dims[0] * dims[1] * dims[2]],
+        };
+        occ.mark_surface(bvh, cell.into());
+        (occ, cell.into())
+    }
+
+    /// Cells along x, y and z.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// Fraction of cells the surface passes through.
+    pub fn surface_fraction(&self) -> f64 {
+        self.cells.iter().filter(|&&c| c == SURFACE).count() as f64 / self.cells.len() as f64
+    }
+
+    /// `Some(inside)` when `p`'s cell holds no surface (outside the box: `Some(false)`), `None`
+    /// when the surface passes through it and a ray must decide.
+    #[inline(always)]
+    pub fn classify(&self, p: Vec3) -> Option<bool> {
+        if !self.bounds.contains(p) {
+            return Some(false);
+        }
+        let q = (Vec3A::from(p) - self.origin) * self.inv_cell;
+        // In the box: q ≥ 0 up to rounding; the last cell takes the box's far faces.
+        let i = (q.x as usize).min(self.dims[0] - 1);
+        let j = (q.y as usize).min(self.dims[1] - 1);
+        let k = (q.z as usize).min(self.dims[2] - 1);
+        match self.cells[(k * self.dims[1] + j) * self.dims[0] + i] {
+            OUTSIDE => Some(false),
+            INSIDE => Some(true),
+            _ => None,
+        }
+    }
+
+    fn index_range(&self, lo: Vec3A, hi: Vec3A) -> [std::ops::RangeInclusive<usize>; 3] {
+        let (a, b) = ((lo - self.origin) * self.inv_cell, (hi - self.origin) * self.inv_cell);
+        std::array::from_fn(|d| {
+            let last = self.dims[d] - 1;
+            let from = (a[d].max(0.0) as usize).min(last);
+            let to = (b[d].max(0.0) as usize).min(last);
+            from..=to
+        })
+    }
+
+    /// Marks every cell a triangle touches. Each triangle's box is padded by a thousandth of a
+    /// cell so rounding in the queries' cell index never lands a point next to the surface in an
+    /// unmarked cell.
+    fn mark_surface(&mut self, bvh: &MeshBvh, cell: Vec3A) {
+        let pad = cell * 1e-3;
+        let half = cell * 0.5 + pad;
+        for t in &bvh.triangles {
+            let (lo, hi) = (t.a.min(t.b).min(t.c) - pad, t.a.max(t.b).max(t.c) + pad);
+            let [ri, rj, rk] = self.index_range(lo, hi);
+            // Small triangles touch every cell of their box; test big ones cell by cell.
+            let few = ri.clone().count() * rj.clone().count() * rk.clone().count() <= 8;
+            for k in rk {
+                for j in rj.clone() {
+                    for i in ri.clone() {
+                        let centre = self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
+                        if few || triangle_overlaps_box(t.a, t.b, t.c, centre, half) {
+                            self.cells[(k * self.dims[1] + j) * self.dims[0] + i] = SURFACE;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Gives every face-connected region of unmarked cells the parity answer at one of its cells.
+    fn fill(&mut self, bvh: &MeshBvh, cell: Vec3A) {
+        let [nx, ny, nz] = self.dims;
+        let mut stack = Vec::new();
+        for start in 0..self.cells.len() {
+            if self.cells[start] != UNKNOWN {
+                continue;
+            }
+            let (i, j, k) = (start % nx, (start / nx) % ny, start / (nx * ny));
+            let centre = self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
+            let status = if inside_by_parity(bvh, centre.into()) { INSIDE } else { OUTSIDE };
+            self.cells[start] = status;
+            stack.push(start);
+            while let Some(c) = stack.pop() {
+                let (i, j, k) = (c % nx, (c / nx) % ny, c / (nx * ny));
+                let mut visit = |n: usize| {
+                    if self.cells[n] == UNKNOWN {
+                        self.cells[n] = status;
+                        stack.push(n);
+                    }
+                };
+                if i > 0 {
+                    visit(c - 1);
+                }
+                if i + 1 < nx {
+                    visit(c + 1);
+                }
+                if j > 0 {
+                    visit(c - nx);
+                }
+                if j + 1 < ny {
+                    visit(c + nx);
+                }
+                if k > 0 {
+                    visit(c - nx * ny);
+                }
+                if k + 1 < nz {
+                    visit(c + nx * ny);
+                }
+            }
+        }
+    }
+}
+
+/// The edges whose traversals by the triangles do not cancel (boundary, non-manifold or
+/// inconsistently oriented ones), as (from, to, net number of traversals), matched by position.
+fn boundary_edges(bvh: &MeshBvh) -> Vec<(Vec3A, Vec3A, f32)> {
+    type Key = [u32; 3];
+    let key = |p: Vec3A| -> Key { p.to_array().map(f32::to_bits) };
+    let mut net: HashMap<(Key, Key), (Vec3A, Vec3A, i32)> = HashMap::new();
+    for t in &bvh.triangles {
+        for (p, q) in [(t.a, t.b), (t.b, t.c), (t.c, t.a)] {
+            let (kp, kq) = (key(p), key(q));
+            if kp == kq {
+                continue;
+            }
+            let (k, e, s) = if kp < kq { ((kp, kq), (p, q), 1) } else { ((kq, kp), (q, p), -1) };
+            net.entry(k).or_insert((e.0, e.1, 0)).2 += s;
+        }
+    }
+    net.into_values().filter(|e| e.2 != 0).map(|(a, b, n)| (a, b, n.unsigned_abs() as f32)).collect()
+}
+
+/// Distance from `p` to the segment [a, b].
+fn segment_distance(p: Vec3A, a: Vec3A, b: Vec3A) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
+    (a + ab * t - p).length()
+}
