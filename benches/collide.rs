@@ -75,7 +75,14 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("interp/armadillo_128");
     g.throughput(Throughput::Elements(q.len() as u64));
     g.bench_function("trilinear_phi_1e6_one_core", |bch| {
-        bch.iter(|| black_box(q.iter().map(|p| grid128.sample(*p, Interp::Trilinear).unwrap_or(0.0)).sum::<f32>()))
+        bch.iter(|| black_box(q.iter().map(|p| grid128.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
+    });
+    // The same on 1e6 points in mesh order (a torus's vertices across the grid): the access
+    // pattern of a moving mesh's vertices, where neighbours share cache lines.
+    let torus = levelsets_bench::torus(1000);
+    let coherent: Vec<Vec3> = torus.positions.iter().map(|p| bb.center() + *p * 0.3 * bb.size()).collect();
+    g.bench_function("trilinear_phi_1e6_mesh_order_one_core", |bch| {
+        bch.iter(|| black_box(coherent.iter().map(|p| grid128.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
     });
     // The SDF method per vertex on one core: 1e6 vertices, all inside the grid, half inside A.
     let cloud = geometry::Mesh { positions: q.clone(), triangles: vec![[0, 1, 2]] };

@@ -79,8 +79,16 @@ def sdf(results, exe, tmp):
                 nonlocal ref
                 ref = igl.signed_distance(pts, v, f, sign_type=igl.SIGNED_DISTANCE_TYPE_PSEUDONORMAL)[0]
             r["libigl_pseudonormal_s"] = median_time(igl_run, 3 if n == 64 else 1)
+            # pysdf (robust mode, its default; + inside, so negated), build time excluded.
+            from pysdf import SDF
+            ps_sdf = SDF(v.astype(np.float32), f.astype(np.uint32))
+            ps = None
+            def ps_run():
+                nonlocal ps
+                ps = -ps_sdf(pts.astype(np.float32)).astype(np.float64)
+            r["pysdf_robust_s"] = median_time(ps_run, 3)
             tiny = 1e-7 * diag
-            for label, d in [("levelsets_exact", ours), ("levelsets_nearest_vertex", nv), ("open3d_nsamples3", o3d_d)]:
+            for label, d in [("levelsets_exact", ours), ("levelsets_nearest_vertex", nv), ("open3d_nsamples3", o3d_d), ("pysdf_robust", ps)]:
                 far = np.abs(ref) > tiny
                 r[f"{label}_max_abs_error_over_diag"] = float(np.max(np.abs(np.abs(d) - np.abs(ref))) / diag)
                 r[f"{label}_sign_errors"] = int(np.sum((d[far] < 0) != (ref[far] < 0)))
@@ -119,7 +127,8 @@ def main():
     ap.add_argument("--out", default="peers.json")
     a = ap.parse_args()
     import numpy, scipy, trimesh, open3d
-    results = {"versions": {"numpy": numpy.__version__, "scipy": scipy.__version__, "trimesh": trimesh.__version__, "open3d": open3d.__version__},
+    from importlib.metadata import version
+    results = {"versions": {"numpy": numpy.__version__, "scipy": scipy.__version__, "trimesh": trimesh.__version__, "open3d": open3d.__version__, "pysdf": version("pysdf")},
                "cpu_count": os.cpu_count(), "taubin": {}, "sdf": {}}
     with tempfile.TemporaryDirectory() as tmp:
         taubin(results)

@@ -2,8 +2,9 @@
 //! the queries and the GPU traverse: nodes as obvhs' `Bvh2Node`s and triangles stored in leaf
 //! order so a leaf's triangles are contiguous.
 
+use crate::bvh4::Bvh4;
 use crate::mesh::Mesh;
-use glam::{Vec3, Vec3A};
+use glam::{Mat3A, Vec3, Vec3A};
 use obvhs::bvh2::Bvh2;
 use obvhs::triangle::Triangle;
 use obvhs::{BvhBuildParams, bvh2::builder::build_bvh2};
@@ -36,6 +37,58 @@ pub struct MeshBvh {
     pub triangle_ids: Vec<u32>,
     /// A traversal stack this deep never overflows.
     pub max_depth: usize,
+    /// Per node: for a leaf, an oriented box around its triangles aligned with their mean normal
+    /// (thin where they are nearly flat), a far tighter lower bound on distance than the
+    /// leaf's axis-aligned box when the query is off to the side; unused for inner nodes.
+    pub leaf_boxes: Vec<OrientedBox>,
+    /// The four-wide view the closest-point search walks.
+    pub wide: Bvh4,
+}
+
+/// A box with centre `centre`, orthonormal axes (the rows of `axes`) and half sizes `half`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OrientedBox {
+    /// Centre.
+    pub centre: Vec3A,
+    /// The box's axes as rows: `axes * (p − centre)` gives box coordinates.
+    pub axes: Mat3A,
+    /// Half sizes along the axes.
+    pub half: Vec3A,
+}
+
+impl OrientedBox {
+    /// No box: distance 0 from everywhere (no pruning).
+    pub const NONE: OrientedBox = OrientedBox { centre: Vec3A::ZERO, axes: Mat3A::IDENTITY, half: Vec3A::INFINITY };
+
+    /// The box around `points` with `normal` as its first axis (any unit vector; zero gives the
+    /// world axes).
+    pub fn around(points: &[Vec3A], normal: Vec3A) -> OrientedBox {
+        let axes = match normal.try_normalize() {
+            Some(n) => {
+                let (t, b) = n.any_orthonormal_pair();
+                Mat3A::from_cols(n, t, b).transpose()
+            }
+            None => Mat3A::IDENTITY,
+        };
+        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for p in points {
+            let q = axes * *p;
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+        let mid = (lo + hi) * 0.5;
+        // A relative pad so rounding in the distance never cuts into a triangle.
+        let half = (hi - lo) * 0.5 + Vec3A::splat(1e-6 * (hi - lo).max_element().max(1e-30));
+        OrientedBox { centre: axes.transpose() * mid, axes, half }
+    }
+
+    /// Squared distance from `p` to the box (0 inside).
+    #[inline(always)]
+    pub fn distance_squared(&self, p: Vec3A) -> f32 {
+        let q = (self.axes * (p - self.centre)).abs() - self.half;
+        let d = q.max(Vec3A::ZERO);
+        d.dot(d)
+    }
 }
 
 impl MeshBvh {
@@ -52,7 +105,7 @@ impl MeshBvh {
         let mut build_time = std::time::Duration::ZERO;
         let bvh = build_bvh2(&tris, params, &mut build_time);
         let triangle_ids = bvh.primitive_indices.clone();
-        let triangles = triangle_ids
+        let triangles: Vec<LeafTriangle> = triangle_ids
             .iter()
             .map(|&i| {
                 let t = &tris[i as usize];
@@ -60,13 +113,51 @@ impl MeshBvh {
             })
             .collect();
         let max_depth = tree_depth(&bvh) + 1;
-        MeshBvh { bvh, triangles, triangle_ids, max_depth }
+        let leaf_boxes = leaf_boxes(&bvh, &triangles);
+        let wide = Bvh4::from_bvh2(&bvh);
+        MeshBvh { bvh, triangles, triangle_ids, max_depth, leaf_boxes, wide }
     }
 
     /// Number of nodes.
     pub fn node_count(&self) -> usize {
         self.bvh.nodes.len()
     }
+}
+
+/// Subtrees of at most this many triangles get an oriented box.
+const ORIENTED_MAX: usize = 1024;
+
+/// The oriented box of every node whose subtree holds at most [`ORIENTED_MAX`] triangles
+/// ([`OrientedBox::NONE`] for the others).
+fn leaf_boxes(bvh: &Bvh2, triangles: &[LeafTriangle]) -> Vec<OrientedBox> {
+    let mut boxes = vec![OrientedBox::NONE; bvh.nodes.len()];
+    if !bvh.nodes.is_empty() {
+        gather(bvh, triangles, 0, &mut boxes);
+    }
+    boxes
+}
+
+/// The leaf-order triangles under `n` when there are at most [`ORIENTED_MAX`] of them, filling
+/// `boxes` for every such subtree on the way.
+fn gather(bvh: &Bvh2, triangles: &[LeafTriangle], n: u32, boxes: &mut [OrientedBox]) -> Option<Vec<u32>> {
+    let node = &bvh.nodes[n as usize];
+    let ids: Vec<u32> = if node.prim_count > 0 {
+        (node.first_index..node.first_index + node.prim_count).collect()
+    } else {
+        let l = gather(bvh, triangles, node.first_index, boxes);
+        let r = gather(bvh, triangles, node.first_index + 1, boxes);
+        let (mut l, r) = (l?, r?);
+        if l.len() + r.len() > ORIENTED_MAX {
+            return None;
+        }
+        l.extend(r);
+        l
+    };
+    let tris = ids.iter().map(|&i| &triangles[i as usize]);
+    let normal = tris.clone().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>();
+    let pts: Vec<Vec3A> = tris.flat_map(|t| [t.a, t.b, t.c]).collect();
+    boxes[n as usize] = OrientedBox::around(&pts, normal);
+    Some(ids)
 }
 
 /// The deepest level of the tree (root = 1), found by walking it.
@@ -135,4 +226,32 @@ pub(crate) type NodeStack = Stack<u32>;
 #[inline(always)]
 pub fn a(v: Vec3) -> Vec3A {
     v.into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn oriented_box_bounds_the_distance_to_its_points() {
+        let mut rng = crate::sample::SplitMix64(9);
+        let mut r = || rng.next_f64() as f32 - 0.5;
+        for _ in 0..50 {
+            // A thin tilted patch, as a leaf's triangles are.
+            let n = Vec3A::new(r(), r(), r()).normalize();
+            let (t, b) = n.any_orthonormal_pair();
+            let pts: Vec<Vec3A> = (0..12).map(|_| t * r() + b * r() + n * (0.01 * r())).collect();
+            let obb = OrientedBox::around(&pts, n);
+            for _ in 0..50 {
+                let p = Vec3A::new(r(), r(), r()) * 3.0;
+                let nearest = pts.iter().map(|q| (*q - p).length_squared()).fold(f32::INFINITY, f32::min);
+                assert!(obb.distance_squared(p) <= nearest * (1.0 + 1e-5), "a lower bound");
+                // Thin along n: from straight above, the bound is nearly the plane distance.
+                let above = pts[0] + n * 0.5;
+                assert!(obb.distance_squared(above) > 0.23, "{}", obb.distance_squared(above));
+            }
+            assert_eq!(obb.distance_squared(pts[3]), 0.0, "its own points are inside");
+            assert_eq!(OrientedBox::NONE.distance_squared(Vec3A::splat(1e30)), 0.0);
+        }
+    }
 }

@@ -2,7 +2,8 @@
 //! mesh through its BVH (nearer child first, subtrees pruned by their box's squared distance
 //! against the best so far).
 
-use crate::bvh::{MeshBvh, NodeStack, box_distance_squared};
+use crate::bvh::{MeshBvh, Stack};
+use crate::bvh4::LEAF;
 use glam::{Vec3, Vec3A};
 
 /// Which part of a triangle the closest point lies on.
@@ -102,24 +103,23 @@ pub struct ClosestHit {
 /// A bound taken from a neighbouring query (its distance plus the distance between the two
 /// points, by the triangle inequality) prunes most of the tree without changing the answer.
 pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
-    if bound < 0.0 || bound.is_nan() {
+    if bound < 0.0 || bound.is_nan() || bvh.bvh.nodes.is_empty() {
         return None;
     }
     let p = Vec3A::from(p);
     let mut best_d2 = if bound.is_finite() { bound * bound } else { f32::INFINITY };
     let mut best: Option<(Vec3A, u32, Feature)> = None;
-    let nodes = &bvh.bvh.nodes;
-    if nodes.is_empty() {
-        return None;
-    }
-    let mut stack = NodeStack::new();
-    stack.push(0);
-    while let Some(n) = stack.pop() {
-        let node = &nodes[n as usize];
-        if box_distance_squared(p, node.aabb.min, node.aabb.max) > best_d2 {
+    let (wide, nodes) = (&bvh.wide, &bvh.bvh.nodes);
+    // Entries carry the lower bound they were pushed with, so a subtree the shrinking best has
+    // since excluded is dropped without touching it.
+    let mut stack: Stack<(f32, u32)> = Stack::new();
+    stack.push((0.0, wide.root));
+    while let Some((d2, e)) = stack.pop() {
+        if d2 > best_d2 {
             continue;
         }
-        if node.prim_count > 0 {
+        if e & LEAF != 0 {
+            let node = &nodes[(e & !LEAF) as usize];
             let start = node.first_index as usize;
             for k in start..start + node.prim_count as usize {
                 let t = &bvh.triangles[k];
@@ -132,26 +132,34 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
             }
             continue;
         }
-        let (l, r) = (node.first_index, node.first_index + 1);
-        let ln = &nodes[l as usize];
-        let rn = &nodes[r as usize];
-        let dl = box_distance_squared(p, ln.aabb.min, ln.aabb.max);
-        let dr = box_distance_squared(p, rn.aabb.min, rn.aabb.max);
-        // Push the farther child first so the nearer is visited first.
-        if dl <= dr {
-            if dr <= best_d2 {
-                stack.push(r);
+        let node = &wide.nodes[e as usize];
+        let d = node.distances_squared(p).to_array();
+        let mut kids = [(0.0f32, 0u32); 4];
+        let mut n = 0;
+        for ((&dl, &child), &source) in d.iter().zip(&node.child).zip(&node.source) {
+            // Lanes fill from the first; an unused one is +∞ away, which an unbounded search
+            // would not reject.
+            if child == u32::MAX {
+                break;
             }
+            if dl > best_d2 {
+                continue;
+            }
+            // The oriented box (small subtrees) bounds much more tightly from the side.
+            let dl = dl.max(bvh.leaf_boxes[source as usize].distance_squared(p));
             if dl <= best_d2 {
-                stack.push(l);
+                // Insertion by decreasing distance: the nearest is pushed last, popped first.
+                let mut at = n;
+                while at > 0 && kids[at - 1].0 < dl {
+                    kids[at] = kids[at - 1];
+                    at -= 1;
+                }
+                kids[at] = (dl, child);
+                n += 1;
             }
-        } else {
-            if dl <= best_d2 {
-                stack.push(l);
-            }
-            if dr <= best_d2 {
-                stack.push(r);
-            }
+        }
+        for &k in &kids[..n] {
+            stack.push(k);
         }
     }
     best.map(|(q, k, f)| ClosestHit {

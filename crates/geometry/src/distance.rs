@@ -87,11 +87,11 @@ impl MeshDistance {
     pub fn inside(&self, p: Vec3) -> bool {
         match &self.winding {
             Some(w) => match &self.occupancy {
-                Some(o) => o.classify(p).unwrap_or_else(|| w.inside(&self.bvh, p)),
+                Some(o) => o.decide(&self.bvh, p).unwrap_or_else(|| w.inside(&self.bvh, p)),
                 None => w.inside(&self.bvh, p),
             },
             None => match &self.occupancy {
-                Some(o) => o.classify(p).unwrap_or_else(|| inside_by_one_ray(&self.bvh, p)),
+                Some(o) => o.decide(&self.bvh, p).unwrap_or_else(|| inside_by_one_ray(&self.bvh, p)),
                 None => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
             },
         }

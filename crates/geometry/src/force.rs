@@ -11,13 +11,37 @@ pub fn penalty(phi: f32, vff: Vec3, k: f32) -> Vec3 {
 
 /// The sum of the forces and their torque Σ (p_i − about) × F_i, accumulated in f64.
 pub fn total_and_torque(points: impl Iterator<Item = Vec3>, forces: &[Vec3], about: Vec3) -> (Vec3, Vec3) {
-    let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+    let mut sum = ForceSum::default();
     for (p, fi) in points.zip(forces) {
-        let fi = fi.as_dvec3();
-        f += fi;
-        t += (p - about).as_dvec3().cross(fi);
+        sum.add(p, *fi);
     }
-    (f.as_vec3(), t.as_vec3())
+    sum.about(about)
+}
+
+/// Running sums of forces F_i at points p_i: ΣF and the moment Σ p_i × F_i about the origin, in
+/// f64, from which the torque about any point c is Σ p × F − c × ΣF. One pass serves every
+/// point of application.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ForceSum {
+    /// ΣF.
+    pub force: DVec3,
+    /// Σ p × F.
+    pub moment: DVec3,
+}
+
+impl ForceSum {
+    /// Adds force `f` acting at `p`.
+    #[inline(always)]
+    pub fn add(&mut self, p: Vec3, f: Vec3) {
+        let f = f.as_dvec3();
+        self.force += f;
+        self.moment += p.as_dvec3().cross(f);
+    }
+
+    /// The total force and the torque about `c`.
+    pub fn about(&self, c: Vec3) -> (Vec3, Vec3) {
+        (self.force.as_vec3(), (self.moment - c.as_dvec3().cross(self.force)).as_vec3())
+    }
 }
 
 #[cfg(test)]
@@ -32,5 +56,10 @@ mod tests {
         let (f, t) = total_and_torque([Vec3::Y, -Vec3::Y].into_iter(), &[Vec3::X, -Vec3::X], Vec3::ZERO);
         assert_eq!(f, Vec3::ZERO);
         assert!((t - Vec3::new(0.0, 0.0, -2.0)).length() < 1e-6);
+        // About another point: the same couple (no net force), and a lone force's lever arm.
+        let (_, t) = total_and_torque([Vec3::Y, -Vec3::Y].into_iter(), &[Vec3::X, -Vec3::X], Vec3::new(5.0, 1.0, 0.0));
+        assert!((t - Vec3::new(0.0, 0.0, -2.0)).length() < 1e-6);
+        let (_, t) = total_and_torque([Vec3::new(1.0, 2.0, 0.0)].into_iter(), &[Vec3::Z], Vec3::new(1.0, 0.0, 0.0));
+        assert!((t - Vec3::new(2.0, 0.0, 0.0)).length() < 1e-6, "(0,2,0) × Z = (2,0,0): {t}");
     }
 }

@@ -5,7 +5,7 @@
 //! the `.npy` files hold it.
 
 use crate::mesh::Bounds;
-use glam::{UVec3, Vec3};
+use glam::{IVec3, UVec3, Vec3, Vec3A};
 
 /// Where the samples are: origin, one spacing on all axes, and the counts per axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,6 +92,21 @@ impl GridSpec {
         self.origin + self.spacing * Vec3::new(i as f32, j as f32, k as f32)
     }
 
+    /// The lookup the per-point loops use.
+    pub fn lookup(&self) -> CellLookup {
+        let d = self.dims.as_ivec3();
+        CellLookup {
+            origin: self.origin.into(),
+            spacing: self.spacing,
+            max: (d - IVec3::ONE).as_vec3a(),
+            last: (d - IVec3::splat(2)).max(IVec3::ZERO),
+            ny: d.y,
+            nz: d.z,
+            sy: self.dims.z as usize,
+            sx: self.dims.z as usize * self.dims.y as usize,
+        }
+    }
+
     /// The box the samples span.
     pub fn bounds(&self) -> Bounds {
         Bounds { min: self.origin, max: self.point(self.dims.x - 1, self.dims.y - 1, self.dims.z - 1) }
@@ -110,6 +125,101 @@ impl GridSpec {
         let cell = g.as_uvec3().min(self.dims.saturating_sub(UVec3::splat(2)));
         Some((cell, g - cell.as_vec3()))
     }
+}
+
+/// A grid's geometry prepared for per-point lookups in hot loops (the per-vertex SDF method):
+/// everything a lookup needs precomputed, in SIMD lanes and signed integers (x86-64 has no
+/// packed unsigned conversions).
+#[derive(Debug, Clone, Copy)]
+pub struct CellLookup {
+    origin: Vec3A,
+    spacing: f32,
+    /// dims − 1: the largest grid coordinate inside.
+    max: Vec3A,
+    /// dims − 2: the last cell (the last sample belongs to it).
+    last: IVec3,
+    ny: i32,
+    nz: i32,
+    /// Index strides for +1 along y and x (z is 1).
+    sy: usize,
+    sx: usize,
+}
+
+impl CellLookup {
+    /// The linear index of the cell's (0, 0, 0) corner and the fractions within it, or `None`
+    /// outside the grid.
+    #[inline(always)]
+    pub fn cell(&self, p: Vec3A) -> Option<(usize, Vec3A)> {
+        // Division, not a reciprocal: the same rounding as `GridSpec::locate` and the shader, so
+        // CPU and GPU put a vertex on a cell boundary in the same cell.
+        let g = (p - self.origin) / self.spacing;
+        if !(g.cmpge(Vec3A::ZERO) & g.cmple(self.max)).all() {
+            return None;
+        }
+        // g ≥ 0 here, so truncation is floor; it avoids a libm call per lane on baseline x86-64.
+        let (c, cf) = truncate(g, self.last);
+        Some((((c[0] * self.ny + c[1]) * self.nz + c[2]) as usize, g - cf))
+    }
+
+    /// Trilinear interpolation of `data` (φ or the VFF, in the grid's C order) in the cell at
+    /// `base` with fractions `f`, as seven lerps.
+    #[inline(always)]
+    pub fn lerp<T>(&self, data: &[T], base: usize, f: Vec3A) -> T
+    where
+        T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
+    {
+        let (sy, sx) = (self.sy, self.sx);
+        // One bounds check for the whole cell: every corner lies in this window.
+        let d = &data[base..base + sx + sy + 2];
+        let l = |a: T, b: T, t: f32| a + (b - a) * t;
+        let c00 = l(d[0], d[1], f.z);
+        let c01 = l(d[sy], d[sy + 1], f.z);
+        let c10 = l(d[sx], d[sx + 1], f.z);
+        let c11 = l(d[sx + sy], d[sx + sy + 1], f.z);
+        l(l(c00, c01, f.y), l(c10, c11, f.y), f.x)
+    }
+
+    /// Trilinear `data` at `p` (None outside the grid).
+    #[inline(always)]
+    pub fn trilinear(&self, data: &[f32], p: Vec3A) -> Option<f32> {
+        let (base, f) = self.cell(p)?;
+        Some(self.lerp(data, base, f))
+    }
+}
+
+/// `g` truncated to integers (in range and not NaN: the caller checked) and capped at `last`,
+/// as integers and as floats. On x86-64 with packed SSE2 conversions: the portable
+/// `as_ivec3` saturates lane by lane, a third of the whole lookup's instructions.
+#[inline(always)]
+fn truncate(g: Vec3A, last: IVec3) -> ([i32; 3], Vec3A) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of the x86-64 baseline, so the target feature is always present.
+    unsafe {
+        truncate_sse2(g, last)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let c = g.as_ivec3().min(last);
+        (c.to_array(), c.as_vec3a())
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn truncate_sse2(g: Vec3A, last: IVec3) -> ([i32; 3], Vec3A) {
+    use std::arch::x86_64::*;
+    let lim = _mm_set_epi32(0, last.z, last.y, last.x);
+    let t = _mm_cvttps_epi32(g.into());
+    // min(t, lim) on signed lanes (SSE2 has no pminsd).
+    let gt = _mm_cmpgt_epi32(t, lim);
+    let t = _mm_or_si128(_mm_and_si128(gt, lim), _mm_andnot_si128(gt, t));
+    let c = [
+        _mm_cvtsi128_si32(t),
+        _mm_cvtsi128_si32(_mm_shuffle_epi32::<0b01>(t)),
+        _mm_cvtsi128_si32(_mm_shuffle_epi32::<0b10>(t)),
+    ];
+    (c, Vec3A::from(_mm_cvtepi32_ps(t)))
 }
 
 /// A sampled signed distance field: φ at every sample (negative inside) and, optionally, the
@@ -172,38 +282,28 @@ impl SdfGrid {
     }
 
     /// The linear index of the cell's (0, 0, 0) corner and the fractions within it, or `None`
-    /// outside the grid: the fast path the per-vertex loops use.
+    /// outside the grid (see [`CellLookup::cell`]).
     #[inline(always)]
     pub fn cell(&self, p: Vec3) -> Option<(usize, Vec3)> {
-        // Division, not a reciprocal: the same rounding as `GridSpec::locate` and the shader, so
-        // CPU and GPU put a vertex on a cell boundary in the same cell.
-        let g = (p - self.spec.origin) / self.spec.spacing;
-        let max = (self.spec.dims - UVec3::ONE).as_vec3();
-        if !(g.cmpge(Vec3::ZERO).all() && g.cmple(max).all()) {
-            return None;
-        }
-        // g ≥ 0 here, so truncation is floor; it avoids a libm call per lane on baseline x86-64.
-        let cu = g.as_uvec3().min(self.spec.dims.saturating_sub(UVec3::splat(2)));
-        Some((self.spec.index(cu.x, cu.y, cu.z), g - cu.as_vec3()))
+        self.spec.lookup().cell(p.into()).map(|(b, f)| (b, f.into()))
     }
 
-    /// Trilinear interpolation of `data` (φ or the VFF) in the cell at `base` with fractions `f`,
-    /// as seven lerps.
+    /// Trilinear interpolation of `data` (φ or the VFF) in the cell at `base` with fractions `f`
+    /// (see [`CellLookup::lerp`]).
     #[inline(always)]
     pub fn lerp_cell<T>(&self, data: &[T], base: usize, f: Vec3) -> T
     where
         T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
     {
-        let sy = self.spec.dims.z as usize;
-        let sx = sy * self.spec.dims.y as usize;
-        // One bounds check for the whole cell: every corner lies in this window.
-        let d = &data[base..base + sx + sy + 2];
-        let l = |a: T, b: T, t: f32| a + (b - a) * t;
-        let c00 = l(d[0], d[1], f.z);
-        let c01 = l(d[sy], d[sy + 1], f.z);
-        let c10 = l(d[sx], d[sx + 1], f.z);
-        let c11 = l(d[sx + sy], d[sx + sy + 1], f.z);
-        l(l(c00, c01, f.y), l(c10, c11, f.y), f.x)
+        self.spec.lookup().lerp(data, base, f.into())
+    }
+
+    /// Trilinear φ at `p` (None outside the grid): [`SdfGrid::sample`] with
+    /// [`Interp::Trilinear`], through the per-vertex loops' fast path.
+    #[inline(always)]
+    pub fn trilinear(&self, p: Vec3) -> Option<f32> {
+        let (base, f) = self.cell(p)?;
+        Some(self.lerp_cell(&self.values, base, f))
     }
 
     /// φ at `p` (None outside the grid).

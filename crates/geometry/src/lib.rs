@@ -18,6 +18,7 @@ pub use adjacency::Adjacency;
 pub use topology::Topology;
 pub mod bake;
 pub mod bvh;
+pub mod bvh4;
 pub mod closest_point;
 pub mod distance;
 pub mod grid;

@@ -1,5 +1,6 @@
-//! The occupancy grid: its inside/outside cells against brute-force winding numbers, and
-//! containment with the grid equal to containment without it.
+//! The occupancy grid: its inside/outside cells and its cell-local answers in the surface's cells
+//! against brute-force winding numbers, and containment with the grid equal to containment
+//! without it.
 
 mod common;
 use common::*;
@@ -35,6 +36,15 @@ fn surface_free_cells_agree_with_the_winding_number() {
         let wrong = answered.par_iter().filter(|(p, s)| (winding_number_brute(&mesh, *p) > 0.5) != *s).count();
         assert_eq!(wrong, 0, "{name}: cells answered against the brute force");
         assert!(occ.surface_fraction() < 0.5, "{name}: {}", occ.surface_fraction());
+        // In the surface's cells, the cell-local answers (its triangles and a reference).
+        let local: Vec<(Vec3, bool)> = pts
+            .iter()
+            .filter(|p| occ.classify(**p).is_none())
+            .filter_map(|p| occ.decide(&md.bvh, *p).map(|s| (*p, s)))
+            .collect();
+        assert!(local.len() > 20, "{name}: surface cells answered locally ({})", local.len());
+        let wrong = local.par_iter().filter(|(p, s)| (winding_number_brute(&mesh, *p) > 0.5) != *s).count();
+        assert_eq!(wrong, 0, "{name}: surface cells answered against the brute force");
     }
 }
 

@@ -20,16 +20,30 @@ pub struct BroadPhase {
 
 /// Moves B's vertices into `world` (reused buffer) and tests the boxes, in one pass.
 pub fn broad_phase(b_local: &[Vec3], xf: &RigidTransform, a_bounds: &Bounds, world: &mut Vec<Vec3>) -> BroadPhase {
+    broad_phase_with(b_local, xf, a_bounds, world, |_, _| {})
+}
+
+/// [`broad_phase`], calling `each(i, q)` with every moved vertex on the way, so a per-vertex
+/// test runs in the same pass over B (its answers count only when the boxes overlap).
+#[inline(always)]
+pub fn broad_phase_with(
+    b_local: &[Vec3],
+    xf: &RigidTransform,
+    a_bounds: &Bounds,
+    world: &mut Vec<Vec3>,
+    mut each: impl FnMut(u32, Vec3A),
+) -> BroadPhase {
     // Resize (a no-op once warm) and write through a zip: several times faster than
     // clear + extend with a stateful closure.
     world.resize(b_local.len(), Vec3::ZERO);
     let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
     let m = xf.forward;
-    for (w, p) in world.iter_mut().zip(b_local) {
+    for (i, (w, p)) in world.iter_mut().zip(b_local).enumerate() {
         let q = m.transform_point3a(Vec3A::from(*p));
         lo = lo.min(q);
         hi = hi.max(q);
         *w = q.into();
+        each(i as u32, q);
     }
     let b_world = Bounds { min: lo.into(), max: hi.into() };
     BroadPhase { overlap: b_world.overlaps(a_bounds), b_world }

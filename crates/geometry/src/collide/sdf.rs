@@ -2,12 +2,12 @@
 //! inverse-distance weights over the cell's 8 corners); φ < 0 means contact. The penalty force
 //! uses the VFF interpolated the same way.
 
-use super::broad_phase;
-use crate::force::{penalty, total_and_torque};
-use crate::grid::{Interp, SdfGrid};
+use super::{broad_phase, broad_phase_with};
+use crate::force::{ForceSum, penalty};
+use crate::grid::{CellLookup, Interp, SdfGrid};
 use crate::mesh::{Bounds, Mesh};
 use crate::placement::Placement;
-use glam::Vec3;
+use glam::{Vec3, Vec4, Vec4Swizzles};
 
 /// What the SDF method found, and the penalty force on B.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -40,6 +40,10 @@ pub struct SdfCollider {
     b_centre: Vec3,
     b_centroid: Vec3,
     b_world: Vec<Vec3>,
+    lookup: CellLookup,
+    /// (φ, VFF) per sample in one 16-byte lane set: a corner is one aligned load and the
+    /// trilinear interpolation of both is seven SIMD lerps.
+    packed: Vec<Vec4>,
 }
 
 impl SdfCollider {
@@ -47,12 +51,19 @@ impl SdfCollider {
     pub fn new(grid: SdfGrid, a_bounds: Bounds, b: &Mesh) -> SdfCollider {
         assert!(grid.vff.is_some(), "the SDF collider needs a grid baked with its VFF");
         SdfCollider {
-            grid,
             a_bounds,
             b_local: b.positions.clone(),
             b_centre: b.bounds().center(),
             b_centroid: b.volume_centroid(),
             b_world: Vec::with_capacity(b.vertex_count()),
+            lookup: grid.spec.lookup(),
+            packed: grid
+                .values
+                .iter()
+                .zip(grid.vff.iter().flatten())
+                .map(|(phi, v)| Vec4::new(*phi, v.x, v.y, v.z))
+                .collect(),
+            grid,
         }
     }
 
@@ -72,44 +83,58 @@ impl SdfCollider {
         out.b_in_a.clear();
         out.phi.clear();
         out.forces.clear();
-        let bp = broad_phase(&self.b_local, &xf, &self.a_bounds, &mut self.b_world);
+        // The VFF exists: checked in `new`.
+        let vff = self.grid.vff.as_deref().unwrap_or(&[]);
+        let values = &self.grid.values;
+        let mut sum = ForceSum::default();
+        let bp = match interp {
+            // Trilinear φ in the broad phase's own pass over B: B's vertices are read once.
+            Interp::Trilinear => {
+                let (lk, packed) = (self.lookup, &self.packed);
+                broad_phase_with(&self.b_local, &xf, &self.a_bounds, &mut self.b_world, |i, p| {
+                    let Some((base, f)) = lk.cell(p) else { return };
+                    let r = lk.lerp(packed, base, f);
+                    if r.x < 0.0 {
+                        let f = penalty(r.x, r.yzw(), k);
+                        out.b_in_a.push(i);
+                        out.phi.push(r.x);
+                        out.forces.push(f);
+                        sum.add(p.into(), f);
+                    }
+                })
+            }
+            Interp::Idw => broad_phase(&self.b_local, &xf, &self.a_bounds, &mut self.b_world),
+        };
         out.aabb_overlap = bp.overlap;
         out.point = bp.b_world.center();
         out.centroid = xf.apply(self.b_centroid);
-        if bp.overlap {
-            // The VFF exists: checked in `new`.
-            let vff = self.grid.vff.as_deref().unwrap_or(&[]);
-            let values = &self.grid.values;
+        if !bp.overlap {
+            // No contact without overlapping boxes, whatever φ interpolates to near A's box.
+            out.b_in_a.clear();
+            out.phi.clear();
+            out.forces.clear();
+            sum = ForceSum::default();
+        } else {
             match interp {
-                Interp::Trilinear => {
-                    for (i, p) in self.b_world.iter().enumerate() {
-                        let Some((base, f)) = self.grid.cell(*p) else { continue };
-                        let phi = self.grid.lerp_cell(values, base, f);
-                        if phi < 0.0 {
-                            let v = self.grid.lerp_cell(vff, base, f);
-                            out.b_in_a.push(i as u32);
-                            out.phi.push(phi);
-                            out.forces.push(penalty(phi, v, k));
-                        }
-                    }
-                }
+                Interp::Trilinear => {}
                 Interp::Idw => {
                     for (i, p) in self.b_world.iter().enumerate() {
                         let Some((idx, w)) = self.grid.weights(*p, interp) else { continue };
                         let phi: f32 = (0..8).map(|c| w[c] * values[idx[c]]).sum();
                         if phi < 0.0 {
                             let v: Vec3 = (0..8).map(|c| w[c] * vff[idx[c]]).sum();
+                            let f = penalty(phi, v, k);
                             out.b_in_a.push(i as u32);
                             out.phi.push(phi);
-                            out.forces.push(penalty(phi, v, k));
+                            out.forces.push(f);
+                            sum.add(*p, f);
                         }
                     }
                 }
             }
         }
-        let pts = || out.b_in_a.iter().map(|&i| self.b_world[i as usize]);
-        let (total, torque) = total_and_torque(pts(), &out.forces, out.point);
-        let (_, torque_c) = total_and_torque(pts(), &out.forces, out.centroid);
+        let (total, torque) = sum.about(out.point);
+        let (_, torque_c) = sum.about(out.centroid);
         out.total = total;
         out.torque = torque;
         out.torque_about_centroid = torque_c;

@@ -53,6 +53,19 @@ impl WatertightRay {
     /// line `t > 0` crosses it, 0 when it does not.
     #[inline]
     pub fn crossing(&self, a: Vec3A, b: Vec3A, c: Vec3A) -> i32 {
+        self.crossing_within::<false>(a, b, c)
+    }
+
+    /// As [`WatertightRay::crossing`] for the open segment `0 < t < 1` (the ray's direction
+    /// vector as the segment), with the same tie rules, so crossings along a segment and along
+    /// the ray beyond it add up to the ray's.
+    #[inline]
+    pub fn segment_crossing(&self, a: Vec3A, b: Vec3A, c: Vec3A) -> i32 {
+        self.crossing_within::<true>(a, b, c)
+    }
+
+    #[inline(always)]
+    fn crossing_within<const SEGMENT: bool>(&self, a: Vec3A, b: Vec3A, c: Vec3A) -> i32 {
         let [kx, ky, kz] = self.k;
         let [sx, sy, sz] = self.shear;
         let (a, b, c) = (a - self.origin, b - self.origin, c - self.origin);
@@ -75,7 +88,9 @@ impl WatertightRay {
             let det = u + v + w;
             let t = u * az + v * bz + w * cz;
             // Same signs all round: a hit when t > 0, i.e. t and det agree in sign.
-            return if (t > 0.0) == (det > 0.0) && t != 0.0 { det.signum() as i32 } else { 0 };
+            // t / det is the hit's parameter: below 1 on the segment.
+            let hit = (t > 0.0) == (det > 0.0) && t != 0.0 && (!SEGMENT || t.abs() < det.abs());
+            return if hit { det.signum() as i32 } else { 0 };
         }
         // An edge function is exactly zero: redo them in f64 (the paper's fallback) so the zeros
         // are real, then break ties on the edge's direction.
@@ -105,7 +120,7 @@ impl WatertightRay {
             }
         }
         let t = u * az as f64 + v * bz as f64 + w * cz as f64;
-        if t * s > 0.0 { s as i32 } else { 0 }
+        if t * s > 0.0 && (!SEGMENT || t.abs() < det.abs()) { s as i32 } else { 0 }
     }
 }
 
@@ -209,5 +224,14 @@ mod tests {
         assert_eq!(miss.crossing(p00, p10, p11), 0);
         let behind = WatertightRay::new(Vec3::new(0.5, 0.2, 2.0), Vec3::Z);
         assert_eq!(behind.crossing(p00, p10, p11), 0, "t > 0 only");
+        // Segments: the direction's length is the segment's (the square is at t = 1 / length).
+        let short = WatertightRay::new(Vec3::new(0.5, 0.2, 0.0), Vec3::Z * 0.99);
+        assert_eq!(short.segment_crossing(p00, p10, p11), 0, "ends before the square");
+        let long = WatertightRay::new(Vec3::new(0.5, 0.2, 0.0), Vec3::Z * 1.01);
+        assert_eq!(long.segment_crossing(p00, p10, p11).abs(), 1, "reaches it");
+        assert_eq!(long.segment_crossing(p00, p10, p11), long.crossing(p00, p10, p11), "same facing");
+        let through = WatertightRay::new(Vec3::new(0.5, 0.5, 0.0), Vec3::Z * 2.0);
+        let diag = through.segment_crossing(p00, p10, p11).abs() + through.segment_crossing(p00, p11, p01).abs();
+        assert_eq!(diag, 1, "a segment through the shared diagonal crosses once");
     }
 }

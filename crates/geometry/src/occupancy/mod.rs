@@ -1,6 +1,6 @@
 //! A classification grid over a closed mesh's box: every cell is inside, outside, or meets the
-//! surface. A point in a surface-free cell is answered by one byte load; only points in cells the
-//! surface passes through need a ray.
+//! surface. A point in a surface-free cell is answered by one byte load; a point in a cell the
+//! surface passes through by the few triangles in that cell ([`local`]).
 //!
 //! Why it is exact: a cell is marked as meeting the surface when any triangle touches its closed
 //! box (padded a little against rounding), so an unmarked cell and the face it shares with an
@@ -13,6 +13,8 @@
 //! traversed both ways, cancel), so |∇w(p)| ≤ Σₑ |eₑ| / (4π dₑ(p)²) over the boundary edges e at
 //! distance dₑ. A surface-free cell whose centre's w, minus that bound times the cell's radius,
 //! stays clear of ½ by more than the hierarchical evaluation's error is decided whole.
+
+mod local;
 
 use crate::bvh::MeshBvh;
 use crate::mesh::Bounds;
@@ -48,8 +50,12 @@ pub struct Occupancy {
     origin: Vec3A,
     /// Cells per unit length along each axis.
     inv_cell: Vec3A,
+    /// Cell size along each axis.
+    cell: Vec3A,
     dims: [usize; 3],
     cells: Vec<u8>,
+    /// The surface cells' triangles and reference answers.
+    local: local::Local,
 }
 
 impl Occupancy {
@@ -63,8 +69,9 @@ impl Occupancy {
 
     /// As [`Occupancy::new`] with about `target` cells.
     pub fn with_cells(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> Occupancy {
-        let (mut occ, cell) = Self::marked(bvh, bounds, target);
-        occ.fill(bvh, cell);
+        let (mut occ, pairs) = Self::marked(bvh, bounds, target);
+        occ.fill(bvh);
+        occ.local = local::Local::for_parity(&occ, bvh, pairs);
         occ
     }
 
@@ -79,11 +86,10 @@ impl Occupancy {
         if target < MIN_CELLS / 8 {
             return None;
         }
-        let (mut occ, cell) = Self::marked(bvh, bounds, target);
-        // Half the cell's diagonal plus the marking's padding: every point the cell answers for.
-        let radius = (cell * 0.5025).length();
+        let (mut occ, pairs) = Self::marked(bvh, bounds, target);
+        let radius = occ.radius();
         let [nx, ny, _] = occ.dims;
-        let origin = occ.origin;
+        let (origin, cell) = (occ.origin, occ.cell);
         occ.cells.par_iter_mut().enumerate().with_min_len(64).for_each(|(idx, c)| {
             if *c == SURFACE {
                 return;
@@ -91,14 +97,7 @@ impl Occupancy {
             let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
             let centre = origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
             *c = SURFACE;
-            let mut slope = 0.0;
-            for &(a, b, weight) in &edges {
-                let d = segment_distance(centre, a, b) - radius;
-                if d <= 0.0 {
-                    return;
-                }
-                slope += weight * (b - a).length() / (4.0 * std::f32::consts::PI * d * d);
-            }
+            let slope = winding_slope(&edges, centre, radius);
             let spread = radius * slope + AMBIGUOUS;
             if spread >= 0.5 {
                 return;
@@ -110,12 +109,26 @@ impl Occupancy {
                 *c = OUTSIDE;
             }
         });
+        occ.local = local::Local::for_winding(&occ, bvh, tree, &edges, pairs);
         Some(occ)
     }
 
+    /// Half the cell's diagonal plus the marking's padding: how far from its centre a point the
+    /// cell answers for can be.
+    fn radius(&self) -> f32 {
+        (self.cell * 0.5025).length()
+    }
+
+    /// The centre of cell `idx`.
+    fn centre(&self, idx: usize) -> Vec3A {
+        let [nx, ny, _] = self.dims;
+        let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
+        self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * self.cell
+    }
+
     /// An empty grid of about `target` near-cubic cells over `bounds` with the surface's cells
-    /// marked, and the cell's size.
-    fn marked(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> (Occupancy, Vec3A) {
+    /// marked, and the (cell, leaf-order triangle) pairs that marked them.
+    fn marked(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> (Occupancy, Vec<(u32, u32)>) {
         let size = bounds.size().max(Vec3::splat(f32::MIN_POSITIVE));
         let side = (size.x * size.y * size.z / target.max(1) as f32).cbrt().max(size.max_element() / 1024.0);
         let dims = (size / side).ceil().clamp(Vec3::ONE, Vec3::splat(1024.0)).as_uvec3();
@@ -125,11 +138,13 @@ impl Occupancy {
             bounds: *bounds,
             origin: bounds.min.into(),
             inv_cell: (Vec3::ONE / cell).into(),
+            cell: cell.into(),
             dims,
             cells: vec![UNKNOWN; dims[0] * dims[1] * dims[2]],
+            local: local::Local::default(),
         };
-        occ.mark_surface(bvh, cell.into());
-        (occ, cell.into())
+        let pairs = occ.mark_surface(bvh);
+        (occ, pairs)
     }
 
     /// Cells along x, y and z.
@@ -143,22 +158,45 @@ impl Occupancy {
     }
 
     /// `Some(inside)` when `p`'s cell holds no surface (outside the box: `Some(false)`), `None`
-    /// when the surface passes through it and a ray must decide.
+    /// when the surface passes through it.
     #[inline(always)]
     pub fn classify(&self, p: Vec3) -> Option<bool> {
+        match self.locate(p) {
+            None => Some(false),
+            Some(c) => Self::answer(self.cells[c]),
+        }
+    }
+
+    /// Whether `p` is inside, from its cell or, in a cell the surface passes through, from the
+    /// cell's triangles and its reference answer; `None` when neither decides (the caller then
+    /// asks the whole mesh). `bvh` must be the one the grid was built on.
+    #[inline]
+    pub fn decide(&self, bvh: &MeshBvh, p: Vec3) -> Option<bool> {
+        let Some(c) = self.locate(p) else { return Some(false) };
+        Self::answer(self.cells[c]).or_else(|| self.local.decide(self, bvh, c, p.into()))
+    }
+
+    #[inline(always)]
+    fn answer(cell: u8) -> Option<bool> {
+        match cell {
+            OUTSIDE => Some(false),
+            INSIDE => Some(true),
+            _ => None,
+        }
+    }
+
+    /// The index of `p`'s cell, `None` outside the box.
+    #[inline(always)]
+    fn locate(&self, p: Vec3) -> Option<usize> {
         if !self.bounds.contains(p) {
-            return Some(false);
+            return None;
         }
         let q = (Vec3A::from(p) - self.origin) * self.inv_cell;
         // In the box: q ≥ 0 up to rounding; the last cell takes the box's far faces.
         let i = (q.x as usize).min(self.dims[0] - 1);
         let j = (q.y as usize).min(self.dims[1] - 1);
         let k = (q.z as usize).min(self.dims[2] - 1);
-        match self.cells[(k * self.dims[1] + j) * self.dims[0] + i] {
-            OUTSIDE => Some(false),
-            INSIDE => Some(true),
-            _ => None,
-        }
+        Some((k * self.dims[1] + j) * self.dims[0] + i)
     }
 
     fn index_range(&self, lo: Vec3A, hi: Vec3A) -> [std::ops::RangeInclusive<usize>; 3] {
@@ -171,13 +209,15 @@ impl Occupancy {
         })
     }
 
-    /// Marks every cell a triangle touches. Each triangle's box is padded by a thousandth of a
-    /// cell so rounding in the queries' cell index never lands a point next to the surface in an
-    /// unmarked cell.
-    fn mark_surface(&mut self, bvh: &MeshBvh, cell: Vec3A) {
+    /// Marks every cell a triangle touches, returning the (cell, triangle) pairs. Each
+    /// triangle's box is padded by a thousandth of a cell so rounding in the queries' cell index
+    /// never lands a point next to the surface in an unmarked cell.
+    fn mark_surface(&mut self, bvh: &MeshBvh) -> Vec<(u32, u32)> {
+        let cell = self.cell;
+        let mut pairs = Vec::with_capacity(bvh.triangles.len() * 4);
         let pad = cell * 1e-3;
         let half = cell * 0.5 + pad;
-        for t in &bvh.triangles {
+        for (ti, t) in bvh.triangles.iter().enumerate() {
             let (lo, hi) = (t.a.min(t.b).min(t.c) - pad, t.a.max(t.b).max(t.c) + pad);
             let [ri, rj, rk] = self.index_range(lo, hi);
             // Small triangles touch every cell of their box; test big ones cell by cell.
@@ -187,25 +227,26 @@ impl Occupancy {
                     for i in ri.clone() {
                         let centre = self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
                         if few || triangle_overlaps_box(t.a, t.b, t.c, centre, half) {
-                            self.cells[(k * self.dims[1] + j) * self.dims[0] + i] = SURFACE;
+                            let c = (k * self.dims[1] + j) * self.dims[0] + i;
+                            self.cells[c] = SURFACE;
+                            pairs.push((c as u32, ti as u32));
                         }
                     }
                 }
             }
         }
+        pairs
     }
 
     /// Gives every face-connected region of unmarked cells the parity answer at one of its cells.
-    fn fill(&mut self, bvh: &MeshBvh, cell: Vec3A) {
+    fn fill(&mut self, bvh: &MeshBvh) {
         let [nx, ny, nz] = self.dims;
         let mut stack = Vec::new();
         for start in 0..self.cells.len() {
             if self.cells[start] != UNKNOWN {
                 continue;
             }
-            let (i, j, k) = (start % nx, (start / nx) % ny, start / (nx * ny));
-            let centre = self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
-            let status = if inside_by_parity(bvh, centre.into()) { INSIDE } else { OUTSIDE };
+            let status = if inside_by_parity(bvh, self.centre(start).into()) { INSIDE } else { OUTSIDE };
             self.cells[start] = status;
             stack.push(start);
             while let Some(c) = stack.pop() {
@@ -256,6 +297,20 @@ fn boundary_edges(bvh: &MeshBvh) -> Vec<(Vec3A, Vec3A, f32)> {
         }
     }
     net.into_values().filter(|e| e.2 != 0).map(|(a, b, n)| (a, b, n.unsigned_abs() as f32)).collect()
+}
+
+/// The bound on |∇w| anywhere within `radius` of `centre` from the boundary edges (+∞ when
+/// one of them comes that close).
+fn winding_slope(edges: &[(Vec3A, Vec3A, f32)], centre: Vec3A, radius: f32) -> f32 {
+    let mut slope = 0.0;
+    for &(a, b, weight) in edges {
+        let d = segment_distance(centre, a, b) - radius;
+        if d <= 0.0 {
+            return f32::INFINITY;
+        }
+        slope += weight * (b - a).length() / (4.0 * std::f32::consts::PI * d * d);
+    }
+    slope
 }
 
 /// Distance from `p` to the segment [a, b].
