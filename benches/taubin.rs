@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use geometry::Adjacency;
-use geometry::taubin::{Mode, Smoother};
+use geometry::taubin::{Mode, Schedule, Smoother};
 use levelsets_bench::asset;
 use rayon::prelude::*;
 use std::hint::black_box;
@@ -19,7 +19,18 @@ fn bench(c: &mut Criterion) {
         let bytes = (adj.offsets.len() * 4 + adj.neighbors.len() * 4 + m.vertex_count() * 12 * 2) as u64;
         let mut s = Smoother::new(&m.positions, adj.clone());
         g.throughput(Throughput::Bytes(2 * bytes));
-        g.bench_function("lambda_mu_iteration", |b| b.iter(|| s.step(Mode::Taubin, 0.5, 0.53)));
+        // One iteration inside a run (what `smooth` does; the positions are written back in the
+        // input's order once per run) and one `step` (the window's: an iteration plus that
+        // write-back).
+        let constant = Schedule::constant(0.5);
+        g.bench_function("lambda_mu_iteration", |b| {
+            b.iter_custom(|n| {
+                let t = std::time::Instant::now();
+                s.run(Mode::Taubin, &constant, 0.53, n as usize);
+                t.elapsed()
+            })
+        });
+        g.bench_function("step_with_write_back", |b| b.iter(|| s.step(Mode::Taubin, 0.5, 0.53)));
         // The bound: the same bytes as two passes, streamed (read two arrays, write one) on all threads.
         let words = (bytes / 4) as usize;
         let src: Vec<u32> = (0..words * 2 / 3).map(|i| i as u32).collect();

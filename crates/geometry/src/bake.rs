@@ -5,12 +5,15 @@
 //! most of the BVH without changing any value. With the parity method, a sample's sign is copied
 //! from its row neighbour whenever either of the two is farther than the spacing from the surface:
 //! the ball of that radius around it holds the segment between them and no surface, so the
-//! surface cannot separate them. Only samples near the surface cast rays. The values stay exact.
+//! surface cannot separate them. Only samples near the surface cast rays. With winding-number
+//! signs, a large grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so
+//! only samples near the surface or the boundary evaluate w. The values stay exact.
 
 use crate::closest_point::closest_point;
 use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid};
 use crate::nearest_vertex::NearestVertex;
+use crate::occupancy::{MAX_WINDING_CELLS, Occupancy};
 use crate::sign::SignMethod;
 use crate::sign::parity::inside_by_parity;
 use glam::Vec3;
@@ -56,6 +59,17 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
     // Rounding margin for the neighbour bound and the sign copy (distances are f32).
     let h = spec.spacing;
     let slack = 1e-5 * (h + md.bounds.diagonal());
+    // Worth its build (about one evaluation per cell, at most 2^16 cells) only on big grids.
+    let occupancy = match md.winding_tree() {
+        Some(tree) if md.occupancy().is_none() && spec.len().unwrap_or(0) > 8 * MAX_WINDING_CELLS => {
+            Occupancy::for_winding(&md.bvh, tree, &md.bounds)
+        }
+        _ => None,
+    };
+    let inside = |p: Vec3| match &occupancy {
+        Some(o) => o.decide(&md.bvh, p).unwrap_or_else(|| md.inside(p)),
+        None => md.inside(p),
+    };
     let row = |r: usize, vals: &mut [f32], dirs: Option<&mut [Vec3]>| {
         let ny = spec.dims.y as usize;
         let (i, j) = ((r / ny) as u32, (r % ny) as u32);
@@ -74,7 +88,7 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
                 match (md.sign, prev) {
                     (SignMethod::Parity, Some((pd, pin))) if pd.max(d) > h + slack => pin,
                     (SignMethod::Parity, _) => md.bounds.contains(p) && inside_by_parity(&md.bvh, p),
-                    _ => md.inside(p),
+                    _ => inside(p),
                 }
             };
             vals[k] = if inside { -d } else { d };

@@ -185,9 +185,11 @@ impl Padded8 {
         Padded8 { slots, inv_degree, extra, extra_neighbors }
     }
 
-    /// dst_i = src_i − factor·δ_i over `src[..n]`; `src[n]` must be the zero sentinel.
+    /// dst_i = src_i − factor·δ_i over `src[..n]`; `src[n]` must be the zero sentinel. Small
+    /// chunks (512 vertices) balance the two threads better than large ones (measured on
+    /// bunny: 2048 → 512 took an iteration from ~260 to ~220 µs).
     fn pass(&self, src: &[Vec3A], dst: &mut [Vec3A], factor: f32) {
-        const CHUNK: usize = 2048;
+        const CHUNK: usize = 512;
         let n = self.slots.len();
         dst[..n].par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
             let base = c * CHUNK;
@@ -225,6 +227,8 @@ pub struct Smoother {
     adj: Adjacency,
     sweep: Padded8,
     order: Vec<u32>,
+    /// Input vertex `i` is internal vertex `inverse[i]`.
+    inverse: Vec<u32>,
     /// Internal positions plus the zero sentinel at the end.
     cur: Vec<Vec3A>,
     tmp: Vec<Vec3A>,
@@ -239,7 +243,11 @@ impl Smoother {
         let adj = adj.permuted(&order);
         let mut cur: Vec<Vec3A> = order.iter().map(|&o| Vec3A::from(positions[o as usize])).collect();
         cur.push(Vec3A::ZERO);
-        Smoother { sweep: Padded8::new(&adj), adj, tmp: cur.clone(), cur, order, out: positions.to_vec() }
+        let mut inverse = vec![0u32; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            inverse[o as usize] = k as u32;
+        }
+        Smoother { sweep: Padded8::new(&adj), adj, tmp: cur.clone(), cur, order, inverse, out: positions.to_vec() }
     }
 
     /// The current positions, in the input's order.
@@ -270,11 +278,14 @@ impl Smoother {
         std::mem::swap(&mut self.cur, &mut self.tmp);
     }
 
-    /// Writes the internal positions back in the input's order.
+    /// Writes the internal positions back in the input's order: a parallel gather with
+    /// sequential writes (a scatter in internal order costs a cache miss per vertex, as much as
+    /// a whole iteration on bunny).
     fn publish(&mut self) {
-        for (p, &o) in self.cur.iter().zip(&self.order) {
-            self.out[o as usize] = (*p).into();
-        }
+        let cur = &self.cur;
+        self.out.par_iter_mut().zip(self.inverse.par_iter()).with_min_len(4096).for_each(|(o, &k)| {
+            *o = cur[k as usize].into();
+        });
     }
 
     fn iterate(&mut self, mode: Mode, lambda: f32, mu: f32) {

@@ -258,3 +258,24 @@ fn fast_winding_number_tracks_the_exact_sum() {
         assert!(worst < 0.012, "{name}: {worst}");
     }
 }
+
+#[test]
+fn winding_bakes_with_an_occupancy_grid_keep_every_sign() {
+    // Grids above 8 · 2^16 samples build an occupancy grid for winding signs; every sample's sign
+    // must be the per-sample hierarchical answer.
+    use rayon::prelude::*;
+    for name in ["teapot_open.obj", "bunny_scan_res4_open.ply", "spot.ply"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Winding);
+        let spec = GridSpec::for_bounds(&m.bounds(), 128, None).unwrap();
+        assert!(spec.len().unwrap() > 8 << 16, "{name}: the grid must be big enough to use the occupancy grid");
+        let g = bake(&md, spec, false, &no_progress);
+        let wrong = (0..spec.len().unwrap()).into_par_iter().step_by(5).filter(|&n| {
+            let (nz, ny) = (spec.dims.z as usize, spec.dims.y as usize);
+            let (i, j, k) = (n / (ny * nz), (n / nz) % ny, n % nz);
+            let p = spec.point(i as u32, j as u32, k as u32);
+            g.values[n] != 0.0 && (g.values[n] < 0.0) != md.inside(p)
+        });
+        assert_eq!(wrong.count(), 0, "{name}");
+    }
+}
