@@ -37,11 +37,8 @@ pub struct MeshBvh {
     pub triangle_ids: Vec<u32>,
     /// A traversal stack this deep never overflows.
     pub max_depth: usize,
-    /// Per node: for a leaf, an oriented box around its triangles aligned with their mean normal
-    /// (thin where they are nearly flat), a far tighter lower bound on distance than the
-    /// leaf's axis-aligned box when the query is off to the side; unused for inner nodes.
-    pub leaf_boxes: Vec<OrientedBox>,
-    /// The four-wide view the closest-point search walks.
+    /// The four-wide view the closest-point search walks, with oriented boxes (aligned with the
+    /// triangles' mean normal) around every subtree of at most 1,024 triangles.
     pub wide: Bvh4,
 }
 
@@ -113,9 +110,8 @@ impl MeshBvh {
             })
             .collect();
         let max_depth = tree_depth(&bvh) + 1;
-        let leaf_boxes = leaf_boxes(&bvh, &triangles);
-        let wide = Bvh4::from_bvh2(&bvh);
-        MeshBvh { bvh, triangles, triangle_ids, max_depth, leaf_boxes, wide }
+        let wide = Bvh4::from_bvh2(&bvh, &oriented_boxes(&bvh, &triangles));
+        MeshBvh { bvh, triangles, triangle_ids, max_depth, wide }
     }
 
     /// Number of nodes.
@@ -129,7 +125,7 @@ const ORIENTED_MAX: usize = 1024;
 
 /// The oriented box of every node whose subtree holds at most [`ORIENTED_MAX`] triangles
 /// ([`OrientedBox::NONE`] for the others).
-fn leaf_boxes(bvh: &Bvh2, triangles: &[LeafTriangle]) -> Vec<OrientedBox> {
+fn oriented_boxes(bvh: &Bvh2, triangles: &[LeafTriangle]) -> Vec<OrientedBox> {
     let mut boxes = vec![OrientedBox::NONE; bvh.nodes.len()];
     if !bvh.nodes.is_empty() {
         gather(bvh, triangles, 0, &mut boxes);

@@ -1,37 +1,57 @@
-//! A four-wide view of the binary BVH for closest-point searches: each node holds up to four
-//! children's boxes as structure-of-arrays, so one visit measures all four with SIMD lanes and
-//! the search makes half as many visits. Leaves stay the binary tree's leaves (by node index).
+//! A four-wide view of the binary BVH for closest-point searches: each node holds its up to
+//! four children's axis-aligned and oriented boxes as structure-of-arrays, so one visit bounds
+//! all four with SIMD lanes from one contiguous block, and the search makes half as many visits
+//! as on the binary tree. A leaf child is stored as its triangle range.
+//!
+//! The oriented box of a small subtree is thin along its triangles' mean normal, so from off to
+//! the side it bounds the distance far more tightly than the axis-aligned one (far from the
+//! surface most of the leaves near the closest point are rejected by it alone).
 
+use crate::bvh::OrientedBox;
 use glam::{Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;
 
-/// A child reference: an inner node of [`Bvh4::nodes`], or (with this bit) a leaf of the binary
-/// tree by its node index.
+/// A child reference: an inner node of [`Bvh4::nodes`], or (with this bit) a leaf whose
+/// triangles start at the low bits (leaf-order index) and number [`Node4::count`].
 pub const LEAF: u32 = 1 << 31;
 
-/// Up to four children: their boxes by axis in lanes, unused lanes empty (min +∞, max −∞).
+/// Up to four children: their boxes in lanes; unused lanes are empty (AABB min +∞, max −∞).
 #[derive(Debug, Clone, Copy)]
 pub struct Node4 {
-    /// Box minima along x, y, z, one lane per child.
+    /// Axis-aligned box minima along x, y, z, one lane per child.
     pub min: [Vec4; 3],
-    /// Box maxima along x, y, z.
+    /// Axis-aligned box maxima along x, y, z.
     pub max: [Vec4; 3],
+    /// Oriented box centres along x, y, z.
+    pub centre: [Vec4; 3],
+    /// Oriented box axes: `axes[r][c]` is component c of axis r.
+    pub axes: [[Vec4; 3]; 3],
+    /// Oriented box half sizes along its axes (+∞ where a child has none: no bound).
+    pub half: [Vec4; 3],
     /// Children (see [`LEAF`]); `u32::MAX` in unused lanes.
     pub child: [u32; 4],
-    /// Each child's node index in the binary tree (for per-node data kept there).
-    pub source: [u32; 4],
+    /// Number of triangles of a leaf child (0 for inner ones).
+    pub count: [u32; 4],
 }
 
 impl Node4 {
-    /// Squared distance from `p` to each child's box (+∞ for unused lanes).
+    /// Squared distance from `p` to each child, the larger of its two boxes' (+∞ for unused
+    /// lanes).
     #[inline(always)]
     pub fn distances_squared(&self, p: Vec3A) -> Vec4 {
-        let axis = |k: usize, c: f32| {
-            let c = Vec4::splat(c);
-            (self.min[k] - c).max(c - self.max[k]).max(Vec4::ZERO)
-        };
-        let (dx, dy, dz) = (axis(0, p.x), axis(1, p.y), axis(2, p.z));
-        dx * dx + dy * dy + dz * dz
+        let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
+        let gap = |lo: Vec4, hi: Vec4, c: Vec4| (lo - c).max(c - hi).max(Vec4::ZERO);
+        let (ax, ay, az) =
+            (gap(self.min[0], self.max[0], px), gap(self.min[1], self.max[1], py), gap(self.min[2], self.max[2], pz));
+        let aabb = ax * ax + ay * ay + az * az;
+        let (dx, dy, dz) = (px - self.centre[0], py - self.centre[1], pz - self.centre[2]);
+        let mut obb = Vec4::ZERO;
+        for (row, half) in self.axes.iter().zip(&self.half) {
+            let q = (row[0] * dx + row[1] * dy + row[2] * dz).abs() - *half;
+            let q = q.max(Vec4::ZERO);
+            obb += q * q;
+        }
+        aabb.max(obb)
     }
 }
 
@@ -42,25 +62,28 @@ pub struct Bvh4 {
     pub nodes: Vec<Node4>,
     /// The root as a child reference.
     pub root: u32,
+    /// The root's triangle count when it is a leaf.
+    pub root_count: u32,
 }
 
 impl Bvh4 {
     /// Collapses `bvh`: every inner node takes up to four descendants, opening the child with the
-    /// largest box (by surface area) until four or all leaves.
-    pub fn from_bvh2(bvh: &Bvh2) -> Bvh4 {
+    /// largest box (by surface area) until four or all leaves. `boxes[n]` is binary node n's
+    /// oriented box ([`OrientedBox::NONE`] for none).
+    pub fn from_bvh2(bvh: &Bvh2, boxes: &[OrientedBox]) -> Bvh4 {
         let mut out = Bvh4::default();
-        if bvh.nodes.is_empty() {
+        let Some(root) = bvh.nodes.first() else {
             out.root = u32::MAX;
             return out;
-        }
-        out.root = out.collapse(bvh, 0);
+        };
+        (out.root, out.root_count) = (out.collapse(bvh, boxes, 0), root.prim_count);
         out
     }
 
-    fn collapse(&mut self, bvh: &Bvh2, n: u32) -> u32 {
+    fn collapse(&mut self, bvh: &Bvh2, boxes: &[OrientedBox], n: u32) -> u32 {
         let node = &bvh.nodes[n as usize];
         if node.prim_count > 0 {
-            return LEAF | n;
+            return LEAF | node.first_index;
         }
         let area = |i: u32| {
             let b = &bvh.nodes[i as usize].aabb;
@@ -83,19 +106,29 @@ impl Bvh4 {
         self.nodes.push(Node4 {
             min: [Vec4::INFINITY; 3],
             max: [Vec4::NEG_INFINITY; 3],
+            centre: [Vec4::ZERO; 3],
+            axes: [[Vec4::ZERO; 3]; 3],
+            half: [Vec4::INFINITY; 3],
             child: [u32::MAX; 4],
-            source: [u32::MAX; 4],
+            count: [0; 4],
         });
         for (lane, &k) in kids.iter().enumerate() {
             let b = &bvh.nodes[k as usize].aabb;
-            let child = self.collapse(bvh, k);
+            let child = self.collapse(bvh, boxes, k);
+            let o = &boxes[k as usize];
             let node = &mut self.nodes[slot];
             for axis in 0..3 {
                 node.min[axis][lane] = b.min[axis];
                 node.max[axis][lane] = b.max[axis];
+                node.centre[axis][lane] = o.centre[axis];
+                node.half[axis][lane] = o.half[axis];
+                let row = o.axes.row(axis);
+                for c in 0..3 {
+                    node.axes[axis][c][lane] = row[c];
+                }
             }
             node.child[lane] = child;
-            node.source[lane] = k;
+            node.count[lane] = bvh.nodes[k as usize].prim_count;
         }
         slot as u32
     }

@@ -109,19 +109,18 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
     let p = Vec3A::from(p);
     let mut best_d2 = if bound.is_finite() { bound * bound } else { f32::INFINITY };
     let mut best: Option<(Vec3A, u32, Feature)> = None;
-    let (wide, nodes) = (&bvh.wide, &bvh.bvh.nodes);
+    let wide = &bvh.wide;
     // Entries carry the lower bound they were pushed with, so a subtree the shrinking best has
-    // since excluded is dropped without touching it.
-    let mut stack: Stack<(f32, u32)> = Stack::new();
-    stack.push((0.0, wide.root));
-    while let Some((d2, e)) = stack.pop() {
+    // since excluded is dropped without touching it; leaves carry their triangle count.
+    let mut stack: Stack<(f32, u32, u32)> = Stack::new();
+    stack.push((0.0, wide.root, wide.root_count));
+    while let Some((d2, e, count)) = stack.pop() {
         if d2 > best_d2 {
             continue;
         }
         if e & LEAF != 0 {
-            let node = &nodes[(e & !LEAF) as usize];
-            let start = node.first_index as usize;
-            for k in start..start + node.prim_count as usize {
+            let start = (e & !LEAF) as usize;
+            for k in start..start + count as usize {
                 let t = &bvh.triangles[k];
                 let (q, f) = closest_on_triangle(p, t.a, t.b, t.c);
                 let d2 = (q - p).length_squared();
@@ -134,19 +133,14 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
         }
         let node = &wide.nodes[e as usize];
         let d = node.distances_squared(p).to_array();
-        let mut kids = [(0.0f32, 0u32); 4];
+        let mut kids = [(0.0f32, 0u32, 0u32); 4];
         let mut n = 0;
-        for ((&dl, &child), &source) in d.iter().zip(&node.child).zip(&node.source) {
+        for ((&dl, &child), &count) in d.iter().zip(&node.child).zip(&node.count) {
             // Lanes fill from the first; an unused one is +∞ away, which an unbounded search
             // would not reject.
             if child == u32::MAX {
                 break;
             }
-            if dl > best_d2 {
-                continue;
-            }
-            // The oriented box (small subtrees) bounds much more tightly from the side.
-            let dl = dl.max(bvh.leaf_boxes[source as usize].distance_squared(p));
             if dl <= best_d2 {
                 // Insertion by decreasing distance: the nearest is pushed last, popped first.
                 let mut at = n;
@@ -154,7 +148,7 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
                     kids[at] = kids[at - 1];
                     at -= 1;
                 }
-                kids[at] = (dl, child);
+                kids[at] = (dl, child, count);
                 n += 1;
             }
         }
