@@ -7,7 +7,7 @@
 //! allocates nothing.
 
 use crate::adjacency::Adjacency;
-use crate::reorder::morton_order;
+use crate::reorder::{inverse, morton_order};
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 use std::fmt;
@@ -152,66 +152,111 @@ pub fn laplacian_pass(src: &[Vec3], dst: &mut [Vec3], adj: &Adjacency, factor: f
     });
 }
 
-/// Neighbours stored eight to a vertex (ELLPACK style), padded with a sentinel index that reads
-/// a zero position, plus the rare neighbours beyond eight in a side list. The sweep then runs
-/// without data-dependent branches: with CSR rows of varying length (5, 6, 7…) the loop exit
+/// Neighbours stored `W` to a vertex (ELLPACK style), padded with a sentinel index that reads a
+/// zero position, plus any neighbours beyond `W` in a side list. The sweep then runs without
+/// data-dependent branches: with CSR rows of varying length (5, 6, 7…) the loop exit
 /// mispredicts on most vertices, which costs more than the gathers themselves.
-struct Padded8 {
-    /// Eight neighbour indices per vertex; unused slots hold `n` (the zero sentinel).
-    slots: Vec<[u32; 8]>,
+struct Ell<const W: usize> {
+    /// `W` neighbour indices per member; unused slots hold the sentinel's index.
+    slots: Vec<[u32; W]>,
     /// 1 / d_i (0 for isolated vertices).
     inv_degree: Vec<f32>,
-    /// `extra[i]..extra[i + 1]` indexes `extra_neighbors` for vertex i (empty for nearly all).
+    /// `extra[r]..extra[r + 1]` indexes `extra_neighbors` for member r (empty for nearly all).
     extra: Vec<u32>,
     extra_neighbors: Vec<u32>,
 }
 
-impl Padded8 {
-    fn new(adj: &Adjacency) -> Padded8 {
-        let n = adj.len();
-        let mut slots = vec![[n as u32; 8]; n];
-        let mut inv_degree = vec![0.0; n];
-        let mut extra = Vec::with_capacity(n + 1);
-        let mut extra_neighbors = Vec::new();
-        extra.push(0);
-        for i in 0..n {
-            let r = adj.neighbors(i);
-            let k = r.len().min(8);
-            slots[i][..k].copy_from_slice(&r[..k]);
-            extra_neighbors.extend_from_slice(&r[k..]);
-            extra.push(extra_neighbors.len() as u32);
-            inv_degree[i] = if r.is_empty() { 0.0 } else { 1.0 / r.len() as f32 };
-        }
-        Padded8 { slots, inv_degree, extra, extra_neighbors }
+impl<const W: usize> Ell<W> {
+    fn new() -> Ell<W> {
+        Ell { slots: Vec::new(), inv_degree: Vec::new(), extra: vec![0], extra_neighbors: Vec::new() }
     }
 
-    /// dst_i = src_i − factor·δ_i over `src[..n]`; `src[n]` must be the zero sentinel. Small
-    /// chunks (512 vertices) balance the two threads better than large ones (measured on
-    /// bunny: 2048 → 512 took an iteration from ~260 to ~220 µs).
+    fn push(&mut self, ring: &[u32], sentinel: u32) {
+        let k = ring.len().min(W);
+        let mut row = [sentinel; W];
+        row[..k].copy_from_slice(&ring[..k]);
+        self.slots.push(row);
+        self.extra_neighbors.extend_from_slice(&ring[k..]);
+        self.extra.push(self.extra_neighbors.len() as u32);
+        self.inv_degree.push(if ring.is_empty() { 0.0 } else { 1.0 / ring.len() as f32 });
+    }
+
+    /// p − factor·δ for member `r` at position `p`; `src` ends with the zero sentinel.
+    #[inline(always)]
+    fn update(&self, r: usize, p: Vec3A, src: &[Vec3A], factor: f32) -> Vec3A {
+        let s = &self.slots[r];
+        // Two accumulators halve the dependent add chain.
+        let (mut a, mut b) = (Vec3A::ZERO, Vec3A::ZERO);
+        for k in (0..W).step_by(2) {
+            a += src[s[k] as usize];
+            b += src[s[k + 1] as usize];
+        }
+        let (e0, e1) = (self.extra[r] as usize, self.extra[r + 1] as usize);
+        if e0 != e1 {
+            for &j in &self.extra_neighbors[e0..e1] {
+                a += src[j as usize];
+            }
+        }
+        let w = self.inv_degree[r];
+        // Isolated vertices (w = 0) keep p: (1 − f·[w > 0])·p + f·w·Σ.
+        let keep = if w > 0.0 { 1.0 - factor } else { 1.0 };
+        p * keep + (a + b) * (factor * w)
+    }
+}
+
+/// Vertices per block of the sweep: a parallel task's share (small blocks balance the two
+/// threads better: bunny 2048 → 512 took an iteration from ~260 to ~220 µs).
+const BLOCK: usize = 512;
+
+/// The sweep: within each block of [`BLOCK`] vertices (Morton order) those of degree ≤ 6 come
+/// first and gather six slots, the others eight — a quarter fewer loads for the usual valence-6
+/// vertex than padding all to eight, with the block's neighbours still close in memory.
+struct Sweep {
+    six: Ell<6>,
+    eight: Ell<8>,
+    /// Per block: its first member in `six` and in `eight` (and a final pair of totals).
+    starts: Vec<[u32; 2]>,
+}
+
+impl Sweep {
+    /// The sweep over `adj`, whose vertices must already be in block order (see
+    /// [`Sweep::block_order`]).
+    fn new(adj: &Adjacency) -> Sweep {
+        let sentinel = adj.len() as u32;
+        let (mut six, mut eight) = (Ell::new(), Ell::new());
+        let mut starts = Vec::with_capacity(adj.len().div_ceil(BLOCK) + 1);
+        for i in 0..adj.len() {
+            if i % BLOCK == 0 {
+                starts.push([six.slots.len() as u32, eight.slots.len() as u32]);
+            }
+            let ring = adj.neighbors(i);
+            if ring.len() <= 6 { six.push(ring, sentinel) } else { eight.push(ring, sentinel) }
+        }
+        starts.push([six.slots.len() as u32, eight.slots.len() as u32]);
+        Sweep { six, eight, starts }
+    }
+
+    /// `order` (a Morton order) with, inside each block, the vertices of degree ≤ 6 first.
+    fn block_order(order: &mut [u32], adj: &Adjacency) {
+        for block in order.chunks_mut(BLOCK) {
+            block.sort_by_key(|&v| adj.neighbors(v as usize).len() > 6);
+        }
+    }
+
+    /// dst_i = src_i − factor·δ_i over `src[..n]`; `src[n]` must be the zero sentinel.
     fn pass(&self, src: &[Vec3A], dst: &mut [Vec3A], factor: f32) {
-        const CHUNK: usize = 512;
-        let n = self.slots.len();
-        dst[..n].par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
-            let base = c * CHUNK;
-            for (k, d) in out.iter_mut().enumerate() {
-                let i = base + k;
-                let s = &self.slots[i];
-                // Two accumulators halve the dependent add chain.
-                let mut a = src[s[0] as usize] + src[s[2] as usize];
-                let mut b = src[s[1] as usize] + src[s[3] as usize];
-                a += src[s[4] as usize] + src[s[6] as usize];
-                b += src[s[5] as usize] + src[s[7] as usize];
-                let (e0, e1) = (self.extra[i] as usize, self.extra[i + 1] as usize);
-                if e0 != e1 {
-                    for &j in &self.extra_neighbors[e0..e1] {
-                        a += src[j as usize];
-                    }
-                }
-                let p = src[i];
-                let w = self.inv_degree[i];
-                // Isolated vertices (w = 0) keep p: (1 − f·[w > 0])·p + f·w·Σ.
-                let keep = if w > 0.0 { 1.0 - factor } else { 1.0 };
-                *d = p * keep + (a + b) * (factor * w);
+        let n = self.starts.len() - 1;
+        dst[..src.len() - 1].par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
+            debug_assert!(b < n);
+            let ([s0, e0], [s1, e1]) = (self.starts[b], self.starts[b + 1]);
+            let base = b * BLOCK;
+            let lows = (s1 - s0) as usize;
+            for (k, d) in out[..lows].iter_mut().enumerate() {
+                *d = self.six.update(s0 as usize + k, src[base + k], src, factor);
+            }
+            for (k, d) in out[lows..].iter_mut().enumerate() {
+                debug_assert!(e0 as usize + k < e1 as usize);
+                *d = self.eight.update(e0 as usize + k, src[base + lows + k], src, factor);
             }
         });
     }
@@ -225,7 +270,7 @@ impl Padded8 {
 /// the input's order.
 pub struct Smoother {
     adj: Adjacency,
-    sweep: Padded8,
+    sweep: Sweep,
     order: Vec<u32>,
     /// Input vertex `i` is internal vertex `inverse[i]`.
     inverse: Vec<u32>,
@@ -239,15 +284,14 @@ impl Smoother {
     /// A smoother starting at `positions` over `adj` (same vertex count).
     pub fn new(positions: &[Vec3], adj: Adjacency) -> Smoother {
         assert_eq!(positions.len(), adj.len(), "adjacency and positions disagree on the vertex count");
-        let order = morton_order(positions);
+        let mut order = morton_order(positions);
+        Sweep::block_order(&mut order, &adj);
         let adj = adj.permuted(&order);
         let mut cur: Vec<Vec3A> = order.iter().map(|&o| Vec3A::from(positions[o as usize])).collect();
         cur.push(Vec3A::ZERO);
-        let mut inverse = vec![0u32; order.len()];
-        for (k, &o) in order.iter().enumerate() {
-            inverse[o as usize] = k as u32;
-        }
-        Smoother { sweep: Padded8::new(&adj), adj, tmp: cur.clone(), cur, order, inverse, out: positions.to_vec() }
+        let inverse = inverse(&order);
+        let sweep = Sweep::new(&adj);
+        Smoother { sweep, adj, tmp: cur.clone(), cur, order, inverse, out: positions.to_vec() }
     }
 
     /// The current positions, in the input's order.

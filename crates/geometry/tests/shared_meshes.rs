@@ -87,3 +87,32 @@ fn adjacency_is_symmetric_sorted_and_unique_on_bunny() {
     // Closed manifold: 2E neighbour entries.
     assert_eq!(a.neighbors.len(), 2 * Topology::of(&m).edges);
 }
+
+#[test]
+fn smoother_equals_the_csr_reference_pass() {
+    // The Smoother renumbers, splits vertices by degree and pads rings; the plain CSR pass in the
+    // input order is the reference. Bunny has degrees 3 to 10+; the fan's hub has degree 16.
+    let mut fan_p = vec![glam::Vec3::ZERO];
+    let mut fan_t = Vec::new();
+    for k in 0..16u32 {
+        let a = k as f32 / 16.0 * std::f32::consts::TAU;
+        fan_p.push(glam::Vec3::new(a.cos(), a.sin(), 0.1 * (k % 3) as f32));
+        fan_t.push([0, 1 + k, 1 + (k + 1) % 16]);
+    }
+    let fan = geometry::Mesh::new(fan_p, fan_t).unwrap();
+    for m in [load("bunny.off"), fan] {
+        let adj = Adjacency::from_mesh(&m);
+        assert!((0..adj.len()).any(|i| adj.neighbors(i).len() > 8), "a vertex beyond eight slots");
+        let mut s = Smoother::new(&m.positions, adj.clone());
+        s.run(Mode::Taubin, &Schedule::constant(0.5), 0.53, 3);
+        let (mut a, mut b) = (m.positions.clone(), m.positions.clone());
+        for _ in 0..3 {
+            geometry::taubin::laplacian_pass(&a, &mut b, &adj, 0.5);
+            geometry::taubin::laplacian_pass(&b, &mut a, &adj, -0.53);
+        }
+        let scale = m.bounds().diagonal();
+        for (i, (p, q)) in s.positions().iter().zip(&a).enumerate() {
+            assert!((*p - *q).length() <= 1e-6 * scale, "vertex {i}: {p} vs {q}");
+        }
+    }
+}
