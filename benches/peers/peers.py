@@ -118,7 +118,18 @@ def interp(results, tmp):
     rng = np.random.default_rng(0)
     coords = rng.random((3, 1_000_000)) * (np.array(grid.shape)[:, None] - 1)
     t = median_time(lambda: map_coordinates(grid, coords, order=1), 3)
-    results["interp"] = {"scipy_map_coordinates_order1_ns_per_point": t / 1e6 * 1e9, "grid": list(grid.shape)}
+    # The same 1e6 points in mesh order as the Rust bench (trilinear_phi_1e6_mesh_order_one_core):
+    # a 1000x1000 torus (radii 1, 0.35) scaled by 0.3 of the grid's size about its centre.
+    meta = json.load(open(os.path.join(tmp, "armadillo.off_128.json")))
+    o, h, d = np.array(meta["origin"]), meta["spacing"], np.array(meta["dims"])
+    u, v = np.meshgrid(np.arange(1000) / 1000 * 2 * np.pi, np.arange(1000) / 1000 * 2 * np.pi, indexing="ij")
+    torus = np.stack([(1 + 0.35 * np.cos(v)) * np.cos(u), (1 + 0.35 * np.cos(v)) * np.sin(u), 0.35 * np.sin(v)], -1).reshape(-1, 3)
+    size = (d - 1) * h
+    pts = o + size / 2 + torus * 0.3 * size
+    mesh_coords = ((pts - o) / h).T
+    tm = median_time(lambda: map_coordinates(grid, mesh_coords, order=1), 3)
+    results["interp"] = {"scipy_map_coordinates_order1_ns_per_point": t / 1e6 * 1e9,
+                         "scipy_map_coordinates_order1_mesh_order_ns_per_point": tm / 1e6 * 1e9, "grid": list(grid.shape)}
 
 
 def main():

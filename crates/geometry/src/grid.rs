@@ -97,7 +97,7 @@ impl GridSpec {
         let d = self.dims.as_ivec3();
         CellLookup {
             origin: self.origin.into(),
-            spacing: self.spacing,
+            inv_spacing: 1.0 / self.spacing,
             max: (d - IVec3::ONE).as_vec3a(),
             last: (d - IVec3::splat(2)).max(IVec3::ZERO),
             ny: d.y,
@@ -133,7 +133,8 @@ impl GridSpec {
 #[derive(Debug, Clone, Copy)]
 pub struct CellLookup {
     origin: Vec3A,
-    spacing: f32,
+    /// 1 / spacing.
+    inv_spacing: f32,
     /// dims − 1: the largest grid coordinate inside.
     max: Vec3A,
     /// dims − 2: the last cell (the last sample belongs to it).
@@ -150,9 +151,10 @@ impl CellLookup {
     /// outside the grid.
     #[inline(always)]
     pub fn cell(&self, p: Vec3A) -> Option<(usize, Vec3A)> {
-        // Division, not a reciprocal: the same rounding as `GridSpec::locate` and the shader, so
-        // CPU and GPU put a vertex on a cell boundary in the same cell.
-        let g = (p - self.origin) / self.spacing;
+        // A reciprocal, not a division (a third of the lookup's latency): a point within rounding
+        // of a cell boundary may land in either cell, where trilinear values agree, and one
+        // within rounding of the grid's edge lies in the padding, where φ > 0 either way.
+        let g = (p - self.origin) * self.inv_spacing;
         if !(g.cmpge(Vec3A::ZERO) & g.cmple(self.max)).all() {
             return None;
         }
@@ -171,11 +173,15 @@ impl CellLookup {
         let (sy, sx) = (self.sy, self.sx);
         // One bounds check for the whole cell: every corner lies in this window.
         let d = &data[base..base + sx + sy + 2];
+        // SAFETY: the largest offset read is sx + sy + 1 < d.len() = sx + sy + 2. (Checked
+        // indexing here cost eight compare-and-branch pairs per lookup, a sixth of the SDF
+        // method's instructions, which the compiler could not prove redundant.)
+        let at = |k: usize| unsafe { *d.get_unchecked(k) };
         let l = |a: T, b: T, t: f32| a + (b - a) * t;
-        let c00 = l(d[0], d[1], f.z);
-        let c01 = l(d[sy], d[sy + 1], f.z);
-        let c10 = l(d[sx], d[sx + 1], f.z);
-        let c11 = l(d[sx + sy], d[sx + sy + 1], f.z);
+        let c00 = l(at(0), at(1), f.z);
+        let c01 = l(at(sy), at(sy + 1), f.z);
+        let c10 = l(at(sx), at(sx + 1), f.z);
+        let c11 = l(at(sx + sy), at(sx + sy + 1), f.z);
         l(l(c00, c01, f.y), l(c10, c11, f.y), f.x)
     }
 

@@ -26,20 +26,20 @@ pub fn broad_phase(b_local: &[Vec3], xf: &RigidTransform, a_bounds: &Bounds, wor
 /// [`broad_phase`], calling `each(i, q)` with every moved vertex on the way, so a per-vertex
 /// test runs in the same pass over B (its answers count only when the boxes overlap).
 #[inline(always)]
-pub fn broad_phase_with(
-    b_local: &[Vec3],
+pub fn broad_phase_with<P: Copy + Into<Vec3A>, W: Copy + Default + From<Vec3A>>(
+    b_local: &[P],
     xf: &RigidTransform,
     a_bounds: &Bounds,
-    world: &mut Vec<Vec3>,
+    world: &mut Vec<W>,
     mut each: impl FnMut(u32, Vec3A),
 ) -> BroadPhase {
     // Resize (a no-op once warm) and write through a zip: several times faster than
     // clear + extend with a stateful closure.
-    world.resize(b_local.len(), Vec3::ZERO);
+    world.resize(b_local.len(), W::default());
     let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
     let m = xf.forward;
     for (i, (w, p)) in world.iter_mut().zip(b_local).enumerate() {
-        let q = m.transform_point3a(Vec3A::from(*p));
+        let q = m.transform_point3a((*p).into());
         lo = lo.min(q);
         hi = hi.max(q);
         *w = q.into();

@@ -2,12 +2,12 @@
 //! inverse-distance weights over the cell's 8 corners); φ < 0 means contact. The penalty force
 //! uses the VFF interpolated the same way.
 
-use super::{broad_phase, broad_phase_with};
+use super::broad_phase_with;
 use crate::force::{ForceSum, penalty};
 use crate::grid::{CellLookup, Interp, SdfGrid};
 use crate::mesh::{Bounds, Mesh};
 use crate::placement::Placement;
-use glam::{Vec3, Vec4, Vec4Swizzles};
+use glam::{Vec3, Vec3A, Vec4, Vec4Swizzles};
 
 /// What the SDF method found, and the penalty force on B.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -36,10 +36,13 @@ pub struct SdfContact {
 pub struct SdfCollider {
     grid: SdfGrid,
     a_bounds: Bounds,
-    b_local: Vec<Vec3>,
+    /// B's vertices in its frame, 16-byte aligned (one load each in the per-vertex loop).
+    b_local: Vec<Vec3A>,
     b_centre: Vec3,
     b_centroid: Vec3,
-    b_world: Vec<Vec3>,
+    b_world: Vec<Vec3A>,
+    /// Scratch: (vertex, interpolated (φ, VFF)) of the vertices found inside.
+    hits: Vec<(u32, Vec4)>,
     lookup: CellLookup,
     /// (φ, VFF) per sample in one 16-byte lane set: a corner is one aligned load and the
     /// trilinear interpolation of both is seven SIMD lerps.
@@ -52,10 +55,11 @@ impl SdfCollider {
         assert!(grid.vff.is_some(), "the SDF collider needs a grid baked with its VFF");
         SdfCollider {
             a_bounds,
-            b_local: b.positions.clone(),
+            b_local: b.positions.iter().map(|p| Vec3A::from(*p)).collect(),
             b_centre: b.bounds().center(),
             b_centroid: b.volume_centroid(),
             b_world: Vec::with_capacity(b.vertex_count()),
+            hits: Vec::with_capacity(b.vertex_count()),
             lookup: grid.spec.lookup(),
             packed: grid
                 .values
@@ -73,7 +77,7 @@ impl SdfCollider {
     }
 
     /// B's vertices in world coordinates after the last query.
-    pub fn b_world(&self) -> &[Vec3] {
+    pub fn b_world(&self) -> &[Vec3A] {
         &self.b_world
     }
 
@@ -91,19 +95,26 @@ impl SdfCollider {
             // Trilinear φ in the broad phase's own pass over B: B's vertices are read once.
             Interp::Trilinear => {
                 let (lk, packed) = (self.lookup, &self.packed);
-                broad_phase_with(&self.b_local, &xf, &self.a_bounds, &mut self.b_world, |i, p| {
+                self.hits.resize(self.b_local.len(), (0, Vec4::ZERO));
+                let (hits, mut count) = (&mut self.hits, 0);
+                let bp = broad_phase_with(&self.b_local, &xf, &self.a_bounds, &mut self.b_world, |i, p| {
                     let Some((base, f)) = lk.cell(p) else { return };
                     let r = lk.lerp(packed, base, f);
-                    if r.x < 0.0 {
-                        let f = penalty(r.x, r.yzw(), k);
-                        out.b_in_a.push(i);
-                        out.phi.push(r.x);
-                        out.forces.push(f);
-                        sum.add(p.into(), f);
-                    }
-                })
+                    // Written always, kept when inside: no branch on φ's sign, which follows
+                    // no pattern along B's vertex order and mispredicted often.
+                    hits[count] = (i, r);
+                    count += (r.x < 0.0) as usize;
+                });
+                for &(i, r) in &hits[..count] {
+                    let f = penalty(r.x, r.yzw(), k);
+                    out.b_in_a.push(i);
+                    out.phi.push(r.x);
+                    out.forces.push(f);
+                    sum.add(self.b_world[i as usize].into(), f);
+                }
+                bp
             }
-            Interp::Idw => broad_phase(&self.b_local, &xf, &self.a_bounds, &mut self.b_world),
+            Interp::Idw => broad_phase_with(&self.b_local, &xf, &self.a_bounds, &mut self.b_world, |_, _| {}),
         };
         out.aabb_overlap = bp.overlap;
         out.point = bp.b_world.center();
@@ -118,8 +129,8 @@ impl SdfCollider {
             match interp {
                 Interp::Trilinear => {}
                 Interp::Idw => {
-                    for (i, p) in self.b_world.iter().enumerate() {
-                        let Some((idx, w)) = self.grid.weights(*p, interp) else { continue };
+                    for (i, p) in self.b_world.iter().map(|p| Vec3::from(*p)).enumerate() {
+                        let Some((idx, w)) = self.grid.weights(p, interp) else { continue };
                         let phi: f32 = (0..8).map(|c| w[c] * values[idx[c]]).sum();
                         if phi < 0.0 {
                             let v: Vec3 = (0..8).map(|c| w[c] * vff[idx[c]]).sum();
@@ -127,7 +138,7 @@ impl SdfCollider {
                             out.b_in_a.push(i as u32);
                             out.phi.push(phi);
                             out.forces.push(f);
-                            sum.add(*p, f);
+                            sum.add(p, f);
                         }
                     }
                 }
