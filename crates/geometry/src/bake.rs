@@ -13,7 +13,7 @@ use crate::closest_point::closest_point;
 use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid};
 use crate::nearest_vertex::NearestVertex;
-use crate::occupancy::{MAX_WINDING_CELLS, Occupancy};
+use crate::occupancy::{MIN_CELLS, Occupancy};
 use crate::sign::SignMethod;
 use crate::sign::parity::inside_by_parity;
 use glam::Vec3;
@@ -59,10 +59,12 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
     // Rounding margin for the neighbour bound and the sign copy (distances are f32).
     let h = spec.spacing;
     let slack = 1e-5 * (h + md.bounds.diagonal());
-    // Worth its build (about one evaluation per cell, at most 2^16 cells) only on big grids.
+    // Worth its build (about one evaluation per cell) on big grids, with a cell per eight
+    // samples at most.
+    let samples = spec.len().unwrap_or(0);
     let occupancy = match md.winding_tree() {
-        Some(tree) if md.occupancy().is_none() && spec.len().unwrap_or(0) > 8 * MAX_WINDING_CELLS => {
-            Occupancy::for_winding(&md.bvh, tree, &md.bounds)
+        Some(tree) if md.occupancy().is_none() && samples > 8 * MIN_CELLS => {
+            Occupancy::for_winding_with_cells(&md.bvh, tree, &md.bounds, samples / 8)
         }
         _ => None,
     };

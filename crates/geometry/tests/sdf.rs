@@ -261,7 +261,7 @@ fn fast_winding_number_tracks_the_exact_sum() {
 
 #[test]
 fn winding_bakes_with_an_occupancy_grid_keep_every_sign() {
-    // Grids above 8 · 2^16 samples build an occupancy grid for winding signs; every sample's sign
+    // Grids above 8 · 2^15 samples build an occupancy grid for winding signs; every sample's sign
     // must be the per-sample hierarchical answer.
     use rayon::prelude::*;
     for name in ["teapot_open.obj", "bunny_scan_res4_open.ply", "spot.ply"] {

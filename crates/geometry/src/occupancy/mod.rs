@@ -32,7 +32,7 @@ const SURFACE: u8 = 2;
 const UNKNOWN: u8 = 3;
 
 /// Most cells of a winding-number grid (each costs one hierarchical evaluation to build).
-pub const MAX_WINDING_CELLS: usize = 1 << 16;
+pub const MAX_WINDING_CELLS: usize = 1 << 18;
 /// Most (cell, boundary edge) pairs the winding-number grid's bounds may cost to build.
 const MAX_WINDING_WORK: usize = 200_000_000;
 
@@ -76,12 +76,25 @@ impl Occupancy {
     }
 
     /// The grid for a mesh whose inside is w > ½ (any mesh: open, non-manifold, self-crossing),
-    /// with `tree` built on `bvh`. `None` when the mesh's boundary is so long that bounding the
-    /// cells would cost more than it saves.
+    /// with `tree` built on `bvh`: about 128 cells per triangle, at most [`MAX_WINDING_CELLS`]
+    /// (fine cells leave fewer points near the boundary undecided: on suzanne 4× the cells
+    /// halved them). `None` when the mesh's boundary is so long that bounding the cells would
+    /// cost more than it saves.
     pub fn for_winding(bvh: &MeshBvh, tree: &WindingTree, bounds: &Bounds) -> Option<Occupancy> {
+        Self::for_winding_with_cells(bvh, tree, bounds, MAX_WINDING_CELLS)
+    }
+
+    /// As [`Occupancy::for_winding`] with at most `max_cells` cells (each costs about one
+    /// hierarchical evaluation to build).
+    pub fn for_winding_with_cells(
+        bvh: &MeshBvh,
+        tree: &WindingTree,
+        bounds: &Bounds,
+        max_cells: usize,
+    ) -> Option<Occupancy> {
         let edges = boundary_edges(bvh);
-        let target = (bvh.triangles.len() * CELLS_PER_TRIANGLE)
-            .clamp(MIN_CELLS, MAX_WINDING_CELLS)
+        let target = (bvh.triangles.len() * 4 * CELLS_PER_TRIANGLE)
+            .clamp(MIN_CELLS, max_cells.max(MIN_CELLS))
             .min(MAX_WINDING_WORK / edges.len().max(1));
         if target < MIN_CELLS / 8 {
             return None;

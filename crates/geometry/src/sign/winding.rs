@@ -147,12 +147,16 @@ impl WindingTree {
             if node.prim_count > 0 {
                 let s = node.first_index as usize;
                 for t in &bvh.triangles[s..s + node.prim_count as usize] {
-                    sum += solid_angle(
-                        q.as_dvec3(),
-                        Vec3::from(t.a).as_dvec3(),
-                        Vec3::from(t.b).as_dvec3(),
-                        Vec3::from(t.c).as_dvec3(),
-                    );
+                    sum += if approximate {
+                        solid_angle_fast(qa, t.a, t.b, t.c) as f64
+                    } else {
+                        solid_angle(
+                            q.as_dvec3(),
+                            Vec3::from(t.a).as_dvec3(),
+                            Vec3::from(t.b).as_dvec3(),
+                            Vec3::from(t.c).as_dvec3(),
+                        )
+                    };
                 }
             } else {
                 stack.push(node.first_index);
@@ -193,6 +197,41 @@ pub fn solid_angle(q: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
     2.0 * det.atan2(den) / (4.0 * std::f64::consts::PI)
 }
 
+/// [`solid_angle`] in f32 with a polynomial arctangent (error below 1e-5 rad, so below 2e-6 in
+/// w per triangle, plus f32 rounding): the hierarchical evaluation's near field, whose budget is [`AMBIGUOUS`]
+/// (libm's f64 atan2 was a third of its time).
+#[inline]
+pub fn solid_angle_fast(q: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> f32 {
+    let (a, b, c) = (a - q, b - q, c - q);
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let det = a.dot(b.cross(c));
+    let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    2.0 * atan2_fast(det, den) / (4.0 * std::f32::consts::PI)
+}
+
+/// atan2(y, x) by a degree-11 odd polynomial on [0, 1] and octant folding; |error| < 2e-6 rad
+/// (the test holds it to 1e-5 with f32 rounding).
+#[inline(always)]
+fn atan2_fast(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    if hi == 0.0 {
+        return 0.0;
+    }
+    let t = lo / hi;
+    let s = t * t;
+    let mut r = t
+        * (0.999_977_26
+            + s * (-0.332_623_47 + s * (0.193_543_46 + s * (-0.116_432_87 + s * (0.052_653_32 - 0.011_721_2 * s)))));
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    if y < 0.0 { -r } else { r }
+}
+
 /// w(q) summed exactly over every triangle: the O(F) reference.
 pub fn winding_number_brute(mesh: &Mesh, q: Vec3) -> f64 {
     let q = q.as_dvec3();
@@ -202,4 +241,27 @@ pub fn winding_number_brute(mesh: &Mesh, q: Vec3) -> f64 {
             solid_angle(q, a, b, c)
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_arctangent_and_solid_angle() {
+        let mut worst = 0.0f32;
+        for i in 0..2000 {
+            let a = i as f32 / 2000.0 * std::f32::consts::TAU - std::f32::consts::PI;
+            for r in [1e-3f32, 1.0, 1e4] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                worst = worst.max((atan2_fast(y, x) - y.atan2(x)).abs());
+            }
+        }
+        assert!(worst < 1e-5, "{worst}");
+        assert_eq!(atan2_fast(0.0, 0.0), 0.0);
+        let (q, a, b, c) = (Vec3A::new(0.2, 0.3, -0.7), Vec3A::ZERO, Vec3A::X, Vec3A::Y);
+        let exact =
+            solid_angle(Vec3::from(q).as_dvec3(), Vec3::ZERO.as_dvec3(), Vec3::X.as_dvec3(), Vec3::Y.as_dvec3());
+        assert!((solid_angle_fast(q, a, b, c) as f64 - exact).abs() < 2e-6);
+    }
 }
