@@ -85,7 +85,7 @@ fn sdf_method_agrees_but_within_a_voxel_of_the_surface() {
             for _ in 0..3 {
                 let pl = random_placement(&mut rng, &a, &b, 0.3);
                 sc.query(&pl, Interp::Trilinear, 1.0, &mut c);
-                let world: Vec<Vec3> = sc.b_world().iter().map(|p| Vec3::from(*p)).collect();
+                let world: Vec<Vec3> = sc.b_world().collect();
                 let a_box = a.bounds();
                 let truth: Vec<bool> =
                     world.par_iter().map(|p| a_box.contains(*p) && winding_number_brute(&a, *p) > 0.5).collect();

@@ -20,29 +20,26 @@ pub struct BroadPhase {
 
 /// Moves B's vertices into `world` (reused buffer) and tests the boxes, in one pass.
 pub fn broad_phase(b_local: &[Vec3], xf: &RigidTransform, a_bounds: &Bounds, world: &mut Vec<Vec3>) -> BroadPhase {
-    broad_phase_with(b_local, xf, a_bounds, world, |_, _| {})
+    // Resize (a no-op once warm), then write by index.
+    world.resize(b_local.len(), Vec3::ZERO);
+    broad_phase_with(b_local, xf, a_bounds, |i, q| world[i as usize] = q.into())
 }
 
-/// [`broad_phase`], calling `each(i, q)` with every moved vertex on the way, so a per-vertex
-/// test runs in the same pass over B (its answers count only when the boxes overlap).
+/// The broad phase calling `each(i, q)` with every moved vertex instead of storing them, so a
+/// per-vertex test runs in the same pass over B (its answers count only when the boxes overlap).
 #[inline(always)]
-pub fn broad_phase_with<P: Copy + Into<Vec3A>, W: Copy + Default + From<Vec3A>>(
+pub fn broad_phase_with<P: Copy + Into<Vec3A>>(
     b_local: &[P],
     xf: &RigidTransform,
     a_bounds: &Bounds,
-    world: &mut Vec<W>,
     mut each: impl FnMut(u32, Vec3A),
 ) -> BroadPhase {
-    // Resize (a no-op once warm) and write through a zip: several times faster than
-    // clear + extend with a stateful closure.
-    world.resize(b_local.len(), W::default());
     let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
     let m = xf.forward;
-    for (i, (w, p)) in world.iter_mut().zip(b_local).enumerate() {
+    for (i, p) in b_local.iter().enumerate() {
         let q = m.transform_point3a((*p).into());
         lo = lo.min(q);
         hi = hi.max(q);
-        *w = q.into();
         each(i as u32, q);
     }
     let b_world = Bounds { min: lo.into(), max: hi.into() };

@@ -6,8 +6,8 @@ use super::broad_phase_with;
 use crate::force::{ForceSum, penalty};
 use crate::grid::{CellLookup, Interp, SdfGrid};
 use crate::mesh::{Bounds, Mesh};
-use crate::placement::Placement;
-use glam::{Vec3, Vec3A, Vec4, Vec4Swizzles};
+use crate::placement::{Placement, RigidTransform};
+use glam::{Vec3, Vec3A};
 
 /// What the SDF method found, and the penalty force on B.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -32,6 +32,15 @@ pub struct SdfContact {
     pub torque_about_centroid: Vec3,
 }
 
+/// A vertex found inside: φ and where in the grid it was looked up.
+#[derive(Debug, Clone, Copy, Default)]
+struct Hit {
+    vertex: u32,
+    phi: f32,
+    base: usize,
+    f: Vec3A,
+}
+
 /// A's grid and VFF with B's vertices, ready for per-frame queries without allocation.
 pub struct SdfCollider {
     grid: SdfGrid,
@@ -40,13 +49,11 @@ pub struct SdfCollider {
     b_local: Vec<Vec3A>,
     b_centre: Vec3,
     b_centroid: Vec3,
-    b_world: Vec<Vec3A>,
-    /// Scratch: (vertex, interpolated (φ, VFF)) of the vertices found inside.
-    hits: Vec<(u32, Vec4)>,
+    /// The last query's placement (B's world positions are computed from it on demand).
+    xf: RigidTransform,
+    /// Scratch: the vertices found inside, with their cells.
+    hits: Vec<Hit>,
     lookup: CellLookup,
-    /// (φ, VFF) per sample in one 16-byte lane set: a corner is one aligned load and the
-    /// trilinear interpolation of both is seven SIMD lerps.
-    packed: Vec<Vec4>,
 }
 
 impl SdfCollider {
@@ -58,15 +65,9 @@ impl SdfCollider {
             b_local: b.positions.iter().map(|p| Vec3A::from(*p)).collect(),
             b_centre: b.bounds().center(),
             b_centroid: b.volume_centroid(),
-            b_world: Vec::with_capacity(b.vertex_count()),
+            xf: Placement::default().transform(Vec3::ZERO),
             hits: Vec::with_capacity(b.vertex_count()),
             lookup: grid.spec.lookup(),
-            packed: grid
-                .values
-                .iter()
-                .zip(grid.vff.iter().flatten())
-                .map(|(phi, v)| Vec4::new(*phi, v.x, v.y, v.z))
-                .collect(),
             grid,
         }
     }
@@ -77,13 +78,14 @@ impl SdfCollider {
     }
 
     /// B's vertices in world coordinates after the last query.
-    pub fn b_world(&self) -> &[Vec3A] {
-        &self.b_world
+    pub fn b_world(&self) -> impl ExactSizeIterator<Item = Vec3> + '_ {
+        self.b_local.iter().map(|p| self.xf.forward.transform_point3a(*p).into())
     }
 
     /// Tests B placed by `placement`, with interpolation `interp` and elasticity `k`.
     pub fn query(&mut self, placement: &Placement, interp: Interp, k: f32, out: &mut SdfContact) {
         let xf = placement.transform(self.b_centre);
+        self.xf = xf;
         out.b_in_a.clear();
         out.phi.clear();
         out.forces.clear();
@@ -94,27 +96,29 @@ impl SdfCollider {
         let bp = match interp {
             // Trilinear φ in the broad phase's own pass over B: B's vertices are read once.
             Interp::Trilinear => {
-                let (lk, packed) = (self.lookup, &self.packed);
-                self.hits.resize(self.b_local.len(), (0, Vec4::ZERO));
+                let lk = self.lookup;
+                self.hits.resize(self.b_local.len(), Hit::default());
                 let (hits, mut count) = (&mut self.hits, 0);
-                let bp = broad_phase_with(&self.b_local, &xf, &self.a_bounds, &mut self.b_world, |i, p| {
+                let bp = broad_phase_with(&self.b_local, &xf, &self.a_bounds, |i, p| {
                     let Some((base, f)) = lk.cell(p) else { return };
-                    let r = lk.lerp(packed, base, f);
+                    let phi = lk.lerp(values, base, f);
                     // Written always, kept when inside: no branch on φ's sign, which follows
                     // no pattern along B's vertex order and mispredicted often.
-                    hits[count] = (i, r);
-                    count += (r.x < 0.0) as usize;
+                    hits[count] = Hit { vertex: i, phi, base, f };
+                    count += (phi < 0.0) as usize;
                 });
-                for &(i, r) in &hits[..count] {
-                    let f = penalty(r.x, r.yzw(), k);
-                    out.b_in_a.push(i);
-                    out.phi.push(r.x);
+                // The VFF only where it is needed: most lookups touch φ alone (a quarter of the
+                // bytes per corner).
+                for h in &hits[..count] {
+                    let f = penalty(h.phi, lk.lerp(vff, h.base, h.f), k);
+                    out.b_in_a.push(h.vertex);
+                    out.phi.push(h.phi);
                     out.forces.push(f);
-                    sum.add(self.b_world[i as usize].into(), f);
+                    sum.add(xf.forward.transform_point3a(self.b_local[h.vertex as usize]).into(), f);
                 }
                 bp
             }
-            Interp::Idw => broad_phase_with(&self.b_local, &xf, &self.a_bounds, &mut self.b_world, |_, _| {}),
+            Interp::Idw => broad_phase_with(&self.b_local, &xf, &self.a_bounds, |_, _| {}),
         };
         out.aabb_overlap = bp.overlap;
         out.point = bp.b_world.center();
@@ -129,7 +133,8 @@ impl SdfCollider {
             match interp {
                 Interp::Trilinear => {}
                 Interp::Idw => {
-                    for (i, p) in self.b_world.iter().map(|p| Vec3::from(*p)).enumerate() {
+                    for (i, p) in self.b_local.iter().map(|p| Vec3::from(xf.forward.transform_point3a(*p))).enumerate()
+                    {
                         let Some((idx, w)) = self.grid.weights(p, interp) else { continue };
                         let phi: f32 = (0..8).map(|c| w[c] * values[idx[c]]).sum();
                         if phi < 0.0 {
