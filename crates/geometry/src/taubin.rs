@@ -191,10 +191,13 @@ impl<const W: usize> Ell<W> {
             a += src[s[k] as usize];
             b += src[s[k + 1] as usize];
         }
-        let (e0, e1) = (self.extra[r] as usize, self.extra[r + 1] as usize);
-        if e0 != e1 {
-            for &j in &self.extra_neighbors[e0..e1] {
-                a += src[j as usize];
+        // Six-wide rows hold every neighbour (degree ≤ 6): no side list to look at.
+        if W > 6 {
+            let (e0, e1) = (self.extra[r] as usize, self.extra[r + 1] as usize);
+            if e0 != e1 {
+                for &j in &self.extra_neighbors[e0..e1] {
+                    a += src[j as usize];
+                }
             }
         }
         let w = self.inv_degree[r];
