@@ -43,6 +43,23 @@ impl Bounds {
     pub fn contains(&self, p: Vec3) -> bool {
         self.min.cmple(p).all() && p.cmple(self.max).all()
     }
+    /// The side of cubic cells of which about `target` cover the box, an axis thinner than a
+    /// cell taking one (a flat box is covered in two dimensions, a segment in one). Positive for
+    /// any box, empty or degenerate.
+    pub fn cell_side(&self, target: usize) -> f32 {
+        let mut s = self.size().max(Vec3::ZERO).to_array();
+        s.sort_by(|a, b| b.total_cmp(a));
+        let target = target.max(1) as f32;
+        for k in (1..=3).rev() {
+            // k dimensions count when the thinnest of them still holds a cell.
+            let side = (s[..k].iter().product::<f32>() / target).powf(1.0 / k as f32);
+            if side > 0.0 && side.is_finite() && s[k - 1] >= side {
+                return side;
+            }
+        }
+        1.0
+    }
+
     /// The box grown by `d` on every side.
     pub fn padded(&self, d: f32) -> Bounds {
         Bounds { min: self.min - Vec3::splat(d), max: self.max + Vec3::splat(d) }
@@ -212,6 +229,16 @@ mod tests {
         let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         let polys: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
         Mesh::from_polygons(p, &polys).unwrap()
+    }
+
+    #[test]
+    fn cell_sides_of_solid_flat_and_thin_boxes() {
+        let b = |x: f32, y: f32, z: f32| Bounds { min: Vec3::ZERO, max: Vec3::new(x, y, z) };
+        assert!((b(1.0, 1.0, 1.0).cell_side(1000) - 0.1).abs() < 1e-6);
+        assert!((b(1.0, 1.0, 0.0).cell_side(100) - 0.1).abs() < 1e-6, "flat: a 10 x 10 sheet");
+        assert!((b(2.0, 0.0, 0.0).cell_side(10) - 0.2).abs() < 1e-6, "a segment");
+        assert!((b(1.0, 1.0, 0.001).cell_side(100) - 0.1).abs() < 1e-6, "thinner than a cell");
+        assert_eq!(b(0.0, 0.0, 0.0).cell_side(10), 1.0);
     }
 
     #[test]

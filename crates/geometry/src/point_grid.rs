@@ -25,7 +25,7 @@ impl PointGrid {
         let bounds = Bounds::of_points(points);
         let size = bounds.size().max(Vec3::splat(f32::MIN_POSITIVE));
         let target = (points.len() / POINTS_PER_CELL).max(1) as f32;
-        let side = (size.x * size.y * size.z / target).cbrt().max(size.max_element() / 512.0);
+        let side = bounds.cell_side(target as usize).max(size.max_element() / 512.0);
         let d = (size / side).ceil().clamp(Vec3::ONE, Vec3::splat(512.0)).as_uvec3();
         let dims = [d.x as usize, d.y as usize, d.z as usize];
         let cell = size / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);

@@ -61,3 +61,31 @@ fn containment_with_the_grid_equals_containment_without() {
         assert_eq!(differ, 0, "{name}");
     }
 }
+
+#[test]
+fn degenerate_meshes_answer_as_without_the_grid() {
+    use geometry::Mesh;
+    use geometry::collide::mesh::{MeshCollider, MeshContact};
+    let sq = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+    // A flat, two-sided square (closed: every edge has two faces; zero volume, a flat box), one
+    // lone triangle (open) and a tetrahedron (closed, four faces).
+    let flat = Mesh::new(sq.to_vec(), vec![[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]]).unwrap();
+    let lone = Mesh::new(sq[..3].to_vec(), vec![[0, 1, 2]]).unwrap();
+    let tet = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z], vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+        .unwrap();
+    let mut rng = Rng::new(23);
+    for (name, m) in [("flat", &flat), ("lone", &lone), ("tet", &tet)] {
+        let plain = MeshDistance::new(m, SignMethod::Auto);
+        let fast = MeshDistance::new(m, SignMethod::Auto).with_occupancy();
+        for _ in 0..2000 {
+            let p = rng.in_box(Vec3::splat(-0.2), Vec3::splat(1.2));
+            let p = if name == "flat" { Vec3::new(p.x, p.y, 0.0) } else { p };
+            assert_eq!(plain.inside(p), fast.inside(p), "{name} at {p}");
+        }
+        // And as either side of a collision.
+        let mut mc = MeshCollider::new(m, &tet, SignMethod::Auto);
+        let mut c = MeshContact::default();
+        mc.query(&geometry::Placement::default(), &mut c);
+        assert!(c.aabb_overlap, "{name}");
+    }
+}

@@ -143,7 +143,7 @@ impl Occupancy {
     /// marked, and the (cell, leaf-order triangle) pairs that marked them.
     fn marked(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> (Occupancy, Vec<(u32, u32)>) {
         let size = bounds.size().max(Vec3::splat(f32::MIN_POSITIVE));
-        let side = (size.x * size.y * size.z / target.max(1) as f32).cbrt().max(size.max_element() / 1024.0);
+        let side = bounds.cell_side(target).max(size.max_element() / 1024.0);
         let dims = (size / side).ceil().clamp(Vec3::ONE, Vec3::splat(1024.0)).as_uvec3();
         let dims = [dims.x as usize, dims.y as usize, dims.z as usize];
         let cell = size / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
