@@ -5,6 +5,8 @@
 //! One [`GpuContext`] holds the device and queue; every pass is built once from it and then only
 //! writes buffers and records dispatches, so the window can share its device.
 
+#![warn(missing_docs)]
+
 pub mod bake;
 pub mod collide;
 pub mod context;

@@ -4,6 +4,8 @@
 //! Conventions everywhere: f32 positions in the mesh's own units; triangles counter-clockwise
 //! seen from outside; signed distances negative inside.
 
+#![warn(missing_docs)]
+
 pub mod io;
 pub mod mesh;
 

@@ -83,13 +83,28 @@ pub struct Mesh {
 pub enum MeshError {
     /// No vertices or no triangles.
     #[error("the mesh is empty ({vertices} vertices, {triangles} triangles)")]
-    Empty { vertices: usize, triangles: usize },
+    Empty {
+        /// Vertices given.
+        vertices: usize,
+        /// Triangles given.
+        triangles: usize,
+    },
     /// A triangle names a vertex that does not exist.
     #[error("triangle {triangle} uses vertex {index}, but there are only {vertices} vertices")]
-    IndexOutOfRange { triangle: usize, index: u32, vertices: usize },
+    IndexOutOfRange {
+        /// The triangle (0-based).
+        triangle: usize,
+        /// The index it holds.
+        index: u32,
+        /// How many vertices there are.
+        vertices: usize,
+    },
     /// A coordinate is NaN or infinite.
     #[error("vertex {vertex} has a coordinate that is not finite")]
-    NotFinite { vertex: usize },
+    NotFinite {
+        /// The vertex (0-based).
+        vertex: usize,
+    },
     /// More vertices than a u32 index can address.
     #[error("{0} vertices: more than 2^32 - 1 cannot be indexed")]
     TooManyVertices(usize),
