@@ -180,3 +180,22 @@ fn trilinear_force_is_linear_in_depth() {
     assert!((f1.length() - 4.0 * k * 0.05).abs() < 0.01 * 0.6, "|F| = {} vs 4·k·d = 0.6", f1.length());
     assert!(f1.normalize().dot(Vec3::X) > 0.999);
 }
+
+#[test]
+fn a_rod_through_a_cups_opening_is_inside_but_not_touching() {
+    // An open-top box (the cup; inside is w > 1/2, which also spans its opening) and a rod that
+    // enters through the opening without meeting a wall: some of the rod's vertices are inside,
+    // and no triangle meets another.
+    let closed = box_mesh(Vec3::ZERO, Vec3::ONE);
+    let top = |t: &[u32; 3]| t.iter().all(|&v| closed.positions[v as usize].z == 1.0);
+    let cup =
+        Mesh::new(closed.positions.clone(), closed.triangles.iter().filter(|t| !top(t)).copied().collect()).unwrap();
+    let rod = box_mesh(Vec3::new(0.4, 0.4, 0.5), Vec3::new(0.6, 0.6, 1.5));
+    let mut mc = MeshCollider::new(&cup, &rod, SignMethod::Auto);
+    let mut c = MeshContact::default();
+    mc.query(&Placement::default(), &mut c);
+    assert_eq!(mc.a().sign, SignMethod::Winding, "the cup is open");
+    assert!(!c.b_in_a.is_empty() && c.b_in_a.len() < rod.vertex_count(), "{:?}", c.b_in_a);
+    assert!(!c.touching, "the rod touches no wall");
+    assert!(c.colliding);
+}

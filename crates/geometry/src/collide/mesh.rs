@@ -9,7 +9,7 @@
 //! grid, so only vertices in cells the other's surface passes through cast rays; A's vertices
 //! sit in a [`PointGrid`], so only those near B's box are visited; and the triangle–triangle
 //! descent is skipped when a connected component of either mesh has vertices both inside and
-//! outside the other, since its edges then cross the other's surface.
+//! outside the other, closed one, since its edges then cross the other's surface.
 
 use super::broad_phase;
 use super::tri_tri::triangles_intersect;
@@ -122,9 +122,12 @@ impl MeshCollider {
         set_flags(&mut self.flags, &self.candidates, grain(b), |&i| b.inside(xf.unapply(pos[i as usize])));
         out.a_in_b.extend(self.candidates.iter().zip(&self.flags).filter(|f| *f.1).map(|(i, _)| *i));
         out.a_in_b.sort_unstable();
-        // A component partly inside the other mesh has an edge crossing its surface.
-        out.touching = self.b_parts.partly(&out.b_in_a, &mut self.counts)
-            || self.a_parts.partly(&out.a_in_b, &mut self.counts)
+        // A component partly inside the other mesh has an edge crossing its surface — when that
+        // inside is bounded by the surface (parity on a closed mesh); an open mesh's w > ½ region
+        // also ends across its holes, where an edge may pass without touching a triangle.
+        let bounded = |m: &MeshDistance| m.sign == SignMethod::Parity && m.closed;
+        out.touching = (bounded(&self.a) && self.b_parts.partly(&out.b_in_a, &mut self.counts))
+            || (bounded(&self.b) && self.a_parts.partly(&out.a_in_b, &mut self.counts))
             || surfaces_intersect(&self.a.bvh, &self.b.bvh, &xf, &mut self.pairs);
         out.colliding = !out.b_in_a.is_empty() || !out.a_in_b.is_empty() || out.touching;
     }
