@@ -9,7 +9,7 @@ use crate::sign::SignMethod;
 use crate::sign::parity::{inside_by_one_ray, inside_by_parity};
 use crate::sign::winding::{DEFAULT_BETA, WindingTree};
 use crate::topology::Topology;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// A signed closest-point answer.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,7 +84,23 @@ impl MeshDistance {
 
     /// Whether `p` is inside, by the sign method. Points outside the mesh's box are outside
     /// without any ray or sum (for parity; the winding number of an open mesh is evaluated).
-    pub fn inside(&self, p: Vec3) -> bool {
+    #[inline(always)]
+    pub fn inside(&self, p: impl Into<Vec3A>) -> bool {
+        let p = p.into();
+        // The common case inline, in the caller's registers: a cell free of the surface. (Out
+        // of line, the point went through the stack and its reload stalled on store forwarding,
+        // a quarter of a containment query.)
+        if let Some(o) = &self.occupancy
+            && let Some(inside) = o.classify(p)
+        {
+            return inside;
+        }
+        self.inside_near_surface(p.into())
+    }
+
+    /// [`MeshDistance::inside`] past the occupancy grid's free cells.
+    #[inline(never)]
+    fn inside_near_surface(&self, p: Vec3) -> bool {
         match &self.winding {
             Some(w) => match &self.occupancy {
                 Some(o) => o.decide(&self.bvh, p).unwrap_or_else(|| w.inside(&self.bvh, p)),

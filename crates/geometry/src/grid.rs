@@ -197,7 +197,7 @@ impl CellLookup {
 /// as integers and as floats. On x86-64 with packed SSE2 conversions: the portable
 /// `as_ivec3` saturates lane by lane, a third of the whole lookup's instructions.
 #[inline(always)]
-fn truncate(g: Vec3A, last: IVec3) -> ([i32; 3], Vec3A) {
+pub(crate) fn truncate(g: Vec3A, last: IVec3) -> ([i32; 3], Vec3A) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: SSE2 is part of the x86-64 baseline, so the target feature is always present.
     unsafe {

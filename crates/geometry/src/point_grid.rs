@@ -7,7 +7,8 @@ use glam::{Vec3, Vec3A};
 /// Points per cell the grid aims at.
 const POINTS_PER_CELL: usize = 4;
 
-/// Point indices bucketed by cell; within a cell in ascending order.
+/// Points bucketed by cell (their indices and a copy of their positions, so a box's points are
+/// read in sequence); within a cell in ascending index order.
 #[derive(Debug, Clone)]
 pub struct PointGrid {
     bounds: Bounds,
@@ -17,6 +18,8 @@ pub struct PointGrid {
     /// `ids[starts[c]..starts[c + 1]]` are the points of cell `c`.
     starts: Vec<u32>,
     ids: Vec<u32>,
+    /// `points[ids[n]]` at position n.
+    points: Vec<Vec3>,
 }
 
 impl PointGrid {
@@ -36,6 +39,7 @@ impl PointGrid {
             dims,
             starts: vec![0; dims[0] * dims[1] * dims[2] + 1],
             ids: vec![0; points.len()],
+            points: Vec::new(),
         };
         // Counting sort by cell: stable, so each bucket stays in ascending index order.
         let cells: Vec<usize> = points.iter().map(|p| g.cell_of(*p)).collect();
@@ -50,6 +54,7 @@ impl PointGrid {
             g.ids[next[c] as usize] = i as u32;
             next[c] += 1;
         }
+        g.points = g.ids.iter().map(|&i| points[i as usize]).collect();
         g
     }
 
@@ -64,9 +69,10 @@ impl PointGrid {
         (k * self.dims[1] + j) * self.dims[0] + i
     }
 
-    /// Calls `f` with every point index whose cell meets `b`: a superset of the points in `b`
-    /// (callers test the box themselves), cell by cell.
-    pub fn for_each_near(&self, b: &Bounds, mut f: impl FnMut(u32)) {
+    /// Calls `f(index, position)` with every point whose cell meets `b`: a superset of the
+    /// points in `b` (callers test the box themselves), cell by cell.
+    #[inline]
+    pub fn for_each_near(&self, b: &Bounds, mut f: impl FnMut(u32, Vec3)) {
         if !b.overlaps(&self.bounds) {
             return;
         }
@@ -75,8 +81,8 @@ impl PointGrid {
             for j in lo[1]..=hi[1] {
                 let row = (k * self.dims[1] + j) * self.dims[0];
                 let (s, e) = (self.starts[row + lo[0]] as usize, self.starts[row + hi[0] + 1] as usize);
-                for &i in &self.ids[s..e] {
-                    f(i);
+                for (&i, &p) in self.ids[s..e].iter().zip(&self.points[s..e]) {
+                    f(i, p);
                 }
             }
         }
@@ -97,8 +103,9 @@ mod tests {
             let c = Vec3::new(r(), 2.0 * r(), 0.5 * r());
             let b = Bounds { min: c - Vec3::splat(0.2 * r()), max: c + Vec3::splat(0.2 * r()) };
             let mut got = Vec::new();
-            g.for_each_near(&b, |i| {
-                if b.contains(pts[i as usize]) {
+            g.for_each_near(&b, |i, p| {
+                assert_eq!(p, pts[i as usize]);
+                if b.contains(p) {
                     got.push(i)
                 }
             });

@@ -11,7 +11,7 @@
 //! descent is skipped when a connected component of either mesh has vertices both inside and
 //! outside the other, closed one, since its edges then cross the other's surface.
 
-use super::broad_phase;
+use super::broad_phase_with;
 use super::tri_tri::triangles_intersect;
 use crate::bvh::MeshBvh;
 use crate::distance::MeshDistance;
@@ -42,8 +42,9 @@ pub struct MeshContact {
 pub struct MeshCollider {
     a: MeshDistance,
     b: MeshDistance,
-    a_mesh: Mesh,
-    b_mesh: Mesh,
+
+    /// B's vertices in its own frame, 16-byte aligned (one load each in the per-vertex pass).
+    b_local: Vec<Vec3A>,
     b_centre: Vec3,
     a_points: PointGrid,
     a_parts: Components,
@@ -51,7 +52,15 @@ pub struct MeshCollider {
     /// B's vertices in A's (world) frame, refreshed by each query.
     b_world: Vec<Vec3>,
     flags: Vec<bool>,
-    candidates: Vec<u32>,
+    /// Per vertex of B: inside A's free cells, outside, or near A's surface (`NEAR`).
+    b_state: Vec<u8>,
+    /// B's vertices near A's surface (or all of them without A's occupancy grid).
+    b_near: Vec<u32>,
+    /// A's vertices in B's moved box whose cell in B's occupancy grid holds B's surface (or
+    /// all of them without a grid): indices, and positions in B's frame.
+    near: Vec<(u32, Vec3A)>,
+    /// One bit per vertex of A: inside B (sets `a_in_b` in index order without a sort).
+    a_mask: Vec<u64>,
     counts: Vec<u32>,
     pairs: Vec<(u32, u32)>,
 }
@@ -64,15 +73,18 @@ impl MeshCollider {
         MeshCollider {
             a: MeshDistance::new(a, sign).with_occupancy(),
             b: MeshDistance::new(b, sign).with_occupancy(),
-            a_mesh: a.clone(),
-            b_mesh: b.clone(),
+
+            b_local: b.positions.iter().map(|p| Vec3A::from(*p)).collect(),
             b_centre: b.bounds().center(),
             a_points: PointGrid::new(&a.positions),
             a_parts: Components::of(a),
             b_parts: Components::of(b),
             b_world: Vec::with_capacity(b.vertex_count()),
             flags: Vec::with_capacity(n),
-            candidates: Vec::with_capacity(n),
+            b_state: Vec::with_capacity(b.vertex_count()),
+            b_near: Vec::with_capacity(b.vertex_count()),
+            near: Vec::with_capacity(n),
+            a_mask: vec![0; a.vertex_count().div_ceil(64)],
             counts: Vec::new(),
             pairs: Vec::with_capacity(256),
         }
@@ -81,6 +93,11 @@ impl MeshCollider {
     /// A's distance structure (BVH and sign method).
     pub fn a(&self) -> &MeshDistance {
         &self.a
+    }
+
+    /// B's distance structure (BVH and sign method), in B's own frame.
+    pub fn b(&self) -> &MeshDistance {
+        &self.b
     }
 
     /// B's box centre in its own frame (the placement's pivot).
@@ -99,29 +116,64 @@ impl MeshCollider {
         out.b_in_a.clear();
         out.a_in_b.clear();
         out.touching = false;
-        let bp = broad_phase(&self.b_mesh.positions, &xf, &self.a.bounds, &mut self.b_world);
+        // B's vertices inside A, classified in the broad phase's own pass where A's occupancy
+        // grid answers (a cell free of A's surface; outside A's box); the rest after.
+        let a = &self.a;
+        let n = self.b_local.len();
+        self.b_world.resize(n, Vec3::ZERO);
+        self.b_state.resize(n, 0);
+        self.b_near.clear();
+        let (world, state, near) = (&mut self.b_world, &mut self.b_state, &mut self.b_near);
+        let bp = broad_phase_with(&self.b_local, &xf, &a.bounds, |i, q| {
+            world[i as usize] = q.into();
+            state[i as usize] = match a.occupancy().and_then(|o| o.classify(q)) {
+                Some(inside) => inside as u8,
+                None => {
+                    near.push(i);
+                    NEAR
+                }
+            };
+        });
         out.aabb_overlap = bp.overlap;
         if !bp.overlap {
             out.colliding = false;
             return;
         }
-        // B's vertices inside A (A's occupancy answers those outside A's box too).
-        let a = &self.a;
-        set_flags(&mut self.flags, &self.b_world, grain(a), |p| a.inside(*p));
-        out.b_in_a.extend(self.flags.iter().enumerate().filter(|f| *f.1).map(|(i, _)| i as u32));
-        // A's vertices inside B: those in B's moved box, found through A's buckets, queried in
-        // B's frame.
-        self.candidates.clear();
-        let (pos, cand) = (&self.a_mesh.positions, &mut self.candidates);
-        self.a_points.for_each_near(&bp.b_world, |i| {
-            if bp.b_world.contains(pos[i as usize]) {
-                cand.push(i);
+        let world = &self.b_world;
+        set_flags(&mut self.flags, &self.b_near, grain(a), |&i| a.inside(world[i as usize]));
+        for (&i, &f) in self.b_near.iter().zip(&self.flags) {
+            self.b_state[i as usize] = f as u8;
+        }
+        out.b_in_a.extend(self.b_state.iter().enumerate().filter(|s| *s.1 == 1).map(|(i, _)| i as u32));
+        // A's vertices inside B: those in B's moved box, found through A's buckets and taken
+        // into B's frame. B's free cells answer in the same pass (into a bitmap, which yields
+        // them in index order); the few near B's surface are tested after, in parallel when
+        // they cost winding numbers.
+        self.a_mask.fill(0);
+        self.near.clear();
+        let (b, mask, near) = (&self.b, &mut self.a_mask, &mut self.near);
+        self.a_points.for_each_near(&bp.b_world, |i, p| {
+            if !bp.b_world.contains(p) {
+                return;
+            }
+            let q = xf.inverse.transform_point3a(p.into());
+            match b.occupancy().and_then(|o| o.classify(q)) {
+                Some(true) => mask[i as usize / 64] |= 1 << (i % 64),
+                Some(false) => {}
+                None => near.push((i, q)),
             }
         });
-        let b = &self.b;
-        set_flags(&mut self.flags, &self.candidates, grain(b), |&i| b.inside(xf.unapply(pos[i as usize])));
-        out.a_in_b.extend(self.candidates.iter().zip(&self.flags).filter(|f| *f.1).map(|(i, _)| *i));
-        out.a_in_b.sort_unstable();
+        set_flags(&mut self.flags, &self.near, grain(b), |(_, q)| b.inside(*q));
+        for (&(i, _), _) in self.near.iter().zip(&self.flags).filter(|f| *f.1) {
+            self.a_mask[i as usize / 64] |= 1 << (i % 64);
+        }
+        for (w, &bits) in self.a_mask.iter().enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                out.a_in_b.push(w as u32 * 64 + bits.trailing_zeros());
+                bits &= bits - 1;
+            }
+        }
         // A component partly inside the other mesh has an edge crossing its surface — when that
         // inside is bounded by the surface (parity on a closed mesh); an open mesh's w > ½ region
         // also ends across its holes, where an edge may pass without touching a triangle.
@@ -132,6 +184,9 @@ impl MeshCollider {
         out.colliding = !out.b_in_a.is_empty() || !out.a_in_b.is_empty() || out.touching;
     }
 }
+
+/// `b_state` of a vertex of B whose cell holds A's surface: decided by the full test.
+const NEAR: u8 = 2;
 
 /// Items per parallel task for containment in `target`: a few nanoseconds a point with an
 /// occupancy grid (waking the pool would cost more than small inputs take), microseconds by

@@ -17,11 +17,12 @@
 mod local;
 
 use crate::bvh::MeshBvh;
+use crate::grid::truncate;
 use crate::mesh::Bounds;
 use crate::sign::parity::inside_by_parity;
 use crate::sign::winding::{AMBIGUOUS, WindingTree};
 use crate::tri_box::triangle_overlaps_box;
-use glam::{Vec3, Vec3A};
+use glam::{IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -46,7 +47,11 @@ pub const MAX_CELLS: usize = 1 << 22;
 /// Inside/outside/surface cells over a closed mesh's box (see the module's comment).
 #[derive(Debug, Clone)]
 pub struct Occupancy {
-    bounds: Bounds,
+    /// The box's corners (SIMD lanes for the per-point test).
+    min: Vec3A,
+    max: Vec3A,
+    /// dims − 1 per axis: the last cell.
+    last: IVec3,
     origin: Vec3A,
     /// Cells per unit length along each axis.
     inv_cell: Vec3A,
@@ -148,7 +153,9 @@ impl Occupancy {
         let dims = [dims.x as usize, dims.y as usize, dims.z as usize];
         let cell = size / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
         let mut occ = Occupancy {
-            bounds: *bounds,
+            min: bounds.min.into(),
+            max: bounds.max.into(),
+            last: IVec3::new(dims[0] as i32 - 1, dims[1] as i32 - 1, dims[2] as i32 - 1),
             origin: bounds.min.into(),
             inv_cell: (Vec3::ONE / cell).into(),
             cell: cell.into(),
@@ -173,8 +180,8 @@ impl Occupancy {
     /// `Some(inside)` when `p`'s cell holds no surface (outside the box: `Some(false)`), `None`
     /// when the surface passes through it.
     #[inline(always)]
-    pub fn classify(&self, p: Vec3) -> Option<bool> {
-        match self.locate(p) {
+    pub fn classify(&self, p: impl Into<Vec3A>) -> Option<bool> {
+        match self.locate(p.into()) {
             None => Some(false),
             Some(c) => Self::answer(self.cells[c]),
         }
@@ -184,9 +191,10 @@ impl Occupancy {
     /// cell's triangles and its reference answer; `None` when neither decides (the caller then
     /// asks the whole mesh). `bvh` must be the one the grid was built on.
     #[inline]
-    pub fn decide(&self, bvh: &MeshBvh, p: Vec3) -> Option<bool> {
+    pub fn decide(&self, bvh: &MeshBvh, p: impl Into<Vec3A>) -> Option<bool> {
+        let p = p.into();
         let Some(c) = self.locate(p) else { return Some(false) };
-        Self::answer(self.cells[c]).or_else(|| self.local.decide(self, bvh, c, p.into()))
+        Self::answer(self.cells[c]).or_else(|| self.local.decide(self, bvh, c, p))
     }
 
     #[inline(always)]
@@ -200,16 +208,15 @@ impl Occupancy {
 
     /// The index of `p`'s cell, `None` outside the box.
     #[inline(always)]
-    fn locate(&self, p: Vec3) -> Option<usize> {
-        if !self.bounds.contains(p) {
+    fn locate(&self, p: Vec3A) -> Option<usize> {
+        if !(p.cmpge(self.min) & p.cmple(self.max)).all() {
             return None;
         }
-        let q = (Vec3A::from(p) - self.origin) * self.inv_cell;
-        // In the box: q ≥ 0 up to rounding; the last cell takes the box's far faces.
-        let i = (q.x as usize).min(self.dims[0] - 1);
-        let j = (q.y as usize).min(self.dims[1] - 1);
-        let k = (q.z as usize).min(self.dims[2] - 1);
-        Some((k * self.dims[1] + j) * self.dims[0] + i)
+        // In the box: q ≥ 0 up to rounding, so truncation is floor; the last cell takes the
+        // box's far faces. Packed truncation: lane-by-lane saturating casts cost a third more.
+        let q = (p - self.origin) * self.inv_cell;
+        let ([i, j, k], _) = truncate(q, self.last);
+        Some(((k * self.dims[1] as i32 + j) * self.dims[0] as i32 + i) as usize)
     }
 
     fn index_range(&self, lo: Vec3A, hi: Vec3A) -> [std::ops::RangeInclusive<usize>; 3] {
