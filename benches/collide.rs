@@ -6,10 +6,11 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use geometry::bake::bake;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::corner_table::CornerTable;
 use geometry::grid::Interp;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, Placement};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use levelsets_bench::asset;
 use rayon::prelude::*;
 use std::hint::black_box;
@@ -77,12 +78,30 @@ fn bench(c: &mut Criterion) {
     g.bench_function("trilinear_phi_1e6_one_core", |bch| {
         bch.iter(|| black_box(q.iter().map(|p| grid128.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
     });
+    // The same through the corner table (a cell's 8 corners in 32 contiguous bytes), one point at
+    // a time and as a batch that requests the lines of points 16 places on.
+    let table = CornerTable::new(&grid128.spec, &grid128.values);
+    let qa: Vec<Vec3A> = q.iter().map(|p| Vec3A::from(*p)).collect();
+    let mut out = vec![0.0f32; qa.len()];
+    g.bench_function("corner_table_phi_1e6_one_core", |bch| {
+        bch.iter(|| black_box(qa.iter().map(|p| table.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
+    });
+    g.bench_function("corner_table_batch_phi_1e6_one_core", |bch| {
+        bch.iter(|| {
+            table.trilinear_batch(&qa, &mut out);
+            black_box(out[out.len() / 2])
+        })
+    });
     // The same on 1e6 points in mesh order (a torus's vertices across the grid): the access
     // pattern of a moving mesh's vertices, where neighbours share cache lines.
     let torus = levelsets_bench::torus(1000);
     let coherent: Vec<Vec3> = torus.positions.iter().map(|p| bb.center() + *p * 0.3 * bb.size()).collect();
     g.bench_function("trilinear_phi_1e6_mesh_order_one_core", |bch| {
         bch.iter(|| black_box(coherent.iter().map(|p| grid128.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
+    });
+    let ca: Vec<Vec3A> = coherent.iter().map(|p| Vec3A::from(*p)).collect();
+    g.bench_function("corner_table_phi_1e6_mesh_order_one_core", |bch| {
+        bch.iter(|| black_box(ca.iter().map(|p| table.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
     });
     // The SDF method per vertex on one core: 1e6 vertices, all inside the grid, half inside A.
     let cloud = geometry::Mesh { positions: q.clone(), triangles: vec![[0, 1, 2]] };

@@ -22,6 +22,7 @@ pub mod bake;
 pub mod bvh;
 pub mod bvh4;
 pub mod closest_point;
+pub mod corner_table;
 pub mod distance;
 pub mod grid;
 pub mod nearest_vertex;

@@ -3,8 +3,9 @@
 //! uses the VFF interpolated the same way.
 
 use super::broad_phase_with;
+use crate::corner_table::CornerTable;
 use crate::force::{ForceSum, penalty};
-use crate::grid::{CellLookup, Interp, SdfGrid};
+use crate::grid::{Interp, SdfGrid};
 use crate::mesh::{Bounds, Mesh};
 use crate::placement::{Placement, RigidTransform};
 use glam::{Vec3, Vec3A};
@@ -53,7 +54,8 @@ pub struct SdfCollider {
     xf: RigidTransform,
     /// Scratch: the vertices found inside, with their cells.
     hits: Vec<Hit>,
-    lookup: CellLookup,
+    /// φ with each cell's corners together (the per-vertex pass reads it alone).
+    table: CornerTable,
 }
 
 impl SdfCollider {
@@ -67,7 +69,7 @@ impl SdfCollider {
             b_centroid: b.volume_centroid(),
             xf: Placement::default().transform(Vec3::ZERO),
             hits: Vec::with_capacity(b.vertex_count()),
-            lookup: grid.spec.lookup(),
+            table: CornerTable::new(&grid.spec, &grid.values),
             grid,
         }
     }
@@ -91,24 +93,22 @@ impl SdfCollider {
         out.forces.clear();
         // The VFF exists: checked in `new`.
         let vff = self.grid.vff.as_deref().unwrap_or(&[]);
-        let values = &self.grid.values;
         let mut sum = ForceSum::default();
         let bp = match interp {
             // Trilinear φ in the broad phase's own pass over B: B's vertices are read once.
             Interp::Trilinear => {
-                let lk = self.lookup;
+                let (table, lk) = (&self.table, *self.table.lookup());
                 self.hits.resize(self.b_local.len(), Hit::default());
                 let (hits, mut count) = (&mut self.hits, 0);
                 let bp = broad_phase_with(&self.b_local, &xf, &self.a_bounds, |i, p| {
                     let Some((base, f)) = lk.cell(p) else { return };
-                    let phi = lk.lerp(values, base, f);
+                    let phi = table.lerp(base, f);
                     // Written always, kept when inside: no branch on φ's sign, which follows
                     // no pattern along B's vertex order and mispredicted often.
                     hits[count] = Hit { vertex: i, phi, base, f };
                     count += (phi < 0.0) as usize;
                 });
-                // The VFF only where it is needed: most lookups touch φ alone (a quarter of the
-                // bytes per corner).
+                // The VFF only where it is needed: most lookups touch φ alone.
                 for h in &hits[..count] {
                     let f = penalty(h.phi, lk.lerp(vff, h.base, h.f), k);
                     out.b_in_a.push(h.vertex);
@@ -136,7 +136,7 @@ impl SdfCollider {
                     for (i, p) in self.b_local.iter().map(|p| Vec3::from(xf.forward.transform_point3a(*p))).enumerate()
                     {
                         let Some((idx, w)) = self.grid.weights(p, interp) else { continue };
-                        let phi: f32 = (0..8).map(|c| w[c] * values[idx[c]]).sum();
+                        let phi: f32 = (0..8).map(|c| w[c] * self.grid.values[idx[c]]).sum();
                         if phi < 0.0 {
                             let v: Vec3 = (0..8).map(|c| w[c] * vff[idx[c]]).sum();
                             let f = penalty(phi, v, k);
