@@ -111,6 +111,17 @@ fn bench(c: &mut Criterion) {
     g.bench_function("sdf_method_per_vertex_1e6_one_core", |bch| {
         bch.iter(|| pool.install(|| sc.query(&Placement::default(), Interp::Trilinear, 1.0, &mut scon)))
     });
+    // The same on the mesh-order points scipy is also measured on, and the portable pass (the
+    // reference the SIMD pass is tested against) beside it.
+    let torus_cloud = geometry::Mesh { positions: coherent.clone(), triangles: vec![[0, 1, 2]] };
+    let mut sc = SdfCollider::new(grid128.clone(), a.bounds(), &torus_cloud);
+    g.bench_function("sdf_method_per_vertex_1e6_mesh_order_one_core", |bch| {
+        bch.iter(|| pool.install(|| sc.query(&Placement::default(), Interp::Trilinear, 1.0, &mut scon)))
+    });
+    let mut sc = sc.without_simd();
+    g.bench_function("sdf_method_portable_per_vertex_1e6_mesh_order_one_core", |bch| {
+        bch.iter(|| pool.install(|| sc.query(&Placement::default(), Interp::Trilinear, 1.0, &mut scon)))
+    });
     g.finish();
 }
 

@@ -44,6 +44,16 @@ impl CornerTable {
         &self.lookup
     }
 
+    /// The quads as floats: cell `base`'s corners are `[4·base, 4·base + 8)`.
+    pub(crate) fn floats(&self) -> &[f32] {
+        bytemuck::cast_slice(&self.quads)
+    }
+
+    /// Bytes a table over `spec` holds (16 per sample), for memory checks before building.
+    pub fn bytes_for(spec: &GridSpec) -> u128 {
+        spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128 * 16
+    }
+
     /// Bytes the table holds.
     pub fn bytes(&self) -> usize {
         self.quads.len() * std::mem::size_of::<Vec4>()

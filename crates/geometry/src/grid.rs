@@ -132,15 +132,15 @@ impl GridSpec {
 /// packed unsigned conversions).
 #[derive(Debug, Clone, Copy)]
 pub struct CellLookup {
-    origin: Vec3A,
+    pub(crate) origin: Vec3A,
     /// 1 / spacing.
-    inv_spacing: f32,
+    pub(crate) inv_spacing: f32,
     /// dims − 1: the largest grid coordinate inside.
-    max: Vec3A,
+    pub(crate) max: Vec3A,
     /// dims − 2: the last cell (the last sample belongs to it).
-    last: IVec3,
-    ny: i32,
-    nz: i32,
+    pub(crate) last: IVec3,
+    pub(crate) ny: i32,
+    pub(crate) nz: i32,
     /// Index strides for +1 along y and x (z is 1).
     sy: usize,
     sx: usize,

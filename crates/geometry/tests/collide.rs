@@ -105,6 +105,34 @@ fn sdf_method_agrees_but_within_a_voxel_of_the_surface() {
 }
 
 #[test]
+fn simd_pass_gives_the_portable_pass_bits() {
+    // Random placements, partly outside the grid, and a mesh whose vertex count is not a
+    // multiple of 8 (sphere_162): the padded lanes must not count.
+    let mut rng = Rng::new(11);
+    let a = load("armadillo.off");
+    let md = MeshDistance::new(&a, SignMethod::Auto);
+    let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 40, None).unwrap(), true, &|_| {});
+    for b_name in ["sphere_162.off", "cube_7526.off", "suzanne.obj"] {
+        let b = load(b_name);
+        let mut fast = SdfCollider::new(grid.clone(), a.bounds(), &b);
+        let mut reference = SdfCollider::new(grid.clone(), a.bounds(), &b).without_simd();
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(fast.uses_simd(), is_x86_feature_detected!("avx2"), "the SIMD pass runs where it can");
+        assert!(!reference.uses_simd());
+        let (mut cf, mut cr) = (SdfContact::default(), SdfContact::default());
+        let mut inside = 0;
+        for _ in 0..20 {
+            let pl = random_placement(&mut rng, &a, &b, 0.6);
+            fast.query(&pl, Interp::Trilinear, 2.0, &mut cf);
+            reference.query(&pl, Interp::Trilinear, 2.0, &mut cr);
+            assert_eq!(cf, cr, "{b_name} at {pl:?}");
+            inside += cf.b_in_a.len();
+        }
+        assert!(inside > 0, "{b_name}: no placement reached inside A; the test would prove nothing");
+    }
+}
+
+#[test]
 fn crossing_blades_touch_with_no_vertex_inside() {
     let a = box_mesh(Vec3::new(-1.0, -0.01, -0.1), Vec3::new(1.0, 0.01, 0.1));
     let b = box_mesh(Vec3::new(-0.01, -1.0, -0.1), Vec3::new(0.01, 1.0, 0.1));

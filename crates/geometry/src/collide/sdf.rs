@@ -35,11 +35,11 @@ pub struct SdfContact {
 
 /// A vertex found inside: φ and where in the grid it was looked up.
 #[derive(Debug, Clone, Copy, Default)]
-struct Hit {
-    vertex: u32,
-    phi: f32,
-    base: usize,
-    f: Vec3A,
+pub(super) struct Hit {
+    pub(super) vertex: u32,
+    pub(super) phi: f32,
+    pub(super) base: usize,
+    pub(super) f: Vec3A,
 }
 
 /// A's grid and VFF with B's vertices, ready for per-frame queries without allocation.
@@ -56,22 +56,47 @@ pub struct SdfCollider {
     hits: Vec<Hit>,
     /// φ with each cell's corners together (the per-vertex pass reads it alone).
     table: CornerTable,
+    /// B's vertices for the AVX2 pass, when the CPU has it (eight vertices a step).
+    #[cfg(target_arch = "x86_64")]
+    soa: Option<super::sdf_avx2::Soa>,
 }
 
 impl SdfCollider {
     /// Takes A's baked grid (it must carry the VFF), A's box and B.
     pub fn new(grid: SdfGrid, a_bounds: Bounds, b: &Mesh) -> SdfCollider {
         assert!(grid.vff.is_some(), "the SDF collider needs a grid baked with its VFF");
+        let b_local: Vec<Vec3A> = b.positions.iter().map(|p| Vec3A::from(*p)).collect();
+        let table = CornerTable::new(&grid.spec, &grid.values);
         SdfCollider {
             a_bounds,
-            b_local: b.positions.iter().map(|p| Vec3A::from(*p)).collect(),
+            #[cfg(target_arch = "x86_64")]
+            soa: super::sdf_avx2::usable(&table).then(|| super::sdf_avx2::Soa::new(&b_local)),
+            b_local,
             b_centre: b.bounds().center(),
             b_centroid: b.volume_centroid(),
             xf: Placement::default().transform(Vec3::ZERO),
             hits: Vec::with_capacity(b.vertex_count()),
-            table: CornerTable::new(&grid.spec, &grid.values),
+            table,
             grid,
         }
+    }
+
+    /// The same collider on the portable per-vertex pass only (the reference the SIMD pass is
+    /// tested against; both give the same bits).
+    pub fn without_simd(mut self) -> SdfCollider {
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.soa = None;
+        }
+        self
+    }
+
+    /// Whether queries take the SIMD pass (x86-64 with AVX2).
+    pub fn uses_simd(&self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return self.soa.is_some();
+        #[cfg(not(target_arch = "x86_64"))]
+        false
     }
 
     /// A's grid.
@@ -84,6 +109,21 @@ impl SdfCollider {
         self.b_local.iter().map(|p| self.xf.forward.transform_point3a(*p).into())
     }
 
+    /// The per-vertex pass on eight vertices a step, where the CPU allows (AVX2): the broad
+    /// phase and the number of hits written to `hits`, or `None` to take the scalar pass.
+    #[inline]
+    fn fast_pass(&mut self, xf: &RigidTransform) -> Option<(super::BroadPhase, usize)> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(soa) = &self.soa {
+            // SAFETY: `soa` exists only when `sdf_avx2::usable` found AVX2 on this CPU.
+            let (lo, hi, count) = unsafe { super::sdf_avx2::pass(&self.table, &xf.forward, soa, &mut self.hits) };
+            let b_world = Bounds { min: lo.into(), max: hi.into() };
+            return Some((super::BroadPhase { overlap: b_world.overlaps(&self.a_bounds), b_world }, count));
+        }
+        let _ = xf;
+        None
+    }
+
     /// Tests B placed by `placement`, with interpolation `interp` and elasticity `k`.
     pub fn query(&mut self, placement: &Placement, interp: Interp, k: f32, out: &mut SdfContact) {
         let xf = placement.transform(self.b_centre);
@@ -91,23 +131,35 @@ impl SdfCollider {
         out.b_in_a.clear();
         out.phi.clear();
         out.forces.clear();
+        let mut sum = ForceSum::default();
+        let fast = if interp == Interp::Trilinear {
+            self.hits.resize(self.b_local.len(), Hit::default());
+            self.fast_pass(&xf)
+        } else {
+            None
+        };
         // The VFF exists: checked in `new`.
         let vff = self.grid.vff.as_deref().unwrap_or(&[]);
-        let mut sum = ForceSum::default();
         let bp = match interp {
             // Trilinear φ in the broad phase's own pass over B: B's vertices are read once.
             Interp::Trilinear => {
                 let (table, lk) = (&self.table, *self.table.lookup());
-                self.hits.resize(self.b_local.len(), Hit::default());
-                let (hits, mut count) = (&mut self.hits, 0);
-                let bp = broad_phase_with(&self.b_local, &xf, &self.a_bounds, |i, p| {
-                    let Some((base, f)) = lk.cell(p) else { return };
-                    let phi = table.lerp(base, f);
-                    // Written always, kept when inside: no branch on φ's sign, which follows
-                    // no pattern along B's vertex order and mispredicted often.
-                    hits[count] = Hit { vertex: i, phi, base, f };
-                    count += (phi < 0.0) as usize;
-                });
+                let (bp, count) = match fast {
+                    Some(done) => done,
+                    None => {
+                        let (hits, mut count) = (&mut self.hits, 0);
+                        let bp = broad_phase_with(&self.b_local, &xf, &self.a_bounds, |i, p| {
+                            let Some((base, f)) = lk.cell(p) else { return };
+                            let phi = table.lerp(base, f);
+                            // Written always, kept when inside: no branch on φ's sign, which
+                            // follows no pattern along B's vertex order and mispredicted often.
+                            hits[count] = Hit { vertex: i, phi, base, f };
+                            count += (phi < 0.0) as usize;
+                        });
+                        (bp, count)
+                    }
+                };
+                let hits = &self.hits;
                 // The VFF only where it is needed: most lookups touch φ alone.
                 for h in &hits[..count] {
                     let f = penalty(h.phi, lk.lerp(vff, h.base, h.f), k);
