@@ -112,8 +112,11 @@ def contains(results):
                            "open3d_compute_occupancy_nsamples3_us_per_point": t3 / len(pts) * 1e6}
 
 
-def interp(results, tmp):
+def interp(results, tmp, exe):
     from scipy.ndimage import map_coordinates
+    if not os.path.exists(os.path.join(tmp, "armadillo.off_128.npy")):  # --only without sdf
+        subprocess.run([exe, "sdf", os.path.join(ASSETS, "armadillo.off"), "-o", os.path.join(tmp, "armadillo.off_128.npy"),
+                        "--samples-x", "128", "--backend", "cpu", "-q"], check=True)
     grid = np.load(os.path.join(tmp, "armadillo.off_128.npy")).astype(np.float64)
     rng = np.random.default_rng(0)
     coords = rng.random((3, 1_000_000)) * (np.array(grid.shape)[:, None] - 1)
@@ -136,16 +139,22 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--levelsets", default="target/release/levelsets")
     ap.add_argument("--out", default="peers.json")
+    ap.add_argument("--only", default="taubin,sdf,contains,interp", help="comma-separated parts to run")
     a = ap.parse_args()
+    parts = set(a.only.split(","))
     import numpy, scipy, trimesh, open3d
     from importlib.metadata import version
     results = {"versions": {"numpy": numpy.__version__, "scipy": scipy.__version__, "trimesh": trimesh.__version__, "open3d": open3d.__version__, "pysdf": version("pysdf")},
                "cpu_count": os.cpu_count(), "taubin": {}, "sdf": {}}
     with tempfile.TemporaryDirectory() as tmp:
-        taubin(results)
-        sdf(results, a.levelsets, tmp)
-        contains(results)
-        interp(results, tmp)
+        if "taubin" in parts:
+            taubin(results)
+        if "sdf" in parts:
+            sdf(results, a.levelsets, tmp)
+        if "contains" in parts:
+            contains(results)
+        if "interp" in parts:
+            interp(results, tmp, a.levelsets)
     json.dump(results, open(a.out, "w"), indent=2)
     print(json.dumps(results, indent=2))
 

@@ -4,6 +4,7 @@
 mod backend;
 mod cache;
 mod cmd;
+mod memory;
 mod output;
 mod render;
 mod slice;

@@ -133,6 +133,11 @@ fn sdf_refuses_grids_over_the_memory_limit_before_allocating() {
     fails("sdf {} -o {} --samples-x 100000", &[&spot, s(&grid)], 1, "needs about");
     fails("sdf {} -o {} --samples-x 64 --max-memory 1K", &[&spot, s(&grid)], 1, "limit");
     assert!(!grid.exists(), "no partial output");
+    // collide checks A's grid before the mesh method's work too, and --max-memory is parsed.
+    let b = asset("sphere_162.off");
+    fails("collide {} {} --samples-x 100000 --json", &[&spot, &b], 1, "needs about");
+    fails("collide {} {} --method sdf --samples-x 64 --max-memory 1K", &[&spot, &b], 1, "limit");
+    fails("collide {} {} --method sdf --max-memory lots", &[&spot, &b], 1, "--max-memory");
 }
 
 #[test]

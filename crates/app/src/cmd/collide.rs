@@ -8,6 +8,7 @@ use anyhow::{Result, bail};
 use geometry::bake::bake;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::corner_table::CornerTable;
 use geometry::force::{penalty, total_and_torque};
 use geometry::grid::Interp;
 use geometry::sign::SignMethod;
@@ -66,6 +67,10 @@ pub struct Args {
     /// Bake A's grid even if a cached one exists.
     #[arg(long)]
     no_cache: bool,
+    /// Refuse A's grid (with its VFF and lookup table) above this size, e.g. 8G (default: a
+    /// quarter of physical memory).
+    #[arg(long)]
+    max_memory: Option<String>,
     #[command(flatten)]
     common: crate::output::Common,
 }
@@ -80,6 +85,12 @@ pub fn run(a: Args) -> Result<()> {
     let mesh_a = load_mesh(&a.mesh_a, false, a.common.quiet)?;
     let mesh_b = load_mesh(&a.mesh_b, false, a.common.quiet)?;
     let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
+    if a.method != Method::Mesh {
+        // Checked before any work: the bake (φ, VFF, the cache file) and the collider's table.
+        let spec = GridSpec::for_bounds(&mesh_a.bounds(), a.samples_x, a.padding)?;
+        let need = spec.bytes_needed(true) + CornerTable::bytes_for(&spec);
+        crate::memory::check_grid(&spec, need, a.max_memory.as_deref())?;
+    }
     let t0 = Instant::now();
     let mut out = serde_json::Map::new();
     let mut aabb_overlap = false;

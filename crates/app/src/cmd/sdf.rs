@@ -66,24 +66,9 @@ pub fn run(a: Args) -> Result<()> {
     if a.png.is_some() != a.slice.is_some() {
         bail!("--slice and --png go together");
     }
-    let limit = match &a.max_memory {
-        Some(s) => parse_bytes(s).map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?,
-        None => physical_memory() / 4,
-    };
     let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
     let spec = GridSpec::for_bounds(&mesh.bounds(), a.samples_x, a.padding)?;
-    let need = spec.bytes_needed(a.vff.is_some());
-    if need > limit as u128 {
-        bail!(
-            "the grid {}x{}x{} ({} samples) needs about {} but the limit is {} (a quarter of physical memory unless --max-memory says otherwise)",
-            spec.dims.x,
-            spec.dims.y,
-            spec.dims.z,
-            spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128,
-            human(need),
-            human(limit as u128)
-        );
-    }
+    crate::memory::check_grid(&spec, spec.bytes_needed(a.vff.is_some()), a.max_memory.as_deref())?;
     let t0 = Instant::now();
     let closed = Topology::of(&mesh).closed;
     let sign = a.sign.resolve(closed);
@@ -175,38 +160,4 @@ fn write_grid(path: &Path, grid: &SdfGrid, info: &serde_json::Value) -> Result<(
 fn gpu_bake(ctx: &compute::GpuContext, md: &MeshDistance, spec: GridSpec, with_vff: bool) -> Result<SdfGrid> {
     let baker = compute::bake::GpuBaker::new(ctx, md)?;
     Ok(baker.bake(spec, with_vff)?)
-}
-
-/// "4G", "512M", "1000000" → bytes.
-fn parse_bytes(s: &str) -> Result<u64, String> {
-    let s = s.trim();
-    let (num, mul) = match s.chars().last() {
-        Some('K' | 'k') => (&s[..s.len() - 1], 1u64 << 10),
-        Some('M' | 'm') => (&s[..s.len() - 1], 1 << 20),
-        Some('G' | 'g') => (&s[..s.len() - 1], 1 << 30),
-        Some('T' | 't') => (&s[..s.len() - 1], 1 << 40),
-        _ => (s, 1),
-    };
-    let v: f64 = num.parse().map_err(|_| format!("'{s}' is not a size such as 4G"))?;
-    if !(v.is_finite() && v > 0.0) {
-        return Err(format!("'{s}' is not a positive size"));
-    }
-    Ok((v * mul as f64) as u64)
-}
-
-/// MemTotal from /proc/meminfo, or 8 GiB when it cannot be read.
-fn physical_memory() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("MemTotal:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
-        })
-        .map_or(8 << 30, |kb| kb * 1024)
-}
-
-fn human(b: u128) -> String {
-    let g = b as f64 / (1u64 << 30) as f64;
-    if g >= 1.0 { format!("{g:.2} GiB") } else { format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64) }
 }

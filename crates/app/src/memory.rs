@@ -1,0 +1,59 @@
+//! The memory guard of the grid commands: a grid's size is checked before anything is allocated.
+
+use anyhow::{Result, bail};
+use geometry::GridSpec;
+
+/// Refuses a grid whose `need` bytes exceed the limit: `max_memory` ("4G", "512M", a byte
+/// count) or, by default, a quarter of physical memory. The message says what it would need.
+pub fn check_grid(spec: &GridSpec, need: u128, max_memory: Option<&str>) -> Result<()> {
+    let limit = match max_memory {
+        Some(s) => parse_bytes(s).map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?,
+        None => physical_memory() / 4,
+    };
+    if need > limit as u128 {
+        bail!(
+            "the grid {}x{}x{} ({} samples) needs about {} but the limit is {} (a quarter of physical memory unless --max-memory says otherwise)",
+            spec.dims.x,
+            spec.dims.y,
+            spec.dims.z,
+            spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128,
+            human(need),
+            human(limit as u128)
+        );
+    }
+    Ok(())
+}
+
+/// "4G", "512M", "1000000" → bytes.
+fn parse_bytes(s: &str) -> Result<u64, String> {
+    let s = s.trim();
+    let (num, mul) = match s.chars().last() {
+        Some('K' | 'k') => (&s[..s.len() - 1], 1u64 << 10),
+        Some('M' | 'm') => (&s[..s.len() - 1], 1 << 20),
+        Some('G' | 'g') => (&s[..s.len() - 1], 1 << 30),
+        Some('T' | 't') => (&s[..s.len() - 1], 1 << 40),
+        _ => (s, 1),
+    };
+    let v: f64 = num.parse().map_err(|_| format!("'{s}' is not a size such as 4G"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("'{s}' is not a positive size"));
+    }
+    Ok((v * mul as f64) as u64)
+}
+
+/// MemTotal from /proc/meminfo, or 8 GiB when it cannot be read.
+fn physical_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemTotal:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
+        .map_or(8 << 30, |kb| kb * 1024)
+}
+
+fn human(b: u128) -> String {
+    let g = b as f64 / (1u64 << 30) as f64;
+    if g >= 1.0 { format!("{g:.2} GiB") } else { format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64) }
+}
