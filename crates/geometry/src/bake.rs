@@ -1,15 +1,15 @@
 //! Whole-grid signed distance and vector force field, on all threads.
 //!
-//! Rows along z (contiguous in memory) are the unit of work. Within a row each exact query is
-//! bounded by the previous sample's distance plus the spacing (triangle inequality), which prunes
-//! most of the BVH without changing any value. With the parity method, a sample's sign is copied
+//! Rows along z (contiguous in memory) are the unit of work. Within a row each exact query
+//! starts from the previous sample's closest triangle: its distance bounds the search from the
+//! outset (usually it is the answer), which prunes most of the BVH without changing any value. With the parity method, a sample's sign is copied
 //! from its row neighbour whenever either of the two is farther than the spacing from the surface:
 //! the ball of that radius around it holds the segment between them and no surface, so the
 //! surface cannot separate them. Only samples near the surface cast rays. With winding-number
 //! signs, a large grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so
 //! only samples near the surface or the boundary evaluate w. The values stay exact.
 
-use crate::closest_point::closest_point;
+use crate::closest_point::closest_point_from;
 use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid};
 use crate::nearest_vertex::NearestVertex;
@@ -56,7 +56,7 @@ pub type Progress<'a> = &'a (dyn Fn(usize) + Sync);
 pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
     let nz = spec.dims.z as usize;
     let done = AtomicUsize::new(0);
-    // Rounding margin for the neighbour bound and the sign copy (distances are f32).
+    // Rounding margin for the sign copy (distances are f32).
     let h = spec.spacing;
     let slack = 1e-5 * (h + md.bounds.diagonal());
     // Worth its build (about one evaluation per cell) on big grids, with a cell per eight
@@ -76,13 +76,14 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
         let ny = spec.dims.y as usize;
         let (i, j) = ((r / ny) as u32, (r % ny) as u32);
         let mut prev: Option<(f32, bool)> = None;
+        let mut near: Option<u32> = None;
         let mut dirs = dirs;
         for k in 0..nz {
             let p = spec.point(i, j, k as u32);
-            let bound = prev.map_or(f32::INFINITY, |(d, _)| d + h + slack);
-            let hit = closest_point(&md.bvh, p, bound).or_else(|| closest_point(&md.bvh, p, f32::INFINITY));
-            // A non-empty tree always yields a hit without a bound.
-            let hit = hit.expect("a mesh has at least one triangle");
+            // From the previous sample's triangle: usually the answer, or nearly.
+            let hit = closest_point_from(&md.bvh, p, near.unwrap_or(0));
+            near = Some(hit.leaf_triangle);
+            let hit = hit.hit(&md.bvh);
             let d = hit.distance;
             let inside = if d == 0.0 {
                 false

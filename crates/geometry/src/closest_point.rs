@@ -4,7 +4,7 @@
 
 use crate::bvh::{MeshBvh, Stack};
 use crate::bvh4::LEAF;
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 
 /// Which part of a triangle the closest point lies on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -106,9 +106,50 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
     if bound < 0.0 || bound.is_nan() || bvh.bvh.nodes.is_empty() {
         return None;
     }
+    let best_d2 = if bound.is_finite() { bound * bound } else { f32::INFINITY };
+    search(bvh, p.into(), best_d2, None).map(|s| s.hit(bvh))
+}
+
+/// A closest-point answer with the triangle's leaf-order index (what [`closest_point_from`]
+/// starts from).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeafHit {
+    d2: f32,
+    point: Vec3A,
+    /// The triangle in the BVH's leaf order.
+    pub leaf_triangle: u32,
+    feature: Feature,
+}
+
+impl LeafHit {
+    /// The public answer (the triangle in mesh order).
+    pub fn hit(&self, bvh: &MeshBvh) -> ClosestHit {
+        ClosestHit {
+            distance: self.d2.sqrt(),
+            point: self.point.into(),
+            triangle: bvh.triangle_ids[self.leaf_triangle as usize],
+            feature: self.feature,
+        }
+    }
+}
+
+/// The closest point on the mesh to `p`, the search starting from leaf-order triangle `start`
+/// (a neighbouring query's answer): its distance from `p` bounds the search from the outset, far
+/// tighter than a neighbour's distance plus the step, so most subtrees are never opened. The
+/// answer is exact whatever `start` is.
+pub fn closest_point_from(bvh: &MeshBvh, p: Vec3, start: u32) -> LeafHit {
     let p = Vec3A::from(p);
-    let mut best_d2 = if bound.is_finite() { bound * bound } else { f32::INFINITY };
-    let mut best: Option<(Vec3A, u32, Feature)> = None;
+    let t = &bvh.triangles[start as usize];
+    let (q, f) = closest_on_triangle(p, t.a, t.b, t.c);
+    let d2 = (q - p).length_squared();
+    // The search keeps `start` unless it finds better, so it always has an answer.
+    search(bvh, p, d2, Some((q, start, f))).unwrap_or(LeafHit { d2, point: q, leaf_triangle: start, feature: f })
+}
+
+/// Nearer child first, pruning boxes farther than the best so far (`best_d2`, with `best` its
+/// triangle when one is known).
+#[inline]
+fn search(bvh: &MeshBvh, p: Vec3A, mut best_d2: f32, mut best: Option<(Vec3A, u32, Feature)>) -> Option<LeafHit> {
     let wide = &bvh.wide;
     // Entries carry the lower bound they were pushed with, so a subtree the shrinking best has
     // since excluded is dropped without touching it; leaves carry their triangle count.
@@ -132,36 +173,41 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
             continue;
         }
         let node = &wide.nodes[e as usize];
-        let d = node.distances_squared(p).to_array();
+        let dv = node.distances_squared(p);
+        // The children within the best so far, as lane bits. Unused lanes are +∞ away, which
+        // only an unbounded search (best still +∞) would accept.
+        let mut m = dv.cmple(Vec4::splat(best_d2)).bitmask();
+        if best_d2 == f32::INFINITY {
+            m &= node.child.iter().enumerate().fold(0, |b, (i, &c)| b | (((c != u32::MAX) as u32) << i));
+        }
+        let d = dv.to_array();
+        let kid = |i: u32| (d[i as usize], node.child[i as usize], node.count[i as usize]);
+        if m.count_ones() <= 1 {
+            // One child or none: the common case once the bound is tight.
+            if m != 0 {
+                stack.push(kid(m.trailing_zeros()));
+            }
+            continue;
+        }
         let mut kids = [(0.0f32, 0u32, 0u32); 4];
         let mut n = 0;
-        for ((&dl, &child), &count) in d.iter().zip(&node.child).zip(&node.count) {
-            // Lanes fill from the first; an unused one is +∞ away, which an unbounded search
-            // would not reject.
-            if child == u32::MAX {
-                break;
+        while m != 0 {
+            let k = kid(m.trailing_zeros());
+            m &= m - 1;
+            // Insertion by decreasing distance: the nearest is pushed last, popped first.
+            let mut at = n;
+            while at > 0 && kids[at - 1].0 < k.0 {
+                kids[at] = kids[at - 1];
+                at -= 1;
             }
-            if dl <= best_d2 {
-                // Insertion by decreasing distance: the nearest is pushed last, popped first.
-                let mut at = n;
-                while at > 0 && kids[at - 1].0 < dl {
-                    kids[at] = kids[at - 1];
-                    at -= 1;
-                }
-                kids[at] = (dl, child, count);
-                n += 1;
-            }
+            kids[at] = k;
+            n += 1;
         }
         for &k in &kids[..n] {
             stack.push(k);
         }
     }
-    best.map(|(q, k, f)| ClosestHit {
-        distance: best_d2.sqrt(),
-        point: q.into(),
-        triangle: bvh.triangle_ids[k as usize],
-        feature: f,
-    })
+    best.map(|(point, leaf_triangle, feature)| LeafHit { d2: best_d2, point, leaf_triangle, feature })
 }
 
 /// The closest point by brute force over every triangle (the reference the tests use).
