@@ -79,7 +79,8 @@ fn bench(c: &mut Criterion) {
         bch.iter(|| black_box(q.iter().map(|p| grid128.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
     });
     // The same through the corner table (a cell's 8 corners in 32 contiguous bytes), one point at
-    // a time and as a batch that requests the lines of points 16 places on.
+    // a time and as a batch (eight points a step with AVX2; the portable batch requests the
+    // lines of points 16 places on).
     let table = CornerTable::new(&grid128.spec, &grid128.values);
     let qa: Vec<Vec3A> = q.iter().map(|p| Vec3A::from(*p)).collect();
     let mut out = vec![0.0f32; qa.len()];
@@ -89,6 +90,12 @@ fn bench(c: &mut Criterion) {
     g.bench_function("corner_table_batch_phi_1e6_one_core", |bch| {
         bch.iter(|| {
             table.trilinear_batch(&qa, &mut out);
+            black_box(out[out.len() / 2])
+        })
+    });
+    g.bench_function("corner_table_batch_portable_phi_1e6_one_core", |bch| {
+        bch.iter(|| {
+            table.trilinear_batch_portable(&qa, &mut out);
             black_box(out[out.len() / 2])
         })
     });
@@ -102,6 +109,12 @@ fn bench(c: &mut Criterion) {
     let ca: Vec<Vec3A> = coherent.iter().map(|p| Vec3A::from(*p)).collect();
     g.bench_function("corner_table_phi_1e6_mesh_order_one_core", |bch| {
         bch.iter(|| black_box(ca.iter().map(|p| table.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
+    });
+    g.bench_function("corner_table_batch_phi_1e6_mesh_order_one_core", |bch| {
+        bch.iter(|| {
+            table.trilinear_batch(&ca, &mut out);
+            black_box(out[out.len() / 2])
+        })
     });
     // The SDF method per vertex on one core: 1e6 vertices, all inside the grid, half inside A.
     let cloud = geometry::Mesh { positions: q.clone(), triangles: vec![[0, 1, 2]] };

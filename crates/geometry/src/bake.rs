@@ -59,11 +59,12 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
     // Rounding margin for the sign copy (distances are f32).
     let h = spec.spacing;
     let slack = 1e-5 * (h + md.bounds.diagonal());
-    // Worth its build (about one evaluation per cell) on big grids, with a cell per eight
-    // samples at most.
+    // Worth its build (about one evaluation per cell) once the grid has twice the fewest cells
+    // an occupancy grid has in samples (bunny at samples-x 64, 213k samples: 1.77 -> 0.61 s);
+    // a cell per eight samples, MIN_CELLS at least.
     let samples = spec.len().unwrap_or(0);
     let occupancy = match md.winding_tree() {
-        Some(tree) if md.occupancy().is_none() && samples > 8 * MIN_CELLS => {
+        Some(tree) if md.occupancy().is_none() && samples > 2 * MIN_CELLS => {
             Occupancy::for_winding_with_cells(&md.bvh, tree, &md.bounds, samples / 8)
         }
         _ => None,

@@ -3,8 +3,6 @@
 
 pub mod mesh;
 pub mod sdf;
-#[cfg(target_arch = "x86_64")]
-mod sdf_avx2;
 pub mod tri_tri;
 
 use crate::mesh::Bounds;

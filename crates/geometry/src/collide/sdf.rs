@@ -35,11 +35,11 @@ pub struct SdfContact {
 
 /// A vertex found inside: φ and where in the grid it was looked up.
 #[derive(Debug, Clone, Copy, Default)]
-pub(super) struct Hit {
-    pub(super) vertex: u32,
-    pub(super) phi: f32,
-    pub(super) base: usize,
-    pub(super) f: Vec3A,
+pub(crate) struct Hit {
+    pub(crate) vertex: u32,
+    pub(crate) phi: f32,
+    pub(crate) base: usize,
+    pub(crate) f: Vec3A,
 }
 
 /// A's grid and VFF with B's vertices, ready for per-frame queries without allocation.
@@ -58,7 +58,7 @@ pub struct SdfCollider {
     table: CornerTable,
     /// B's vertices for the AVX2 pass, when the CPU has it (eight vertices a step).
     #[cfg(target_arch = "x86_64")]
-    soa: Option<super::sdf_avx2::Soa>,
+    soa: Option<crate::corner_table::avx2::Soa>,
 }
 
 impl SdfCollider {
@@ -70,7 +70,7 @@ impl SdfCollider {
         SdfCollider {
             a_bounds,
             #[cfg(target_arch = "x86_64")]
-            soa: super::sdf_avx2::usable(&table).then(|| super::sdf_avx2::Soa::new(&b_local)),
+            soa: crate::corner_table::avx2::usable(&table).then(|| crate::corner_table::avx2::Soa::new(&b_local)),
             b_local,
             b_centre: b.bounds().center(),
             b_centroid: b.volume_centroid(),
@@ -116,7 +116,8 @@ impl SdfCollider {
         #[cfg(target_arch = "x86_64")]
         if let Some(soa) = &self.soa {
             // SAFETY: `soa` exists only when `sdf_avx2::usable` found AVX2 on this CPU.
-            let (lo, hi, count) = unsafe { super::sdf_avx2::pass(&self.table, &xf.forward, soa, &mut self.hits) };
+            let (lo, hi, count) =
+                unsafe { crate::corner_table::avx2::pass(&self.table, &xf.forward, soa, &mut self.hits) };
             let b_world = Bounds { min: lo.into(), max: hi.into() };
             return Some((super::BroadPhase { overlap: b_world.overlaps(&self.a_bounds), b_world }, count));
         }

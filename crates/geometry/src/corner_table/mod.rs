@@ -7,6 +7,9 @@
 //! sample, four times φ's (36 MB at N = 128 over armadillo). Values are bit-identical to
 //! [`CellLookup::lerp`] on the plain grid, in the same order of operations.
 
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2;
+
 use crate::grid::{CellLookup, GridSpec};
 use glam::{Vec3A, Vec4};
 
@@ -78,9 +81,22 @@ impl CornerTable {
         Some(self.lerp(base, f))
     }
 
-    /// Trilinear φ at every point of `points` into `out` (NaN outside the grid), with the cache
-    /// lines of the points `AHEAD` places on requested early: random points overlap their misses.
+    /// Trilinear φ at every point of `points` into `out` (NaN outside the grid): eight points a
+    /// step where the CPU has AVX2 (the same bits), else one at a time with the cache lines of
+    /// the points `AHEAD` places on requested early, so random points overlap their misses.
     pub fn trilinear_batch(&self, points: &[Vec3A], out: &mut [f32]) {
+        assert_eq!(points.len(), out.len(), "one output per point");
+        #[cfg(target_arch = "x86_64")]
+        if avx2::usable(self) {
+            // SAFETY: `usable` found AVX2 on this CPU; the lengths are equal (asserted).
+            unsafe { avx2::phi_batch(self, points, out) };
+            return;
+        }
+        self.trilinear_batch_portable(points, out);
+    }
+
+    /// [`CornerTable::trilinear_batch`] without SIMD (the reference it is tested against).
+    pub fn trilinear_batch_portable(&self, points: &[Vec3A], out: &mut [f32]) {
         assert_eq!(points.len(), out.len(), "one output per point");
         const AHEAD: usize = 16;
         for (i, (p, o)) in points.iter().zip(out.iter_mut()).enumerate() {
@@ -131,11 +147,20 @@ mod tests {
             }
         }
         assert!(tested > 300);
-        let pts: Vec<Vec3A> = (0..50).map(|s| Vec3A::from(b.min + b.size() * (s as f32 / 49.0))).collect();
-        let mut out = vec![0.0; pts.len()];
+        // Batches (SIMD where the CPU has it, and the portable one), a length that is not a
+        // multiple of 8, points inside and outside.
+        let pts: Vec<Vec3A> =
+            (0..53).map(|s| Vec3A::from(b.min - 0.1 + (b.size() + 0.2) * (s as f32 / 52.0))).collect();
+        let (mut out, mut portable) = (vec![0.0; pts.len()], vec![0.0; pts.len()]);
         table.trilinear_batch(&pts, &mut out);
-        for (p, o) in pts.iter().zip(&out) {
-            assert_eq!(o.to_bits(), lk.trilinear(&values, *p).unwrap().to_bits());
+        table.trilinear_batch_portable(&pts, &mut portable);
+        let mut inside = 0;
+        for ((p, o), q) in pts.iter().zip(&out).zip(&portable) {
+            let want = lk.trilinear(&values, *p).unwrap_or(f32::NAN);
+            assert_eq!(o.to_bits(), want.to_bits(), "{p}");
+            assert_eq!(q.to_bits(), want.to_bits(), "{p}");
+            inside += want.is_finite() as usize;
         }
+        assert!(inside > 30 && inside < 53);
     }
 }

@@ -1,0 +1,215 @@
+//! The corner table's lookups eight points at a time (AVX2): the same arithmetic as the scalar
+//! path in the same order (B's rigid transform, the cell, the seven lerps; no fused
+//! multiply–adds), so φ, the cell and the moved box agree bit for bit. The corners come by
+//! gathers from the table.
+//!
+//! Two callers: the SDF method's per-vertex pass ([`pass`], B's vertices moved and boxed on the
+//! way) and [`phi_batch`] (φ at given points).
+
+use super::CornerTable;
+use crate::collide::sdf::Hit;
+use glam::{Affine3A, Vec3A};
+use std::arch::x86_64::*;
+
+/// B's vertices in its frame as three coordinate arrays, padded to a multiple of 8 by repeating
+/// the last vertex (which leaves the moved box unchanged).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Soa {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    /// Vertices before padding.
+    n: usize,
+}
+
+impl Soa {
+    pub(crate) fn new(points: &[Vec3A]) -> Soa {
+        let n = points.len();
+        let padded = if n == 0 { 0 } else { n.next_multiple_of(8) };
+        let at = |i: usize| points[i.min(n - 1)];
+        let (mut x, mut y, mut z) =
+            (Vec::with_capacity(padded), Vec::with_capacity(padded), Vec::with_capacity(padded));
+        for i in 0..padded {
+            let p = at(i);
+            x.push(p.x);
+            y.push(p.y);
+            z.push(p.z);
+        }
+        Soa { x, y, z, n }
+    }
+}
+
+/// Whether the AVX2 paths can run: the CPU has AVX2 and every corner index of the table fits
+/// the gathers' 32-bit offsets.
+pub(crate) fn usable(table: &CornerTable) -> bool {
+    is_x86_feature_detected!("avx2") && table.floats().len() < i32::MAX as usize
+}
+
+/// The table's lookup constants in lanes.
+#[derive(Clone, Copy)]
+struct Lanes {
+    origin: [__m256; 3],
+    inv: __m256,
+    max: [__m256; 3],
+    last: [__m256i; 3],
+    ny: __m256i,
+    nz: __m256i,
+}
+
+/// Eight lookups: φ, which lanes lie in the grid, the cells and the fractions.
+struct Eight {
+    phi: __m256,
+    inside: __m256,
+    base: __m256i,
+    f: [__m256; 3],
+}
+
+#[target_feature(enable = "avx2")]
+fn lanes(table: &CornerTable) -> Lanes {
+    let lk = table.lookup();
+    let s = _mm256_set1_ps;
+    let i = _mm256_set1_epi32;
+    Lanes {
+        origin: [s(lk.origin.x), s(lk.origin.y), s(lk.origin.z)],
+        inv: s(lk.inv_spacing),
+        max: [s(lk.max.x), s(lk.max.y), s(lk.max.z)],
+        last: [i(lk.last.x), i(lk.last.y), i(lk.last.z)],
+        ny: i(lk.ny),
+        nz: i(lk.nz),
+    }
+}
+
+/// φ at eight world points `w` of which the lanes in `real` count (the others are not read).
+#[target_feature(enable = "avx2")]
+#[inline]
+fn lookup(v: &[f32], c: &Lanes, w: [__m256; 3], real: __m256) -> Eight {
+    let zero = _mm256_setzero_ps();
+    let g: [__m256; 3] = std::array::from_fn(|d| _mm256_mul_ps(_mm256_sub_ps(w[d], c.origin[d]), c.inv));
+    let within =
+        |d: usize| _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(g[d], zero), _mm256_cmp_ps::<_CMP_LE_OQ>(g[d], c.max[d]));
+    let inside = _mm256_and_ps(_mm256_and_ps(within(0), within(1)), _mm256_and_ps(within(2), real));
+    if _mm256_movemask_ps(inside) == 0 {
+        return Eight { phi: zero, inside, base: _mm256_setzero_si256(), f: [zero; 3] };
+    }
+    // g ≥ 0 in the lanes that count, so truncation is floor; capped at the last cell.
+    let cell: [__m256i; 3] = std::array::from_fn(|d| _mm256_min_epi32(_mm256_cvttps_epi32(g[d]), c.last[d]));
+    let f: [__m256; 3] = std::array::from_fn(|d| _mm256_sub_ps(g[d], _mm256_cvtepi32_ps(cell[d])));
+    let base = _mm256_add_epi32(
+        _mm256_mullo_epi32(_mm256_add_epi32(_mm256_mullo_epi32(cell[0], c.ny), cell[1]), c.nz),
+        cell[2],
+    );
+    let off = _mm256_slli_epi32::<2>(base);
+    // SAFETY: lanes outside the grid are masked off; inside, 4·base + 7 < v.len() (the cell's
+    // two quads exist) and fits i32 (`usable`).
+    let corner = |k: i32| unsafe {
+        _mm256_mask_i32gather_ps::<4>(zero, v.as_ptr(), _mm256_add_epi32(off, _mm256_set1_epi32(k)), inside)
+    };
+    let l = |a: __m256, b: __m256, t: __m256| _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), t));
+    let z = [0, 1, 2, 3].map(|k| l(corner(k), corner(k + 4), f[2]));
+    let phi = l(l(z[0], z[1], f[1]), l(z[2], z[3], f[1]), f[0]);
+    Eight { phi, inside, base, f }
+}
+
+/// Lanes below `n − start` (the real points of the block at `start`).
+#[target_feature(enable = "avx2")]
+#[inline]
+fn real_lanes(n: usize, start: usize) -> __m256 {
+    let count = _mm256_set1_epi32((n - start).min(8) as i32);
+    _mm256_castsi256_ps(_mm256_cmpgt_epi32(count, _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)))
+}
+
+/// Moves B's vertices by `m` and writes each vertex inside A's grid with φ < 0 to `hits` from
+/// the start, in vertex order (`hits` holds at least one entry per vertex). Returns B's moved
+/// box (min, max) and the number of hits.
+///
+/// # Safety
+/// The CPU must have AVX2 ([`usable`]).
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn pass(table: &CornerTable, m: &Affine3A, b: &Soa, hits: &mut [Hit]) -> (Vec3A, Vec3A, usize) {
+    let mut count = 0;
+    let (c, v) = (lanes(table), table.floats());
+    let set = _mm256_set1_ps;
+    let (c0, c1, c2, t) = (m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis, m.translation);
+    let (mut lo, mut hi) = ([set(f32::INFINITY); 3], [set(f32::NEG_INFINITY); 3]);
+    let mut tmp = [[0f32; 8]; 4];
+    let mut base_tmp = [0i32; 8];
+    for start in (0..b.x.len()).step_by(8) {
+        // SAFETY: start + 8 ≤ len, the arrays being padded to a multiple of 8.
+        let (px, py, pz) = unsafe {
+            (
+                _mm256_loadu_ps(b.x.as_ptr().add(start)),
+                _mm256_loadu_ps(b.y.as_ptr().add(start)),
+                _mm256_loadu_ps(b.z.as_ptr().add(start)),
+            )
+        };
+        // glam's order: ((x_axis·px + y_axis·py) + z_axis·pz) + translation.
+        let row = |a: f32, b: f32, c: f32, d: f32| {
+            let r = _mm256_add_ps(_mm256_mul_ps(set(a), px), _mm256_mul_ps(set(b), py));
+            _mm256_add_ps(_mm256_add_ps(r, _mm256_mul_ps(set(c), pz)), set(d))
+        };
+        let w = [row(c0.x, c1.x, c2.x, t.x), row(c0.y, c1.y, c2.y, t.y), row(c0.z, c1.z, c2.z, t.z)];
+        for d in 0..3 {
+            lo[d] = _mm256_min_ps(lo[d], w[d]);
+            hi[d] = _mm256_max_ps(hi[d], w[d]);
+        }
+        let e = lookup(v, &c, w, real_lanes(b.n, start));
+        let hit = _mm256_movemask_ps(_mm256_and_ps(e.inside, _mm256_cmp_ps::<_CMP_LT_OQ>(e.phi, _mm256_setzero_ps())));
+        if hit == 0 {
+            continue;
+        }
+        // SAFETY: each store writes 8 lanes into an 8-element array.
+        unsafe {
+            _mm256_storeu_ps(tmp[0].as_mut_ptr(), e.phi);
+            for d in 0..3 {
+                _mm256_storeu_ps(tmp[1 + d].as_mut_ptr(), e.f[d]);
+            }
+            _mm256_storeu_si256(base_tmp.as_mut_ptr().cast(), e.base);
+        }
+        let mut bits = hit as u32;
+        while bits != 0 {
+            let k = bits.trailing_zeros() as usize;
+            let f = Vec3A::new(tmp[1][k], tmp[2][k], tmp[3][k]);
+            hits[count] = Hit { vertex: (start + k) as u32, phi: tmp[0][k], base: base_tmp[k] as usize, f };
+            count += 1;
+            bits &= bits - 1;
+        }
+    }
+    let lanes_of = |r: __m256| {
+        let mut a = [0f32; 8];
+        // SAFETY: 8 lanes into an 8-element array.
+        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), r) };
+        a
+    };
+    let (mut l, mut h) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+    for d in 0..3 {
+        l[d] = lanes_of(lo[d]).iter().copied().fold(f32::INFINITY, f32::min);
+        h[d] = lanes_of(hi[d]).iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    }
+    (l, h, count)
+}
+
+/// φ at every point of `points` into `out` (NaN outside the grid; `out.len() == points.len()`).
+///
+/// # Safety
+/// The CPU must have AVX2 ([`usable`]).
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn phi_batch(table: &CornerTable, points: &[Vec3A], out: &mut [f32]) {
+    let (c, v) = (lanes(table), table.floats());
+    // A Vec3A is four floats: lane k's coordinate d is float 4k + d of the block.
+    let stride = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
+    let nan = _mm256_set1_ps(f32::NAN);
+    let all = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+    let full = points.len() / 8 * 8;
+    let base: *const f32 = points.as_ptr().cast();
+    for start in (0..full).step_by(8) {
+        // SAFETY: the block's eight points exist (start + 8 ≤ full), offsets < 32 floats.
+        let w: [__m256; 3] =
+            std::array::from_fn(|d| unsafe { _mm256_i32gather_ps::<4>(base.add(4 * start + d), stride) });
+        let e = lookup(v, &c, w, all);
+        // SAFETY: start + 8 ≤ out.len().
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr().add(start), _mm256_blendv_ps(nan, e.phi, e.inside)) };
+    }
+    for (p, o) in points[full..].iter().zip(&mut out[full..]) {
+        *o = table.trilinear(*p).unwrap_or(f32::NAN);
+    }
+}
