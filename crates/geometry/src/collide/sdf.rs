@@ -115,13 +115,13 @@ impl SdfCollider {
     fn fast_pass(&mut self, xf: &RigidTransform) -> Option<(super::BroadPhase, usize)> {
         #[cfg(target_arch = "x86_64")]
         if let Some(soa) = &self.soa {
-            // SAFETY: `soa` exists only when `sdf_avx2::usable` found AVX2 on this CPU.
+            // SAFETY: `soa` exists only when `avx2::usable` found AVX2 on this CPU (see `new`).
             let (lo, hi, count) =
                 unsafe { crate::corner_table::avx2::pass(&self.table, &xf.forward, soa, &mut self.hits) };
             let b_world = Bounds { min: lo.into(), max: hi.into() };
             return Some((super::BroadPhase { overlap: b_world.overlaps(&self.a_bounds), b_world }, count));
         }
-        let _ = xf;
+        let _ = xf; // unused where there is no SIMD pass
         None
     }
 
