@@ -2,10 +2,10 @@
 //!
 //! Rows along z (contiguous in memory) are the unit of work. Within a row each exact query
 //! starts from the previous sample's closest triangle: its distance bounds the search from the
-//! outset (usually it is the answer), which prunes most of the BVH without changing any value. With the parity method, a sample's sign is copied
-//! from its row neighbour whenever either of the two is farther than the spacing from the surface:
-//! the ball of that radius around it holds the segment between them and no surface, so the
-//! surface cannot separate them. Only samples near the surface cast rays. With winding-number
+//! outset (usually it is the answer), which prunes most of the BVH without changing any value.
+//! With the parity method, a sample's sign is copied from its row neighbour whenever either of
+//! the two is farther than the spacing from the surface: the ball of that radius around it holds
+//! the segment between them and no surface, so the surface cannot separate them. Only samples near the surface cast rays. With winding-number
 //! signs, a large grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so
 //! only samples near the surface or the boundary evaluate w. The values stay exact.
 

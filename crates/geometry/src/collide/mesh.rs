@@ -42,7 +42,6 @@ pub struct MeshContact {
 pub struct MeshCollider {
     a: MeshDistance,
     b: MeshDistance,
-
     /// B's vertices in its own frame, 16-byte aligned (one load each in the per-vertex pass).
     b_local: Vec<Vec3A>,
     b_centre: Vec3,
@@ -73,7 +72,6 @@ impl MeshCollider {
         MeshCollider {
             a: MeshDistance::new(a, sign).with_occupancy(),
             b: MeshDistance::new(b, sign).with_occupancy(),
-
             b_local: b.positions.iter().map(|p| Vec3A::from(*p)).collect(),
             b_centre: b.bounds().center(),
             a_points: PointGrid::new(&a.positions),
