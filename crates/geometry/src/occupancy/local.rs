@@ -167,16 +167,20 @@ impl Local {
             return Some(reference > 0.5);
         }
         let ray = WatertightRay::new(p.into(), d.into());
-        let tris = self.triangles(s).iter().map(|&t| &bvh.triangles[t as usize]);
+        // Four of the cell's triangles a step (the last step repeats its last triangle; those
+        // lanes are dropped).
+        let hits = self.triangles(s).chunks(4).flat_map(|c| {
+            let r = ray.segment_crossings4(std::array::from_fn(|l| &bvh.triangles[c[l.min(c.len() - 1)] as usize]));
+            c.iter().zip(r).map(|(&t, hit)| (&bvh.triangles[t as usize], hit))
+        });
         if self.slope.is_empty() {
-            let odd = tris.fold(0, |n, t| n + ray.segment_crossing(t.a, t.b, t.c).abs()) & 1 == 1;
+            let odd = hits.fold(0, |n, (_, hit)| n + hit.abs()) & 1 == 1;
             return Some((reference > 0.5) != odd);
         }
         // Crossing a triangle from its back (inside) to its front lowers w by one, so w(p) is
         // the centre's plus one for each such crossing on the way from p to the centre.
-        let jumps: i32 = tris
-            .map(|t| {
-                let hit = ray.segment_crossing(t.a, t.b, t.c);
+        let jumps: i32 = hits
+            .map(|(t, hit)| {
                 if hit == 0 {
                     0
                 } else if (t.b - t.a).cross(t.c - t.a).dot(d) > 0.0 {

@@ -7,7 +7,7 @@
 //! direction in ray space, taken in the triangle's facing), so a ray through an edge or a vertex
 //! crosses once, and grazing a silhouette edge counts 0 or 2 times. Meaningful on closed meshes.
 
-use crate::bvh::{MeshBvh, NodeStack};
+use crate::bvh::{LeafTriangle, MeshBvh, NodeStack};
 use glam::{DVec2, Vec3, Vec3A};
 
 /// The three ray directions: generic (no two components equal, none zero), so rays from grid
@@ -62,6 +62,70 @@ impl WatertightRay {
     #[inline]
     pub fn segment_crossing(&self, a: Vec3A, b: Vec3A, c: Vec3A) -> i32 {
         self.crossing_within::<true>(a, b, c)
+    }
+
+    /// [`WatertightRay::segment_crossing`] of four triangles at once, lane for lane the same
+    /// answers: the f32 steps are the scalar test's, in the same order, four triangles to a
+    /// register; a lane with an exactly zero edge function (and no sign mix) takes the scalar
+    /// test, which settles it in f64.
+    #[inline]
+    pub fn segment_crossings4(&self, t: [&LeafTriangle; 4]) -> [i32; 4] {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of the x86-64 baseline, so the target feature is always present.
+        unsafe {
+            self.segment_crossings4_sse2(t)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        t.map(|t| self.segment_crossing(t.a, t.b, t.c))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    fn segment_crossings4_sse2(&self, t: [&LeafTriangle; 4]) -> [i32; 4] {
+        use std::arch::x86_64::*;
+        let [kx, ky, kz] = self.k;
+        let [sx, sy, sz] = self.shear.map(|s| _mm_set1_ps(s));
+        let o: __m128 = self.origin.into();
+        // One corner of the four triangles, relative to the origin, as x, y, z registers, then
+        // permuted and sheared.
+        let corner = |p: [Vec3A; 4]| {
+            let [r0, r1, r2, r3] = p.map(|p| _mm_sub_ps(p.into(), o));
+            let (t0, t1) = (_mm_unpacklo_ps(r0, r1), _mm_unpacklo_ps(r2, r3));
+            let (t2, t3) = (_mm_unpackhi_ps(r0, r1), _mm_unpackhi_ps(r2, r3));
+            let xyz = [_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0), _mm_movelh_ps(t2, t3)];
+            let z = xyz[kz];
+            (_mm_sub_ps(xyz[kx], _mm_mul_ps(sx, z)), _mm_sub_ps(xyz[ky], _mm_mul_ps(sy, z)), _mm_mul_ps(sz, z))
+        };
+        let (ax, ay, az) = corner(t.map(|t| t.a));
+        let (bx, by, bz) = corner(t.map(|t| t.b));
+        let (cx, cy, cz) = corner(t.map(|t| t.c));
+        let u = _mm_sub_ps(_mm_mul_ps(cx, by), _mm_mul_ps(cy, bx));
+        let v = _mm_sub_ps(_mm_mul_ps(ax, cy), _mm_mul_ps(ay, cx));
+        let w = _mm_sub_ps(_mm_mul_ps(bx, ay), _mm_mul_ps(by, ax));
+        let zero = _mm_setzero_ps();
+        let neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)), _mm_cmplt_ps(w, zero));
+        let pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)), _mm_cmpgt_ps(w, zero));
+        let naught = _mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(v, zero)), _mm_cmpeq_ps(w, zero));
+        let miss = _mm_movemask_ps(_mm_and_ps(neg, pos));
+        let tie = _mm_movemask_ps(naught) & !miss;
+        let det = _mm_add_ps(_mm_add_ps(u, v), w);
+        let tt = _mm_add_ps(_mm_add_ps(_mm_mul_ps(u, az), _mm_mul_ps(v, bz)), _mm_mul_ps(w, cz));
+        let abs = |x| _mm_andnot_ps(_mm_set1_ps(-0.0), x);
+        let agree = _mm_xor_ps(_mm_cmpgt_ps(tt, zero), _mm_cmpgt_ps(det, zero));
+        let hit = _mm_andnot_ps(agree, _mm_and_ps(_mm_cmpneq_ps(tt, zero), _mm_cmplt_ps(abs(tt), abs(det))));
+        let (hit, up) = (_mm_movemask_ps(hit) & !miss, _mm_movemask_ps(_mm_cmpgt_ps(det, zero)));
+        std::array::from_fn(|l| {
+            if tie & (1 << l) != 0 {
+                self.segment_crossing(t[l].a, t[l].b, t[l].c)
+            } else if hit & (1 << l) == 0 {
+                0
+            } else if up & (1 << l) != 0 {
+                1
+            } else {
+                -1
+            }
+        })
     }
 
     #[inline(always)]
@@ -203,6 +267,39 @@ pub fn inside_by_parity(bvh: &MeshBvh, p: Vec3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn four_at_once_equal_one_at_a_time() {
+        let mut s = 0x9E3779B97F4A7C15u64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut tied, mut hits) = (0, 0);
+        for round in 0..20_000 {
+            // Half the rounds on a coarse lattice, where edge functions are often exactly zero.
+            let mut v = || {
+                let p = Vec3A::new(rnd(), rnd(), rnd()) * 4.0 - 2.0;
+                if round % 2 == 0 { (p * 2.0).round() * 0.5 } else { p }
+            };
+            let tris: Vec<LeafTriangle> = (0..4).map(|_| LeafTriangle { a: v(), b: v(), c: v() }).collect();
+            let (o, d) = (v(), v() * 2.0);
+            if d == Vec3A::ZERO {
+                continue;
+            }
+            let ray = WatertightRay::new(o.into(), d.into());
+            let got = ray.segment_crossings4(std::array::from_fn(|l| &tris[l]));
+            for (t, g) in tris.iter().zip(got) {
+                assert_eq!(g, ray.segment_crossing(t.a, t.b, t.c), "{t:?} from {o} along {d}");
+                hits += (g != 0) as u32;
+                let (ax, bx) = ((t.a - o).x, (t.b - o).x);
+                tied += (ax == bx) as u32;
+            }
+        }
+        assert!(hits > 1000 && tied > 1000, "{hits} hits, {tied} lattice ties");
+    }
 
     #[test]
     fn crossing_interior_and_shared_edge_counts_once() {
