@@ -27,7 +27,7 @@ pub mod distance;
 pub mod grid;
 pub mod nearest_vertex;
 pub mod occupancy;
-pub mod point_grid;
+pub mod point_tree;
 pub mod sign;
 pub mod tri_box;
 

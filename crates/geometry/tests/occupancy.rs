@@ -49,6 +49,38 @@ fn surface_free_cells_agree_with_the_winding_number() {
 }
 
 #[test]
+fn boxes_decided_whole_hold_that_answer_at_every_point() {
+    let mut rng = Rng::new(24);
+    for name in ["armadillo.off", "cube_7526.off", "knot.off", "teapot_open.obj", "suzanne.obj"] {
+        let mesh = load(name);
+        let plain = MeshDistance::new(&mesh, SignMethod::Auto);
+        let fast = MeshDistance::new(&mesh, SignMethod::Auto).with_occupancy();
+        let occ = fast.occupancy().expect("these meshes get a grid");
+        let b = mesh.bounds().padded(0.1 * mesh.bounds().diagonal());
+        let cell = mesh.bounds().size() / Vec3::from(occ.dims().map(|d| d as f32));
+        let (mut inside, mut outside) = (0, 0);
+        for i in 0..3000 {
+            // Boxes from a hundredth of a cell to eight cells across.
+            let c = rng.in_box(b.min, b.max);
+            let half = cell * (0.01 + 4.0 * rng.f32()) * if i % 2 == 0 { 1.0 } else { rng.f32() };
+            let Some(answer) = occ.classify_box(c.into(), half.into()) else { continue };
+            let corners = (0..8).map(|k| c + half * Vec3::new(sgn(k & 1), sgn(k & 2), sgn(k & 4)));
+            let interior: Vec<Vec3> =
+                (0..8).map(|_| c + half * (Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 2.0 - 1.0)).collect();
+            for p in corners.chain(interior) {
+                assert_eq!(plain.inside(p), answer, "{name}: {p} in the box {c} ± {half}");
+            }
+            if answer { inside += 1 } else { outside += 1 }
+        }
+        assert!(inside > 20 && outside > 50, "{name}: {inside} boxes decided inside, {outside} outside");
+    }
+}
+
+fn sgn(bit: usize) -> f32 {
+    if bit == 0 { -1.0 } else { 1.0 }
+}
+
+#[test]
 fn containment_with_the_grid_equals_containment_without() {
     let mut rng = Rng::new(22);
     for name in ["armadillo.off", "knot.off", "cube_7526.off", "fandisk.off", "teapot_open.obj", "suzanne.obj"] {

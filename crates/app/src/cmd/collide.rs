@@ -113,7 +113,8 @@ pub fn run(a: Args) -> Result<()> {
         }
         out.insert("mesh".into(), m);
         if a.method == Method::Mesh {
-            force = Some(exact_force(mc.a(), mc.b_world(), &c, a.k, &mesh_b, &placement));
+            let b_world: Vec<Vec3> = mc.b_world().collect();
+            force = Some(exact_force(mc.a(), &b_world, &c, a.k, &mesh_b, &placement));
         }
     }
     if a.method != Method::Mesh {

@@ -6,21 +6,21 @@
 //! placement and B's boxes into A's frame by the forward one, so moving B rebuilds nothing.
 //!
 //! What makes a query cheap: each closed mesh has an [`Occupancy`](crate::occupancy::Occupancy)
-//! grid, so only vertices in cells the other's surface passes through cast rays; A's vertices
-//! sit in a [`PointGrid`], so only those near B's box are visited; and the triangle–triangle
+//! grid, so only vertices in cells the other's surface passes through cast rays; each mesh's
+//! vertices sit in a [`PointTree`], whose clusters are answered whole where they fit in a
+//! surface-free block of the other's grid or miss its box; and the triangle–triangle
 //! descent is skipped when a connected component of either mesh has vertices both inside and
 //! outside the other, closed one, since its edges then cross the other's surface.
 
-use super::broad_phase_with;
 use super::tri_tri::triangles_intersect;
 use crate::bvh::MeshBvh;
 use crate::distance::MeshDistance;
-use crate::mesh::Mesh;
+use crate::mesh::{Bounds, Mesh};
 use crate::placement::{Placement, RigidTransform};
-use crate::point_grid::PointGrid;
+use crate::point_tree::{Mapped, PointTree, Visit};
 use crate::sign::SignMethod;
 use crate::union_find::UnionFind;
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{Affine3A, DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 /// What the mesh method found.
@@ -28,9 +28,9 @@ use rayon::prelude::*;
 pub struct MeshContact {
     /// Whether A's box and B's moved box overlap (nothing else is computed when not).
     pub aabb_overlap: bool,
-    /// Indices of B's vertices inside A.
+    /// Indices of B's vertices inside A, ascending.
     pub b_in_a: Vec<u32>,
-    /// Indices of A's vertices inside B.
+    /// Indices of A's vertices inside B, ascending.
     pub a_in_b: Vec<u32>,
     /// Whether some triangle of A intersects some triangle of B.
     pub touching: bool,
@@ -42,47 +42,46 @@ pub struct MeshContact {
 pub struct MeshCollider {
     a: MeshDistance,
     b: MeshDistance,
-    /// B's vertices in its own frame, 16-byte aligned (one load each in the per-vertex pass).
-    b_local: Vec<Vec3A>,
+    /// Each mesh's vertices in its own frame, in clusters.
+    a_tree: PointTree,
+    b_tree: PointTree,
+    b_local: Vec<Vec3>,
     b_centre: Vec3,
-    a_points: PointGrid,
+    /// The last query's placement of B.
+    xf: RigidTransform,
     a_parts: Components,
     b_parts: Components,
-    /// B's vertices in A's (world) frame, refreshed by each query.
-    b_world: Vec<Vec3>,
-    flags: Vec<bool>,
-    /// Per vertex of B: inside A's free cells, outside, or near A's surface (`NEAR`).
-    b_state: Vec<u8>,
-    /// B's vertices near A's surface (or all of them without A's occupancy grid).
-    b_near: Vec<u32>,
-    /// A's vertices in B's moved box whose cell in B's occupancy grid holds B's surface (or
-    /// all of them without a grid): indices, and positions in B's frame.
+    /// Points whose cells hold the other mesh's surface (or all of them without an occupancy
+    /// grid): index, and position in the other's frame.
     near: Vec<(u32, Vec3A)>,
-    /// One bit per vertex of A: inside B (sets `a_in_b` in index order without a sort).
+    flags: Vec<bool>,
+    /// One bit per vertex: inside the other mesh (yields the index lists in order, no sort).
     a_mask: Vec<u64>,
+    b_mask: Vec<u64>,
     counts: Vec<u32>,
     pairs: Vec<(u32, u32)>,
 }
 
 impl MeshCollider {
-    /// Builds both BVHs, occupancy grids for closed meshes and the bucket grid of A's vertices;
-    /// signs by `sign` (auto: parity for closed meshes, winding for open ones).
+    /// Builds both BVHs, occupancy grids for closed meshes and the point trees of both meshes'
+    /// vertices; signs by `sign` (auto: parity for closed meshes, winding for open ones).
     pub fn new(a: &Mesh, b: &Mesh, sign: SignMethod) -> MeshCollider {
         let n = a.vertex_count().max(b.vertex_count());
+        let placement = Placement::default().transform(b.bounds().center());
         MeshCollider {
             a: MeshDistance::new(a, sign).with_occupancy(),
             b: MeshDistance::new(b, sign).with_occupancy(),
-            b_local: b.positions.iter().map(|p| Vec3A::from(*p)).collect(),
+            a_tree: PointTree::new(&a.positions),
+            b_tree: PointTree::new(&b.positions),
+            b_local: b.positions.clone(),
             b_centre: b.bounds().center(),
-            a_points: PointGrid::new(&a.positions),
+            xf: placement,
             a_parts: Components::of(a),
             b_parts: Components::of(b),
-            b_world: Vec::with_capacity(b.vertex_count()),
-            flags: Vec::with_capacity(n),
-            b_state: Vec::with_capacity(b.vertex_count()),
-            b_near: Vec::with_capacity(b.vertex_count()),
             near: Vec::with_capacity(n),
+            flags: Vec::with_capacity(n),
             a_mask: vec![0; a.vertex_count().div_ceil(64)],
+            b_mask: vec![0; b.vertex_count().div_ceil(64)],
             counts: Vec::new(),
             pairs: Vec::with_capacity(256),
         }
@@ -103,75 +102,31 @@ impl MeshCollider {
         self.b_centre
     }
 
-    /// B's vertices in world coordinates after the last query.
-    pub fn b_world(&self) -> &[Vec3] {
-        &self.b_world
+    /// B's vertices in world coordinates as the last query placed them (as placed by the
+    /// identity before any query).
+    pub fn b_world(&self) -> impl ExactSizeIterator<Item = Vec3> + '_ {
+        self.b_local.iter().map(|p| self.xf.apply(*p))
     }
 
     /// Tests B placed by `placement` against A, writing into `out`.
     pub fn query(&mut self, placement: &Placement, out: &mut MeshContact) {
         let xf = placement.transform(self.b_centre);
+        self.xf = xf;
         out.b_in_a.clear();
         out.a_in_b.clear();
         out.touching = false;
-        // B's vertices inside A, classified in the broad phase's own pass where A's occupancy
-        // grid answers (a cell free of A's surface; outside A's box); the rest after.
-        let a = &self.a;
-        let n = self.b_local.len();
-        self.b_world.resize(n, Vec3::ZERO);
-        self.b_state.resize(n, 0);
-        self.b_near.clear();
-        let (world, state, near) = (&mut self.b_world, &mut self.b_state, &mut self.b_near);
-        let bp = broad_phase_with(&self.b_local, &xf, &a.bounds, |i, q| {
-            world[i as usize] = q.into();
-            state[i as usize] = match a.occupancy().and_then(|o| o.classify(q)) {
-                Some(inside) => inside as u8,
-                None => {
-                    near.push(i);
-                    NEAR
-                }
-            };
-        });
-        out.aabb_overlap = bp.overlap;
-        if !bp.overlap {
+        // The broad phase: B's moved box, exact, from the few clusters that reach its faces.
+        let b_world = self.b_tree.mapped_bounds(&xf.forward);
+        out.aabb_overlap = b_world.overlaps(&self.a.bounds);
+        if !out.aabb_overlap {
             out.colliding = false;
             return;
         }
-        let world = &self.b_world;
-        set_flags(&mut self.flags, &self.b_near, grain(a), |&i| a.inside(world[i as usize]));
-        for (&i, &f) in self.b_near.iter().zip(&self.flags) {
-            self.b_state[i as usize] = f as u8;
-        }
-        out.b_in_a.extend(self.b_state.iter().enumerate().filter(|s| *s.1 == 1).map(|(i, _)| i as u32));
-        // A's vertices inside B: those in B's moved box, found through A's buckets and taken
-        // into B's frame. B's free cells answer in the same pass (into a bitmap, which yields
-        // them in index order); the few near B's surface are tested after, in parallel when
-        // they cost winding numbers.
-        self.a_mask.fill(0);
-        self.near.clear();
-        let (b, mask, near) = (&self.b, &mut self.a_mask, &mut self.near);
-        self.a_points.for_each_near(&bp.b_world, |i, p| {
-            if !bp.b_world.contains(p) {
-                return;
-            }
-            let q = xf.inverse.transform_point3a(p.into());
-            match b.occupancy().and_then(|o| o.classify(q)) {
-                Some(true) => mask[i as usize / 64] |= 1 << (i % 64),
-                Some(false) => {}
-                None => near.push((i, q)),
-            }
-        });
-        set_flags(&mut self.flags, &self.near, grain(b), |(_, q)| b.inside(*q));
-        for (&(i, _), _) in self.near.iter().zip(&self.flags).filter(|f| *f.1) {
-            self.a_mask[i as usize / 64] |= 1 << (i % 64);
-        }
-        for (w, &bits) in self.a_mask.iter().enumerate() {
-            let mut bits = bits;
-            while bits != 0 {
-                out.a_in_b.push(w as u32 * 64 + bits.trailing_zeros());
-                bits &= bits - 1;
-            }
-        }
+        // B's vertices inside A, then A's vertices (those in B's moved box) inside B.
+        let mut scratch = (&mut self.near, &mut self.flags);
+        inside_points(&self.b_tree, &xf.forward, &self.a, None, &mut scratch, &mut self.b_mask, &mut out.b_in_a);
+        let keep = Some(&b_world);
+        inside_points(&self.a_tree, &xf.inverse, &self.b, keep, &mut scratch, &mut self.a_mask, &mut out.a_in_b);
         // A component partly inside the other mesh has an edge crossing its surface — when that
         // inside is bounded by the surface (parity on a closed mesh); an open mesh's w > ½ region
         // also ends across its holes, where an edge may pass without touching a triangle.
@@ -183,8 +138,69 @@ impl MeshCollider {
     }
 }
 
-/// `b_state` of a vertex of B whose cell holds A's surface: decided by the full test.
-const NEAR: u8 = 2;
+/// The points of `tree` (in its frame, mapped by `m` into `target`'s) inside `target`, into
+/// `inside` in index order; only points within `keep` (in the tree's frame) are looked at.
+/// Clusters the target's occupancy grid decides whole are answered by one load, points in
+/// surface-free cells by one load each; the few near the surface are tested after, in parallel
+/// when they cost winding numbers.
+fn inside_points(
+    tree: &PointTree,
+    m: &Affine3A,
+    target: &MeshDistance,
+    keep: Option<&Bounds>,
+    (near, flags): &mut (&mut Vec<(u32, Vec3A)>, &mut Vec<bool>),
+    mask: &mut [u64],
+    inside: &mut Vec<u32>,
+) {
+    mask.fill(0);
+    near.clear();
+    let mapped = Mapped::new(m);
+    let occ = target.occupancy();
+    let set = |mask: &mut [u64], i: u32| mask[i as usize / 64] |= 1 << (i % 64);
+    let mut state = (mask, near);
+    tree.walk(
+        &mut state,
+        |_, node| {
+            if let Some(k) = keep {
+                let (lo, hi) = (node.centre - node.half, node.centre + node.half);
+                if (hi.cmplt(k.min.into()) | lo.cmpgt(k.max.into())).any() {
+                    return Visit::Skip;
+                }
+            }
+            let Some(o) = occ else { return Visit::Descend };
+            let (c, h) = mapped.node(node);
+            match o.classify_box(c, h) {
+                Some(true) => Visit::All,
+                Some(false) => Visit::Skip,
+                None => Visit::Descend,
+            }
+        },
+        |(mask, _), ids| ids.iter().for_each(|&i| set(mask, i)),
+        |(mask, near), i, p| {
+            if keep.is_some_and(|k| !k.contains(p.into())) {
+                return;
+            }
+            let q = m.transform_point3a(p);
+            match occ.and_then(|o| o.classify(q)) {
+                Some(true) => set(mask, i),
+                Some(false) => {}
+                None => near.push((i, q)),
+            }
+        },
+    );
+    let (mask, near) = state;
+    set_flags(flags, near, grain(target), |(_, q)| target.inside(*q));
+    for (&(i, _), _) in near.iter().zip(flags.iter()).filter(|f| *f.1) {
+        set(mask, i);
+    }
+    for (w, &bits) in mask.iter().enumerate() {
+        let mut bits = bits;
+        while bits != 0 {
+            inside.push(w as u32 * 64 + bits.trailing_zeros());
+            bits &= bits - 1;
+        }
+    }
+}
 
 /// Items per parallel task for containment in `target`: a few nanoseconds a point with an
 /// occupancy grid (waking the pool would cost more than small inputs take), microseconds by

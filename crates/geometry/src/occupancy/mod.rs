@@ -14,6 +14,7 @@
 //! distance dₑ. A surface-free cell whose centre's w, minus that bound times the cell's radius,
 //! stays clear of ½ by more than the hierarchical evaluation's error is decided whole.
 
+mod clearance;
 mod local;
 
 use crate::bvh::MeshBvh;
@@ -31,6 +32,8 @@ const INSIDE: u8 = 1;
 /// The surface passes through the cell (or, for winding numbers, the bound cannot decide it).
 const SURFACE: u8 = 2;
 const UNKNOWN: u8 = 3;
+/// A cell's byte: its state in these bits, its [`clearance`] above them.
+const STATE: u8 = 3;
 
 /// Most cells of a winding-number grid (each costs one hierarchical evaluation to build).
 pub const MAX_WINDING_CELLS: usize = 1 << 18;
@@ -58,6 +61,7 @@ pub struct Occupancy {
     /// Cell size along each axis.
     cell: Vec3A,
     dims: [usize; 3],
+    /// Per cell: the state (`cell & STATE`) and the clearance (`cell >> 2`).
     cells: Vec<u8>,
     /// The surface cells' triangles and reference answers.
     local: local::Local,
@@ -77,6 +81,7 @@ impl Occupancy {
         let (mut occ, pairs) = Self::marked(bvh, bounds, target);
         occ.fill(bvh);
         occ.local = local::Local::for_parity(&occ, bvh, pairs);
+        occ.add_clearance();
         occ
     }
 
@@ -128,6 +133,7 @@ impl Occupancy {
             }
         });
         occ.local = local::Local::for_winding(&occ, bvh, tree, &edges, pairs);
+        occ.add_clearance();
         Some(occ)
     }
 
@@ -174,7 +180,7 @@ impl Occupancy {
 
     /// Fraction of cells the surface passes through.
     pub fn surface_fraction(&self) -> f64 {
-        self.cells.iter().filter(|&&c| c == SURFACE).count() as f64 / self.cells.len() as f64
+        self.cells.iter().filter(|&&c| c & STATE == SURFACE).count() as f64 / self.cells.len() as f64
     }
 
     /// `Some(inside)` when `p`'s cell holds no surface (outside the box: `Some(false)`), `None`
@@ -197,9 +203,40 @@ impl Occupancy {
         Self::answer(self.cells[c]).or_else(|| self.local.decide(self, bvh, c, p))
     }
 
+    /// `Some(inside)` when every point of the box `centre ± half` has that answer because the
+    /// box misses the grid (outside) or fits in the surface-free block around its centre's cell
+    /// (see [`clearance`]); `None` when this cannot tell.
+    #[inline(always)]
+    pub fn classify_box(&self, centre: Vec3A, half: Vec3A) -> Option<bool> {
+        let (lo, hi) = (centre - half, centre + half);
+        if (hi.cmplt(self.min) | lo.cmpgt(self.max)).any() {
+            return Some(false);
+        }
+        if !(centre.cmpge(self.min) & centre.cmple(self.max)).all() {
+            return None;
+        }
+        let ([i, j, k], index) = truncate((centre - self.origin) * self.inv_cell, self.last);
+        let cell = self.cells[((k * self.dims[1] as i32 + j) * self.dims[0] as i32 + i) as usize];
+        let inside = Self::answer(cell)?;
+        // The block spans cells index ± m. The marking's padding keeps the surface a thousandth
+        // of a cell clear of it, far more than the rounding in the box or the cell index.
+        let m = Vec3A::splat((cell >> 2) as f32);
+        let block_lo = self.origin + (index - m) * self.cell;
+        let block_hi = self.origin + (index + m + 1.0) * self.cell;
+        (lo.cmpge(block_lo) & hi.cmple(block_hi)).all().then_some(inside)
+    }
+
+    /// Packs each cell's clearance above its state (once the states are final).
+    fn add_clearance(&mut self) {
+        let cl = clearance::clearance(self.dims, |c| self.cells[c] & STATE == SURFACE);
+        for (c, m) in self.cells.iter_mut().zip(cl) {
+            *c |= m << 2;
+        }
+    }
+
     #[inline(always)]
     fn answer(cell: u8) -> Option<bool> {
-        match cell {
+        match cell & STATE {
             OUTSIDE => Some(false),
             INSIDE => Some(true),
             _ => None,
