@@ -79,6 +79,27 @@ fn lanes(table: &CornerTable) -> Lanes {
     }
 }
 
+/// Eight points as x, y, z lanes: each loaded whole (a Vec3A is four floats) and transposed,
+/// cheaper than gathering each coordinate.
+///
+/// # Safety
+/// `p` must point at eight readable `Vec3A`s.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn load8(p: *const Vec3A) -> [__m256; 3] {
+    // SAFETY: the caller guarantees eight points; each is 16 bytes, read unaligned.
+    let r = |i: usize| unsafe { _mm_loadu_ps(p.add(i).cast()) };
+    let pair = |lo: usize, hi: usize| _mm256_set_m128(r(hi), r(lo));
+    let (r04, r15, r26, r37) = (pair(0, 4), pair(1, 5), pair(2, 6), pair(3, 7));
+    let (t0, t1) = (_mm256_unpacklo_ps(r04, r15), _mm256_unpacklo_ps(r26, r37));
+    let (t2, t3) = (_mm256_unpackhi_ps(r04, r15), _mm256_unpackhi_ps(r26, r37));
+    [
+        _mm256_shuffle_ps::<0b01_00_01_00>(t0, t1),
+        _mm256_shuffle_ps::<0b11_10_11_10>(t0, t1),
+        _mm256_shuffle_ps::<0b01_00_01_00>(t2, t3),
+    ]
+}
+
 /// φ at eight world points `w` of which the lanes in `real` count (the others are not read).
 #[target_feature(enable = "avx2")]
 #[inline]
@@ -218,16 +239,12 @@ pub(crate) unsafe fn pass(table: &CornerTable, m: &Affine3A, b: &Soa, hits: &mut
 #[target_feature(enable = "avx2")]
 pub(crate) unsafe fn phi_batch(table: &CornerTable, points: &[Vec3A], out: &mut [f32]) {
     let (c, v) = (lanes(table), table.floats());
-    // A Vec3A is four floats: lane k's coordinate d is float 4k + d of the block.
-    let stride = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
     let nan = _mm256_set1_ps(f32::NAN);
     let all = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
     let full = points.len() / 8 * 8;
-    let base: *const f32 = points.as_ptr().cast();
     for start in (0..full).step_by(8) {
-        // SAFETY: the block's eight points exist (start + 8 ≤ full), offsets < 32 floats.
-        let w: [__m256; 3] =
-            std::array::from_fn(|d| unsafe { _mm256_i32gather_ps::<4>(base.add(4 * start + d), stride) });
+        // SAFETY: the block's eight points exist (start + 8 ≤ full).
+        let w = unsafe { load8(points.as_ptr().add(start)) };
         let e = lookup(v, &c, w, all);
         // SAFETY: start + 8 ≤ out.len().
         unsafe { _mm256_storeu_ps(out.as_mut_ptr().add(start), _mm256_blendv_ps(nan, e.phi, e.inside)) };

@@ -154,14 +154,14 @@ impl Local {
         })
     }
 
-    /// The answer at `p` in surface cell `c`, or `None` (see the module's comment).
-    pub(super) fn decide(&self, occ: &Occupancy, bvh: &MeshBvh, c: usize, p: Vec3A) -> Option<bool> {
+    /// The answer at `p` in surface cell `c` (whose centre is `centre`), or `None` (see the
+    /// module's comment).
+    pub(super) fn decide(&self, bvh: &MeshBvh, c: usize, centre: Vec3A, p: Vec3A) -> Option<bool> {
         let s = self.rank(c)?;
         let reference = *self.reference.get(s)?;
         if reference.is_nan() {
             return None;
         }
-        let centre = occ.centre(c);
         let d = centre - p;
         if d == Vec3A::ZERO {
             return Some(reference > 0.5);

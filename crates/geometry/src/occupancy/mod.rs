@@ -199,8 +199,10 @@ impl Occupancy {
     #[inline]
     pub fn decide(&self, bvh: &MeshBvh, p: impl Into<Vec3A>) -> Option<bool> {
         let p = p.into();
-        let Some(c) = self.locate(p) else { return Some(false) };
-        Self::answer(self.cells[c]).or_else(|| self.local.decide(self, bvh, c, p))
+        let Some((c, index)) = self.locate_index(p) else { return Some(false) };
+        // The centre from the cell's indices as floats (as `centre` computes it, without its
+        // integer divisions).
+        Self::answer(self.cells[c]).or_else(|| self.local.decide(bvh, c, self.origin + (index + 0.5) * self.cell, p))
     }
 
     /// `Some(inside)` when every point of the box `centre ± half` has that answer because the
@@ -246,14 +248,20 @@ impl Occupancy {
     /// The index of `p`'s cell, `None` outside the box.
     #[inline(always)]
     fn locate(&self, p: Vec3A) -> Option<usize> {
+        self.locate_index(p).map(|(c, _)| c)
+    }
+
+    /// [`Occupancy::locate`] with the cell's (i, j, k) as floats.
+    #[inline(always)]
+    fn locate_index(&self, p: Vec3A) -> Option<(usize, Vec3A)> {
         if !(p.cmpge(self.min) & p.cmple(self.max)).all() {
             return None;
         }
         // In the box: q ≥ 0 up to rounding, so truncation is floor; the last cell takes the
         // box's far faces. Packed truncation: lane-by-lane saturating casts cost a third more.
         let q = (p - self.origin) * self.inv_cell;
-        let ([i, j, k], _) = truncate(q, self.last);
-        Some(((k * self.dims[1] as i32 + j) * self.dims[0] as i32 + i) as usize)
+        let ([i, j, k], index) = truncate(q, self.last);
+        Some((((k * self.dims[1] as i32 + j) * self.dims[0] as i32 + i) as usize, index))
     }
 
     fn index_range(&self, lo: Vec3A, hi: Vec3A) -> [std::ops::RangeInclusive<usize>; 3] {
