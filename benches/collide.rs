@@ -26,11 +26,23 @@ fn bench(c: &mut Criterion) {
     let md = MeshDistance::new(&a, SignMethod::Parity).with_occupancy();
     let spec = GridSpec::for_bounds(&a.bounds(), 64, None).unwrap();
     let grid = bake(&md, spec, true, &|_| {});
+    let table = CornerTable::new(&grid.spec, &grid.values);
     let mut g = c.benchmark_group("collide/armadillo");
     // cube.off (8 vertices) is most likely the seed's cube; cube_7526 is the issue's.
     for b_name in ["sphere_162.off", "cube_7526.off", "cube.off", "suzanne.obj"] {
         let b = asset(b_name);
         let pl = placement(&a, &b);
+        // Trilinear φ alone at B's placed vertices, handed over already moved: what scipy's
+        // map_coordinates is timed on (benches/peers/peers.py, seed_table_us).
+        let xf = pl.transform(b.bounds().center());
+        let moved: Vec<Vec3A> = b.positions.iter().map(|p| Vec3A::from(xf.apply(*p))).collect();
+        let mut phi = vec![0.0f32; moved.len()];
+        g.bench_function(format!("phi_batch/{b_name}"), |bch| {
+            bch.iter(|| {
+                table.trilinear_batch(&moved, &mut phi);
+                black_box(phi[0])
+            })
+        });
         let mut mc = MeshCollider::new(&a, &b, SignMethod::Auto);
         let mut mcon = MeshContact::default();
         g.bench_function(format!("mesh/{b_name}"), |bch| bch.iter(|| mc.query(&pl, &mut mcon)));

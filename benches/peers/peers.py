@@ -133,6 +133,46 @@ def interp(results, tmp, exe):
     tm = median_time(lambda: map_coordinates(grid, mesh_coords, order=1), 3)
     results["interp"] = {"scipy_map_coordinates_order1_ns_per_point": t / 1e6 * 1e9,
                          "scipy_map_coordinates_order1_mesh_order_ns_per_point": tm / 1e6 * 1e9, "grid": list(grid.shape)}
+    results["interp"]["seed_table_us"] = seed_table(tmp, exe)
+
+
+def placed(a, b):
+    """B's vertices placed as benches/collide.rs places them: scaled to a fifth of A's diagonal,
+    rotated (20, 30, 40) degrees (R = Rz Ry Rx) about its box centre, centred on A's vertex 1000."""
+    lo, hi = b.min(0), b.max(0)
+    c = (lo + hi) / 2
+    s = 0.2 * np.linalg.norm(a.max(0) - a.min(0)) / np.linalg.norm(hi - lo)
+    x, y, z = np.radians([20.0, 30.0, 40.0])
+    rx = np.array([[1, 0, 0], [0, np.cos(x), -np.sin(x)], [0, np.sin(x), np.cos(x)]])
+    ry = np.array([[np.cos(y), 0, np.sin(y)], [0, 1, 0], [-np.sin(y), 0, np.cos(y)]])
+    rz = np.array([[np.cos(z), -np.sin(z), 0], [np.sin(z), np.cos(z), 0], [0, 0, 1]])
+    r = rz @ ry @ rx
+    return c + (s * (b - c)) @ r.T + (a[1000] - c)
+
+
+def seed_table(tmp, exe):
+    """scipy's map_coordinates (order 1) on the seed table's own points: each B's vertices, placed
+    as in the collision bench, in armadillo's samples-x 64 grid (the bench's); microseconds per
+    call, the points handed over already moved (levelsets' figure moves them too)."""
+    from scipy.ndimage import map_coordinates
+    path = os.path.join(tmp, "armadillo.off_64.npy")
+    if not os.path.exists(path):
+        subprocess.run([exe, "sdf", os.path.join(ASSETS, "armadillo.off"), "-o", path, "--samples-x", "64",
+                        "--backend", "cpu", "-q"], check=True)
+    grid = np.load(path).astype(np.float64)
+    meta = json.load(open(os.path.join(tmp, "armadillo.off_64.json")))
+    o, h = np.array(meta["origin"]), meta["spacing"]
+    a, _ = load("armadillo.off")
+    out = {}
+    for name in ["sphere_162.off", "cube_7526.off", "cube.off", "suzanne.obj"]:
+        b, _ = load(name)
+        coords = ((placed(a, b) - o) / h).T.copy()
+        reps = 200
+        def many():
+            for _ in range(reps):
+                map_coordinates(grid, coords, order=1)
+        out[name] = median_time(many, 5) / reps * 1e6
+    return out
 
 
 def main():
