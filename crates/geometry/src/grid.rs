@@ -185,6 +185,22 @@ impl CellLookup {
         l(l(c00, c01, f.y), l(c10, c11, f.y), f.x)
     }
 
+    /// [`CellLookup::lerp`] of vectors (the VFF) with the three components in SIMD lanes: the
+    /// same operations per component, so the same bits.
+    #[inline(always)]
+    pub fn lerp_vec3(&self, data: &[Vec3], base: usize, f: Vec3A) -> Vec3 {
+        let (sy, sx) = (self.sy, self.sx);
+        let d = &data[base..base + sx + sy + 2];
+        // SAFETY: as in `lerp`, every offset read is below d.len().
+        let at = |k: usize| Vec3A::from(unsafe { *d.get_unchecked(k) });
+        let l = |a: Vec3A, b: Vec3A, t: f32| a + (b - a) * t;
+        let c00 = l(at(0), at(1), f.z);
+        let c01 = l(at(sy), at(sy + 1), f.z);
+        let c10 = l(at(sx), at(sx + 1), f.z);
+        let c11 = l(at(sx + sy), at(sx + sy + 1), f.z);
+        l(l(c00, c01, f.y), l(c10, c11, f.y), f.x).into()
+    }
+
     /// Trilinear `data` at `p` (None outside the grid).
     #[inline(always)]
     pub fn trilinear(&self, data: &[f32], p: Vec3A) -> Option<f32> {
@@ -382,5 +398,20 @@ mod tests {
         }
         assert_eq!(g.sample(Vec3::new(0.5, 1.0, 1.5), Interp::Idw).unwrap(), f(Vec3::new(0.5, 1.0, 1.5)));
         assert!(g.sample(Vec3::new(-0.1, 0.0, 0.0), Interp::Trilinear).is_none());
+    }
+
+    #[test]
+    fn vector_lerp_in_lanes_gives_the_generic_bits() {
+        let spec = GridSpec { origin: Vec3::new(0.1, -0.2, 0.3), spacing: 0.25, dims: UVec3::new(4, 5, 6) };
+        let n = spec.len().unwrap();
+        let vff: Vec<Vec3> = (0..n).map(|s| Vec3::new((s % 7) as f32 * 0.3 - 1.0, (s % 11) as f32 * 0.1, -(s as f32).sqrt())).collect();
+        let lk = spec.lookup();
+        let b = spec.bounds();
+        for a in 0..200 {
+            let t = Vec3::new((a * 37 % 200) as f32, (a * 91 % 200) as f32, a as f32) / 200.0;
+            let Some((base, f)) = lk.cell((b.min + b.size() * t).into()) else { continue };
+            let want: Vec3 = lk.lerp(&vff, base, f);
+            assert_eq!(lk.lerp_vec3(&vff, base, f).to_array().map(f32::to_bits), want.to_array().map(f32::to_bits));
+        }
     }
 }

@@ -163,7 +163,7 @@ impl SdfCollider {
                 let hits = &self.hits;
                 // The VFF only where it is needed: most lookups touch φ alone.
                 for h in &hits[..count] {
-                    let f = penalty(h.phi, lk.lerp(vff, h.base, h.f), k);
+                    let f = penalty(h.phi, lk.lerp_vec3(vff, h.base, h.f), k);
                     out.b_in_a.push(h.vertex);
                     out.phi.push(h.phi);
                     out.forces.push(f);
