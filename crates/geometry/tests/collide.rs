@@ -133,6 +133,47 @@ fn simd_pass_gives_the_portable_pass_bits() {
 }
 
 #[test]
+fn sdf_method_finds_exactly_the_vertices_whose_lookup_is_negative() {
+    // The clusters passed over must hold no vertex with φ < 0: against a plain lookup of every
+    // moved vertex, for placements partly outside the grid and far away.
+    let mut rng = Rng::new(12);
+    let a = load("armadillo.off");
+    let md = MeshDistance::new(&a, SignMethod::Auto);
+    let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 40, None).unwrap(), true, &|_| {});
+    for b_name in ["sphere_162.off", "cube_7526.off", "suzanne.obj"] {
+        let b = load(b_name);
+        for simd in [true, false] {
+            let mut sc = SdfCollider::new(grid.clone(), a.bounds(), &b);
+            if !simd {
+                sc = sc.without_simd();
+            }
+            let mut c = SdfContact::default();
+            let mut found = 0;
+            for spread in [0.3, 0.6, 1.5] {
+                for _ in 0..8 {
+                    let pl = random_placement(&mut rng, &a, &b, spread);
+                    sc.query(&pl, Interp::Trilinear, 1.0, &mut c);
+                    let world: Vec<Vec3> = sc.b_world().collect();
+                    let want: Vec<(u32, f32)> = if c.aabb_overlap {
+                        world
+                            .iter()
+                            .enumerate()
+                            .filter_map(|(i, p)| grid.trilinear(*p).filter(|phi| *phi < 0.0).map(|phi| (i as u32, phi)))
+                            .collect()
+                    } else {
+                        Vec::new()
+                    };
+                    let got: Vec<(u32, f32)> = c.b_in_a.iter().copied().zip(c.phi.iter().copied()).collect();
+                    assert_eq!(got, want, "{b_name} at {pl:?} (simd {simd})");
+                    found += got.len();
+                }
+            }
+            assert!(found > 0, "{b_name}: no placement reached inside A; the test would prove nothing");
+        }
+    }
+}
+
+#[test]
 fn crossing_blades_touch_with_no_vertex_inside() {
     let a = box_mesh(Vec3::new(-1.0, -0.01, -0.1), Vec3::new(1.0, 0.01, 0.1));
     let b = box_mesh(Vec3::new(-0.01, -1.0, -0.1), Vec3::new(0.01, 1.0, 0.1));
