@@ -404,7 +404,8 @@ mod tests {
     fn vector_lerp_in_lanes_gives_the_generic_bits() {
         let spec = GridSpec { origin: Vec3::new(0.1, -0.2, 0.3), spacing: 0.25, dims: UVec3::new(4, 5, 6) };
         let n = spec.len().unwrap();
-        let vff: Vec<Vec3> = (0..n).map(|s| Vec3::new((s % 7) as f32 * 0.3 - 1.0, (s % 11) as f32 * 0.1, -(s as f32).sqrt())).collect();
+        let vff: Vec<Vec3> =
+            (0..n).map(|s| Vec3::new((s % 7) as f32 * 0.3 - 1.0, (s % 11) as f32 * 0.1, -(s as f32).sqrt())).collect();
         let lk = spec.lookup();
         let b = spec.bounds();
         for a in 0..200 {

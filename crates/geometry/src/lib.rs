@@ -40,3 +40,6 @@ pub mod reorder;
 pub mod sample;
 
 pub use placement::Placement;
+
+#[cfg(test)]
+mod test_rng;

@@ -214,13 +214,8 @@ mod tests {
     use super::*;
 
     fn cloud(n: usize) -> Vec<Vec3> {
-        let mut s = 0x2545F4914F6CDD1Du64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = crate::test_rng::Rng::new(0x2545F4914F6CDD1D);
+        let mut rnd = || rng.f32();
         (0..n).map(|_| Vec3::new(rnd() * 3.0 - 1.0, rnd(), rnd() * 0.5 + 7.0)).collect()
     }
 
