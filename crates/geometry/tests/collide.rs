@@ -11,7 +11,7 @@ use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::sign::SignMethod;
 use geometry::sign::winding::winding_number_brute;
-use geometry::{GridSpec, Mesh, MeshDistance, Placement};
+use geometry::{GridSpec, Mesh, MeshDistance, Placement, SdfGrid};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -104,14 +104,20 @@ fn sdf_method_agrees_but_within_a_voxel_of_the_surface() {
     }
 }
 
+/// Armadillo and its grid (VFF included) at samples-x 40.
+fn armadillo_grid_40() -> (Mesh, SdfGrid) {
+    let a = load("armadillo.off");
+    let md = MeshDistance::new(&a, SignMethod::Auto);
+    let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 40, None).unwrap(), true, &|_| {});
+    (a, grid)
+}
+
 #[test]
 fn simd_pass_gives_the_portable_pass_bits() {
     // Random placements, partly outside the grid, and a mesh whose vertex count is not a
     // multiple of 8 (sphere_162): the padded lanes must not count.
     let mut rng = Rng::new(11);
-    let a = load("armadillo.off");
-    let md = MeshDistance::new(&a, SignMethod::Auto);
-    let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 40, None).unwrap(), true, &|_| {});
+    let (a, grid) = armadillo_grid_40();
     for b_name in ["sphere_162.off", "cube_7526.off", "suzanne.obj"] {
         let b = load(b_name);
         let mut fast = SdfCollider::new(grid.clone(), a.bounds(), &b);
@@ -134,12 +140,10 @@ fn simd_pass_gives_the_portable_pass_bits() {
 
 #[test]
 fn sdf_method_finds_exactly_the_vertices_whose_lookup_is_negative() {
-    // The clusters passed over must hold no vertex with φ < 0: against a plain lookup of every
-    // moved vertex, for placements partly outside the grid and far away.
+    // Every vertex with φ < 0 and no other, with its φ: against a plain lookup of every moved
+    // vertex, for placements near, across and beyond A's grid.
     let mut rng = Rng::new(12);
-    let a = load("armadillo.off");
-    let md = MeshDistance::new(&a, SignMethod::Auto);
-    let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 40, None).unwrap(), true, &|_| {});
+    let (a, grid) = armadillo_grid_40();
     for b_name in ["sphere_162.off", "cube_7526.off", "suzanne.obj"] {
         let b = load(b_name);
         for simd in [true, false] {
