@@ -40,6 +40,3 @@ pub mod reorder;
 pub mod sample;
 
 pub use placement::Placement;
-
-#[cfg(test)]
-mod test_rng;

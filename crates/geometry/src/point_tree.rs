@@ -214,8 +214,8 @@ mod tests {
     use super::*;
 
     fn cloud(n: usize) -> Vec<Vec3> {
-        let mut rng = crate::test_rng::Rng::new(0x2545F4914F6CDD1D);
-        let mut rnd = || rng.f32();
+        let mut rng = crate::sample::SplitMix64(0x2545F4914F6CDD1D);
+        let mut rnd = || rng.next_f64() as f32;
         (0..n).map(|_| Vec3::new(rnd() * 3.0 - 1.0, rnd(), rnd() * 0.5 + 7.0)).collect()
     }
 
