@@ -38,7 +38,8 @@ pub(super) struct Local {
 }
 
 impl Local {
-    /// Lists and centre answers by parity (three-ray vote at each centre).
+    /// Lists and centre answers by parity: from a surface-free face neighbour where the cell
+    /// has one, else by the three-ray vote at the centre.
     pub(super) fn for_parity(occ: &Occupancy, bvh: &MeshBvh, pairs: Vec<(u32, u32)>) -> Local {
         let mut local = Self::lists(occ, pairs);
         let cells = local.cell_ids();
@@ -49,15 +50,47 @@ impl Local {
             .map(|(s, &c)| {
                 let centre = occ.centre(c);
                 if local.touches(bvh, s, centre, clear) {
-                    f32::NAN
-                } else if inside_by_parity(bvh, centre.into()) {
-                    1.0
-                } else {
-                    0.0
+                    return f32::NAN;
                 }
+                let inside = local
+                    .via_free_neighbour(occ, bvh, s, c, centre)
+                    .unwrap_or_else(|| inside_by_parity(bvh, centre.into()));
+                if inside { 1.0 } else { 0.0 }
             })
             .collect();
         local
+    }
+
+    /// The answer at surface cell `s`'s centre from a face neighbour the surface does not reach:
+    /// the segment to a point of that neighbour stays in the two cells (their union is a box),
+    /// and only this cell's triangles can cross it, so the answer is the neighbour's, flipped by
+    /// an odd number of crossings. The point is the neighbour's centre nudged by a generic
+    /// offset, so the segment lies along no axis (nor in the plane of an axis-aligned face).
+    fn via_free_neighbour(&self, occ: &Occupancy, bvh: &MeshBvh, s: usize, c: usize, centre: Vec3A) -> Option<bool> {
+        let [nx, ny, nz] = occ.dims;
+        let (i, j, k) = (c % nx, (c / nx) % ny, c / (nx * ny));
+        let nudge = occ.cell * Vec3A::new(0.1183, 0.0727, 0.0531);
+        let neighbours = [
+            (i > 0).then(|| c - 1),
+            (i + 1 < nx).then(|| c + 1),
+            (j > 0).then(|| c - nx),
+            (j + 1 < ny).then(|| c + nx),
+            (k > 0).then(|| c - nx * ny),
+            (k + 1 < nz).then(|| c + nx * ny),
+        ];
+        let (n, inside) =
+            neighbours.into_iter().flatten().find_map(|n| Occupancy::answer(occ.cells[n]).map(|a| (n, a)))?;
+        let target = occ.centre(n) + nudge;
+        let ray = WatertightRay::new(centre.into(), (target - centre).into());
+        let crossings: i32 = self
+            .triangles(s)
+            .iter()
+            .map(|&t| {
+                let t = &bvh.triangles[t as usize];
+                ray.segment_crossing(t.a, t.b, t.c).abs()
+            })
+            .sum();
+        Some(inside != (crossings & 1 == 1))
     }
 
     /// Lists, centre winding numbers and slope bounds.
@@ -198,6 +231,64 @@ impl Local {
             Some(false)
         } else {
             None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use glam::Vec3;
+
+    /// A box's eight corners and six quads, the quads' indices offset by `base`.
+    fn box_polygons(min: Vec3, max: Vec3, base: u32) -> (Vec<Vec3>, Vec<Vec<u32>>) {
+        let p = (0..8)
+            .map(|i| {
+                let pick = |bit: i32, lo: f32, hi: f32| if i & bit == 0 { lo } else { hi };
+                Vec3::new(pick(1, min.x, max.x), pick(2, min.y, max.y), pick(4, min.z, max.z))
+            })
+            .collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        (p, quads.iter().map(|q| q.iter().map(|v| v + base).collect()).collect())
+    }
+
+    #[test]
+    fn neighbour_references_equal_the_ray_vote_with_faces_on_the_grid() {
+        // The unit cube with a box-shaped cavity whose faces lie on the cells' centre planes
+        // (then on their boundaries). The grid depends only on the box and the triangle count's
+        // clamp, so the outer cube alone shows where the cells are.
+        let (p, polys) = box_polygons(Vec3::ZERO, Vec3::ONE, 0);
+        let cube = Mesh::from_polygons(p, &polys).unwrap();
+        let probe = Occupancy::new(&MeshBvh::new(&cube), &cube.bounds());
+        for offset in [0.5f32, 0.0] {
+            let at = |i: f32| probe.origin.x + (i + offset) * probe.cell.x;
+            let (mut p, mut polys) = box_polygons(Vec3::ZERO, Vec3::ONE, 0);
+            let (q, inner) =
+                box_polygons(Vec3::new(at(8.0), at(10.0), at(6.0)), Vec3::new(at(20.0), at(19.0), at(25.0)), 8);
+            p.extend(q);
+            polys.extend(inner);
+            let mesh = Mesh::from_polygons(p, &polys).unwrap();
+            let bvh = MeshBvh::new(&mesh);
+            let occ = Occupancy::new(&bvh, &mesh.bounds());
+            assert_eq!((occ.dims, occ.cell), (probe.dims, probe.cell));
+            let local = &occ.local;
+            let (mut via, mut checked) = (0, 0);
+            for (s, c) in local.cell_ids().into_iter().enumerate() {
+                let r = local.reference[s];
+                if r.is_nan() {
+                    continue;
+                }
+                let centre = occ.centre(c);
+                let vote = inside_by_parity(&bvh, centre.into());
+                assert_eq!(r > 0.5, vote, "cell {c} at {centre} (offset {offset})");
+                if let Some(v) = local.via_free_neighbour(&occ, &bvh, s, c, centre) {
+                    assert_eq!(v, vote, "cell {c} at {centre} (offset {offset}), from its neighbour");
+                    via += 1;
+                }
+                checked += 1;
+            }
+            assert!(via > 1000 && via * 2 > checked, "{via} of {checked} references from a neighbour");
         }
     }
 }
