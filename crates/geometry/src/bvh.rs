@@ -3,6 +3,7 @@
 //! order so a leaf's triangles are contiguous.
 
 use crate::bvh4::Bvh4;
+use crate::bvh16::Bvh16;
 use crate::mesh::Mesh;
 use glam::{Mat3A, Vec3, Vec3A};
 use obvhs::bvh2::Bvh2;
@@ -40,6 +41,8 @@ pub struct MeshBvh {
     /// The four-wide view the closest-point search walks, with oriented boxes (aligned with the
     /// triangles' mean normal) around every subtree of at most 1,024 triangles.
     pub wide: Bvh4,
+    /// Its sixteen-wide view, built only where the CPU has AVX-512F (the search then walks it).
+    pub wide16: Option<Bvh16>,
 }
 
 /// A box with centre `centre`, orthonormal axes (the rows of `axes`) and half sizes `half`.
@@ -111,7 +114,11 @@ impl MeshBvh {
             .collect();
         let max_depth = tree_depth(&bvh) + 1;
         let wide = Bvh4::from_bvh2(&bvh, &oriented_boxes(&bvh, &triangles));
-        MeshBvh { bvh, triangles, triangle_ids, max_depth, wide }
+        #[cfg(target_arch = "x86_64")]
+        let wide16 = if std::arch::is_x86_feature_detected!("avx512f") { Bvh16::from_bvh4(&wide) } else { None };
+        #[cfg(not(target_arch = "x86_64"))]
+        let wide16 = None;
+        MeshBvh { bvh, triangles, triangle_ids, max_depth, wide, wide16 }
     }
 
     /// Number of nodes.

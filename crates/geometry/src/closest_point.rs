@@ -147,14 +147,94 @@ pub fn closest_point_from(bvh: &MeshBvh, p: Vec3, start: u32) -> LeafHit {
 }
 
 /// Nearer child first, pruning boxes farther than the best so far (`best_d2`, with `best` its
-/// triangle when one is known).
+/// triangle when one is known): on the sixteen-wide tree where the CPU has AVX-512F, else on the
+/// four-wide one (the same distances, so the same answers).
 #[inline]
-fn search(bvh: &MeshBvh, p: Vec3A, mut best_d2: f32, mut best: Option<(Vec3A, u32, Feature)>) -> Option<LeafHit> {
-    let wide = &bvh.wide;
+fn search(bvh: &MeshBvh, p: Vec3A, best_d2: f32, best: Option<(Vec3A, u32, Feature)>) -> Option<LeafHit> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(w) = &bvh.wide16 {
+        // SAFETY: `wide16` is built only where AVX-512F was detected (`MeshBvh::new`).
+        return unsafe { search16(bvh, w, p, best_d2, best) };
+    }
+    search_in(bvh, &bvh.wide, p, best_d2, best)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn search16(
+    bvh: &MeshBvh,
+    w: &crate::bvh16::Bvh16,
+    p: Vec3A,
+    best_d2: f32,
+    best: Option<(Vec3A, u32, Feature)>,
+) -> Option<LeafHit> {
+    search_in(bvh, w, p, best_d2, best)
+}
+
+/// A wide tree as the search walks it.
+trait Wide {
+    /// The root as a child reference and its triangle count (when it is a leaf).
+    fn root(&self) -> (u32, u32);
+    /// Inner node `e`'s children within `best_d2` of `p` as lane bits, with every lane's squared
+    /// distance, child and count (up to sixteen lanes).
+    fn within(&self, e: u32, p: Vec3A, best_d2: f32) -> (u32, [f32; 16], &[u32], &[u32]);
+}
+
+impl Wide for crate::bvh4::Bvh4 {
+    #[inline(always)]
+    fn root(&self) -> (u32, u32) {
+        (self.root, self.root_count)
+    }
+    #[inline(always)]
+    fn within(&self, e: u32, p: Vec3A, best_d2: f32) -> (u32, [f32; 16], &[u32], &[u32]) {
+        let node = &self.nodes[e as usize];
+        let dv = node.distances_squared(p);
+        // Unused lanes are +∞ away, which only an unbounded search (best still +∞) accepts.
+        let mut m = dv.cmple(Vec4::splat(best_d2)).bitmask();
+        if best_d2 == f32::INFINITY {
+            m &= node.child.iter().enumerate().fold(0, |b, (i, &c)| b | (((c != u32::MAX) as u32) << i));
+        }
+        let mut d = [0.0; 16];
+        d[..4].copy_from_slice(&dv.to_array());
+        (m, d, &node.child, &node.count)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Wide for crate::bvh16::Bvh16 {
+    #[inline(always)]
+    fn root(&self) -> (u32, u32) {
+        (0, 0)
+    }
+    #[inline(always)]
+    fn within(&self, e: u32, p: Vec3A, best_d2: f32) -> (u32, [f32; 16], &[u32], &[u32]) {
+        use std::arch::x86_64::*;
+        let node = &self.nodes[e as usize];
+        let mut d = [0.0; 16];
+        // SAFETY: only reached from `search16`, which requires AVX-512F; 16 lanes into 16 floats.
+        let m = unsafe {
+            let dv = node.distances_squared(p);
+            _mm512_storeu_ps(d.as_mut_ptr(), dv);
+            _mm512_cmp_ps_mask::<_CMP_LE_OQ>(dv, _mm512_set1_ps(best_d2)) as u32
+        };
+        (m & node.used, d, &node.child, &node.count)
+    }
+}
+
+/// The search on one wide tree.
+#[inline(always)]
+fn search_in(
+    bvh: &MeshBvh,
+    wide: &impl Wide,
+    p: Vec3A,
+    mut best_d2: f32,
+    mut best: Option<(Vec3A, u32, Feature)>,
+) -> Option<LeafHit> {
     // Entries carry the lower bound they were pushed with, so a subtree the shrinking best has
     // since excluded is dropped without touching it; leaves carry their triangle count.
     let mut stack: Stack<(f32, u32, u32)> = Stack::new();
-    stack.push((0.0, wide.root, wide.root_count));
+    let (root, root_count) = wide.root();
+    stack.push((0.0, root, root_count));
     while let Some((d2, e, count)) = stack.pop() {
         if d2 > best_d2 {
             continue;
@@ -172,16 +252,8 @@ fn search(bvh: &MeshBvh, p: Vec3A, mut best_d2: f32, mut best: Option<(Vec3A, u3
             }
             continue;
         }
-        let node = &wide.nodes[e as usize];
-        let dv = node.distances_squared(p);
-        // The children within the best so far, as lane bits. Unused lanes are +∞ away, which
-        // only an unbounded search (best still +∞) would accept.
-        let mut m = dv.cmple(Vec4::splat(best_d2)).bitmask();
-        if best_d2 == f32::INFINITY {
-            m &= node.child.iter().enumerate().fold(0, |b, (i, &c)| b | (((c != u32::MAX) as u32) << i));
-        }
-        let d = dv.to_array();
-        let kid = |i: u32| (d[i as usize], node.child[i as usize], node.count[i as usize]);
+        let (mut m, d, child, cnt) = wide.within(e, p, best_d2);
+        let kid = |i: u32| (d[i as usize], child[i as usize], cnt[i as usize]);
         if m.count_ones() <= 1 {
             // One child or none: the common case once the bound is tight.
             if m != 0 {
@@ -189,7 +261,7 @@ fn search(bvh: &MeshBvh, p: Vec3A, mut best_d2: f32, mut best: Option<(Vec3A, u3
             }
             continue;
         }
-        let mut kids = [(0.0f32, 0u32, 0u32); 4];
+        let mut kids = [(0.0f32, 0u32, 0u32); 16];
         let mut n = 0;
         while m != 0 {
             let k = kid(m.trailing_zeros());

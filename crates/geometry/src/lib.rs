@@ -20,6 +20,7 @@ pub use adjacency::Adjacency;
 pub use topology::Topology;
 pub mod bake;
 pub mod bvh;
+pub mod bvh16;
 pub mod bvh4;
 pub mod closest_point;
 pub mod corner_table;

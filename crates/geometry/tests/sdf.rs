@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use geometry::bake::bake;
 use geometry::bvh::MeshBvh;
-use geometry::closest_point::{closest_point, closest_point_brute};
+use geometry::closest_point::{closest_point, closest_point_brute, closest_point_from};
 use geometry::sign::SignMethod;
 use geometry::sign::parity::{WatertightRay, count_crossings};
 use geometry::sign::winding::winding_number_brute;
@@ -116,6 +116,49 @@ fn closest_points_equal_brute_force_on_every_shared_mesh() {
             assert!((bounded.distance - slow.distance).abs() <= 1e-6 * diag);
         }
     }
+}
+
+#[test]
+fn sixteen_wide_search_gives_the_four_wide_distances() {
+    // Where the CPU has AVX-512F the search walks the sixteen-wide view; the same tree without
+    // it walks the four-wide one. Same boxes, same lane arithmetic: the same distance bits, at
+    // random points and along grid rows from the previous sample's triangle (the bake's way).
+    let mut rng = Rng::new(43);
+    let mut tested = 0;
+    for name in CLOSED.iter().chain(&["teapot_open.obj", "suzanne.obj", "cube.off"]) {
+        let m = load(name);
+        let wide = MeshBvh::new(&m);
+        if wide.wide16.is_none() {
+            // No AVX-512F here (or a one-leaf tree): only the four-wide search exists, and the
+            // brute-force test above holds it.
+            continue;
+        }
+        let mut four = MeshBvh::new(&m);
+        four.wide16 = None;
+        let b = m.bounds().padded(0.2 * m.bounds().diagonal());
+        let (mut near16, mut near4) = (0, 0);
+        for i in 0..3000 {
+            let p =
+                if i % 100 == 0 { rng.in_box(b.min, b.max) } else { rng.in_box(b.min, b.max) * 0.01 + p_row(&b, i) };
+            let (h16, h4) = (closest_point_from(&wide, p, near16), closest_point_from(&four, p, near4));
+            let (d16, d4) = (h16.hit(&wide).distance, h4.hit(&four).distance);
+            assert_eq!(d16.to_bits(), d4.to_bits(), "{name} at {p}");
+            (near16, near4) = (h16.leaf_triangle, h4.leaf_triangle);
+        }
+        tested += 1;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx512f") {
+        assert!(tested > 5, "the sixteen-wide view exists where AVX-512F does");
+    }
+    let _ = tested;
+}
+
+/// Points marching along a row of the box (as a bake's samples do), restarting every 100.
+fn p_row(b: &geometry::Bounds, i: usize) -> Vec3 {
+    let t = (i % 100) as f32 / 100.0;
+    let row = (i / 100) as f32 * 0.031;
+    b.min + b.size() * Vec3::new(0.5 + 0.4 * (row * 7.0).sin(), 0.5 + 0.4 * (row * 3.0).cos(), t) * 0.99
 }
 
 #[test]
