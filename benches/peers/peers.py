@@ -5,7 +5,8 @@ Usage (after `cargo build --release`):
 
 It needs numpy, scipy, trimesh, open3d-cpu (0.20) and libigl (2.6): see benches/peers/requirements.txt.
 Every figure is the median of several runs. Outputs one JSON object with the figures and the
-accuracy of levelsets' grids against libigl's exact signed distance (pseudonormal signs).
+accuracy of levelsets' grids against libigl's exact signed distance (pseudonormal signs);
+`--only pairs` times levelsets' bake and pysdf back to back, three rounds, for their ratio.
 """
 import argparse, json, os, subprocess, sys, tempfile, time
 import numpy as np
@@ -175,11 +176,33 @@ def seed_table(tmp, exe):
     return out
 
 
+def pairs(results, exe, tmp, rounds=3):
+    """levelsets' bake (the CLI's own `ms.bake`: BVH build and file writing apart) and pysdf on
+    the same grid points, back to back, `rounds` times: on a VM whose speed drifts by up to 2x
+    within minutes, only ratios taken this close together mean much."""
+    from pysdf import SDF
+    out = {}
+    for rnd in range(rounds):
+        for name in ["armadillo.off", "bunny.off"]:
+            v, f = load(name)
+            ps_sdf = SDF(v.astype(np.float32), f.astype(np.uint32))
+            for n in [64, 128]:
+                path = os.path.join(tmp, f"pairs_{name}_{n}.npy")
+                subprocess.run([exe, "sdf", os.path.join(ASSETS, name), "-o", path, "--samples-x", str(n),
+                                "--backend", "cpu", "-q"], check=True)
+                meta = json.load(open(path[:-4] + ".json"))
+                ours = meta["ms"]["bake"] / 1e3
+                pts = grid_points(meta).astype(np.float32)
+                ps = median_time(lambda: ps_sdf(pts), 3)
+                out.setdefault(f"{name}/{n}", []).append({"levelsets_bake_s": ours, "pysdf_robust_s": ps, "ratio": ps / ours})
+    results["sdf_pairs"] = out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--levelsets", default="target/release/levelsets")
     ap.add_argument("--out", default="peers.json")
-    ap.add_argument("--only", default="taubin,sdf,contains,interp", help="comma-separated parts to run")
+    ap.add_argument("--only", default="taubin,sdf,contains,interp,pairs", help="comma-separated parts to run")
     a = ap.parse_args()
     parts = set(a.only.split(","))
     import numpy, scipy, trimesh, open3d
@@ -195,6 +218,8 @@ def main():
             contains(results)
         if "interp" in parts:
             interp(results, tmp, a.levelsets)
+        if "pairs" in parts:
+            pairs(results, a.levelsets, tmp)
     json.dump(results, open(a.out, "w"), indent=2)
     print(json.dumps(results, indent=2))
 
