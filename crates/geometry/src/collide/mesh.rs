@@ -105,7 +105,8 @@ impl MeshCollider {
     /// B's vertices in world coordinates as the last query placed them (as placed by the
     /// identity before any query).
     pub fn b_world(&self) -> impl ExactSizeIterator<Item = Vec3> + '_ {
-        self.b_local.iter().map(|p| self.xf.apply(*p))
+        // The same map as the query's own (`transform_point3a`), so the same bits.
+        self.b_local.iter().map(|p| self.xf.forward.transform_point3a(Vec3A::from(*p)).into())
     }
 
     /// Tests B placed by `placement` against A, writing into `out`.
