@@ -54,7 +54,6 @@ pub type Progress<'a> = &'a (dyn Fn(usize) + Sync);
 
 /// Exact φ (negative inside) at every sample of `spec`, and the VFF when `with_vff`.
 pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
-    let nz = spec.dims.z as usize;
     let done = AtomicUsize::new(0);
     // Rounding margin for the sign copy (distances are f32).
     let h = spec.spacing;
@@ -73,19 +72,12 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
         Some(o) => o.decide(&md.bvh, p).unwrap_or_else(|| md.inside(p)),
         None => md.inside(p),
     };
-    let row = |r: usize, vals: &mut [f32], dirs: Option<&mut [Vec3]>| {
-        let ny = spec.dims.y as usize;
-        let (i, j) = ((r / ny) as u32, (r % ny) as u32);
+    // The signs of row (i, j), whose `vals` hold the unsigned distances and `dirs` the vectors to
+    // the closest points: the VFF becomes their unit vectors at inside samples.
+    let signs = |i: u32, j: u32, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
         let mut prev: Option<(f32, bool)> = None;
-        let mut near: Option<u32> = None;
-        let mut dirs = dirs;
-        for k in 0..nz {
-            let p = spec.point(i, j, k as u32);
-            // From the previous sample's triangle: usually the answer, or nearly.
-            let hit = closest_point_from(&md.bvh, p, near.unwrap_or(0));
-            near = Some(hit.leaf_triangle);
-            let hit = hit.hit(&md.bvh);
-            let d = hit.distance;
+        for (k, v) in vals.iter_mut().enumerate() {
+            let (d, p) = (*v, spec.point(i, j, k as u32));
             let inside = if d == 0.0 {
                 false
             } else {
@@ -95,15 +87,92 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
                     _ => inside(p),
                 }
             };
-            vals[k] = if inside { -d } else { d };
+            *v = if inside { -d } else { d };
             if let Some(dv) = dirs.as_deref_mut() {
-                dv[k] = if inside && d > 0.0 { (hit.point - p) / d } else { Vec3::ZERO };
+                dv[k] = if inside && d > 0.0 { dv[k] / d } else { Vec3::ZERO };
             }
             prev = Some((d, inside));
         }
+    };
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        return for_each_slab(spec, with_vff, |i0, vals, mut dirs| {
+            // SAFETY: AVX-512F was detected just above.
+            unsafe { slab_distances(md, spec, i0, vals, dirs.as_deref_mut()) };
+            let (ny, nz) = (spec.dims.y as usize, spec.dims.z as usize);
+            for (r, v) in vals.chunks_mut(nz).enumerate() {
+                let d = dirs.as_deref_mut().map(|d| &mut d[r * nz..(r + 1) * nz]);
+                signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d);
+            }
+            progress(done.fetch_add(vals.len() / nz, Ordering::Relaxed) + vals.len() / nz);
+        });
+    }
+    let row = |r: usize, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
+        let ny = spec.dims.y as usize;
+        let (i, j) = ((r / ny) as u32, (r % ny) as u32);
+        let mut near = 0;
+        for (k, v) in vals.iter_mut().enumerate() {
+            let p = spec.point(i, j, k as u32);
+            // From the previous sample's triangle: usually the answer, or nearly.
+            let leaf = closest_point_from(&md.bvh, p, near);
+            near = leaf.leaf_triangle;
+            let hit = leaf.hit(&md.bvh);
+            *v = hit.distance;
+            if let Some(dv) = dirs.as_deref_mut() {
+                dv[k] = hit.point - p;
+            }
+        }
+        signs(i, j, vals, dirs);
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
     for_each_row(spec, with_vff, row)
+}
+
+/// Unsigned distances (and vectors to the closest points when `dirs` is given) of the slab of
+/// planes from `i0` whose values are `vals`, in packets of 2×2×4 samples: x, y, z along the
+/// lanes' bits 3, 2 and 0–1. Packets snake along z so each starts from its neighbour's triangles.
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn slab_distances(md: &MeshDistance, spec: GridSpec, i0: u32, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>) {
+    use crate::packet::{LANES, Packet, closest16};
+    let [nx, ny, nz] = spec.dims.to_array();
+    let planes = (vals.len() / (ny * nz) as usize) as u32;
+    debug_assert!(i0 + planes <= nx);
+    let mut seeds = [0u32; LANES];
+    let mut first = true;
+    for (jb, j0) in (0..ny).step_by(2).enumerate() {
+        let blocks: Vec<u32> = (0..nz).step_by(4).collect();
+        let order: Box<dyn Iterator<Item = &u32>> =
+            if jb % 2 == 0 { Box::new(blocks.iter()) } else { Box::new(blocks.iter().rev()) };
+        for &k0 in order {
+            // Lanes past the grid's end repeat the last sample: the same answers, written twice.
+            let at = |l: usize| {
+                let (di, dj, dk) = ((l >> 3) as u32, ((l >> 2) & 1) as u32, (l & 3) as u32);
+                ((i0 + di).min(i0 + planes - 1), (j0 + dj).min(ny - 1), (k0 + dk).min(nz - 1))
+            };
+            let pts: [glam::Vec3A; LANES] = std::array::from_fn(|l| {
+                let (i, j, k) = at(l);
+                spec.point(i, j, k).into()
+            });
+            let mut pk = Packet::new(&pts);
+            // SAFETY: AVX-512F as this function requires.
+            unsafe { closest16(&md.bvh, &mut pk, if first { &[] } else { &seeds }) };
+            first = false;
+            seeds = pk.tri;
+            for (l, p) in pts.iter().enumerate() {
+                let (i, j, k) = at(l);
+                let n = spec.index(i - i0, j, k);
+                vals[n] = pk.d2.0[l].sqrt();
+                if let Some(dv) = dirs.as_deref_mut() {
+                    let q = Vec3::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
+                    dv[n] = q - Vec3::from(*p);
+                }
+            }
+        }
+    }
 }
 
 /// The seed's nearest-vertex φ and VFF (unit vector toward the nearest vertex at inside samples).
@@ -141,6 +210,30 @@ fn for_each_row(
         values.par_chunks_mut(nz).zip(vff.par_chunks_mut(nz)).enumerate().for_each(|(r, (v, d))| row(r, v, Some(d)));
     } else {
         values.par_chunks_mut(nz).enumerate().for_each(|(r, v)| row(r, v, None));
+    }
+    SdfGrid { spec, values, vff: with_vff.then_some(vff) }
+}
+
+/// As [`for_each_row`], in slabs of two x planes: `slab(i0, values, vff)` fills planes i0 and
+/// i0 + 1 (the last slab may have one).
+fn for_each_slab(
+    spec: GridSpec,
+    with_vff: bool,
+    slab: impl Fn(u32, &mut [f32], Option<&mut [Vec3]>) + Sync,
+) -> SdfGrid {
+    let plane = (spec.dims.y * spec.dims.z) as usize;
+    let n = spec.len().unwrap_or(0);
+    let mut values = vec![0.0f32; n];
+    let mut vff = if with_vff { vec![Vec3::ZERO; n] } else { Vec::new() };
+    let at = |s: usize| 2 * s as u32;
+    if with_vff {
+        values
+            .par_chunks_mut(2 * plane)
+            .zip(vff.par_chunks_mut(2 * plane))
+            .enumerate()
+            .for_each(|(s, (v, d))| slab(at(s), v, Some(d)));
+    } else {
+        values.par_chunks_mut(2 * plane).enumerate().for_each(|(s, v)| slab(at(s), v, None));
     }
     SdfGrid { spec, values, vff: with_vff.then_some(vff) }
 }

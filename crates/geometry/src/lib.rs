@@ -28,6 +28,7 @@ pub mod distance;
 pub mod grid;
 pub mod nearest_vertex;
 pub mod occupancy;
+pub mod packet;
 pub mod point_tree;
 pub mod sign;
 pub mod tri_box;

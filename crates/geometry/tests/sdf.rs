@@ -154,6 +154,44 @@ fn sixteen_wide_search_gives_the_four_wide_distances() {
     let _ = tested;
 }
 
+#[test]
+fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
+    // The bake answers sixteen samples per tree walk where the CPU has AVX-512F (one at a time
+    // elsewhere): every value must be the single signed query's bits, on closed and open meshes
+    // and on grids whose sizes leave partial packets. At inside samples the VFF is a unit vector
+    // reaching the surface at the sample's distance (at a tie it may pick either nearest point).
+    for (name, n) in
+        [("armadillo.off", 23), ("bunny.off", 18), ("knot.off", 21), ("teapot_open.obj", 19), ("cube.off", 9)]
+    {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Auto);
+        let spec = GridSpec::for_bounds(&m.bounds(), n, Some(0.15)).unwrap();
+        let g = bake(&md, spec, true, &no_progress);
+        let vff = g.vff.as_ref().unwrap();
+        let diag = m.bounds().diagonal();
+        let mut inside = 0;
+        for i in 0..spec.dims.x {
+            for j in 0..spec.dims.y {
+                for k in 0..spec.dims.z {
+                    let (p, at) = (spec.point(i, j, k), spec.index(i, j, k));
+                    let d = g.values[at];
+                    assert_eq!(d.to_bits(), md.signed(p).distance.to_bits(), "{name} at {p}");
+                    if d < 0.0 {
+                        inside += 1;
+                        assert!((vff[at].length() - 1.0).abs() < 1e-5, "{name} at {p}: |vff| {}", vff[at].length());
+                        let foot = p - vff[at] * d;
+                        let off = closest_point(&md.bvh, foot, f32::INFINITY).unwrap().distance;
+                        assert!(off <= 1e-5 * diag, "{name} at {p}: the VFF misses the surface by {off}");
+                    } else {
+                        assert_eq!(vff[at], Vec3::ZERO, "{name} at {p}");
+                    }
+                }
+            }
+        }
+        assert!(inside > 0, "{name}: no inside sample");
+    }
+}
+
 /// Points marching along a row of the box (as a bake's samples do), restarting every 100.
 fn p_row(b: &geometry::Bounds, i: usize) -> Vec3 {
     let t = (i % 100) as f32 / 100.0;
