@@ -1,8 +1,9 @@
 //! Whole-grid SDF on armadillo and bunny at samples-x 64 and 128, all threads: exact (BVH, parity
-//! signs), exact with winding-number signs, and the seed's nearest-vertex approximation.
+//! signs; also one search per sample, the path of CPUs without AVX-512F), exact with winding-number
+//! signs, and the seed's nearest-vertex approximation.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use geometry::bake::{bake, bake_nearest_vertex};
+use geometry::bake::{bake, bake_nearest_vertex, bake_one_by_one};
 use geometry::nearest_vertex::NearestVertex;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance};
@@ -22,6 +23,9 @@ fn bench(c: &mut Criterion) {
             g.throughput(Throughput::Elements(spec.len().unwrap() as u64));
             g.bench_function(format!("exact_parity/{n}"), |b| {
                 b.iter(|| black_box(bake(&parity, spec, false, &|_| {})))
+            });
+            g.bench_function(format!("exact_parity_one_by_one/{n}"), |b| {
+                b.iter(|| black_box(bake_one_by_one(&parity, spec, false, &|_| {})))
             });
             g.bench_function(format!("exact_parity_vff/{n}"), |b| {
                 b.iter(|| black_box(bake(&parity, spec, true, &|_| {})))

@@ -52,8 +52,23 @@ impl std::fmt::Display for DistanceMethod {
 /// Called with the number of rows finished so far (of nx·ny), from any thread.
 pub type Progress<'a> = &'a (dyn Fn(usize) + Sync);
 
-/// Exact φ (negative inside) at every sample of `spec`, and the VFF when `with_vff`.
+/// Exact φ (negative inside) at every sample of `spec`, and the VFF when `with_vff`. Where the
+/// CPU has AVX-512F, closest points are found sixteen samples per tree walk ([`crate::packet`]).
 pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
+    #[cfg(target_arch = "x86_64")]
+    let packets = std::arch::is_x86_feature_detected!("avx512f");
+    #[cfg(not(target_arch = "x86_64"))]
+    let packets = false;
+    bake_with(md, spec, with_vff, progress, packets)
+}
+
+/// As [`bake`] with one closest-point search per sample, as CPUs without AVX-512F run it: the
+/// same values bit for bit (the VFF may pick the other of two equally near points).
+pub fn bake_one_by_one(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
+    bake_with(md, spec, with_vff, progress, false)
+}
+
+fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress, packets: bool) -> SdfGrid {
     let done = AtomicUsize::new(0);
     // Rounding margin for the sign copy (distances are f32).
     let h = spec.spacing;
@@ -95,9 +110,9 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
         }
     };
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
+    if packets {
         return for_each_slab(spec, with_vff, |i0, vals, mut dirs| {
-            // SAFETY: AVX-512F was detected just above.
+            // SAFETY: `packets` is true only where AVX-512F was detected (`bake`).
             unsafe { slab_distances(md, spec, i0, vals, dirs.as_deref_mut()) };
             let (ny, nz) = (spec.dims.y as usize, spec.dims.z as usize);
             for (r, v) in vals.chunks_mut(nz).enumerate() {
@@ -107,6 +122,7 @@ pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progres
             progress(done.fetch_add(vals.len() / nz, Ordering::Relaxed) + vals.len() / nz);
         });
     }
+    let _ = packets;
     let row = |r: usize, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
         let ny = spec.dims.y as usize;
         let (i, j) = ((r / ny) as u32, (r % ny) as u32);

@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use geometry::bake::bake;
+use geometry::bake::{bake, bake_one_by_one};
 use geometry::bvh::MeshBvh;
 use geometry::closest_point::{closest_point, closest_point_brute, closest_point_from};
 use geometry::sign::SignMethod;
@@ -156,8 +156,8 @@ fn sixteen_wide_search_gives_the_four_wide_distances() {
 
 #[test]
 fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
-    // The bake answers sixteen samples per tree walk where the CPU has AVX-512F (one at a time
-    // elsewhere): every value must be the single signed query's bits, on closed and open meshes
+    // The bake answers sixteen samples per tree walk where the CPU has AVX-512F, one at a time
+    // elsewhere (and in `bake_one_by_one`): every value must be the single signed query's bits, on closed and open meshes
     // and on grids whose sizes leave partial packets. At inside samples the VFF is a unit vector
     // reaching the surface at the sample's distance (at a tie it may pick either nearest point).
     for (name, n) in
@@ -166,29 +166,30 @@ fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Auto);
         let spec = GridSpec::for_bounds(&m.bounds(), n, Some(0.15)).unwrap();
-        let g = bake(&md, spec, true, &no_progress);
-        let vff = g.vff.as_ref().unwrap();
-        let diag = m.bounds().diagonal();
-        let mut inside = 0;
-        for i in 0..spec.dims.x {
-            for j in 0..spec.dims.y {
-                for k in 0..spec.dims.z {
-                    let (p, at) = (spec.point(i, j, k), spec.index(i, j, k));
-                    let d = g.values[at];
-                    assert_eq!(d.to_bits(), md.signed(p).distance.to_bits(), "{name} at {p}");
-                    if d < 0.0 {
-                        inside += 1;
-                        assert!((vff[at].length() - 1.0).abs() < 1e-5, "{name} at {p}: |vff| {}", vff[at].length());
-                        let foot = p - vff[at] * d;
-                        let off = closest_point(&md.bvh, foot, f32::INFINITY).unwrap().distance;
-                        assert!(off <= 1e-5 * diag, "{name} at {p}: the VFF misses the surface by {off}");
-                    } else {
-                        assert_eq!(vff[at], Vec3::ZERO, "{name} at {p}");
+        for g in [bake(&md, spec, true, &no_progress), bake_one_by_one(&md, spec, true, &no_progress)] {
+            let vff = g.vff.as_ref().unwrap();
+            let diag = m.bounds().diagonal();
+            let mut inside = 0;
+            for i in 0..spec.dims.x {
+                for j in 0..spec.dims.y {
+                    for k in 0..spec.dims.z {
+                        let (p, at) = (spec.point(i, j, k), spec.index(i, j, k));
+                        let d = g.values[at];
+                        assert_eq!(d.to_bits(), md.signed(p).distance.to_bits(), "{name} at {p}");
+                        if d < 0.0 {
+                            inside += 1;
+                            assert!((vff[at].length() - 1.0).abs() < 1e-5, "{name} at {p}: |vff| {}", vff[at].length());
+                            let foot = p - vff[at] * d;
+                            let off = closest_point(&md.bvh, foot, f32::INFINITY).unwrap().distance;
+                            assert!(off <= 1e-5 * diag, "{name} at {p}: the VFF misses the surface by {off}");
+                        } else {
+                            assert_eq!(vff[at], Vec3::ZERO, "{name} at {p}");
+                        }
                     }
                 }
             }
+            assert!(inside > 0, "{name}: no inside sample");
         }
-        assert!(inside > 0, "{name}: no inside sample");
     }
 }
 
