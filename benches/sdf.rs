@@ -1,9 +1,9 @@
 //! Whole-grid SDF on armadillo and bunny at samples-x 64 and 128, all threads: exact (BVH, parity
-//! signs; also one search per sample, the path of CPUs without AVX-512F), exact with winding-number
-//! signs, and the seed's nearest-vertex approximation.
+//! signs; also in packets of eight and one search per sample, what CPUs without AVX-512F run),
+//! exact with winding-number signs, and the seed's nearest-vertex approximation.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use geometry::bake::{bake, bake_nearest_vertex, bake_one_by_one};
+use geometry::bake::{Search, bake, bake_nearest_vertex, bake_with};
 use geometry::nearest_vertex::NearestVertex;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance};
@@ -24,9 +24,11 @@ fn bench(c: &mut Criterion) {
             g.bench_function(format!("exact_parity/{n}"), |b| {
                 b.iter(|| black_box(bake(&parity, spec, false, &|_| {})))
             });
-            g.bench_function(format!("exact_parity_one_by_one/{n}"), |b| {
-                b.iter(|| black_box(bake_one_by_one(&parity, spec, false, &|_| {})))
-            });
+            for (label, search) in [("packets8", Search::Packets(8)), ("one_by_one", Search::OneByOne)] {
+                g.bench_function(format!("exact_parity_{label}/{n}"), |b| {
+                    b.iter(|| black_box(bake_with(&parity, spec, false, &|_| {}, search)))
+                });
+            }
             g.bench_function(format!("exact_parity_vff/{n}"), |b| {
                 b.iter(|| black_box(bake(&parity, spec, true, &|_| {})))
             });

@@ -52,23 +52,32 @@ impl std::fmt::Display for DistanceMethod {
 /// Called with the number of rows finished so far (of nx·ny), from any thread.
 pub type Progress<'a> = &'a (dyn Fn(usize) + Sync);
 
-/// Exact φ (negative inside) at every sample of `spec`, and the VFF when `with_vff`. Where the
-/// CPU has AVX-512F, closest points are found sixteen samples per tree walk ([`crate::packet`]).
+/// How the bake finds closest points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Search {
+    /// One tree walk per packet of this many samples ([`crate::packet`]: 16 with AVX-512F,
+    /// 8 with AVX2); a width this CPU cannot run falls back to [`Search::OneByOne`].
+    Packets(usize),
+    /// One search per sample, from the previous sample's triangle.
+    OneByOne,
+}
+
+impl Search {
+    /// The fastest this CPU runs.
+    pub fn best() -> Search {
+        crate::packet::width().map_or(Search::OneByOne, Search::Packets)
+    }
+}
+
+/// Exact φ (negative inside) at every sample of `spec`, and the VFF when `with_vff`, by the
+/// fastest [`Search`] this CPU runs.
 pub fn bake(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
-    #[cfg(target_arch = "x86_64")]
-    let packets = std::arch::is_x86_feature_detected!("avx512f");
-    #[cfg(not(target_arch = "x86_64"))]
-    let packets = false;
-    bake_with(md, spec, with_vff, progress, packets)
+    bake_with(md, spec, with_vff, progress, Search::best())
 }
 
-/// As [`bake`] with one closest-point search per sample, as CPUs without AVX-512F run it: the
-/// same values bit for bit (the VFF may pick the other of two equally near points).
-pub fn bake_one_by_one(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
-    bake_with(md, spec, with_vff, progress, false)
-}
-
-fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress, packets: bool) -> SdfGrid {
+/// As [`bake`] by `search`: every search gives the same values bit for bit (the VFF may pick
+/// the other of two equally near points).
+pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progress, search: Search) -> SdfGrid {
     let done = AtomicUsize::new(0);
     // Rounding margin for the sign copy (distances are f32).
     let h = spec.spacing;
@@ -109,11 +118,13 @@ fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progre
             prev = Some((d, inside));
         }
     };
-    #[cfg(target_arch = "x86_64")]
-    if packets {
+    let lanes = match search {
+        Search::Packets(n) if crate::packet::width().is_some_and(|w| n == 8 || n == w) => n,
+        _ => 0,
+    };
+    if lanes > 0 {
         return for_each_slab(spec, with_vff, |i0, vals, mut dirs| {
-            // SAFETY: `packets` is true only where AVX-512F was detected (`bake`).
-            unsafe { slab_distances(md, spec, i0, vals, dirs.as_deref_mut()) };
+            slab_distances(md, spec, lanes, i0, vals, dirs.as_deref_mut());
             let (ny, nz) = (spec.dims.y as usize, spec.dims.z as usize);
             for (r, v) in vals.chunks_mut(nz).enumerate() {
                 let d = dirs.as_deref_mut().map(|d| &mut d[r * nz..(r + 1) * nz]);
@@ -122,7 +133,6 @@ fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progre
             progress(done.fetch_add(vals.len() / nz, Ordering::Relaxed) + vals.len() / nz);
         });
     }
-    let _ = packets;
     let row = |r: usize, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
         let ny = spec.dims.y as usize;
         let (i, j) = ((r / ny) as u32, (r % ny) as u32);
@@ -145,40 +155,46 @@ fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Progre
 }
 
 /// Unsigned distances (and vectors to the closest points when `dirs` is given) of the slab of
-/// planes from `i0` whose values are `vals`, in packets of 2×2×4 samples: x, y, z along the
-/// lanes' bits 3, 2 and 0–1. Packets snake along z so each starts from its neighbour's triangles.
-///
-/// # Safety
-/// The CPU must have AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn slab_distances(md: &MeshDistance, spec: GridSpec, i0: u32, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>) {
-    use crate::packet::{LANES, Packet, closest16};
+/// planes from `i0` whose values are `vals`, in packets of `lanes` samples (2×2×4 or 2×2×2:
+/// z fastest, then y, then x). Packets snake along z so each starts from its neighbour's
+/// triangles.
+fn slab_distances(
+    md: &MeshDistance,
+    spec: GridSpec,
+    lanes: usize,
+    i0: u32,
+    vals: &mut [f32],
+    mut dirs: Option<&mut [Vec3]>,
+) {
+    use crate::packet::{LANES, Packet, closest};
     let [nx, ny, nz] = spec.dims.to_array();
     let planes = (vals.len() / (ny * nz) as usize) as u32;
     debug_assert!(i0 + planes <= nx);
+    let kz = (lanes / 4) as u32;
     let mut seeds = [0u32; LANES];
     let mut first = true;
+    let blocks: Vec<u32> = (0..nz).step_by(kz as usize).collect();
     for (jb, j0) in (0..ny).step_by(2).enumerate() {
-        let blocks: Vec<u32> = (0..nz).step_by(4).collect();
         let order: Box<dyn Iterator<Item = &u32>> =
             if jb % 2 == 0 { Box::new(blocks.iter()) } else { Box::new(blocks.iter().rev()) };
         for &k0 in order {
             // Lanes past the grid's end repeat the last sample: the same answers, written twice.
             let at = |l: usize| {
-                let (di, dj, dk) = ((l >> 3) as u32, ((l >> 2) & 1) as u32, (l & 3) as u32);
+                let l = l as u32;
+                let (di, dj, dk) = (l / (2 * kz), (l / kz) % 2, l % kz);
                 ((i0 + di).min(i0 + planes - 1), (j0 + dj).min(ny - 1), (k0 + dk).min(nz - 1))
             };
             let pts: [glam::Vec3A; LANES] = std::array::from_fn(|l| {
                 let (i, j, k) = at(l);
                 spec.point(i, j, k).into()
             });
-            let mut pk = Packet::new(&pts);
-            // SAFETY: AVX-512F as this function requires.
-            unsafe { closest16(&md.bvh, &mut pk, if first { &[] } else { &seeds }) };
+            let mut pk = Packet::new(&pts[..lanes]);
+            // `bake_with` checked that this CPU runs `lanes`.
+            let ran = closest(&md.bvh, &mut pk, lanes, if first { &[] } else { &seeds[..lanes] });
+            debug_assert!(ran);
             first = false;
             seeds = pk.tri;
-            for (l, p) in pts.iter().enumerate() {
+            for (l, p) in pts.iter().enumerate().take(lanes) {
                 let (i, j, k) = at(l);
                 let n = spec.index(i - i0, j, k);
                 vals[n] = pk.d2.0[l].sqrt();

@@ -1,32 +1,32 @@
-//! Closest points for sixteen points at once with AVX-512F: one walk of the four-wide tree serves
-//! a whole packet (the grid bake's 2×2×4 blocks of samples), each point in its own SIMD lane with
-//! its own best distance so far. A subtree is opened when it may improve any lane and a leaf's
-//! triangle is tested against all sixteen points in one go.
+//! Closest points for a packet of points at once: one walk of the four-wide tree serves sixteen
+//! points with AVX-512F (the grid bake's 2×2×4 blocks of samples) or eight with AVX2 (2×2×2),
+//! each point in its own SIMD lane with its own best distance so far. A subtree is opened when it
+//! may improve any lane and a leaf's triangle is tested against every point in one go.
 //!
 //! Neighbouring samples open nearly the same subtrees, so the packet makes a fraction of the
-//! node visits sixteen single searches make, and its triangle test has no branches to mispredict.
+//! node visits that single searches make, and its triangle test has no branches to mispredict.
 //! The point–triangle test is Ericson's (as [`closest_on_triangle`]) with every region computed
 //! in lanes and the first region that holds selected, the same operations in the same order, so
 //! each lane's squared distance is the same bits as the scalar test's; the answer, the smallest of
 //! them over the mesh, is therefore the single search's bit for bit (only the triangle and point
 //! of an exact tie may differ).
 
+use crate::bvh::MeshBvh;
 #[cfg(target_arch = "x86_64")]
-use crate::bvh::{LeafTriangle, MeshBvh, Stack};
+use crate::bvh::{LeafTriangle, Stack};
 #[cfg(target_arch = "x86_64")]
 use crate::bvh4::{LEAF, Node4};
 use crate::bvh16::Lanes16;
 #[cfg(target_arch = "x86_64")]
 use crate::closest_point::closest_on_triangle;
-#[cfg(target_arch = "x86_64")]
 use glam::Vec3A;
 #[cfg(target_arch = "x86_64")]
-use std::arch::x86_64::*;
+use lanes::{Avx2, Avx512, Simd};
 
-/// Points in a packet.
+/// The most points in a packet.
 pub const LANES: usize = 16;
 
-/// Sixteen queries and their answers, a lane each.
+/// Up to sixteen queries and their answers, a lane each.
 #[derive(Debug, Clone, Copy)]
 pub struct Packet {
     /// The query points' x, y and z.
@@ -40,16 +40,67 @@ pub struct Packet {
 }
 
 impl Packet {
-    /// A packet of `points` (lane l is `points[l]`), not yet answered.
-    pub fn new(points: &[Vec3A; LANES]) -> Packet {
+    /// A packet of `points` (lane l is `points[l]`; at most [`LANES`]), not yet answered.
+    pub fn new(points: &[Vec3A]) -> Packet {
         let mut p = [Lanes16([0.0; LANES]); 3];
-        for (l, v) in points.iter().enumerate() {
+        for (l, v) in points.iter().take(LANES).enumerate() {
             for a in 0..3 {
                 p[a].0[l] = v[a];
             }
         }
         Packet { p, d2: Lanes16([f32::INFINITY; LANES]), q: p, tri: [0; LANES] }
     }
+}
+
+/// Which packet width this CPU runs: 16 (AVX-512F), 8 (AVX2) or `None`.
+pub fn width() -> Option<usize> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Some(16);
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Some(8);
+        }
+    }
+    None
+}
+
+/// Answers the first `lanes` points of `pk` exactly (16 or 8, as [`width`] allows): each gets
+/// its nearest surface point. The search starts from the leaf-order triangles `seeds` (a
+/// neighbouring packet's answers; any will do, they only bound the search sooner). Returns
+/// false, answering nothing, when this CPU cannot run that width.
+pub fn closest(bvh: &MeshBvh, pk: &mut Packet, lanes: usize, seeds: &[u32]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    match lanes {
+        16 if std::arch::is_x86_feature_detected!("avx512f") => {
+            // SAFETY: AVX-512F was detected.
+            unsafe { closest16(bvh, pk, seeds) };
+            return true;
+        }
+        8 if std::arch::is_x86_feature_detected!("avx2") => {
+            // SAFETY: AVX2 was detected.
+            unsafe { closest8(bvh, pk, seeds) };
+            return true;
+        }
+        _ => {}
+    }
+    let _ = (bvh, pk, lanes, seeds);
+    false
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn closest16(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
+    // SAFETY: AVX-512F as the caller checked; the generic code is inlined here.
+    unsafe { answer::<Avx512>(bvh, pk, seeds) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn closest8(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
+    // SAFETY: AVX2 as the caller checked; the generic code is inlined here.
+    unsafe { answer::<Avx2>(bvh, pk, seeds) }
 }
 
 /// A pending subtree: its lanes' squared distances when it was pushed, its reference and count.
@@ -68,30 +119,23 @@ impl Default for Entry {
     }
 }
 
-/// The lanes as the walk keeps them, in registers.
+/// The lanes as the walk keeps them, in registers; `tri` holds triangle indices as float bits
+/// (only ever blended, never computed with).
 #[cfg(target_arch = "x86_64")]
-struct State {
-    p: [__m512; 3],
-    best: __m512,
-    q: [__m512; 3],
-    tri: __m512i,
+struct State<S> {
+    p: [S; 3],
+    best: S,
+    q: [S; 3],
+    tri: S,
 }
 
-/// Answers `pk` exactly: every lane gets its point's nearest surface point. The search starts
-/// from the leaf-order triangles `seeds` (a neighbouring packet's answers; any will do, they only
-/// bound the search sooner).
-///
-/// # Safety
-/// The CPU must have AVX-512F.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-pub unsafe fn closest16(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
-    // SAFETY: `Lanes16` is 64-byte aligned and holds sixteen floats.
-    let ld = |l: &Lanes16| unsafe { _mm512_load_ps(l.0.as_ptr()) };
-    let p = [ld(&pk.p[0]), ld(&pk.p[1]), ld(&pk.p[2])];
-    let mut s = State { p, best: _mm512_set1_ps(f32::INFINITY), q: p, tri: _mm512_setzero_si512() };
-    let wide = &bvh.wide;
-    if !bvh.triangles.is_empty() && wide.root != u32::MAX {
+#[inline(always)]
+unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
+    // SAFETY (all blocks here): the caller runs with `S`'s target features.
+    let p = unsafe { [S::load(&pk.p[0]), S::load(&pk.p[1]), S::load(&pk.p[2])] };
+    let mut s = unsafe { State { p, best: S::splat(f32::INFINITY), q: p, tri: S::splat(f32::from_bits(0)) } };
+    if !bvh.triangles.is_empty() && bvh.wide.root != u32::MAX {
         // A handful of distinct seeds (neighbours mostly share theirs).
         let mut tried = [u32::MAX; 4];
         for &k in seeds {
@@ -100,41 +144,41 @@ pub unsafe fn closest16(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
                 && let Some(slot) = tried.iter_mut().find(|t| **t == u32::MAX)
             {
                 *slot = k;
-                // SAFETY: AVX-512F as this function requires.
                 unsafe { test_triangle(&mut s, &bvh.triangles[k as usize], k) };
             }
         }
-        // SAFETY: as above.
         unsafe { walk(bvh, &mut s) };
     }
-    // SAFETY: sixteen lanes into sixteen floats (unaligned stores are fine).
     unsafe {
-        _mm512_storeu_ps(pk.d2.0.as_mut_ptr(), s.best);
+        S::store(s.best, &mut pk.d2);
         for a in 0..3 {
-            _mm512_storeu_ps(pk.q[a].0.as_mut_ptr(), s.q[a]);
+            S::store(s.q[a], &mut pk.q[a]);
         }
-        _mm512_storeu_si512(pk.tri.as_mut_ptr().cast(), s.tri);
+        let mut t = Lanes16([0.0; LANES]);
+        S::store(s.tri, &mut t);
+        for (o, v) in pk.tri.iter_mut().zip(t.0).take(S::N) {
+            *o = v.to_bits();
+        }
     }
 }
 
 /// The walk: nearer subtrees first (by their nearest lane), a subtree skipped once no lane can
 /// improve inside it.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn walk(bvh: &MeshBvh, s: &mut State) {
+#[inline(always)]
+unsafe fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
     let wide = &bvh.wide;
     let mut stack: Stack<Entry> = Stack::new();
     stack.push(Entry { d: Lanes16([0.0; LANES]), e: wide.root, count: wide.root_count });
     while let Some(en) = stack.pop() {
-        // SAFETY: an aligned sixteen-float load.
-        let dv = unsafe { _mm512_load_ps(en.d.0.as_ptr()) };
-        if _mm512_cmp_ps_mask::<_CMP_LE_OQ>(dv, s.best) == 0 {
+        // SAFETY (all blocks here): the caller runs with `S`'s target features.
+        let dv = unsafe { S::load(&en.d) };
+        if unsafe { S::bits(S::le(dv, s.best)) } == 0 {
             continue;
         }
         if en.e & LEAF != 0 {
             let start = en.e & !LEAF;
             for k in start..start + en.count {
-                // SAFETY: AVX-512F as this function requires.
                 unsafe { test_triangle(s, &bvh.triangles[k as usize], k) };
             }
             continue;
@@ -146,15 +190,14 @@ unsafe fn walk(bvh: &MeshBvh, s: &mut State) {
             if node.child[c] == u32::MAX {
                 continue;
             }
-            let dc = child_distances(node, c, &s.p);
-            let m = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(dc, s.best);
-            if m == 0 {
+            let dc = unsafe { child_distances(node, c, &s.p) };
+            let m = unsafe { S::le(dc, s.best) };
+            if unsafe { S::bits(m) } == 0 {
                 continue;
             }
-            let key = _mm512_mask_reduce_min_ps(m, dc);
+            let key = unsafe { S::min_where(m, dc) };
             let mut en = Entry { d: Lanes16([0.0; LANES]), e: node.child[c], count: node.count[c] };
-            // SAFETY: an aligned sixteen-float store.
-            unsafe { _mm512_store_ps(en.d.0.as_mut_ptr(), dc) };
+            unsafe { S::store(dc, &mut en.d) };
             // Insertion by decreasing key: the nearest is pushed last, popped first.
             let mut at = n;
             while at > 0 && kids[at - 1].0 < key {
@@ -173,141 +216,334 @@ unsafe fn walk(bvh: &MeshBvh, s: &mut State) {
 /// Squared distance from every lane's point to child `c`'s boxes: the larger of the axis-aligned
 /// and the oriented box's ([`Node4::distances_squared`]'s formula, lanes being points here).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-fn child_distances(n: &Node4, c: usize, p: &[__m512; 3]) -> __m512 {
-    let b = _mm512_set1_ps;
-    let zero = _mm512_setzero_ps();
-    let gap = |a: usize| {
-        let (lo, hi) = (b(n.min[a][c]), b(n.max[a][c]));
-        _mm512_max_ps(_mm512_max_ps(_mm512_sub_ps(lo, p[a]), _mm512_sub_ps(p[a], hi)), zero)
-    };
-    let (ax, ay, az) = (gap(0), gap(1), gap(2));
-    let aabb = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(ax, ax), _mm512_mul_ps(ay, ay)), _mm512_mul_ps(az, az));
-    let d = [
-        _mm512_sub_ps(p[0], b(n.centre[0][c])),
-        _mm512_sub_ps(p[1], b(n.centre[1][c])),
-        _mm512_sub_ps(p[2], b(n.centre[2][c])),
-    ];
-    let mut obb = zero;
-    for r in 0..3 {
-        let row = &n.axes[r];
-        let q = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(b(row[0][c]), d[0]), _mm512_mul_ps(b(row[1][c]), d[1])),
-            _mm512_mul_ps(b(row[2][c]), d[2]),
-        );
-        let q = _mm512_max_ps(_mm512_sub_ps(_mm512_abs_ps(q), b(n.half[r][c])), zero);
-        obb = _mm512_add_ps(obb, _mm512_mul_ps(q, q));
+#[inline(always)]
+unsafe fn child_distances<S: Simd>(n: &Node4, c: usize, p: &[S; 3]) -> S {
+    // SAFETY (all blocks here): the caller runs with `S`'s target features.
+    unsafe {
+        let b = |x: f32| S::splat(x);
+        let zero = S::splat(0.0);
+        let gap = |a: usize| S::max(S::max(S::sub(b(n.min[a][c]), p[a]), S::sub(p[a], b(n.max[a][c]))), zero);
+        let (ax, ay, az) = (gap(0), gap(1), gap(2));
+        let aabb = S::add(S::add(S::mul(ax, ax), S::mul(ay, ay)), S::mul(az, az));
+        let d = [S::sub(p[0], b(n.centre[0][c])), S::sub(p[1], b(n.centre[1][c])), S::sub(p[2], b(n.centre[2][c]))];
+        let mut obb = zero;
+        for r in 0..3 {
+            let row = &n.axes[r];
+            let q = S::add(S::add(S::mul(b(row[0][c]), d[0]), S::mul(b(row[1][c]), d[1])), S::mul(b(row[2][c]), d[2]));
+            let q = S::max(S::sub(S::abs(q), b(n.half[r][c])), zero);
+            obb = S::add(obb, S::mul(q, q));
+        }
+        S::max(aabb, obb)
     }
-    _mm512_max_ps(aabb, obb)
 }
 
 /// Ericson's closest point on triangle `t` (leaf-order index `k`) for every lane, keeping it
 /// where it is no farther than the lane's best.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn test_triangle(s: &mut State, t: &LeafTriangle, k: u32) {
-    let b = _mm512_set1_ps;
-    let (mul, add, sub) = (_mm512_mul_ps, _mm512_add_ps, _mm512_sub_ps);
-    let le = |x, y| _mm512_cmp_ps_mask::<_CMP_LE_OQ>(x, y);
-    let ge = |x, y| _mm512_cmp_ps_mask::<_CMP_GE_OQ>(x, y);
-    let zero = _mm512_setzero_ps();
-    let (ab, ac, cb) = (t.b - t.a, t.c - t.a, t.c - t.b);
-    let p = s.p;
-    // u · (p − o) as the scalar `Vec3A::dot` sums it: (x + y) + z.
-    let rel = |o: Vec3A| [sub(p[0], b(o.x)), sub(p[1], b(o.y)), sub(p[2], b(o.z))];
-    let dot = |u: Vec3A, v: &[__m512; 3]| add(add(mul(b(u.x), v[0]), mul(b(u.y), v[1])), mul(b(u.z), v[2]));
-    let (ap, bp, cp) = (rel(t.a), rel(t.b), rel(t.c));
-    let (d1, d2) = (dot(ab, &ap), dot(ac, &ap));
-    let (d3, d4) = (dot(ab, &bp), dot(ac, &bp));
-    let (d5, d6) = (dot(ab, &cp), dot(ac, &cp));
-    let vc = sub(mul(d1, d4), mul(d3, d2));
-    let vb = sub(mul(d5, d2), mul(d1, d6));
-    let va = sub(mul(d3, d6), mul(d5, d4));
-    let (e1n, e1m) = (sub(d4, d3), sub(d5, d6));
-    // The regions in the scalar test's order; the first that holds is taken.
-    let conds = [
-        le(d1, zero) & le(d2, zero),
-        ge(d3, zero) & le(d4, d3),
-        le(vc, zero) & ge(d1, zero) & le(d3, zero),
-        ge(d6, zero) & le(d5, d6),
-        le(vb, zero) & ge(d2, zero) & le(d6, zero),
-        le(va, zero) & ge(e1n, zero) & ge(e1m, zero),
-    ];
-    let mut taken = 0u16;
-    let mut r = [0u16; 6];
-    for (ri, c) in r.iter_mut().zip(conds) {
-        *ri = c & !taken;
-        taken |= c;
-    }
-    let [v0, v1, e0, v2, e2, e1] = r;
-    let denom = add(add(va, vb), vc);
-    // One division serves every lane: the edge parameter, or the face's 1 / denom.
-    let mut num = b(1.0);
-    let mut den = denom;
-    num = _mm512_mask_blend_ps(e0, num, d1);
-    den = _mm512_mask_blend_ps(e0, den, sub(d1, d3));
-    num = _mm512_mask_blend_ps(e2, num, d2);
-    den = _mm512_mask_blend_ps(e2, den, sub(d2, d6));
-    num = _mm512_mask_blend_ps(e1, num, e1n);
-    den = _mm512_mask_blend_ps(e1, den, add(e1n, e1m));
-    let tt = _mm512_div_ps(num, den);
-    let (v, w) = (mul(vb, tt), mul(vc, tt));
-    let edges = e0 | e2 | e1;
-    let mut q = [zero; 3];
-    for (a, qa) in q.iter_mut().enumerate() {
-        let face = add(add(b(t.a[a]), mul(b(ab[a]), v)), mul(b(ac[a]), w));
-        let base = _mm512_mask_blend_ps(e1, b(t.a[a]), b(t.b[a]));
-        let mut dir = _mm512_mask_blend_ps(e2, b(ab[a]), b(ac[a]));
-        dir = _mm512_mask_blend_ps(e1, dir, b(cb[a]));
-        let edge = add(base, mul(tt, dir));
-        let mut x = _mm512_mask_blend_ps(edges, face, edge);
-        x = _mm512_mask_blend_ps(v0, x, b(t.a[a]));
-        x = _mm512_mask_blend_ps(v1, x, b(t.b[a]));
-        x = _mm512_mask_blend_ps(v2, x, b(t.c[a]));
-        *qa = x;
-    }
-    let dd = [sub(q[0], p[0]), sub(q[1], p[1]), sub(q[2], p[2])];
-    let mut d2 = add(add(mul(dd[0], dd[0]), mul(dd[1], dd[1])), mul(dd[2], dd[2]));
-    // Collinear corners that reached the face formula: the scalar test's fallback, lane by lane.
-    let ad = _mm512_abs_ps(denom);
-    let bad = !taken
-        & (_mm512_cmp_ps_mask::<_CMP_LE_OQ>(ad, b(f32::MIN_POSITIVE))
-            | _mm512_cmp_ps_mask::<_CMP_NLT_UQ>(ad, b(f32::INFINITY)));
-    if bad != 0 {
-        let mut lanes = [[0.0f32; LANES]; 4];
-        let mut pl = [[0.0f32; LANES]; 3];
-        // SAFETY: sixteen lanes into sixteen floats.
-        unsafe {
-            for a in 0..3 {
-                _mm512_storeu_ps(lanes[a].as_mut_ptr(), q[a]);
-                _mm512_storeu_ps(pl[a].as_mut_ptr(), p[a]);
-            }
-            _mm512_storeu_ps(lanes[3].as_mut_ptr(), d2);
+#[inline(always)]
+unsafe fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
+    // SAFETY (all blocks here): the caller runs with `S`'s target features.
+    unsafe {
+        let b = |x: f32| S::splat(x);
+        let (mul, add, sub) = (S::mul, S::add, S::sub);
+        let zero = b(0.0);
+        let (ab, ac, cb) = (t.b - t.a, t.c - t.a, t.c - t.b);
+        let p = s.p;
+        // u · (p − o) as the scalar `Vec3A::dot` sums it: (x + y) + z.
+        let rel = |o: Vec3A| [sub(p[0], b(o.x)), sub(p[1], b(o.y)), sub(p[2], b(o.z))];
+        let dot = |u: Vec3A, v: &[S; 3]| add(add(mul(b(u.x), v[0]), mul(b(u.y), v[1])), mul(b(u.z), v[2]));
+        let (ap, bp, cp) = (rel(t.a), rel(t.b), rel(t.c));
+        let (d1, d2) = (dot(ab, &ap), dot(ac, &ap));
+        let (d3, d4) = (dot(ab, &bp), dot(ac, &bp));
+        let (d5, d6) = (dot(ab, &cp), dot(ac, &cp));
+        let vc = sub(mul(d1, d4), mul(d3, d2));
+        let vb = sub(mul(d5, d2), mul(d1, d6));
+        let va = sub(mul(d3, d6), mul(d5, d4));
+        let (e1n, e1m) = (sub(d4, d3), sub(d5, d6));
+        let (le, ge, and) = (S::le, S::ge, S::and);
+        // The regions in the scalar test's order; the first that holds is taken.
+        let conds = [
+            and(le(d1, zero), le(d2, zero)),
+            and(ge(d3, zero), le(d4, d3)),
+            and(and(le(vc, zero), ge(d1, zero)), le(d3, zero)),
+            and(ge(d6, zero), le(d5, d6)),
+            and(and(le(vb, zero), ge(d2, zero)), le(d6, zero)),
+            and(and(le(va, zero), ge(e1n, zero)), ge(e1m, zero)),
+        ];
+        let mut taken = conds[0];
+        let mut r = [conds[0]; 6];
+        for i in 1..6 {
+            r[i] = S::and_not(taken, conds[i]);
+            taken = S::or(taken, conds[i]);
         }
-        for l in (0..LANES).filter(|l| bad & (1 << l) != 0) {
-            let pp = Vec3A::new(pl[0][l], pl[1][l], pl[2][l]);
-            let (qq, _) = closest_on_triangle(pp, t.a, t.b, t.c);
-            for a in 0..3 {
-                lanes[a][l] = qq[a];
-            }
-            lanes[3][l] = (qq - pp).length_squared();
+        let [v0, v1, e0, v2, e2, e1] = r;
+        let denom = add(add(va, vb), vc);
+        // One division serves every lane: the edge parameter, or the face's 1 / denom.
+        let mut num = b(1.0);
+        let mut den = denom;
+        num = S::blend(e0, num, d1);
+        den = S::blend(e0, den, sub(d1, d3));
+        num = S::blend(e2, num, d2);
+        den = S::blend(e2, den, sub(d2, d6));
+        num = S::blend(e1, num, e1n);
+        den = S::blend(e1, den, add(e1n, e1m));
+        let tt = S::div(num, den);
+        let (v, w) = (mul(vb, tt), mul(vc, tt));
+        let edges = S::or(S::or(e0, e2), e1);
+        let mut q = [zero; 3];
+        for (a, qa) in q.iter_mut().enumerate() {
+            let face = add(add(b(t.a[a]), mul(b(ab[a]), v)), mul(b(ac[a]), w));
+            let base = S::blend(e1, b(t.a[a]), b(t.b[a]));
+            let mut dir = S::blend(e2, b(ab[a]), b(ac[a]));
+            dir = S::blend(e1, dir, b(cb[a]));
+            let edge = add(base, mul(tt, dir));
+            let mut x = S::blend(edges, face, edge);
+            x = S::blend(v0, x, b(t.a[a]));
+            x = S::blend(v1, x, b(t.b[a]));
+            x = S::blend(v2, x, b(t.c[a]));
+            *qa = x;
         }
-        // SAFETY: as above.
-        unsafe {
+        let dd = [sub(q[0], p[0]), sub(q[1], p[1]), sub(q[2], p[2])];
+        let mut d2 = add(add(mul(dd[0], dd[0]), mul(dd[1], dd[1])), mul(dd[2], dd[2]));
+        // Collinear corners that reached the face formula: the scalar test's fallback, by lane.
+        let ad = S::abs(denom);
+        let bad = S::and_not(taken, S::or(le(ad, b(f32::MIN_POSITIVE)), S::not_lt(ad, b(f32::INFINITY))));
+        let bad = S::bits(bad);
+        if bad != 0 {
+            let mut lanes = [Lanes16([0.0; LANES]); 7];
             for a in 0..3 {
-                q[a] = _mm512_loadu_ps(lanes[a].as_ptr());
+                S::store(q[a], &mut lanes[a]);
+                S::store(p[a], &mut lanes[4 + a]);
             }
-            d2 = _mm512_loadu_ps(lanes[3].as_ptr());
+            S::store(d2, &mut lanes[3]);
+            for l in (0..S::N).filter(|l| bad & (1 << l) != 0) {
+                let pp = Vec3A::new(lanes[4].0[l], lanes[5].0[l], lanes[6].0[l]);
+                let (qq, _) = closest_on_triangle(pp, t.a, t.b, t.c);
+                for a in 0..3 {
+                    lanes[a].0[l] = qq[a];
+                }
+                lanes[3].0[l] = (qq - pp).length_squared();
+            }
+            for a in 0..3 {
+                q[a] = S::load(&lanes[a]);
+            }
+            d2 = S::load(&lanes[3]);
+        }
+        let upd = le(d2, s.best);
+        s.best = S::blend(upd, s.best, d2);
+        for (sa, qa) in s.q.iter_mut().zip(q) {
+            *sa = S::blend(upd, *sa, qa);
+        }
+        s.tri = S::blend(upd, s.tri, b(f32::from_bits(k)));
+    }
+}
+
+/// The lane operations the packet code is written in, for AVX-512F (sixteen lanes, bit masks)
+/// and AVX2 (eight lanes, vector masks). Each is one instruction; every method requires its
+/// type's target feature and is inlined into a function that has it.
+#[cfg(target_arch = "x86_64")]
+// Each method is unsafe only for its target feature, which is exactly its intrinsics' contract.
+#[allow(unsafe_op_in_unsafe_fn)]
+mod lanes {
+    use crate::bvh16::Lanes16;
+    use std::arch::x86_64::*;
+
+    pub(super) trait Simd: Copy {
+        type M: Copy;
+        const N: usize;
+        unsafe fn splat(x: f32) -> Self;
+        unsafe fn load(l: &Lanes16) -> Self;
+        unsafe fn store(v: Self, l: &mut Lanes16);
+        unsafe fn add(a: Self, b: Self) -> Self;
+        unsafe fn sub(a: Self, b: Self) -> Self;
+        unsafe fn mul(a: Self, b: Self) -> Self;
+        unsafe fn div(a: Self, b: Self) -> Self;
+        unsafe fn max(a: Self, b: Self) -> Self;
+        unsafe fn abs(a: Self) -> Self;
+        /// a ≤ b (false where either is NaN).
+        unsafe fn le(a: Self, b: Self) -> Self::M;
+        /// a ≥ b (false where either is NaN).
+        unsafe fn ge(a: Self, b: Self) -> Self::M;
+        /// Not a < b (true where either is NaN).
+        unsafe fn not_lt(a: Self, b: Self) -> Self::M;
+        unsafe fn and(a: Self::M, b: Self::M) -> Self::M;
+        unsafe fn or(a: Self::M, b: Self::M) -> Self::M;
+        /// (not a) and b.
+        unsafe fn and_not(a: Self::M, b: Self::M) -> Self::M;
+        /// One bit per lane.
+        unsafe fn bits(m: Self::M) -> u32;
+        /// b where m, a elsewhere.
+        unsafe fn blend(m: Self::M, a: Self, b: Self) -> Self;
+        /// The smallest lane where m (m not empty).
+        unsafe fn min_where(m: Self::M, a: Self) -> f32;
+    }
+
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx512(__m512);
+
+    impl Simd for Avx512 {
+        type M = __mmask16;
+        const N: usize = 16;
+        #[inline(always)]
+        unsafe fn splat(x: f32) -> Self {
+            Avx512(_mm512_set1_ps(x))
+        }
+        #[inline(always)]
+        unsafe fn load(l: &Lanes16) -> Self {
+            // SAFETY: `Lanes16` is 64-byte aligned and holds sixteen floats.
+            Avx512(unsafe { _mm512_load_ps(l.0.as_ptr()) })
+        }
+        #[inline(always)]
+        unsafe fn store(v: Self, l: &mut Lanes16) {
+            // SAFETY: as for `load`.
+            unsafe { _mm512_store_ps(l.0.as_mut_ptr(), v.0) }
+        }
+        #[inline(always)]
+        unsafe fn add(a: Self, b: Self) -> Self {
+            Avx512(_mm512_add_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn sub(a: Self, b: Self) -> Self {
+            Avx512(_mm512_sub_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn mul(a: Self, b: Self) -> Self {
+            Avx512(_mm512_mul_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn div(a: Self, b: Self) -> Self {
+            Avx512(_mm512_div_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn max(a: Self, b: Self) -> Self {
+            Avx512(_mm512_max_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn abs(a: Self) -> Self {
+            Avx512(_mm512_abs_ps(a.0))
+        }
+        #[inline(always)]
+        unsafe fn le(a: Self, b: Self) -> __mmask16 {
+            _mm512_cmp_ps_mask::<_CMP_LE_OQ>(a.0, b.0)
+        }
+        #[inline(always)]
+        unsafe fn ge(a: Self, b: Self) -> __mmask16 {
+            _mm512_cmp_ps_mask::<_CMP_GE_OQ>(a.0, b.0)
+        }
+        #[inline(always)]
+        unsafe fn not_lt(a: Self, b: Self) -> __mmask16 {
+            _mm512_cmp_ps_mask::<_CMP_NLT_UQ>(a.0, b.0)
+        }
+        #[inline(always)]
+        unsafe fn and(a: __mmask16, b: __mmask16) -> __mmask16 {
+            a & b
+        }
+        #[inline(always)]
+        unsafe fn or(a: __mmask16, b: __mmask16) -> __mmask16 {
+            a | b
+        }
+        #[inline(always)]
+        unsafe fn and_not(a: __mmask16, b: __mmask16) -> __mmask16 {
+            !a & b
+        }
+        #[inline(always)]
+        unsafe fn bits(m: __mmask16) -> u32 {
+            m as u32
+        }
+        #[inline(always)]
+        unsafe fn blend(m: __mmask16, a: Self, b: Self) -> Self {
+            Avx512(_mm512_mask_blend_ps(m, a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn min_where(m: __mmask16, a: Self) -> f32 {
+            _mm512_mask_reduce_min_ps(m, a.0)
         }
     }
-    let upd = le(d2, s.best);
-    s.best = _mm512_mask_blend_ps(upd, s.best, d2);
-    for (sa, qa) in s.q.iter_mut().zip(q) {
-        *sa = _mm512_mask_blend_ps(upd, *sa, qa);
+
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx2(__m256);
+
+    impl Simd for Avx2 {
+        type M = __m256;
+        const N: usize = 8;
+        #[inline(always)]
+        unsafe fn splat(x: f32) -> Self {
+            Avx2(_mm256_set1_ps(x))
+        }
+        #[inline(always)]
+        unsafe fn load(l: &Lanes16) -> Self {
+            // SAFETY: `Lanes16` is 64-byte aligned and holds sixteen floats (eight are read).
+            Avx2(unsafe { _mm256_load_ps(l.0.as_ptr()) })
+        }
+        #[inline(always)]
+        unsafe fn store(v: Self, l: &mut Lanes16) {
+            // SAFETY: as for `load`.
+            unsafe { _mm256_store_ps(l.0.as_mut_ptr(), v.0) }
+        }
+        #[inline(always)]
+        unsafe fn add(a: Self, b: Self) -> Self {
+            Avx2(_mm256_add_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn sub(a: Self, b: Self) -> Self {
+            Avx2(_mm256_sub_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn mul(a: Self, b: Self) -> Self {
+            Avx2(_mm256_mul_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn div(a: Self, b: Self) -> Self {
+            Avx2(_mm256_div_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn max(a: Self, b: Self) -> Self {
+            Avx2(_mm256_max_ps(a.0, b.0))
+        }
+        #[inline(always)]
+        unsafe fn abs(a: Self) -> Self {
+            Avx2(_mm256_andnot_ps(_mm256_set1_ps(-0.0), a.0))
+        }
+        #[inline(always)]
+        unsafe fn le(a: Self, b: Self) -> __m256 {
+            _mm256_cmp_ps::<_CMP_LE_OQ>(a.0, b.0)
+        }
+        #[inline(always)]
+        unsafe fn ge(a: Self, b: Self) -> __m256 {
+            _mm256_cmp_ps::<_CMP_GE_OQ>(a.0, b.0)
+        }
+        #[inline(always)]
+        unsafe fn not_lt(a: Self, b: Self) -> __m256 {
+            _mm256_cmp_ps::<_CMP_NLT_UQ>(a.0, b.0)
+        }
+        #[inline(always)]
+        unsafe fn and(a: __m256, b: __m256) -> __m256 {
+            _mm256_and_ps(a, b)
+        }
+        #[inline(always)]
+        unsafe fn or(a: __m256, b: __m256) -> __m256 {
+            _mm256_or_ps(a, b)
+        }
+        #[inline(always)]
+        unsafe fn and_not(a: __m256, b: __m256) -> __m256 {
+            _mm256_andnot_ps(a, b)
+        }
+        #[inline(always)]
+        unsafe fn bits(m: __m256) -> u32 {
+            _mm256_movemask_ps(m) as u32
+        }
+        #[inline(always)]
+        unsafe fn blend(m: __m256, a: Self, b: Self) -> Self {
+            Avx2(_mm256_blendv_ps(a.0, b.0, m))
+        }
+        #[inline(always)]
+        unsafe fn min_where(m: __m256, a: Self) -> f32 {
+            let v = _mm256_blendv_ps(_mm256_set1_ps(f32::INFINITY), a.0, m);
+            let h = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+            let h = _mm_min_ps(h, _mm_movehl_ps(h, h));
+            _mm_cvtss_f32(_mm_min_ss(h, _mm_shuffle_ps::<1>(h, h)))
+        }
     }
-    s.tri = _mm512_mask_blend_epi32(upd, s.tri, _mm512_set1_epi32(k as i32));
 }
 
 #[cfg(all(test, target_arch = "x86_64"))]
@@ -319,11 +555,9 @@ mod tests {
 
     #[test]
     fn packets_give_the_brute_force_distance_bits_degenerate_triangles_included() {
-        if !is_x86_feature_detected!("avx512f") {
-            return;
-        }
         let mut rng = crate::sample::SplitMix64(17);
         let mut r = || rng.next_f64() as f32 * 2.0 - 1.0;
+        let mut ran = 0;
         for round in 0..40 {
             // Random triangles, with collinear ones (some with repeated corners) among them.
             let mut pos = Vec::new();
@@ -343,24 +577,26 @@ mod tests {
             let m = Mesh::new(pos, tris).unwrap();
             let bvh = MeshBvh::new(&m);
             let pts: [Vec3A; LANES] = std::array::from_fn(|_| Vec3A::new(r(), r(), r()) * 1.5);
-            let mut pk = Packet::new(&pts);
-            // SAFETY: AVX-512F was detected above.
-            unsafe { closest16(&bvh, &mut pk, &[round as u32 % 3, 0]) };
-            for (l, p) in pts.iter().enumerate() {
-                let want = closest_point_brute(&m, (*p).into());
-                let got = pk.d2.0[l].sqrt();
-                assert_eq!(
-                    got.to_bits(),
-                    want.distance.to_bits(),
-                    "round {round} lane {l}: {got} vs {}",
-                    want.distance
-                );
-                let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
-                assert_eq!((q - *p).length_squared().to_bits(), pk.d2.0[l].to_bits(), "its point is at that distance");
-                let t = &bvh.triangles[pk.tri[l] as usize];
-                let (tq, _) = closest_on_triangle(*p, t.a, t.b, t.c);
-                assert_eq!(tq, q, "the point is on its triangle");
+            for lanes in [16, 8] {
+                let mut pk = Packet::new(&pts);
+                if !closest(&bvh, &mut pk, lanes, &[round as u32 % 3, 0]) {
+                    continue;
+                }
+                ran += 1;
+                for (l, p) in pts.iter().enumerate().take(lanes) {
+                    let want = closest_point_brute(&m, (*p).into());
+                    let got = pk.d2.0[l].sqrt();
+                    assert_eq!(got.to_bits(), want.distance.to_bits(), "{lanes} lanes, round {round} lane {l}");
+                    let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
+                    assert_eq!((q - *p).length_squared().to_bits(), pk.d2.0[l].to_bits(), "its point is that far");
+                    let t = &bvh.triangles[pk.tri[l] as usize];
+                    let (tq, _) = closest_on_triangle(*p, t.a, t.b, t.c);
+                    assert_eq!(tq, q, "the point is on its triangle");
+                }
             }
+        }
+        if width().is_some() {
+            assert!(ran >= 40, "every round ran at this CPU's width");
         }
     }
 }

@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use geometry::bake::{bake, bake_one_by_one};
+use geometry::bake::{Search, bake, bake_with};
 use geometry::bvh::MeshBvh;
 use geometry::closest_point::{closest_point, closest_point_brute, closest_point_from};
 use geometry::sign::SignMethod;
@@ -156,8 +156,8 @@ fn sixteen_wide_search_gives_the_four_wide_distances() {
 
 #[test]
 fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
-    // The bake answers sixteen samples per tree walk where the CPU has AVX-512F, one at a time
-    // elsewhere (and in `bake_one_by_one`): every value must be the single signed query's bits, on closed and open meshes
+    // The bake answers sixteen samples per tree walk with AVX-512F, eight with AVX2, one at a
+    // time without either (each search where this CPU runs it; the others fall back): every value must be the single signed query's bits, on closed and open meshes
     // and on grids whose sizes leave partial packets. At inside samples the VFF is a unit vector
     // reaching the surface at the sample's distance (at a tie it may pick either nearest point).
     for (name, n) in
@@ -166,7 +166,8 @@ fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Auto);
         let spec = GridSpec::for_bounds(&m.bounds(), n, Some(0.15)).unwrap();
-        for g in [bake(&md, spec, true, &no_progress), bake_one_by_one(&md, spec, true, &no_progress)] {
+        for search in [Search::Packets(16), Search::Packets(8), Search::OneByOne] {
+            let g = bake_with(&md, spec, true, &no_progress, search);
             let vff = g.vff.as_ref().unwrap();
             let diag = m.bounds().diagonal();
             let mut inside = 0;
