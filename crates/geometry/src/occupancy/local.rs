@@ -200,16 +200,22 @@ impl Local {
             return Some(reference > 0.5);
         }
         let ray = WatertightRay::new(p.into(), d.into());
-        // Four of the cell's triangles a step (the last step repeats its last triangle; those
-        // lanes are dropped).
-        let hits = self.triangles(s).chunks(4).flat_map(|c| {
+        let tris = self.triangles(s);
+        if self.slope.is_empty() {
+            // Parity: four triangles a step (the last step repeats its last triangle, whose
+            // lanes are masked off).
+            let mut odd = 0;
+            for c in tris.chunks(4) {
+                let t = std::array::from_fn(|l| &bvh.triangles[c[l.min(c.len() - 1)] as usize]);
+                odd ^= (ray.segment_crossed4(t) & ((1 << c.len()) - 1)).count_ones();
+            }
+            return Some((reference > 0.5) != (odd & 1 == 1));
+        }
+        // Four of the cell's triangles a step, as above.
+        let hits = tris.chunks(4).flat_map(|c| {
             let r = ray.segment_crossings4(std::array::from_fn(|l| &bvh.triangles[c[l.min(c.len() - 1)] as usize]));
             c.iter().zip(r).map(|(&t, hit)| (&bvh.triangles[t as usize], hit))
         });
-        if self.slope.is_empty() {
-            let odd = hits.fold(0, |n, (_, hit)| n + hit.abs()) & 1 == 1;
-            return Some((reference > 0.5) != odd);
-        }
         // Crossing a triangle from its back (inside) to its front lowers w by one, so w(p) is
         // the centre's plus one for each such crossing on the way from p to the centre.
         let jumps: i32 = hits

@@ -79,10 +79,51 @@ impl WatertightRay {
         t.map(|t| self.segment_crossing(t.a, t.b, t.c))
     }
 
+    /// The lanes (bits 0–3) whose triangle [`WatertightRay::segment_crossing`] crosses, either
+    /// way: the parity along the segment is the popcount's.
+    #[inline]
+    pub fn segment_crossed4(&self, t: [&LeafTriangle; 4]) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: SSE2 is part of the x86-64 baseline, so the target feature is always present.
+            let (hit, _, tie) = unsafe { self.segment_masks4_sse2(t) };
+            let mut crossed = hit & !tie;
+            let mut ties = tie;
+            while ties != 0 {
+                let l = ties.trailing_zeros() as usize;
+                ties &= ties - 1;
+                crossed |= ((self.segment_crossing(t[l].a, t[l].b, t[l].c) != 0) as u32) << l;
+            }
+            crossed
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        t.iter().enumerate().fold(0, |m, (l, t)| m | (((self.segment_crossing(t.a, t.b, t.c) != 0) as u32) << l))
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "sse2")]
     #[inline]
     fn segment_crossings4_sse2(&self, t: [&LeafTriangle; 4]) -> [i32; 4] {
+        let (hit, up, tie) = self.segment_masks4_sse2(t);
+        std::array::from_fn(|l| {
+            if tie & (1 << l) != 0 {
+                self.segment_crossing(t[l].a, t[l].b, t[l].c)
+            } else if hit & (1 << l) == 0 {
+                0
+            } else if up & (1 << l) != 0 {
+                1
+            } else {
+                -1
+            }
+        })
+    }
+
+    /// The four lanes' hits, facings (det > 0) and ties (an exactly zero edge function with no
+    /// sign mix: the scalar test must settle those) as bit masks; hits and ties are disjoint.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    fn segment_masks4_sse2(&self, t: [&LeafTriangle; 4]) -> (u32, u32, u32) {
         use std::arch::x86_64::*;
         let [kx, ky, kz] = self.k;
         let [sx, sy, sz] = self.shear.map(|s| _mm_set1_ps(s));
@@ -114,18 +155,8 @@ impl WatertightRay {
         let abs = |x| _mm_andnot_ps(_mm_set1_ps(-0.0), x);
         let agree = _mm_xor_ps(_mm_cmpgt_ps(tt, zero), _mm_cmpgt_ps(det, zero));
         let hit = _mm_andnot_ps(agree, _mm_and_ps(_mm_cmpneq_ps(tt, zero), _mm_cmplt_ps(abs(tt), abs(det))));
-        let (hit, up) = (_mm_movemask_ps(hit) & !miss, _mm_movemask_ps(_mm_cmpgt_ps(det, zero)));
-        std::array::from_fn(|l| {
-            if tie & (1 << l) != 0 {
-                self.segment_crossing(t[l].a, t[l].b, t[l].c)
-            } else if hit & (1 << l) == 0 {
-                0
-            } else if up & (1 << l) != 0 {
-                1
-            } else {
-                -1
-            }
-        })
+        let (hit, up) = (_mm_movemask_ps(hit) & !miss & !tie, _mm_movemask_ps(_mm_cmpgt_ps(det, zero)));
+        (hit as u32, up as u32, tie as u32)
     }
 
     #[inline(always)]
@@ -286,8 +317,10 @@ mod tests {
             }
             let ray = WatertightRay::new(o.into(), d.into());
             let got = ray.segment_crossings4(std::array::from_fn(|l| &tris[l]));
-            for (t, g) in tris.iter().zip(got) {
+            let crossed = ray.segment_crossed4(std::array::from_fn(|l| &tris[l]));
+            for (l, (t, g)) in tris.iter().zip(got).enumerate() {
                 assert_eq!(g, ray.segment_crossing(t.a, t.b, t.c), "{t:?} from {o} along {d}");
+                assert_eq!(crossed & (1 << l) != 0, g != 0, "the crossed mask, lane {l}");
                 hits += (g != 0) as u32;
                 let (ax, bx) = ((t.a - o).x, (t.b - o).x);
                 tied += (ax == bx) as u32;
