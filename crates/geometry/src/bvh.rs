@@ -43,6 +43,9 @@ pub struct MeshBvh {
     pub wide: Bvh4,
     /// Its sixteen-wide view, built only where the CPU has AVX-512F (the search then walks it).
     pub wide16: Option<Bvh16>,
+    /// The largest |coordinate| of any triangle corner: the scale of the rounding in the
+    /// closest-point search's distances (see `closest_point::Slack`).
+    pub extent: f32,
 }
 
 /// A box with centre `centre`, orthonormal axes (the rows of `axes`) and half sizes `half`.
@@ -118,7 +121,8 @@ impl MeshBvh {
         let wide16 = if std::arch::is_x86_feature_detected!("avx512f") { Bvh16::from_bvh4(&wide) } else { None };
         #[cfg(not(target_arch = "x86_64"))]
         let wide16 = None;
-        MeshBvh { bvh, triangles, triangle_ids, max_depth, wide, wide16 }
+        let extent = triangles.iter().fold(0.0f32, |m, t| m.max(t.a.abs().max(t.b.abs()).max(t.c.abs()).max_element()));
+        MeshBvh { bvh, triangles, triangle_ids, max_depth, wide, wide16, extent }
     }
 
     /// Number of nodes.

@@ -147,7 +147,7 @@ pub fn closest_point_from(bvh: &MeshBvh, p: Vec3, start: u32) -> LeafHit {
 }
 
 /// Nearer child first, pruning boxes farther than the best so far (`best_d2`, with `best` its
-/// triangle when one is known): on the sixteen-wide tree where the CPU has AVX-512F, else on the
+/// triangle when one is known) by more than the rounding [`Slack`]: on the sixteen-wide tree where the CPU has AVX-512F, else on the
 /// four-wide one (the same distances, so the same answers).
 #[inline]
 fn search(bvh: &MeshBvh, p: Vec3A, best_d2: f32, best: Option<(Vec3A, u32, Feature)>) -> Option<LeafHit> {
@@ -234,9 +234,11 @@ fn search_in(
     // since excluded is dropped without touching it; leaves carry their triangle count.
     let mut stack: Stack<(f32, u32, u32)> = Stack::new();
     let (root, root_count) = wide.root();
+    let slack = Slack::new(bvh, p);
+    let mut open = slack.bound(best_d2);
     stack.push((0.0, root, root_count));
     while let Some((d2, e, count)) = stack.pop() {
-        if d2 > best_d2 {
+        if d2 > open {
             continue;
         }
         if e & LEAF != 0 {
@@ -247,12 +249,13 @@ fn search_in(
                 let d2 = (q - p).length_squared();
                 if d2 <= best_d2 {
                     best_d2 = d2;
+                    open = slack.bound(best_d2);
                     best = Some((q, k as u32, f));
                 }
             }
             continue;
         }
-        let (mut m, d, child, cnt) = wide.within(e, p, best_d2);
+        let (mut m, d, child, cnt) = wide.within(e, p, open);
         let kid = |i: u32| (d[i as usize], child[i as usize], cnt[i as usize]);
         if m.count_ones() <= 1 {
             // One child or none: the common case once the bound is tight.
@@ -280,6 +283,49 @@ fn search_in(
         }
     }
     best.map(|(point, leaf_triangle, feature)| LeafHit { d2: best_d2, point, leaf_triangle, feature })
+}
+
+/// The rounding slack of the searches' pruning. A box's computed distance can exceed its true
+/// one, and a triangle's fall short of its own, by a few units in the last place of the
+/// coordinates involved (the query's, the mesh's, and the distance itself; far from a small box
+/// this exceeds the boxes' padding). Subtrees are pruned only when farther than the best
+/// distance plus this slack, so no triangle whose computed distance would win is ever skipped:
+/// the answer is the exact minimum of the computed distances, whatever order a walk takes.
+///
+/// With s the best distance, r = [`Slack::REL`] and b = r·(|p|∞ + the mesh's extent), a
+/// subtree stays open within (s(1 + r) + b)², bounded without a square root (2xy ≤ t·x² + y²/t)
+/// by s²(1 + r)²(1 + t) + b²(1 + 1/t) with t = 2⁻¹²: a quarter of a thousandth wider.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Slack {
+    floor: f32,
+}
+
+impl Slack {
+    /// 16 units in the last place, relative.
+    pub(crate) const REL: f32 = 1.0 / (1u32 << 20) as f32;
+    const T: f32 = 1.0 / 4096.0;
+    /// The factor on the best squared distance.
+    pub(crate) const GROW: f32 = (1.0 + Self::REL) * (1.0 + Self::REL) * (1.0 + Self::T);
+
+    /// The slack for queries at `p` on `bvh`.
+    #[inline(always)]
+    pub(crate) fn new(bvh: &MeshBvh, p: Vec3A) -> Slack {
+        Slack { floor: Self::floor(bvh, p.abs().max_element()) }
+    }
+
+    /// The term that does not depend on the distance, for a query whose largest |coordinate| is
+    /// `p_max`.
+    #[inline(always)]
+    pub(crate) fn floor(bvh: &MeshBvh, p_max: f32) -> f32 {
+        let b = Self::REL * (p_max + bvh.extent);
+        b * b * (1.0 + 1.0 / Self::T)
+    }
+
+    /// The squared distance within which subtrees stay open, given the best so far.
+    #[inline(always)]
+    pub(crate) fn bound(self, best_d2: f32) -> f32 {
+        best_d2 * Self::GROW + self.floor
+    }
 }
 
 /// The closest point by brute force over every triangle (the reference the tests use).

@@ -19,6 +19,7 @@ mod union_find;
 pub use adjacency::Adjacency;
 pub use topology::Topology;
 pub mod bake;
+pub mod batch;
 pub mod bvh;
 pub mod bvh16;
 pub mod bvh4;

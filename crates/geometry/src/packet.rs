@@ -3,6 +3,9 @@
 //! each point in its own SIMD lane with its own best distance so far. A subtree is opened when it
 //! may improve any lane and a leaf's triangle is tested against every point in one go.
 //!
+//! Subtrees are pruned with the single search's rounding slack, so both find the exact minimum
+//! of the computed distances.
+//!
 //! Neighbouring samples open nearly the same subtrees, so the packet makes a fraction of the
 //! node visits that single searches make, and its triangle test has no branches to mispredict.
 //! The point–triangle test is Ericson's (as [`closest_on_triangle`]) with every region computed
@@ -18,7 +21,7 @@ use crate::bvh::{LeafTriangle, Stack};
 use crate::bvh4::{LEAF, Node4};
 use crate::bvh16::Lanes16;
 #[cfg(target_arch = "x86_64")]
-use crate::closest_point::closest_on_triangle;
+use crate::closest_point::{Slack, closest_on_triangle};
 use glam::Vec3A;
 #[cfg(target_arch = "x86_64")]
 use lanes::{Avx2, Avx512, Simd};
@@ -125,6 +128,10 @@ impl Default for Entry {
 struct State<S> {
     p: [S; 3],
     best: S,
+    /// Subtrees within this stay open: the best plus the rounding slack (see [`Slack`]).
+    open: S,
+    /// The slack's term independent of the distance.
+    floor: S,
     q: [S; 3],
     tri: S,
 }
@@ -134,7 +141,14 @@ struct State<S> {
 unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
     // SAFETY (all blocks here): the caller runs with `S`'s target features.
     let p = unsafe { [S::load(&pk.p[0]), S::load(&pk.p[1]), S::load(&pk.p[2])] };
-    let mut s = unsafe { State { p, best: S::splat(f32::INFINITY), q: p, tri: S::splat(f32::from_bits(0)) } };
+    let mut floor = Lanes16([0.0; LANES]);
+    for (l, f) in floor.0.iter_mut().enumerate().take(S::N) {
+        let m = pk.p[0].0[l].abs().max(pk.p[1].0[l].abs()).max(pk.p[2].0[l].abs());
+        *f = Slack::floor(bvh, m);
+    }
+    let inf = unsafe { S::splat(f32::INFINITY) };
+    let mut s =
+        unsafe { State { p, best: inf, open: inf, floor: S::load(&floor), q: p, tri: S::splat(f32::from_bits(0)) } };
     if !bvh.triangles.is_empty() && bvh.wide.root != u32::MAX {
         // A handful of distinct seeds (neighbours mostly share theirs).
         let mut tried = [u32::MAX; 4];
@@ -173,7 +187,7 @@ unsafe fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
     while let Some(en) = stack.pop() {
         // SAFETY (all blocks here): the caller runs with `S`'s target features.
         let dv = unsafe { S::load(&en.d) };
-        if unsafe { S::bits(S::le(dv, s.best)) } == 0 {
+        if unsafe { S::bits(S::le(dv, s.open)) } == 0 {
             continue;
         }
         if en.e & LEAF != 0 {
@@ -191,7 +205,7 @@ unsafe fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
                 continue;
             }
             let dc = unsafe { child_distances(node, c, &s.p) };
-            let m = unsafe { S::le(dc, s.best) };
+            let m = unsafe { S::le(dc, s.open) };
             if unsafe { S::bits(m) } == 0 {
                 continue;
             }
@@ -330,7 +344,11 @@ unsafe fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
             d2 = S::load(&lanes[3]);
         }
         let upd = le(d2, s.best);
+        if S::bits(upd) == 0 {
+            return;
+        }
         s.best = S::blend(upd, s.best, d2);
+        s.open = add(mul(s.best, b(Slack::GROW)), s.floor);
         for (sa, qa) in s.q.iter_mut().zip(q) {
             *sa = S::blend(upd, *sa, qa);
         }
@@ -422,6 +440,7 @@ mod lanes {
         unsafe fn abs(a: Self) -> Self {
             Avx512(_mm512_abs_ps(a.0))
         }
+
         #[inline(always)]
         unsafe fn le(a: Self, b: Self) -> __mmask16 {
             _mm512_cmp_ps_mask::<_CMP_LE_OQ>(a.0, b.0)
@@ -504,6 +523,7 @@ mod lanes {
         unsafe fn abs(a: Self) -> Self {
             Avx2(_mm256_andnot_ps(_mm256_set1_ps(-0.0), a.0))
         }
+
         #[inline(always)]
         unsafe fn le(a: Self, b: Self) -> __m256 {
             _mm256_cmp_ps::<_CMP_LE_OQ>(a.0, b.0)

@@ -98,16 +98,15 @@ fn closest_points_equal_brute_force_on_every_shared_mesh() {
         let b = m.bounds().padded(0.2 * m.bounds().diagonal());
         let diag = m.bounds().diagonal();
         let n = if m.triangle_count() > 20000 { 60 } else { 200 };
-        for _ in 0..n {
-            let p = rng.in_box(b.min, b.max);
+        // On armadillo, a point where a box's rounded distance once exceeded the slack-free
+        // bound and hid the nearest triangle (30.233946 found as 30.233948).
+        let fixed = (*name == "armadillo.off").then_some(Vec3::new(24.394554, 95.285324, 51.76021));
+        for p in fixed.into_iter().chain((0..n).map(|_| rng.in_box(b.min, b.max))) {
             let fast = closest_point(&bvh, p, f32::INFINITY).unwrap();
             let slow = closest_point_brute(&m, p);
-            assert!(
-                (fast.distance - slow.distance).abs() <= 1e-6 * diag,
-                "{name} at {p}: {} vs {}",
-                fast.distance,
-                slow.distance
-            );
+            // The same bits: the search prunes with a rounding slack, so it finds the smallest
+            // computed distance, as the brute force does.
+            assert_eq!(fast.distance.to_bits(), slow.distance.to_bits(), "{name} at {p}");
             assert!(((fast.point - p).length() - fast.distance).abs() <= 1e-5 * diag);
             // A bound below the true distance finds nothing; one above finds the same distance.
             let below = slow.distance * 0.99 - 1e-6 * diag;
@@ -191,6 +190,31 @@ fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
             }
             assert!(inside > 0, "{name}: no inside sample");
         }
+    }
+}
+
+#[test]
+fn batched_signed_distances_equal_single_queries() {
+    // Random points (a Morton curve orders them into packets), some on the mesh's own
+    // vertices (distance 0), a non-finite one; closed (parity) and open (winding) meshes.
+    let mut rng = Rng::new(44);
+    for name in ["armadillo.off", "knot.off", "teapot_open.obj", "cube.off"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Auto);
+        let b = m.bounds().padded(0.3 * m.bounds().diagonal());
+        let mut pts: Vec<Vec3> = (0..3001).map(|_| rng.in_box(b.min, b.max)).collect();
+        pts.extend(m.positions.iter().step_by(97).copied());
+        pts.push(Vec3::new(f32::NAN, 0.0, 0.0));
+        let mut out = vec![0.0; pts.len()];
+        md.signed_distances(&pts, &mut out);
+        for (p, got) in pts.iter().zip(&out) {
+            if !p.is_finite() {
+                assert!(got.is_nan(), "{name}: a non-finite point gets NaN");
+                continue;
+            }
+            assert_eq!(got.to_bits(), md.signed(*p).distance.to_bits(), "{name} at {p}");
+        }
+        assert!(out.iter().any(|d| *d < 0.0) && out.iter().any(|d| *d > 0.0), "{name}: both signs");
     }
 }
 

@@ -1,0 +1,101 @@
+//! Signed distances at many arbitrary points at once, on all threads: the points are ordered
+//! along a Morton curve so that consecutive ones are near each other, then answered a packet at
+//! a time ([`crate::packet`]) where the CPU has AVX2 or AVX-512F, each packet starting from its
+//! predecessor's triangles. The values are [`MeshDistance::signed`]'s, bit for bit.
+
+use crate::distance::MeshDistance;
+use crate::packet::{LANES, Packet, closest, width};
+use glam::{Vec3, Vec3A};
+use rayon::prelude::*;
+
+/// Packets per parallel task (each task keeps its own seeds).
+const PACKETS_PER_TASK: usize = 256;
+
+impl MeshDistance {
+    /// φ at every point of `points` into `out` (the same length): the exact signed distance,
+    /// negative inside, as [`MeshDistance::signed`] gives it. Non-finite points get NaN.
+    ///
+    /// # Panics
+    /// When `out` and `points` differ in length.
+    pub fn signed_distances(&self, points: &[Vec3], out: &mut [f32]) {
+        assert_eq!(points.len(), out.len(), "one output per point");
+        let lanes = width().unwrap_or(1);
+        let order = morton_order(points);
+        let task = lanes * PACKETS_PER_TASK;
+        let mut sorted = vec![0.0f32; order.len()];
+        sorted.par_chunks_mut(task).zip(order.par_chunks(task)).for_each(|(vals, ids)| {
+            if lanes == 1 {
+                for (v, &i) in vals.iter_mut().zip(ids) {
+                    *v = self.signed(points[i as usize]).distance;
+                }
+                return;
+            }
+            let mut seeds = [0u32; LANES];
+            for (k, (vals, ids)) in vals.chunks_mut(lanes).zip(ids.chunks(lanes)).enumerate() {
+                // A short last packet repeats its last point.
+                let pts: [Vec3A; LANES] = std::array::from_fn(|l| points[ids[l.min(ids.len() - 1)] as usize].into());
+                let mut pk = Packet::new(&pts[..lanes]);
+                let ran = closest(&self.bvh, &mut pk, lanes, if k == 0 { &[] } else { &seeds[..lanes] });
+                debug_assert!(ran, "`width` said this CPU runs {lanes} lanes");
+                seeds = pk.tri;
+                for (l, v) in vals.iter_mut().enumerate() {
+                    let d = pk.d2.0[l].sqrt();
+                    *v = if d > 0.0 && self.inside(pts[l]) { -d } else { d };
+                }
+            }
+        });
+        for (v, &i) in sorted.iter().zip(&order) {
+            out[i as usize] = *v;
+        }
+        for (o, p) in out.iter_mut().zip(points) {
+            if !p.is_finite() {
+                *o = f32::NAN;
+            }
+        }
+    }
+}
+
+/// The indices of the finite points of `points` along a Morton curve over their box (10 bits an
+/// axis); the non-finite ones are left out.
+fn morton_order(points: &[Vec3]) -> Vec<u32> {
+    let finite = || points.iter().filter(|p| p.is_finite());
+    let lo = finite().fold(Vec3::INFINITY, |a, p| a.min(*p));
+    let hi = finite().fold(Vec3::NEG_INFINITY, |a, p| a.max(*p));
+    let scale = Vec3::splat(1023.0) / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
+    let mut keyed: Vec<(u32, u32)> = points
+        .par_iter()
+        .enumerate()
+        .filter(|(_, p)| p.is_finite())
+        .map(|(i, p)| {
+            let q = ((*p - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0)).as_uvec3();
+            (spread(q.x) | spread(q.y) << 1 | spread(q.z) << 2, i as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The 10 low bits of `v` spread to every third bit.
+fn spread(v: u32) -> u32 {
+    let mut x = v & 0x3ff;
+    x = (x | x << 16) & 0x0300_00ff;
+    x = (x | x << 8) & 0x0300_f00f;
+    x = (x | x << 4) & 0x030c_30c3;
+    (x | x << 2) & 0x0924_9249
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_puts_bits_three_apart() {
+        for v in [0u32, 1, 2, 3, 0x155, 0x2aa, 0x3ff] {
+            let s = spread(v);
+            for b in 0..10 {
+                assert_eq!((s >> (3 * b)) & 1, (v >> b) & 1, "{v:#x} bit {b}");
+            }
+            assert_eq!(s & !0x0924_9249, 0, "{v:#x}: only every third bit");
+        }
+    }
+}
