@@ -6,7 +6,8 @@ Usage (after `cargo build --release`):
 It needs numpy, scipy, trimesh, open3d-cpu (0.20) and libigl (2.6): see benches/peers/requirements.txt.
 Every figure is the median of several runs. Outputs one JSON object with the figures and the
 accuracy of levelsets' grids against libigl's exact signed distance (pseudonormal signs);
-`--only pairs` times levelsets' bake and pysdf back to back, three rounds, for their ratio.
+`--only pairs` times levelsets' bake and pysdf back to back, three rounds, for their ratio;
+`--only points` times exact SDF at 10^5 random points (`sdf --points`) against the peers.
 """
 import argparse, json, os, subprocess, sys, tempfile, time
 import numpy as np
@@ -198,11 +199,61 @@ def pairs(results, exe, tmp, rounds=3):
     results["sdf_pairs"] = out
 
 
+def points(results, exe, tmp):
+    """Signed distance at 10^5 random points in the padded box (not a grid: no row coherence),
+    levelsets' `sdf --points` (its own `ms.query`: BVH build and files apart) against pysdf,
+    Open3D (nsamples=3) and libigl on the same float32 points, with the accuracy against libigl."""
+    import open3d as o3d, igl
+    from pysdf import SDF
+    out = {}
+    for name in ["armadillo.off", "bunny.off"]:
+        v, f = load(name)
+        lo, hi = v.min(0), v.max(0)
+        diag = float(np.linalg.norm(hi - lo))
+        rng = np.random.default_rng(7)
+        pts = (lo - 0.1 * diag + rng.random((100000, 3)) * (hi - lo + 0.2 * diag)).astype(np.float32)
+        p_path, v_path = os.path.join(tmp, f"pts_{name}.npy"), os.path.join(tmp, f"vals_{name}.npy")
+        np.save(p_path, pts)
+        r = {"points": len(pts)}
+        qs = []
+        for _ in range(3):
+            subprocess.run([exe, "sdf", os.path.join(ASSETS, name), "--points", p_path, "-o", v_path, "-q"], check=True)
+            qs.append(json.load(open(v_path[:-4] + ".json"))["ms"]["query"] / 1e3)
+        r["levelsets_query_s"] = float(np.median(qs))
+        ours = np.load(v_path).astype(np.float64)
+        ps_sdf = SDF(v.astype(np.float32), f.astype(np.uint32))
+        ps = None
+        def ps_run():
+            nonlocal ps
+            ps = -ps_sdf(pts).astype(np.float64)
+        r["pysdf_robust_s"] = median_time(ps_run, 3)
+        scene = o3d.t.geometry.RaycastingScene()
+        scene.add_triangles(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32)))
+        q = o3d.core.Tensor(pts)
+        o3d_d = None
+        def o3d_run():
+            nonlocal o3d_d
+            o3d_d = scene.compute_signed_distance(q, nsamples=3).numpy().astype(np.float64)
+        r["open3d_signed_distance_nsamples3_s"] = median_time(o3d_run, 3)
+        ref = None
+        p64 = pts.astype(np.float64)
+        def igl_run():
+            nonlocal ref
+            ref = igl.signed_distance(p64, v, f, sign_type=igl.SIGNED_DISTANCE_TYPE_PSEUDONORMAL)[0]
+        r["libigl_pseudonormal_s"] = median_time(igl_run, 3)
+        far = np.abs(ref) > 1e-7 * diag
+        for label, d in [("levelsets", ours), ("pysdf_robust", ps), ("open3d_nsamples3", o3d_d)]:
+            r[f"{label}_max_abs_error_over_diag"] = float(np.max(np.abs(np.abs(d) - np.abs(ref))) / diag)
+            r[f"{label}_sign_errors"] = int(np.sum((d[far] < 0) != (ref[far] < 0)))
+        out[name] = r
+    results["points"] = out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--levelsets", default="target/release/levelsets")
     ap.add_argument("--out", default="peers.json")
-    ap.add_argument("--only", default="taubin,sdf,contains,interp,pairs", help="comma-separated parts to run")
+    ap.add_argument("--only", default="taubin,sdf,contains,interp,pairs,points", help="comma-separated parts to run")
     a = ap.parse_args()
     parts = set(a.only.split(","))
     import numpy, scipy, trimesh, open3d
@@ -220,6 +271,8 @@ def main():
             interp(results, tmp, a.levelsets)
         if "pairs" in parts:
             pairs(results, a.levelsets, tmp)
+        if "points" in parts:
+            points(results, a.levelsets, tmp)
     json.dump(results, open(a.out, "w"), indent=2)
     print(json.dumps(results, indent=2))
 

@@ -126,6 +126,52 @@ fn sdf_writes_grid_json_vff_and_slice() {
 }
 
 #[test]
+fn sdf_at_points_equals_the_library_query() {
+    let dir = tempfile::tempdir().unwrap();
+    let (pts, vals) = (dir.path().join("p.npy"), dir.path().join("v.npy"));
+    let m = geometry::io::read_mesh(asset("spot.ply").as_ref()).unwrap();
+    let b = m.bounds().padded(0.2 * m.bounds().diagonal());
+    // A lattice through the box and the mesh's own first vertices (distance 0).
+    let mut p: Vec<glam::Vec3> = (0..1000)
+        .map(|i| b.min + b.size() * glam::Vec3::new((i % 10) as f32, ((i / 10) % 10) as f32, (i / 100) as f32) / 9.0)
+        .collect();
+    p.extend(&m.positions[..20]);
+    let flat: Vec<f32> = p.iter().flat_map(|v| v.to_array()).collect();
+    std::fs::write(&pts, geometry::io::npy_f32_bytes(&flat, &[p.len(), 3])).unwrap();
+    let v = json("sdf {} --points {} -o {} --json", &[&asset("spot.ply"), s(&pts), s(&vals)]);
+    assert_eq!(v["points"], p.len());
+    assert_eq!(v["sign"], "parity");
+    for k in ["min", "max", "inside_points", "ms"] {
+        assert!(v.get(k).is_some(), "sdf --points lacks {k}");
+    }
+    let (shape, got) = geometry::io::parse_npy_f32(&std::fs::read(&vals).unwrap()).unwrap();
+    assert_eq!(shape, vec![p.len()]);
+    let md = geometry::MeshDistance::new(&m, geometry::sign::SignMethod::Auto);
+    for (q, g) in p.iter().zip(&got) {
+        assert_eq!(g.to_bits(), md.signed(*q).distance.to_bits(), "at {q}");
+    }
+    assert!(got.iter().any(|d| *d < 0.0), "some points inside");
+    let side: Value = serde_json::from_slice(&std::fs::read(dir.path().join("v.json")).unwrap()).unwrap();
+    assert_eq!(side["points"], p.len());
+    // Bad point files name the file and write nothing.
+    let two = dir.path().join("two.npy");
+    std::fs::write(&two, geometry::io::npy_f32_bytes(&flat[..20], &[10, 2])).unwrap();
+    let out = dir.path().join("none.npy");
+    fails(
+        "sdf {} --points {} -o {}",
+        &[&asset("spot.ply"), s(&two), s(&out)],
+        1,
+        "two.npy: expected an array of shape (n, 3)",
+    );
+    let mut nan = flat.clone();
+    nan[4] = f32::NAN;
+    std::fs::write(&two, geometry::io::npy_f32_bytes(&nan, &[p.len(), 3])).unwrap();
+    fails("sdf {} --points {} -o {}", &[&asset("spot.ply"), s(&two), s(&out)], 1, "point 1 is not finite");
+    fails("sdf {} --points {} -o {} --vff {}", &[&asset("spot.ply"), s(&pts), s(&out), s(&two)], 1, "for grids");
+    assert!(!out.exists());
+}
+
+#[test]
 fn sdf_refuses_grids_over_the_memory_limit_before_allocating() {
     let dir = tempfile::tempdir().unwrap();
     let grid = dir.path().join("g.npy");

@@ -1,12 +1,13 @@
 //! `levelsets sdf MESH -o GRID.npy --samples-x N [--padding P] [--sign auto|parity|winding]
-//! [--method exact|nearest-vertex] [--vff VFF.npy] [--slice AXIS=T --png SLICE.png]`.
+//! [--method exact|nearest-vertex] [--vff VFF.npy] [--slice AXIS=T --png SLICE.png]`, or
+//! `levelsets sdf MESH --points POINTS.npy -o VALUES.npy`: φ at given points instead of a grid.
 
 use crate::backend::{Backend, Choice};
 use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_output};
 use crate::slice::{SliceAt, render_slice};
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
 use geometry::bake::{DistanceMethod, bake, bake_nearest_vertex};
-use geometry::io::npy_f32_bytes;
+use geometry::io::{npy_f32_bytes, parse_npy_f32};
 use geometry::nearest_vertex::NearestVertex;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, SdfGrid, Topology};
@@ -18,9 +19,13 @@ use std::time::Instant;
 pub struct Args {
     /// The mesh.
     mesh: PathBuf,
-    /// The grid: float32 (nx, ny, nz) .npy; GRID.json is written beside it.
+    /// The grid: float32 (nx, ny, nz) .npy; GRID.json is written beside it. With --points, the
+    /// values: float32 (n,).
     #[arg(short, long)]
     output: PathBuf,
+    /// φ at these points instead of a grid: float32 (n, 3) .npy in the mesh's coordinates.
+    #[arg(long)]
+    points: Option<PathBuf>,
     /// Samples along x; y and z keep the box's proportions.
     #[arg(long, default_value_t = 64)]
     samples_x: u32,
@@ -65,6 +70,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     if a.png.is_some() != a.slice.is_some() {
         bail!("--slice and --png go together");
+    }
+    if let Some(points) = &a.points {
+        return run_points(&a, points);
     }
     let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
     let spec = GridSpec::for_bounds(&mesh.bounds(), a.samples_x, a.padding)?;
@@ -145,6 +153,70 @@ pub fn run(a: Args) -> Result<()> {
         &json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
                 "sign": sign_name, "method": a.method.to_string(), "min": min, "max": max,
                 "inside_samples": inside, "samples": samples, "backend": backend_name, "ms": ms}),
+    );
+    Ok(())
+}
+
+/// `--points`: φ at the points of a float32 (n, 3) array, written as float32 (n,) with
+/// VALUES.json beside it (points, sign, method, mesh, timings). Runs on the CPU: exact
+/// distances in packets along a Morton curve, or the seed's nearest vertex.
+fn run_points(a: &Args, path: &Path) -> Result<()> {
+    if a.vff.is_some() || a.slice.is_some() || a.png.is_some() {
+        bail!("--points writes values at points; --vff, --slice and --png are for grids");
+    }
+    if a.backend == Backend::Gpu {
+        bail!("--points runs on the CPU only (no --backend gpu)");
+    }
+    let bytes = std::fs::read(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let (shape, flat) = parse_npy_f32(&bytes).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    if shape.len() != 2 || shape[1] != 3 {
+        bail!("{}: expected an array of shape (n, 3), found {shape:?}", path.display());
+    }
+    let pts: Vec<glam::Vec3> = flat.chunks_exact(3).map(|c| glam::Vec3::new(c[0], c[1], c[2])).collect();
+    if let Some(k) = pts.iter().position(|p| !p.is_finite()) {
+        bail!("{}: point {k} is not finite ({})", path.display(), pts[k]);
+    }
+    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
+    let t0 = Instant::now();
+    let closed = Topology::of(&mesh).closed;
+    let sign = a.sign.resolve(closed);
+    let mut values = vec![0.0f32; pts.len()];
+    let t_build;
+    match a.method {
+        DistanceMethod::NearestVertex => {
+            let nv = NearestVertex::new(&mesh);
+            t_build = ms_since(t0);
+            for (v, p) in values.iter_mut().zip(&pts) {
+                *v = nv.signed(*p).0;
+            }
+        }
+        DistanceMethod::Exact => {
+            let md = MeshDistance::with_closed(&mesh, sign, closed);
+            t_build = ms_since(t0);
+            md.signed_distances(&pts, &mut values);
+        }
+    }
+    let total = ms_since(t0);
+    let sign_name =
+        if a.method == DistanceMethod::NearestVertex { "vertex-normals".to_string() } else { sign.to_string() };
+    let ms = json!({"total": total, "build": t_build, "query": total - t_build});
+    let (min, max) = values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let inside = values.iter().filter(|&&v| v < 0.0).count();
+    let info = json!({"points": pts.len(), "sign": sign_name, "method": a.method.to_string(),
+                      "mesh": a.mesh.display().to_string(), "ms": ms});
+    write_output(&a.output, &npy_f32_bytes(&values, &[values.len()]))?;
+    write_output(&a.output.with_extension("json"), serde_json::to_string_pretty(&info)?.as_bytes())?;
+    if !a.common.quiet && !a.common.json {
+        eprintln!(
+            "{} points, min {min:.6} max {max:.6}, {inside} inside, {total:.1} ms ({:.2} M points/s) on cpu",
+            pts.len(),
+            pts.len() as f64 / (total - t_build).max(1e-9) / 1e3
+        );
+    }
+    emit_json(
+        a.common.json,
+        &json!({"points": pts.len(), "sign": sign_name, "method": a.method.to_string(), "min": min, "max": max,
+                "inside_points": inside, "backend": "cpu", "ms": ms}),
     );
     Ok(())
 }
