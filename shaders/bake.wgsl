@@ -1,6 +1,6 @@
 // Whole-grid exact signed distance and vector force field, one invocation per sample.
 // Mirrors geometry::bake: closest point on the BVH (nearer child first, boxes pruned against the
-// best squared distance, Ericson's point-triangle test), then the sign by three watertight parity
+// best squared distance plus a rounding slack, Ericson's point-triangle test), then the sign by three watertight parity
 // rays with a majority vote (closed meshes) or the hierarchical winding number (open meshes).
 
 struct Node {
@@ -21,7 +21,7 @@ struct Params {
     with_vff: u32,
     _pad: u32,
     box_min: vec3<f32>,
-    _pad1: f32,
+    extent: f32,      // largest |coordinate| of the mesh: the scale of the pruning's slack
     box_max: vec3<f32>,
     _pad2: f32,
 }
@@ -94,16 +94,21 @@ fn closest_point(p: vec3<f32>) -> vec3<f32> {
     stack[0] = 0u;
     var best_d2 = 3.4e38;
     var best = p;
+    // The CPU search's rounding slack (geometry::closest_point::Slack): boxes stay open within
+    // best_d2 (1 + 2^-20)^2 (1 + 2^-12) + (2^-20 (|p| + extent))^2 (1 + 2^12).
+    let b = 9.5367432e-7 * (max(abs(p.x), max(abs(p.y), abs(p.z))) + params.extent);
+    let floor = b * b * 4097.0;
+    var open = 3.4e38;
     loop {
         if (sp == 0u) { break; }
         sp = sp - 1u;
         let node = nodes[stack[sp]];
-        if (box_d2(p, node.min, node.max) > best_d2) { continue; }
+        if (box_d2(p, node.min, node.max) > open) { continue; }
         if (node.prim_count > 0u) {
             for (var k = node.first_index; k < node.first_index + node.prim_count; k = k + 1u) {
                 let q = closest_on_triangle(p, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz);
                 let d2 = dot(q - p, q - p);
-                if (d2 <= best_d2) { best_d2 = d2; best = q; }
+                if (d2 <= best_d2) { best_d2 = d2; best = q; open = min(best_d2 * 1.0002461 + floor, 3.4e38); }
             }
             continue;
         }
@@ -113,8 +118,8 @@ fn closest_point(p: vec3<f32>) -> vec3<f32> {
         let dr = box_d2(p, nodes[r].min, nodes[r].max);
         var near = l; var far = r; var dn = dl; var df = dr;
         if (dr < dl) { near = r; far = l; dn = dr; df = dl; }
-        if (df <= best_d2 && sp < STACK) { stack[sp] = far; sp = sp + 1u; }
-        if (dn <= best_d2 && sp < STACK) { stack[sp] = near; sp = sp + 1u; }
+        if (df <= open && sp < STACK) { stack[sp] = far; sp = sp + 1u; }
+        if (dn <= open && sp < STACK) { stack[sp] = near; sp = sp + 1u; }
     }
     return best;
 }

@@ -33,7 +33,8 @@ struct Params {
     with_vff: u32,
     _pad: u32,
     box_min: [f32; 3],
-    _pad1: f32,
+    /// The mesh's largest |coordinate| (the closest-point search's rounding slack).
+    extent: f32,
     box_max: [f32; 3],
     _pad2: f32,
 }
@@ -47,6 +48,7 @@ pub struct GpuBaker {
     wind: wgpu::Buffer,
     sign_mode: u32,
     bounds: geometry::Bounds,
+    extent: f32,
     binding_limit: u64,
 }
 
@@ -104,6 +106,7 @@ impl GpuBaker {
             wind: storage(ctx, "winding", &wind, none),
             sign_mode: if md.sign == SignMethod::Winding { 1 } else { 0 },
             bounds: md.bounds,
+            extent: md.bvh.extent,
             binding_limit: ctx.max_binding(),
             ctx: ctx.clone(),
         })
@@ -158,7 +161,7 @@ impl GpuBaker {
                 with_vff: with_vff as u32,
                 _pad: 0,
                 box_min: self.bounds.min.to_array(),
-                _pad1: 0.0,
+                extent: self.extent,
                 box_max: self.bounds.max.to_array(),
                 _pad2: 0.0,
             };
