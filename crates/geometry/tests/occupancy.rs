@@ -14,10 +14,12 @@ use rayon::prelude::*;
 fn surface_free_cells_agree_with_the_winding_number() {
     let mut rng = Rng::new(21);
     let open = ["teapot_open.obj", "bunny_scan_res4_open.ply", "suzanne.obj"];
-    for name in CLOSED.iter().chain(&open) {
+    // Parity on the closed meshes, winding numbers on the open ones, and winding numbers on two
+    // closed ones too (whose surface-free blocks are decided by one evaluation each).
+    let runs = CLOSED.iter().chain(&open).map(|n| (*n, SignMethod::Auto));
+    for (name, sign) in runs.chain([("spot.ply", SignMethod::Winding), ("knot.off", SignMethod::Winding)]) {
         let mesh = load(name);
-        // Parity on the closed meshes, winding numbers on the open ones.
-        let md = MeshDistance::new(&mesh, SignMethod::Auto).with_occupancy();
+        let md = MeshDistance::new(&mesh, sign).with_occupancy();
         let occ = md.occupancy().expect("closed meshes get a grid");
         let b = mesh.bounds();
         // Random points in the box, and points just off random vertices (the hard cells).

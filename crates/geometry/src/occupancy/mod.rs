@@ -42,6 +42,9 @@ const MAX_WINDING_WORK: usize = 200_000_000;
 
 /// Cells per triangle the automatic resolution aims at (bounded by [`MIN_CELLS`], [`MAX_CELLS`]).
 const CELLS_PER_TRIANGLE: usize = 32;
+/// Cells along each side of the blocks a winding-number grid decides whole.
+const BLOCK: usize = 4;
+
 /// Fewest cells of an automatic grid.
 pub const MIN_CELLS: usize = 1 << 15;
 /// Most cells of an automatic grid (one byte each: 4 MiB).
@@ -113,11 +116,17 @@ impl Occupancy {
         let radius = occ.radius();
         let [nx, ny, _] = occ.dims;
         let (origin, cell) = (occ.origin, occ.cell);
+        let blocks = occ.surface_free_blocks(bvh, tree, &edges);
+        let [bx, by, _] = occ.dims.map(|n| n.div_ceil(BLOCK));
         occ.cells.par_iter_mut().enumerate().with_min_len(64).for_each(|(idx, c)| {
             if *c == SURFACE {
                 return;
             }
             let (i, j, k) = (idx % nx, (idx / nx) % ny, idx / (nx * ny));
+            if let Some(state) = blocks[(k / BLOCK * by + j / BLOCK) * bx + i / BLOCK] {
+                *c = state;
+                return;
+            }
             let centre = origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
             *c = SURFACE;
             let slope = winding_slope(&edges, centre, radius);
@@ -135,6 +144,49 @@ impl Occupancy {
         occ.local = local::Local::for_winding(&occ, bvh, tree, &edges, pairs);
         occ.add_clearance();
         Some(occ)
+    }
+
+    /// Per block of [`BLOCK`]³ cells (x fastest), the state every cell in it has when one
+    /// evaluation at its centre decides the whole block: it holds no surface cell (so w is
+    /// smooth across it, its cells' padded boxes being clear of every triangle) and w there is
+    /// farther from ½ than the slope bound from the boundary edges times the block's radius, plus
+    /// the evaluation's error. On a closed mesh the bound is 0 (w is constant off the surface),
+    /// so every surface-free block is decided; on an open one, those far from the boundary.
+    fn surface_free_blocks(&self, bvh: &MeshBvh, tree: &WindingTree, edges: &[(Vec3A, Vec3A, f32)]) -> Vec<Option<u8>> {
+        let [nx, ny, nz] = self.dims;
+        let [bx, by, bz] = self.dims.map(|n| n.div_ceil(BLOCK));
+        (0..bx * by * bz)
+            .into_par_iter()
+            .map(|b| {
+                let lo = [b % bx, (b / bx) % by, b / (bx * by)].map(|v| v * BLOCK);
+                let hi = [(lo[0] + BLOCK).min(nx), (lo[1] + BLOCK).min(ny), (lo[2] + BLOCK).min(nz)];
+                for k in lo[2]..hi[2] {
+                    for j in lo[1]..hi[1] {
+                        let row = (k * ny + j) * nx;
+                        if self.cells[row + lo[0]..row + hi[0]].contains(&SURFACE) {
+                            return None;
+                        }
+                    }
+                }
+                let corner = |v: [usize; 3]| Vec3A::new(v[0] as f32, v[1] as f32, v[2] as f32) * self.cell;
+                let (a, z) = (self.origin + corner(lo), self.origin + corner(hi));
+                let centre = (a + z) * 0.5;
+                // The block's half diagonal with the cells' padding factor (see `radius`).
+                let radius = ((z - a) * 0.5025).length();
+                let spread = radius * winding_slope(edges, centre, radius) + AMBIGUOUS;
+                if spread >= 0.5 {
+                    return None;
+                }
+                let w = tree.winding_number(bvh, centre.into());
+                if w - spread > 0.5 {
+                    Some(INSIDE)
+                } else if w + spread < 0.5 {
+                    Some(OUTSIDE)
+                } else {
+                    None
+                }
+            })
+            .collect()
     }
 
     /// Half the cell's diagonal plus the marking's padding: how far from its centre a point the
