@@ -123,3 +123,41 @@ fn degenerate_meshes_answer_as_without_the_grid() {
         assert!(c.aabb_overlap, "{name}");
     }
 }
+
+#[test]
+fn surface_cell_answers_equal_the_ray_vote_just_off_the_surface() {
+    // Points within a cell of the surface, where the cell-local answers (slab sides or the
+    // segment test) decide nearly everything: each must equal the three-ray vote. fandisk's
+    // creases and cube_7526's edges give cells whose slab is thick.
+    let mut rng = Rng::new(23);
+    for name in ["armadillo.off", "fandisk.off", "cube_7526.off", "knot.off"] {
+        let mesh = load(name);
+        let md = MeshDistance::new(&mesh, SignMethod::Parity).with_occupancy();
+        let occ = md.occupancy().unwrap();
+        let d = occ.dims();
+        let cell = mesh.bounds().size() / Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
+        let pts: Vec<Vec3> = (0..6000)
+            .map(|_| {
+                let v = mesh.positions[(rng.next_u64() % mesh.vertex_count() as u64) as usize];
+                v + (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * cell * 1.5
+            })
+            .collect();
+        // On the surface itself (flat faces catch some) inside and outside are both right.
+        let tiny = 1e-6 * mesh.bounds().diagonal();
+        let local: Vec<(Vec3, bool)> = pts
+            .iter()
+            .filter(|p| occ.classify(**p).is_none() && md.closest(**p).distance > tiny)
+            .filter_map(|p| occ.decide(&md.bvh, *p).map(|s| (*p, s)))
+            .collect();
+        assert!(local.len() > 2000, "{name}: {} answered in surface cells", local.len());
+        let wrong: Vec<&(Vec3, bool)> =
+            local.par_iter().filter(|(p, s)| geometry::sign::parity::inside_by_parity(&md.bvh, *p) != *s).collect();
+        assert!(
+            wrong.is_empty(),
+            "{name}: {} of {} differ from the vote, e.g. {:?}",
+            wrong.len(),
+            local.len(),
+            wrong[0]
+        );
+    }
+}

@@ -35,7 +35,28 @@ pub(super) struct Local {
     reference: Vec<f32>,
     /// Winding numbers only: the bound on |∇w| over the cell (+∞: none).
     slope: Vec<f32>,
+    /// Parity only: each surface cell's slab and the answers on either side of it.
+    slabs: Vec<Slab>,
 }
+
+/// The slab lo ≤ n·x ≤ hi (rounding margin included) that holds all of a surface cell's
+/// triangles, and the answers at points of the cell above and below it. Every segment between
+/// two points of the cell on the same side misses the slab, so it crosses none of the cell's
+/// triangles and none of the others reach the cell: such points share their answer. Most points
+/// near a nearly flat patch lie off its slab and are answered by one dot product.
+#[derive(Debug, Clone, Copy, Default)]
+struct Slab {
+    n: [f32; 3],
+    lo: f32,
+    hi: f32,
+    /// [`ABOVE`] (and [`ABOVE_IN`]), [`BELOW`] (and [`BELOW_IN`]): which sides have an answer.
+    sides: u8,
+}
+
+const ABOVE: u8 = 1;
+const ABOVE_IN: u8 = 2;
+const BELOW: u8 = 4;
+const BELOW_IN: u8 = 8;
 
 impl Local {
     /// Lists and centre answers by parity: from a surface-free face neighbour where the cell
@@ -58,7 +79,47 @@ impl Local {
                 if inside { 1.0 } else { 0.0 }
             })
             .collect();
+        local.slabs = cells.par_iter().enumerate().map(|(s, &c)| local.slab(occ, bvh, s, c)).collect();
         local
+    }
+
+    /// Surface cell `s`'s [`Slab`] (no sides when it has no reference or no mean normal). The
+    /// answer on each side is taken at the cell point farthest out along ±n (a corner pulled
+    /// in by a hundredth), from the centre's by the local test.
+    fn slab(&self, occ: &Occupancy, bvh: &MeshBvh, s: usize, c: usize) -> Slab {
+        let tris = || self.triangles(s).iter().map(|&t| &bvh.triangles[t as usize]);
+        let n = tris().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>().normalize_or_zero();
+        if n == Vec3A::ZERO || self.reference[s].is_nan() {
+            return Slab::default();
+        }
+        // Only the triangles' parts in the cell matter (the segments stay in it): clipped to the
+        // cell grown by the marking's padding, which holds every point located in it.
+        let centre = occ.centre(c);
+        let half = occ.cell * 0.501;
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for t in tris() {
+            let (poly, len) = clip_to_box([t.a, t.b, t.c], centre - half, centre + half);
+            for v in &poly[..len] {
+                let d = n.dot(*v);
+                (lo, hi) = (lo.min(d), hi.max(d));
+            }
+        }
+        if lo > hi {
+            return Slab::default();
+        }
+        // Dot products of coordinates up to the extent round by a few 1e-7 of it.
+        let m = (bvh.extent + occ.cell.length()) / (1 << 18) as f32;
+        let (lo, hi) = (lo - m, hi + m);
+        let out = occ.cell * 0.495 * n.signum();
+        let mut slab = Slab { n: n.to_array(), lo, hi, sides: 0 };
+        for (q, known, inside) in [(centre + out, ABOVE, ABOVE_IN), (centre - out, BELOW, BELOW_IN)] {
+            let t = n.dot(q);
+            let off = if known == ABOVE { t > hi } else { t < lo };
+            if off && let Some(a) = self.decide(bvh, c, centre, q) {
+                slab.sides |= known | if a { inside } else { 0 };
+            }
+        }
+        slab
     }
 
     /// The answer at surface cell `s`'s centre from a face neighbour the surface does not reach:
@@ -195,6 +256,17 @@ impl Local {
         if reference.is_nan() {
             return None;
         }
+        if let Some(slab) = self.slabs.get(s)
+            && slab.sides != 0
+        {
+            let t = Vec3A::from_array(slab.n).dot(p);
+            if t > slab.hi && slab.sides & ABOVE != 0 {
+                return Some(slab.sides & ABOVE_IN != 0);
+            }
+            if t < slab.lo && slab.sides & BELOW != 0 {
+                return Some(slab.sides & BELOW_IN != 0);
+            }
+        }
         let d = centre - p;
         if d == Vec3A::ZERO {
             return Some(reference > 0.5);
@@ -241,6 +313,42 @@ impl Local {
     }
 }
 
+/// Triangle `t` clipped to the box [lo, hi] (Sutherland–Hodgman, one axis-aligned plane at a
+/// time): the polygon's corners and their count (0 when it misses the box).
+fn clip_to_box(t: [Vec3A; 3], lo: Vec3A, hi: Vec3A) -> ([Vec3A; 12], usize) {
+    // Each plane adds at most one corner: 3 + 6 ≤ 12.
+    let (mut a, mut b) = ([Vec3A::ZERO; 12], [Vec3A::ZERO; 12]);
+    a[..3].copy_from_slice(&t);
+    let (mut src, mut dst, mut len) = (&mut a, &mut b, 3);
+    for axis in 0..3 {
+        for (bound, keep_below) in [(lo[axis], false), (hi[axis], true)] {
+            let inside = |v: Vec3A| if keep_below { v[axis] <= bound } else { v[axis] >= bound };
+            if src[..len].iter().all(|v| inside(*v)) {
+                continue;
+            }
+            let mut n = 0;
+            for i in 0..len {
+                let (p, q) = (src[i], src[(i + 1) % len]);
+                if inside(p) {
+                    dst[n] = p;
+                    n += 1;
+                }
+                if inside(p) != inside(q) {
+                    let s = (bound - p[axis]) / (q[axis] - p[axis]);
+                    dst[n] = p + (q - p) * s;
+                    n += 1;
+                }
+            }
+            std::mem::swap(&mut src, &mut dst);
+            len = n;
+            if len == 0 {
+                return (*src, 0);
+            }
+        }
+    }
+    (*src, len)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -257,6 +365,45 @@ mod tests {
             .collect();
         let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         (p, quads.iter().map(|q| q.iter().map(|v| v + base).collect()).collect())
+    }
+
+    #[test]
+    fn clipping_keeps_the_part_of_the_triangle_in_the_box() {
+        let mut rng = crate::sample::SplitMix64(31);
+        let mut r = || rng.next_f64() as f32 * 2.0 - 1.0;
+        let (lo, hi) = (Vec3A::splat(-0.5), Vec3A::splat(0.5));
+        for _ in 0..2000 {
+            let t = [Vec3A::new(r(), r(), r()), Vec3A::new(r(), r(), r()), Vec3A::new(r(), r(), r())];
+            let (poly, len) = clip_to_box(t, lo, hi);
+            let n = (t[1] - t[0]).cross(t[2] - t[0]);
+            for v in &poly[..len] {
+                assert!(v.cmpge(lo - 1e-6).all() && v.cmple(hi + 1e-6).all(), "{v} outside the box");
+                assert!(n.dot(*v - t[0]).abs() <= 1e-5 * n.length(), "{v} off the triangle's plane");
+            }
+            // Points of the triangle in the box lie within the clipped polygon's n·x range
+            // along any direction (what the slab needs), here along the axes and n.
+            for _ in 0..20 {
+                let (u, w) = (r().abs(), r().abs());
+                let (u, w) = if u + w > 1.0 { (1.0 - u, 1.0 - w) } else { (u, w) };
+                let q = t[0] + (t[1] - t[0]) * u + (t[2] - t[0]) * w;
+                if !(q.cmpge(lo).all() && q.cmple(hi).all()) {
+                    continue;
+                }
+                assert!(len >= 3, "a triangle reaching into the box keeps a polygon");
+                for dir in [Vec3A::X, Vec3A::Y, Vec3A::Z, Vec3A::new(0.3, -0.5, 0.8)] {
+                    let (a, b) = poly[..len]
+                        .iter()
+                        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| (a.min(dir.dot(*v)), b.max(dir.dot(*v))));
+                    let d = dir.dot(q);
+                    assert!(d >= a - 1e-5 && d <= b + 1e-5, "{q} outside the clipped range along {dir}");
+                }
+            }
+        }
+        let inside = [Vec3A::new(0.1, 0.1, 0.1), Vec3A::new(0.2, -0.1, 0.0), Vec3A::new(-0.3, 0.2, 0.4)];
+        let (poly, len) = clip_to_box(inside, lo, hi);
+        assert_eq!(&poly[..len], &inside[..], "a triangle in the box stays whole");
+        let far = inside.map(|v| v + Vec3A::splat(3.0));
+        assert_eq!(clip_to_box(far, lo, hi).1, 0, "one outside is gone");
     }
 
     #[test]
