@@ -68,16 +68,20 @@ impl MeshCollider {
     pub fn new(a: &Mesh, b: &Mesh, sign: SignMethod) -> MeshCollider {
         let n = a.vertex_count().max(b.vertex_count());
         let placement = Placement::default().transform(b.bounds().center());
+        // The two meshes' structures are independent: built side by side.
+        let side =
+            |m: &Mesh| (MeshDistance::new(m, sign).with_occupancy(), PointTree::new(&m.positions), Components::of(m));
+        let ((a_md, a_tree, a_parts), (b_md, b_tree, b_parts)) = rayon::join(|| side(a), || side(b));
         MeshCollider {
-            a: MeshDistance::new(a, sign).with_occupancy(),
-            b: MeshDistance::new(b, sign).with_occupancy(),
-            a_tree: PointTree::new(&a.positions),
-            b_tree: PointTree::new(&b.positions),
+            a: a_md,
+            b: b_md,
+            a_tree,
+            b_tree,
             b_local: b.positions.clone(),
             b_centre: b.bounds().center(),
             xf: placement,
-            a_parts: Components::of(a),
-            b_parts: Components::of(b),
+            a_parts,
+            b_parts,
             near: Vec::with_capacity(n),
             flags: Vec::with_capacity(n),
             a_mask: vec![0; a.vertex_count().div_ceil(64)],
