@@ -173,11 +173,10 @@ fn slab_distances(
     let kz = (lanes / 4) as u32;
     let mut seeds = [0u32; LANES];
     let mut first = true;
-    let blocks: Vec<u32> = (0..nz).step_by(kz as usize).collect();
+    let blocks = nz.div_ceil(kz);
     for (jb, j0) in (0..ny).step_by(2).enumerate() {
-        let order: Box<dyn Iterator<Item = &u32>> =
-            if jb % 2 == 0 { Box::new(blocks.iter()) } else { Box::new(blocks.iter().rev()) };
-        for &k0 in order {
+        for b in 0..blocks {
+            let k0 = kz * if jb % 2 == 0 { b } else { blocks - 1 - b };
             // Lanes past the grid's end repeat the last sample: the same answers, written twice.
             let at = |l: usize| {
                 let l = l as u32;
