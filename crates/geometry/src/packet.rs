@@ -396,6 +396,32 @@ mod lanes {
         unsafe fn min_where(m: Self::M, a: Self) -> f32;
     }
 
+    /// The five lane-wise arithmetic methods, one intrinsic each.
+    macro_rules! binary_ops {
+        ($t:ident, $add:ident, $sub:ident, $mul:ident, $div:ident, $max:ident) => {
+            #[inline(always)]
+            unsafe fn add(a: Self, b: Self) -> Self {
+                $t($add(a.0, b.0))
+            }
+            #[inline(always)]
+            unsafe fn sub(a: Self, b: Self) -> Self {
+                $t($sub(a.0, b.0))
+            }
+            #[inline(always)]
+            unsafe fn mul(a: Self, b: Self) -> Self {
+                $t($mul(a.0, b.0))
+            }
+            #[inline(always)]
+            unsafe fn div(a: Self, b: Self) -> Self {
+                $t($div(a.0, b.0))
+            }
+            #[inline(always)]
+            unsafe fn max(a: Self, b: Self) -> Self {
+                $t($max(a.0, b.0))
+            }
+        };
+    }
+
     #[derive(Clone, Copy)]
     pub(super) struct Avx512(__m512);
 
@@ -416,26 +442,7 @@ mod lanes {
             // SAFETY: as for `load`.
             unsafe { _mm512_store_ps(l.0.as_mut_ptr(), v.0) }
         }
-        #[inline(always)]
-        unsafe fn add(a: Self, b: Self) -> Self {
-            Avx512(_mm512_add_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn sub(a: Self, b: Self) -> Self {
-            Avx512(_mm512_sub_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn mul(a: Self, b: Self) -> Self {
-            Avx512(_mm512_mul_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn div(a: Self, b: Self) -> Self {
-            Avx512(_mm512_div_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn max(a: Self, b: Self) -> Self {
-            Avx512(_mm512_max_ps(a.0, b.0))
-        }
+        binary_ops!(Avx512, _mm512_add_ps, _mm512_sub_ps, _mm512_mul_ps, _mm512_div_ps, _mm512_max_ps);
         #[inline(always)]
         unsafe fn abs(a: Self) -> Self {
             Avx512(_mm512_abs_ps(a.0))
@@ -499,26 +506,7 @@ mod lanes {
             // SAFETY: as for `load`.
             unsafe { _mm256_store_ps(l.0.as_mut_ptr(), v.0) }
         }
-        #[inline(always)]
-        unsafe fn add(a: Self, b: Self) -> Self {
-            Avx2(_mm256_add_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn sub(a: Self, b: Self) -> Self {
-            Avx2(_mm256_sub_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn mul(a: Self, b: Self) -> Self {
-            Avx2(_mm256_mul_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn div(a: Self, b: Self) -> Self {
-            Avx2(_mm256_div_ps(a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn max(a: Self, b: Self) -> Self {
-            Avx2(_mm256_max_ps(a.0, b.0))
-        }
+        binary_ops!(Avx2, _mm256_add_ps, _mm256_sub_ps, _mm256_mul_ps, _mm256_div_ps, _mm256_max_ps);
         #[inline(always)]
         unsafe fn abs(a: Self) -> Self {
             Avx2(_mm256_andnot_ps(_mm256_set1_ps(-0.0), a.0))

@@ -13,7 +13,7 @@
 //! A cell whose centre lies (nearly) on one of its triangles has no reference: its points go to
 //! the whole mesh.
 
-use super::{Occupancy, winding_slope};
+use super::{Occupancy, clears_half, winding_slope};
 use crate::bvh::MeshBvh;
 use crate::closest_point::closest_on_triangle;
 use crate::sign::parity::{WatertightRay, inside_by_parity};
@@ -302,14 +302,7 @@ impl Local {
             })
             .sum();
         let w = reference + jumps as f32;
-        let spread = d.length() * self.slope[s] + AMBIGUOUS;
-        if w - spread > 0.5 {
-            Some(true)
-        } else if w + spread < 0.5 {
-            Some(false)
-        } else {
-            None
-        }
+        clears_half(w, d.length() * self.slope[s] + AMBIGUOUS)
     }
 }
 

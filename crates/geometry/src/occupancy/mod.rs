@@ -134,11 +134,8 @@ impl Occupancy {
             if spread >= 0.5 {
                 return;
             }
-            let w = tree.winding_number(bvh, centre.into());
-            if w - spread > 0.5 {
-                *c = INSIDE;
-            } else if w + spread < 0.5 {
-                *c = OUTSIDE;
+            if let Some(inside) = clears_half(tree.winding_number(bvh, centre.into()), spread) {
+                *c = if inside { INSIDE } else { OUTSIDE };
             }
         });
         occ.local = local::Local::for_winding(&occ, bvh, tree, &edges, pairs);
@@ -177,14 +174,8 @@ impl Occupancy {
                 if spread >= 0.5 {
                     return None;
                 }
-                let w = tree.winding_number(bvh, centre.into());
-                if w - spread > 0.5 {
-                    Some(INSIDE)
-                } else if w + spread < 0.5 {
-                    Some(OUTSIDE)
-                } else {
-                    None
-                }
+                clears_half(tree.winding_number(bvh, centre.into()), spread)
+                    .map(|inside| if inside { INSIDE } else { OUTSIDE })
             })
             .collect()
     }
@@ -414,6 +405,18 @@ fn boundary_edges(bvh: &MeshBvh) -> Vec<(Vec3A, Vec3A, f32)> {
         }
     }
     net.into_values().filter(|e| e.2 != 0).map(|(a, b, n)| (a, b, n.unsigned_abs() as f32)).collect()
+}
+
+/// `Some(w > ½)` when every value within `spread` of `w` is on the same side of ½.
+#[inline]
+pub(super) fn clears_half(w: f32, spread: f32) -> Option<bool> {
+    if w - spread > 0.5 {
+        Some(true)
+    } else if w + spread < 0.5 {
+        Some(false)
+    } else {
+        None
+    }
 }
 
 /// The bound on |∇w| anywhere within `radius` of `centre` from the boundary edges (+∞ when
