@@ -1,13 +1,16 @@
 //! Whole-grid SDF on armadillo and bunny at samples-x 64 and 128, all threads: exact (BVH, parity
 //! signs; also in packets of eight and one search per sample, what CPUs without AVX-512F run),
-//! exact with winding-number signs, and the seed's nearest-vertex approximation.
+//! exact with winding-number signs, and the seed's nearest-vertex approximation; exact signed
+//! distances at 10^5 random points.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use geometry::bake::{Search, bake, bake_nearest_vertex, bake_with};
 use geometry::nearest_vertex::NearestVertex;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance};
+use glam::Vec3;
 use levelsets_bench::asset;
+use rayon::prelude::*;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -39,6 +42,19 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| black_box(bake_nearest_vertex(&nv, spec, false, &|_| {})))
             });
         }
+        // 10^5 random points in the box padded by a tenth of the diagonal (peers.py's `points`
+        // part times the peers on such points): in packets along a Morton curve, and one query
+        // at a time on all threads.
+        let b = m.bounds().padded(0.1 * m.bounds().diagonal());
+        let mut rng = geometry::sample::SplitMix64(7);
+        let mut r = || rng.next_f64() as f32;
+        let pts: Vec<Vec3> = (0..100_000).map(|_| b.min + b.size() * Vec3::new(r(), r(), r())).collect();
+        let mut out = vec![0.0; pts.len()];
+        g.throughput(Throughput::Elements(pts.len() as u64));
+        g.bench_function("points_1e5_random", |bch| bch.iter(|| parity.signed_distances(&pts, &mut out)));
+        g.bench_function("points_1e5_random_one_by_one", |bch| {
+            bch.iter(|| black_box(pts.par_iter().map(|p| parity.signed(*p).distance).collect::<Vec<f32>>()))
+        });
         g.finish();
     }
 }
