@@ -1,13 +1,18 @@
 //! Whole-grid signed distance and vector force field, on all threads.
 //!
-//! Rows along z (contiguous in memory) are the unit of work. Within a row each exact query
-//! starts from the previous sample's closest triangle: its distance bounds the search from the
-//! outset (usually it is the answer), which prunes most of the BVH without changing any value.
-//! With the parity method, a sample's sign is copied from its row neighbour whenever either of
-//! the two is farther than the spacing from the surface: the ball of that radius around it holds
-//! the segment between them and no surface, so the surface cannot separate them. Only samples near the surface cast rays. With winding-number
-//! signs, a large grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so
-//! only samples near the surface or the boundary evaluate w. The values stay exact.
+//! Distances: where the CPU has AVX-512F (AVX2), slabs of two x planes are answered in packets
+//! of 2×2×4 (2×2×2) samples, one tree walk a packet ([`crate::packet`]), the packets snaking
+//! along z so each starts from its neighbour's triangles. Elsewhere rows along z are the unit of
+//! work and each query starts from the previous sample's closest triangle: its distance bounds
+//! the search from the outset (usually it is the answer). Every search returns the exact minimum
+//! of the computed distances, so the values are the same bit for bit whichever runs.
+//!
+//! Signs, row by row: with the parity method a sample's sign is copied from its row neighbour
+//! whenever either of the two is farther than the spacing from the surface (the ball of that
+//! radius around it holds the segment between them and no surface, so the surface cannot
+//! separate them); only samples near the surface cast rays. With winding-number signs, a large
+//! grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so only samples
+//! near the surface or the boundary evaluate w. The values stay exact.
 
 use crate::closest_point::closest_point_from;
 use crate::distance::MeshDistance;

@@ -13,7 +13,7 @@ pub(crate) mod avx2;
 use crate::grid::{CellLookup, GridSpec};
 use glam::{Vec3A, Vec4};
 
-/// φ of a grid as quads (φ[i,j,k], φ[i,j+1,k], φ[i+1,j,k], φ[i+1,j+1,k]) indexed like the grid.
+/// φ of a grid as quads (`φ[i,j,k]`, `φ[i,j+1,k]`, `φ[i+1,j,k]`, `φ[i+1,j+1,k]`) indexed like the grid.
 #[derive(Debug, Clone)]
 pub struct CornerTable {
     lookup: CellLookup,

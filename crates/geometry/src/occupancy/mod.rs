@@ -1,6 +1,6 @@
 //! A classification grid over a closed mesh's box: every cell is inside, outside, or meets the
 //! surface. A point in a surface-free cell is answered by one byte load; a point in a cell the
-//! surface passes through by the few triangles in that cell ([`local`]).
+//! surface passes through by the few triangles in that cell (`local`).
 //!
 //! Why it is exact: a cell is marked as meeting the surface when any triangle touches its closed
 //! box (padded a little against rounding), so an unmarked cell and the face it shares with an
@@ -71,7 +71,7 @@ pub struct Occupancy {
 }
 
 impl Occupancy {
-    /// The grid for a closed mesh's BVH and box, about [`CELLS_PER_TRIANGLE`] cells per
+    /// The grid for a closed mesh's BVH and box, about `CELLS_PER_TRIANGLE` cells per
     /// triangle with near-cubic cells. Costs one pass over the triangles, one over the cells and
     /// one parity query per connected region of surface-free cells.
     pub fn new(bvh: &MeshBvh, bounds: &Bounds) -> Occupancy {
@@ -250,7 +250,7 @@ impl Occupancy {
 
     /// `Some(inside)` when every point of the box `centre ± half` has that answer because the
     /// box misses the grid (outside) or fits in the surface-free block around its centre's cell
-    /// (see [`clearance`]); `None` when this cannot tell.
+    /// (see `clearance`); `None` when this cannot tell.
     #[inline(always)]
     pub fn classify_box(&self, centre: Vec3A, half: Vec3A) -> Option<bool> {
         let (lo, hi) = (centre - half, centre + half);
