@@ -1,7 +1,7 @@
 //! Penalty forces (SPEC): on a vertex p of B inside A, F(p) = −k·φ_A(p)·VFF_A(p), pushing it toward
 //! A's nearest surface point; the total is their sum, applied at a point, with its torque.
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3, Vec3A};
 
 /// −k·φ·v for φ < 0 (inside), zero otherwise. Units: k times mesh units.
 #[inline(always)]
@@ -12,9 +12,8 @@ pub fn penalty(phi: f32, vff: Vec3, k: f32) -> Vec3 {
 /// The sum of the forces and their torque Σ (p_i − about) × F_i, accumulated in f64.
 pub fn total_and_torque(points: impl Iterator<Item = Vec3>, forces: &[Vec3], about: Vec3) -> (Vec3, Vec3) {
     let mut sum = ForceSum::default();
-    for (p, fi) in points.zip(forces) {
-        sum.add(p, *fi);
-    }
+    let points: Vec<Vec3A> = points.map(Vec3A::from).collect();
+    sum.add_all(&points, forces);
     sum.about(about)
 }
 
@@ -36,6 +35,27 @@ impl ForceSum {
         let f = f.as_dvec3();
         self.force += f;
         self.moment += p.as_dvec3().cross(f);
+    }
+
+    /// Adds `forces[i]` acting at `points[i]` for every i, in four running sums (i mod 4) added
+    /// together at the end, ((0 + 1) + (2 + 3)): four independent chains of additions, and the
+    /// same result for the same items whoever calls it.
+    pub fn add_all(&mut self, points: &[Vec3A], forces: &[Vec3]) {
+        assert_eq!(points.len(), forces.len(), "one point per force");
+        let mut lanes = [ForceSum::default(); 4];
+        let (pc, fc) = (points.chunks_exact(4), forces.chunks_exact(4));
+        let (pr, fr) = (pc.remainder(), fc.remainder());
+        for (p, f) in pc.zip(fc) {
+            for l in 0..4 {
+                lanes[l].add(p[l].into(), f[l]);
+            }
+        }
+        for (l, (p, f)) in pr.iter().zip(fr).enumerate() {
+            lanes[l].add((*p).into(), *f);
+        }
+        let [a, b, c, d] = lanes;
+        self.force += (a.force + b.force) + (c.force + d.force);
+        self.moment += (a.moment + b.moment) + (c.moment + d.moment);
     }
 
     /// The total force and the torque about `c`.

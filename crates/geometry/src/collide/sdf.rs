@@ -33,13 +33,12 @@ pub struct SdfContact {
     pub torque_about_centroid: Vec3,
 }
 
-/// A vertex found inside: φ and where in the grid it was looked up.
+/// A vertex found inside: φ, where it was moved to and the force there.
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Hit {
-    pub(crate) vertex: u32,
-    pub(crate) phi: f32,
-    pub(crate) base: usize,
-    pub(crate) f: Vec3A,
+struct Hit {
+    phi: f32,
+    p: Vec3A,
+    force: Vec3A,
 }
 
 /// A's grid and VFF with B's vertices, ready for per-frame queries without allocation.
@@ -52,8 +51,13 @@ pub struct SdfCollider {
     b_centroid: Vec3,
     /// The last query's placement (B's world positions are computed from it on demand).
     xf: RigidTransform,
-    /// Scratch: the vertices found inside, with their cells.
+    /// Scratch, one entry per vertex: what the pass found at the vertices inside, and one bit
+    /// per vertex saying which (the SIMD pass finds them in its own order; the bits give them
+    /// back ascending without a sort).
     hits: Vec<Hit>,
+    hit_bits: Vec<u64>,
+    /// Scratch: the inside vertices' moved positions, in order (for the force's sum).
+    hit_points: Vec<Vec3A>,
     /// φ with each cell's corners together (the per-vertex pass reads it alone).
     table: CornerTable,
     /// B's vertices for the AVX2 pass, when the CPU has it (eight vertices a step).
@@ -62,6 +66,37 @@ pub struct SdfCollider {
 }
 
 impl SdfCollider {
+    /// Moves B by `xf`, boxes it and finds the vertices with trilinear φ < 0 with their forces
+    /// (`hits`, `hit_bits`): eight vertices a step where the CPU allows (AVX2), else one by one.
+    fn trilinear_pass(&mut self, xf: &RigidTransform, k: f32) -> super::BroadPhase {
+        self.hit_bits.fill(0);
+        let (table, lk) = (&self.table, *self.table.lookup());
+        // The VFF exists: checked in `new`.
+        let vff = self.grid.vff.as_deref().unwrap_or(&[]);
+        let (hits, bits) = (&mut self.hits, &mut self.hit_bits);
+        // The VFF only where it is needed: most lookups touch φ alone.
+        let mut found = |v: u32, phi: f32, base: usize, f: Vec3A, p: Vec3A| {
+            let force = penalty(phi, lk.lerp_vec3(vff, base, f), k).into();
+            hits[v as usize] = Hit { phi, p, force };
+            bits[v as usize / 64] |= 1 << (v % 64);
+        };
+        #[cfg(target_arch = "x86_64")]
+        if let Some(soa) = &self.soa {
+            // SAFETY: `soa` exists only when `avx2::usable` found AVX2 on this CPU (see `new`).
+            let (lo, hi) = unsafe { crate::corner_table::avx2::pass(table, &xf.forward, soa, found) };
+            let b_world = Bounds { min: lo.into(), max: hi.into() };
+            return super::BroadPhase { overlap: b_world.overlaps(&self.a_bounds), b_world };
+        }
+        // Trilinear φ in the broad phase's own pass over B: B's vertices are read once.
+        broad_phase_with(&self.b_local, xf, &self.a_bounds, |i, p| {
+            let Some((base, f)) = lk.cell(p) else { return };
+            let phi = table.lerp(base, f);
+            if phi < 0.0 {
+                found(i, phi, base, f, p);
+            }
+        })
+    }
+
     /// Takes A's baked grid (it must carry the VFF), A's box and B.
     pub fn new(grid: SdfGrid, a_bounds: Bounds, b: &Mesh) -> SdfCollider {
         assert!(grid.vff.is_some(), "the SDF collider needs a grid baked with its VFF");
@@ -75,7 +110,9 @@ impl SdfCollider {
             b_centre: b.bounds().center(),
             b_centroid: b.volume_centroid(),
             xf: Placement::default().transform(Vec3::ZERO),
-            hits: Vec::with_capacity(b.vertex_count()),
+            hits: vec![Hit::default(); b.vertex_count()],
+            hit_bits: vec![0; b.vertex_count().div_ceil(64)],
+            hit_points: Vec::with_capacity(b.vertex_count()),
             table,
             grid,
         }
@@ -109,22 +146,6 @@ impl SdfCollider {
         self.b_local.iter().map(|p| self.xf.forward.transform_point3a(*p).into())
     }
 
-    /// The per-vertex pass on eight vertices a step, where the CPU allows (AVX2): the broad
-    /// phase and the number of hits written to `hits`, or `None` to take the scalar pass.
-    #[inline]
-    fn fast_pass(&mut self, xf: &RigidTransform) -> Option<(super::BroadPhase, usize)> {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(soa) = &self.soa {
-            // SAFETY: `soa` exists only when `avx2::usable` found AVX2 on this CPU (see `new`).
-            let (lo, hi, count) =
-                unsafe { crate::corner_table::avx2::pass(&self.table, &xf.forward, soa, &mut self.hits) };
-            let b_world = Bounds { min: lo.into(), max: hi.into() };
-            return Some((super::BroadPhase { overlap: b_world.overlaps(&self.a_bounds), b_world }, count));
-        }
-        let _ = xf; // unused where there is no SIMD pass
-        None
-    }
-
     /// Tests B placed by `placement`, with interpolation `interp` and elasticity `k`.
     pub fn query(&mut self, placement: &Placement, interp: Interp, k: f32, out: &mut SdfContact) {
         let xf = placement.transform(self.b_centre);
@@ -133,42 +154,24 @@ impl SdfCollider {
         out.phi.clear();
         out.forces.clear();
         let mut sum = ForceSum::default();
-        let fast = if interp == Interp::Trilinear {
-            self.hits.resize(self.b_local.len(), Hit::default());
-            self.fast_pass(&xf)
-        } else {
-            None
-        };
-        // The VFF exists: checked in `new`.
-        let vff = self.grid.vff.as_deref().unwrap_or(&[]);
         let bp = match interp {
-            // Trilinear φ in the broad phase's own pass over B: B's vertices are read once.
             Interp::Trilinear => {
-                let (table, lk) = (&self.table, *self.table.lookup());
-                let (bp, count) = match fast {
-                    Some(done) => done,
-                    None => {
-                        let (hits, mut count) = (&mut self.hits, 0);
-                        let bp = broad_phase_with(&self.b_local, &xf, &self.a_bounds, |i, p| {
-                            let Some((base, f)) = lk.cell(p) else { return };
-                            let phi = table.lerp(base, f);
-                            // Written always, kept when inside: no branch on φ's sign, which
-                            // follows no pattern along B's vertex order and mispredicted often.
-                            hits[count] = Hit { vertex: i, phi, base, f };
-                            count += (phi < 0.0) as usize;
-                        });
-                        (bp, count)
+                let bp = self.trilinear_pass(&xf, k);
+                // The hits in ascending vertex order.
+                self.hit_points.clear();
+                for (w, &bits) in self.hit_bits.iter().enumerate() {
+                    let mut bits = bits;
+                    while bits != 0 {
+                        let v = w * 64 + bits.trailing_zeros() as usize;
+                        let h = &self.hits[v];
+                        out.b_in_a.push(v as u32);
+                        out.phi.push(h.phi);
+                        out.forces.push(h.force.into());
+                        self.hit_points.push(h.p);
+                        bits &= bits - 1;
                     }
-                };
-                let hits = &self.hits;
-                // The VFF only where it is needed: most lookups touch φ alone.
-                for h in &hits[..count] {
-                    let f = penalty(h.phi, lk.lerp_vec3(vff, h.base, h.f), k);
-                    out.b_in_a.push(h.vertex);
-                    out.phi.push(h.phi);
-                    out.forces.push(f);
-                    sum.add(xf.forward.transform_point3a(self.b_local[h.vertex as usize]).into(), f);
                 }
+                sum.add_all(&self.hit_points, &out.forces);
                 bp
             }
             Interp::Idw => broad_phase_with(&self.b_local, &xf, &self.a_bounds, |_, _| {}),
@@ -186,6 +189,7 @@ impl SdfCollider {
             match interp {
                 Interp::Trilinear => {}
                 Interp::Idw => {
+                    let vff = self.grid.vff.as_deref().unwrap_or(&[]);
                     for (i, p) in self.b_local.iter().map(|p| Vec3::from(xf.forward.transform_point3a(*p))).enumerate()
                     {
                         let Some((idx, w)) = self.grid.weights(p, interp) else { continue };

@@ -7,17 +7,20 @@
 //! way) and [`phi_batch`] (φ at given points).
 
 use super::CornerTable;
-use crate::collide::sdf::Hit;
-use glam::{Affine3A, Vec3A};
+use glam::{Affine3A, Vec3, Vec3A};
 use std::arch::x86_64::*;
 
-/// B's vertices in its frame as three coordinate arrays, padded to a multiple of 8 by repeating
-/// the last vertex (which leaves the moved box unchanged).
+/// B's vertices in its frame as three coordinate arrays along a Morton curve (so that each
+/// block of eight lies close together: its cells share cache lines and, away from A's surface,
+/// the coarse minima answer it whole), padded to a multiple of 8 by repeating the last vertex
+/// (which leaves the moved box unchanged).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Soa {
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
+    /// The vertex index at each position.
+    ids: Vec<u32>,
     /// Vertices before padding.
     n: usize,
 }
@@ -25,17 +28,12 @@ pub(crate) struct Soa {
 impl Soa {
     pub(crate) fn new(points: &[Vec3A]) -> Soa {
         let n = points.len();
-        let padded = if n == 0 { 0 } else { n.next_multiple_of(8) };
-        let at = |i: usize| points[i.min(n - 1)];
-        let (mut x, mut y, mut z) =
-            (Vec::with_capacity(padded), Vec::with_capacity(padded), Vec::with_capacity(padded));
-        for i in 0..padded {
-            let p = at(i);
-            x.push(p.x);
-            y.push(p.y);
-            z.push(p.z);
+        let mut ids = crate::reorder::morton_order(&points.iter().map(|p| Vec3::from(*p)).collect::<Vec<_>>());
+        if let Some(&last) = ids.last() {
+            ids.resize(n.next_multiple_of(8), last);
         }
-        Soa { x, y, z, n }
+        let coord = |d: usize| ids.iter().map(|&i| points[i as usize][d]).collect();
+        Soa { x: coord(0), y: coord(1), z: coord(2), ids, n }
     }
 }
 
@@ -54,6 +52,8 @@ struct Lanes {
     last: [__m256i; 3],
     ny: __m256i,
     nz: __m256i,
+    coarse_ny: __m256i,
+    coarse_nz: __m256i,
 }
 
 /// Eight lookups: φ, which lanes lie in the grid, the cells and the fractions.
@@ -76,6 +76,8 @@ fn lanes(table: &CornerTable) -> Lanes {
         last: [i(lk.last.x), i(lk.last.y), i(lk.last.z)],
         ny: i(lk.ny),
         nz: i(lk.nz),
+        coarse_ny: i(table.coarse().1),
+        coarse_nz: i(table.coarse().2),
     }
 }
 
@@ -101,9 +103,11 @@ unsafe fn load8(p: *const Vec3A) -> [__m256; 3] {
 }
 
 /// φ at eight world points `w` of which the lanes in `real` count (the others are not read).
+/// With `coarse` (the table's block minima), lanes whose block has no φ below zero may come
+/// back with φ = 0 instead: when no lane's block does, the corners are not read at all.
 #[target_feature(enable = "avx2")]
 #[inline]
-fn lookup(v: &[f32], c: &Lanes, w: [__m256; 3], real: __m256) -> Eight {
+fn lookup(v: &[f32], c: &Lanes, w: [__m256; 3], real: __m256, coarse: Option<&[f32]>) -> Eight {
     let zero = _mm256_setzero_ps();
     let g: [__m256; 3] = std::array::from_fn(|d| _mm256_mul_ps(_mm256_sub_ps(w[d], c.origin[d]), c.inv));
     let within =
@@ -114,6 +118,19 @@ fn lookup(v: &[f32], c: &Lanes, w: [__m256; 3], real: __m256) -> Eight {
     }
     // g ≥ 0 in the lanes that count, so truncation is floor; capped at the last cell.
     let cell: [__m256i; 3] = std::array::from_fn(|d| _mm256_min_epi32(_mm256_cvttps_epi32(g[d]), c.last[d]));
+    if let Some(coarse) = coarse {
+        let b: [__m256i; 3] = std::array::from_fn(|d| _mm256_srli_epi32::<{ super::BLOCK_SHIFT as i32 }>(cell[d]));
+        let block = _mm256_add_epi32(
+            _mm256_mullo_epi32(_mm256_add_epi32(_mm256_mullo_epi32(b[0], c.coarse_ny), b[1]), c.coarse_nz),
+            b[2],
+        );
+        // SAFETY: a lane in the grid has cell ≤ last on each axis, so its block index is below
+        // coarse.len() (blocks = last / BLOCK + 1 per axis); the other lanes are masked off.
+        let least = unsafe { _mm256_mask_i32gather_ps::<4>(zero, coarse.as_ptr(), block, inside) };
+        if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(least, zero)) == 0 {
+            return Eight { phi: zero, inside, base: _mm256_setzero_si256(), f: [zero; 3] };
+        }
+    }
     let f: [__m256; 3] = std::array::from_fn(|d| _mm256_sub_ps(g[d], _mm256_cvtepi32_ps(cell[d])));
     let base = _mm256_add_epi32(
         _mm256_mullo_epi32(_mm256_add_epi32(_mm256_mullo_epi32(cell[0], c.ny), cell[1]), c.nz),
@@ -162,20 +179,25 @@ fn real_lanes(n: usize, start: usize) -> __m256 {
     _mm256_castsi256_ps(_mm256_cmpgt_epi32(count, _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)))
 }
 
-/// Moves B's vertices by `m` and writes each vertex inside A's grid with φ < 0 to `hits` from
-/// the start, in vertex order (`hits` holds at least one entry per vertex). Returns B's moved
-/// box (min, max) and the number of hits.
+/// Moves B's vertices by `m` and calls `hit(vertex, φ, cell, fractions, moved position)` for
+/// each vertex inside A's grid with φ < 0, in `b`'s (Morton) order. Returns B's moved box
+/// (min, max).
 ///
 /// # Safety
 /// The CPU must have AVX2 ([`usable`]).
 #[target_feature(enable = "avx2")]
-pub(crate) unsafe fn pass(table: &CornerTable, m: &Affine3A, b: &Soa, hits: &mut [Hit]) -> (Vec3A, Vec3A, usize) {
-    let mut count = 0;
-    let (c, v) = (lanes(table), table.floats());
+#[inline]
+pub(crate) unsafe fn pass(
+    table: &CornerTable,
+    m: &Affine3A,
+    b: &Soa,
+    mut hit: impl FnMut(u32, f32, usize, Vec3A, Vec3A),
+) -> (Vec3A, Vec3A) {
+    let (c, v, coarse) = (lanes(table), table.floats(), table.coarse().0);
     let set = _mm256_set1_ps;
     let (c0, c1, c2, t) = (m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis, m.translation);
     let (mut lo, mut hi) = ([set(f32::INFINITY); 3], [set(f32::NEG_INFINITY); 3]);
-    let mut tmp = [[0f32; 8]; 4];
+    let mut tmp = [[0f32; 8]; 7];
     let mut base_tmp = [0i32; 8];
     for start in (0..b.x.len()).step_by(8) {
         // SAFETY: start + 8 ≤ len, the arrays being padded to a multiple of 8.
@@ -196,9 +218,10 @@ pub(crate) unsafe fn pass(table: &CornerTable, m: &Affine3A, b: &Soa, hits: &mut
             lo[d] = _mm256_min_ps(lo[d], w[d]);
             hi[d] = _mm256_max_ps(hi[d], w[d]);
         }
-        let e = lookup(v, &c, w, real_lanes(b.n, start));
-        let hit = _mm256_movemask_ps(_mm256_and_ps(e.inside, _mm256_cmp_ps::<_CMP_LT_OQ>(e.phi, _mm256_setzero_ps())));
-        if hit == 0 {
+        let e = lookup(v, &c, w, real_lanes(b.n, start), Some(coarse));
+        let found =
+            _mm256_movemask_ps(_mm256_and_ps(e.inside, _mm256_cmp_ps::<_CMP_LT_OQ>(e.phi, _mm256_setzero_ps())));
+        if found == 0 {
             continue;
         }
         // SAFETY: each store writes 8 lanes into an 8-element array.
@@ -206,15 +229,16 @@ pub(crate) unsafe fn pass(table: &CornerTable, m: &Affine3A, b: &Soa, hits: &mut
             _mm256_storeu_ps(tmp[0].as_mut_ptr(), e.phi);
             for d in 0..3 {
                 _mm256_storeu_ps(tmp[1 + d].as_mut_ptr(), e.f[d]);
+                _mm256_storeu_ps(tmp[4 + d].as_mut_ptr(), w[d]);
             }
             _mm256_storeu_si256(base_tmp.as_mut_ptr().cast(), e.base);
         }
-        let mut bits = hit as u32;
+        let mut bits = found as u32;
         while bits != 0 {
             let k = bits.trailing_zeros() as usize;
             let f = Vec3A::new(tmp[1][k], tmp[2][k], tmp[3][k]);
-            hits[count] = Hit { vertex: (start + k) as u32, phi: tmp[0][k], base: base_tmp[k] as usize, f };
-            count += 1;
+            let p = Vec3A::new(tmp[4][k], tmp[5][k], tmp[6][k]);
+            hit(b.ids[start + k], tmp[0][k], base_tmp[k] as usize, f, p);
             bits &= bits - 1;
         }
     }
@@ -229,7 +253,7 @@ pub(crate) unsafe fn pass(table: &CornerTable, m: &Affine3A, b: &Soa, hits: &mut
         l[d] = lanes_of(lo[d]).iter().copied().fold(f32::INFINITY, f32::min);
         h[d] = lanes_of(hi[d]).iter().copied().fold(f32::NEG_INFINITY, f32::max);
     }
-    (l, h, count)
+    (l, h)
 }
 
 /// φ at every point of `points` into `out` (NaN outside the grid; `out.len() == points.len()`).
@@ -245,7 +269,7 @@ pub(crate) unsafe fn phi_batch(table: &CornerTable, points: &[Vec3A], out: &mut 
     for start in (0..full).step_by(8) {
         // SAFETY: the block's eight points exist (start + 8 ≤ full).
         let w = unsafe { load8(points.as_ptr().add(start)) };
-        let e = lookup(v, &c, w, all);
+        let e = lookup(v, &c, w, all, None);
         // SAFETY: start + 8 ≤ out.len().
         unsafe { _mm256_storeu_ps(out.as_mut_ptr().add(start), _mm256_blendv_ps(nan, e.phi, e.inside)) };
     }

@@ -18,7 +18,18 @@ use glam::{Vec3A, Vec4};
 pub struct CornerTable {
     lookup: CellLookup,
     quads: Vec<Vec4>,
+    /// The least φ over each block of `BLOCK`³ cells (its corners included), indexed like the
+    /// blocks in C order: a point whose block's least φ is ≥ 0 has trilinear φ ≥ 0 (each lerp
+    /// of non-negative values with a fraction in [0, 1] rounds to a non-negative value), so
+    /// the per-vertex pass answers "not inside" from one float instead of eight.
+    coarse: Vec<f32>,
+    /// Blocks along y and z.
+    coarse_ny: i32,
+    coarse_nz: i32,
 }
+
+/// Cells per block edge in [`CornerTable`]'s coarse minima (a power of two).
+pub(crate) const BLOCK_SHIFT: u32 = 0;
 
 impl CornerTable {
     /// Builds the table from φ in the grid's C order (`values.len()` must be the grid's).
@@ -39,7 +50,14 @@ impl CornerTable {
                 );
             }
         }
-        CornerTable { lookup: spec.lookup(), quads }
+        let lookup = spec.lookup();
+        let (coarse, [_, coarse_ny, coarse_nz]) = coarse_minima(spec, &lookup, values);
+        CornerTable { lookup, quads, coarse, coarse_ny, coarse_nz }
+    }
+
+    /// The coarse minima and the number of blocks along each axis.
+    pub(crate) fn coarse(&self) -> (&[f32], i32, i32) {
+        (&self.coarse, self.coarse_ny, self.coarse_nz)
     }
 
     /// The lookup (cell index and fractions) the table is indexed by.
@@ -52,14 +70,15 @@ impl CornerTable {
         bytemuck::cast_slice(&self.quads)
     }
 
-    /// Bytes a table over `spec` holds (16 per sample), for memory checks before building.
+    /// Bytes a table over `spec` holds (16 per sample, and 4 per block of the coarse minima, at
+    /// most one block per sample), for memory checks before building.
     pub fn bytes_for(spec: &GridSpec) -> u128 {
-        spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128 * 16
+        spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128 * 20
     }
 
     /// Bytes the table holds.
     pub fn bytes(&self) -> usize {
-        self.quads.len() * std::mem::size_of::<Vec4>()
+        self.quads.len() * std::mem::size_of::<Vec4>() + self.coarse.len() * 4
     }
 
     /// Trilinear φ in the cell at `base` (a [`CellLookup::cell`] index) with fractions `f`:
@@ -108,6 +127,35 @@ impl CornerTable {
             *o = self.trilinear(*p).unwrap_or(f32::NAN);
         }
     }
+}
+
+/// The least φ over each block of cells (see [`CornerTable::coarse`]) and the blocks along x,
+/// y, z: block b spans cells [b·BLOCK, (b + 1)·BLOCK) up to the last cell, so the samples
+/// [b·BLOCK, (b + 1)·BLOCK] up to the last sample.
+fn coarse_minima(spec: &GridSpec, lookup: &CellLookup, values: &[f32]) -> (Vec<f32>, [i32; 3]) {
+    let d = spec.dims.as_ivec3();
+    let blocks = (lookup.last >> BLOCK_SHIFT as i32) + 1;
+    let step = 1 << BLOCK_SHIFT;
+    let mut out = Vec::with_capacity((blocks.x * blocks.y * blocks.z) as usize);
+    let span = |b: i32, n: i32| (b * step).min(n - 1)..=((b + 1) * step).min(n - 1);
+    for bi in 0..blocks.x {
+        for bj in 0..blocks.y {
+            for bk in 0..blocks.z {
+                let mut m = f32::INFINITY;
+                for i in span(bi, d.x) {
+                    for j in span(bj, d.y) {
+                        let row = ((i * d.y + j) * d.z) as usize;
+                        let ks = span(bk, d.z);
+                        let r = &values[row + *ks.start() as usize..=row + *ks.end() as usize];
+                        // NaN samples (none in a baked grid) would read as not below zero.
+                        m = r.iter().fold(m, |m, &v| m.min(v));
+                    }
+                }
+                out.push(m);
+            }
+        }
+    }
+    (out, blocks.to_array())
 }
 
 /// A hint that `v`'s cache line will be read soon (no effect on other architectures).
@@ -162,5 +210,33 @@ mod tests {
             inside += want.is_finite() as usize;
         }
         assert!(inside > 30 && inside < 53);
+    }
+
+    #[test]
+    fn coarse_minima_are_the_least_corner_of_their_cells() {
+        // Dimensions that leave partial blocks on every axis, and blocks of a single sample row.
+        for dims in [UVec3::new(9, 6, 11), UVec3::new(2, 5, 3)] {
+            let spec = GridSpec { origin: Vec3::ZERO, spacing: 0.5, dims };
+            let values: Vec<f32> = (0..spec.len().unwrap()).map(|s| ((s * 7919) % 101) as f32 - 50.0).collect();
+            let table = CornerTable::new(&spec, &values);
+            let (coarse, ny, nz) = table.coarse();
+            let last = spec.lookup().last;
+            let mut want = vec![f32::INFINITY; coarse.len()];
+            // Every cell's 8 corners, into its block (brute force over cells).
+            for i in 0..=last.x {
+                for j in 0..=last.y {
+                    for k in 0..=last.z {
+                        let b = (((i >> BLOCK_SHIFT) * ny + (j >> BLOCK_SHIFT)) * nz + (k >> BLOCK_SHIFT)) as usize;
+                        for c in 0..8 {
+                            let (di, dj, dk) = (c >> 2 & 1, c >> 1 & 1, c & 1);
+                            let at = |v: i32, d: i32, n: u32| (v + d).min(n as i32 - 1) as u32;
+                            let s = spec.index(at(i, di, dims.x), at(j, dj, dims.y), at(k, dk, dims.z));
+                            want[b] = want[b].min(values[s]);
+                        }
+                    }
+                }
+            }
+            assert_eq!(coarse, &want[..], "{dims}");
+        }
     }
 }
