@@ -6,7 +6,7 @@ use crate::mesh::Bounds;
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
 
 /// Most points in a leaf.
-const LEAF: usize = 8;
+pub const LEAF: usize = 8;
 
 /// One node: the box of its points and where they are in tree order.
 #[derive(Debug, Clone, Copy)]
@@ -126,15 +126,15 @@ impl PointTree {
 
     /// Walks the tree from the root with `state` lent to three callbacks: `visit` says what to
     /// do with each node reached; `all` receives the input indices of a node's points at once,
-    /// `point` a descended leaf's points one at a time (input index, position in the tree's
-    /// frame).
+    /// `leaf` a descended leaf's points (at most [`LEAF`]: input indices, and positions in the
+    /// tree's frame).
     #[inline(always)]
     pub fn walk<S>(
         &self,
         state: &mut S,
         mut visit: impl FnMut(&mut S, &Node) -> Visit,
         mut all: impl FnMut(&mut S, &[u32]),
-        mut point: impl FnMut(&mut S, u32, Vec3A),
+        mut leaf: impl FnMut(&mut S, &[u32], &[Vec3A]),
     ) {
         let mut n = 0;
         while let Some(node) = self.nodes.get(n) {
@@ -146,9 +146,7 @@ impl PointTree {
                     n = node.next as usize;
                 }
                 Visit::Descend if node.next as usize == n + 1 => {
-                    for (&i, &p) in self.ids[s..e].iter().zip(&self.points[s..e]) {
-                        point(state, i, p);
-                    }
+                    leaf(state, &self.ids[s..e], &self.points[s..e]);
                     n += 1;
                 }
                 Visit::Descend => n += 1,
@@ -159,7 +157,7 @@ impl PointTree {
     /// The box of the points mapped by `m`, equal to the box of `m.transform_point3a` of every
     /// point (leaves whose mapped boxes lie inside the box found so far are passed over).
     pub fn mapped_bounds(&self, m: &Affine3A) -> Bounds {
-        let abs = Mapped::new(m);
+        let abs = Mapped::new(m, self);
         let mut b = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
         for &e in &self.extremes {
             let q = m.transform_point3a(self.points[e as usize]);
@@ -172,10 +170,12 @@ impl PointTree {
                 if (c - h).cmpge(*lo).all() && (c + h).cmple(*hi).all() { Visit::Skip } else { Visit::Descend }
             },
             |_, _| {},
-            |(lo, hi), _, p| {
-                let q = m.transform_point3a(p);
-                *lo = lo.min(q);
-                *hi = hi.max(q);
+            |(lo, hi), _, pts| {
+                for &p in pts {
+                    let q = m.transform_point3a(p);
+                    *lo = lo.min(q);
+                    *hi = hi.max(q);
+                }
             },
         );
         let (lo, hi) = b;
@@ -188,24 +188,30 @@ impl PointTree {
 pub struct Mapped {
     m: Affine3A,
     abs: Mat3A,
+    /// The padding for the boxes of `tree` (see [`Mapped::node`]).
+    pad: Vec3A,
 }
 
 impl Mapped {
-    /// Prepares `m`.
-    pub fn new(m: &Affine3A) -> Mapped {
+    /// Prepares `m` for the boxes of `tree`'s nodes.
+    pub fn new(m: &Affine3A, tree: &PointTree) -> Mapped {
         let l = m.matrix3;
-        Mapped { m: *m, abs: Mat3A::from_cols(l.x_axis.abs(), l.y_axis.abs(), l.z_axis.abs()) }
+        let abs = Mat3A::from_cols(l.x_axis.abs(), l.y_axis.abs(), l.z_axis.abs());
+        // Every node lies in the root's box, so |centre| + half of any node is at most the
+        // root's, componentwise: one padding serves them all.
+        let reach = tree.nodes.first().map_or(Vec3A::ZERO, |r| r.centre.abs() + r.half);
+        let size = abs * reach + m.translation.abs();
+        Mapped { m: *m, abs, pad: Vec3A::splat(size.max_element() * 4e-6) }
     }
 
     /// The centre and half-size of a box holding `node`'s box after the map, and so every one
     /// of its points as `transform_point3a` maps it: padded by a few millionths of the
-    /// magnitudes involved, well above the rounding of either computation.
+    /// magnitudes involved (the root's box mapped), well above the rounding of either
+    /// computation.
     #[inline(always)]
     pub fn node(&self, node: &Node) -> (Vec3A, Vec3A) {
         let c = self.m.transform_point3a(node.centre);
-        let h = self.abs * node.half;
-        let size = self.abs * (node.centre.abs() + node.half) + self.m.translation.abs();
-        (c, h + Vec3A::splat(size.max_element() * 4e-6))
+        (c, self.abs * node.half + self.pad)
     }
 }
 
@@ -227,16 +233,19 @@ mod tests {
         tree.walk(
             &mut seen,
             |_, node| {
-                let (c, h) = Mapped::new(&Affine3A::IDENTITY).node(node);
+                let (c, h) = Mapped::new(&Affine3A::IDENTITY, &tree).node(node);
                 // Every node's box holds its points: check through the leaves below it.
                 let ids = &tree.ids[node.start as usize..node.end as usize];
                 assert!(ids.iter().all(|&i| (Vec3A::from(pts[i as usize]) - c).abs().cmple(h).all()));
                 Visit::Descend
             },
             |_, _| unreachable!("nothing is handed over whole"),
-            |seen, i, p| {
-                assert_eq!(Vec3A::from(pts[i as usize]), p);
-                seen[i as usize] += 1;
+            |seen, ids, leaf| {
+                assert!(ids.len() <= LEAF && ids.len() == leaf.len());
+                for (&i, &p) in ids.iter().zip(leaf) {
+                    assert_eq!(Vec3A::from(pts[i as usize]), p);
+                    seen[i as usize] += 1;
+                }
             },
         );
         assert!(seen.iter().all(|&n| n == 1));
@@ -263,7 +272,7 @@ mod tests {
                 *whole += ids.len();
                 ids.iter().for_each(|&i| seen[i as usize] += 1);
             },
-            |(seen, _), i, _| seen[i as usize] += 1,
+            |(seen, _), ids, _| ids.iter().for_each(|&i| seen[i as usize] += 1),
         );
         let (seen, whole) = seen;
         assert!(whole > 100, "whole boxes handed over");

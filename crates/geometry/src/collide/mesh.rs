@@ -159,7 +159,7 @@ fn inside_points(
 ) {
     mask.fill(0);
     near.clear();
-    let mapped = Mapped::new(m);
+    let mapped = Mapped::new(m, tree);
     let occ = target.occupancy();
     let set = |mask: &mut [u64], i: u32| mask[i as usize / 64] |= 1 << (i % 64);
     let mut state = (mask, near);
@@ -181,15 +181,17 @@ fn inside_points(
             }
         },
         |(mask, _), ids| ids.iter().for_each(|&i| set(mask, i)),
-        |(mask, near), i, p| {
-            if keep.is_some_and(|k| !k.contains(p.into())) {
-                return;
-            }
-            let q = m.transform_point3a(p);
-            match occ.and_then(|o| o.classify(q)) {
-                Some(true) => set(mask, i),
-                Some(false) => {}
-                None => near.push((i, q)),
+        |(mask, near), ids, pts| {
+            for (&i, &p) in ids.iter().zip(pts) {
+                if keep.is_some_and(|k| !k.contains(p.into())) {
+                    continue;
+                }
+                let q = m.transform_point3a(p);
+                match occ.and_then(|o| o.classify(q)) {
+                    Some(true) => set(mask, i),
+                    Some(false) => {}
+                    None => near.push((i, q)),
+                }
             }
         },
     );
@@ -256,6 +258,11 @@ impl Components {
     fn partly(&self, members: &[u32], counts: &mut Vec<u32>) -> bool {
         if members.is_empty() {
             return false;
+        }
+        // One component (most meshes): partly when some but not all are members (`members`
+        // are distinct vertices).
+        if let [size] = self.size[..] {
+            return (members.len() as u32) < size;
         }
         counts.clear();
         counts.resize(self.size.len(), 0);

@@ -41,7 +41,10 @@ pub const MAX_WINDING_CELLS: usize = 1 << 18;
 const MAX_WINDING_WORK: usize = 200_000_000;
 
 /// Cells per triangle the automatic resolution aims at (bounded by [`MIN_CELLS`], [`MAX_CELLS`]).
-const CELLS_PER_TRIANGLE: usize = 32;
+/// Points near the surface cost a local test, so their number falls with the cell size: 64
+/// against 32 cut the mesh method's cube_7526-in-armadillo query by a quarter for 1.3× the
+/// build time (0.16 → 0.21 s with both meshes).
+const CELLS_PER_TRIANGLE: usize = 64;
 /// Cells along each side of the blocks a winding-number grid decides whole.
 const BLOCK: usize = 4;
 
@@ -89,7 +92,7 @@ impl Occupancy {
     }
 
     /// The grid for a mesh whose inside is w > ½ (any mesh: open, non-manifold, self-crossing),
-    /// with `tree` built on `bvh`: about 128 cells per triangle, at most [`MAX_WINDING_CELLS`]
+    /// with `tree` built on `bvh`: about 256 cells per triangle, at most [`MAX_WINDING_CELLS`]
     /// (fine cells leave fewer points near the boundary undecided: on suzanne 4× the cells
     /// halved them). `None` when the mesh's boundary is so long that bounding the cells would
     /// cost more than it saves.
