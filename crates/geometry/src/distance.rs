@@ -4,7 +4,7 @@
 use crate::bvh::MeshBvh;
 use crate::closest_point::{ClosestHit, closest_point};
 use crate::mesh::{Bounds, Mesh};
-use crate::occupancy::Occupancy;
+use crate::occupancy::{Occupancy, SurfaceCell};
 use crate::sign::SignMethod;
 use crate::sign::parity::{inside_by_one_ray, inside_by_parity};
 use crate::sign::winding::{DEFAULT_BETA, WindingTree};
@@ -96,6 +96,17 @@ impl MeshDistance {
             return inside;
         }
         self.inside_near_surface(p.into())
+    }
+
+    /// [`MeshDistance::inside`] for a point in a cell of the occupancy grid that the surface
+    /// passes through (`cell`, from [`Occupancy::classify_or_cell`] on `p`).
+    pub fn inside_in(&self, cell: SurfaceCell, p: Vec3A) -> bool {
+        // Without a grid (`cell` came from another's), the whole test.
+        let Some(o) = &self.occupancy else { return self.inside(p) };
+        o.decide_in(&self.bvh, cell, p).unwrap_or_else(|| match &self.winding {
+            Some(w) => w.inside(&self.bvh, p.into()),
+            None => inside_by_one_ray(&self.bvh, p.into()),
+        })
     }
 
     /// [`MeshDistance::inside`] past the occupancy grid's free cells.

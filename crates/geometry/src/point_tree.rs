@@ -154,6 +154,20 @@ impl PointTree {
         }
     }
 
+    /// Two boxes bracketing [`PointTree::mapped_bounds`] cheaply: the box of the images of the
+    /// points extreme along 13 directions (inside it) and the root's box mapped (holding it).
+    pub fn mapped_bracket(&self, m: &Affine3A) -> (Bounds, Bounds) {
+        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for &e in &self.extremes {
+            let q = m.transform_point3a(self.points[e as usize]);
+            (lo, hi) = (lo.min(q), hi.max(q));
+        }
+        let inner = Bounds { min: lo.into(), max: hi.into() };
+        let Some(root) = self.nodes.first() else { return (inner, inner) };
+        let (c, h) = Mapped::new(m, self).node(root);
+        (inner, Bounds { min: (c - h).into(), max: (c + h).into() })
+    }
+
     /// The box of the points mapped by `m`, equal to the box of `m.transform_point3a` of every
     /// point (leaves whose mapped boxes lie inside the box found so far are passed over).
     pub fn mapped_bounds(&self, m: &Affine3A) -> Bounds {
@@ -300,6 +314,10 @@ mod tests {
             }
             let b = tree.mapped_bounds(&m);
             assert_eq!((b.min, b.max), (Vec3::from(lo), Vec3::from(hi)), "{deg}° ×{s}");
+            // The bracket: inside and around the exact box.
+            let (inner, outer) = tree.mapped_bracket(&m);
+            assert!(inner.min.cmpge(b.min).all() && inner.max.cmple(b.max).all(), "{deg}°: inner");
+            assert!(outer.min.cmple(b.min).all() && outer.max.cmpge(b.max).all(), "{deg}°: outer");
         }
     }
 }

@@ -194,6 +194,39 @@ fn crossing_blades_touch_with_no_vertex_inside() {
     assert!(!c.aabb_overlap && !c.colliding);
 }
 
+#[test]
+fn broad_phase_is_the_box_of_the_moved_vertices() {
+    // B's moved box must be exact (the overlap is reported), though the query brackets it
+    // cheaply first: a sphere of 642 vertices at a generic rotation, whose true extremes are
+    // none of the 26 it keeps, slid across the face x = 0 of A's box in steps of 1e-3 of its
+    // size, and across the edge at x = y = 0 diagonally.
+    let a = box_mesh(Vec3::ZERO, Vec3::ONE);
+    let b = load("sphere_642.obj");
+    let mut mc = MeshCollider::new(&a, &b, SignMethod::Auto);
+    let mut c = MeshContact::default();
+    let (mut yes, mut no) = (0, 0);
+    for (dir, s) in [(Vec3::X, 0.3f32), (Vec3::new(1.0, 1.0, 0.0), 0.5)] {
+        let scale = s / b.bounds().diagonal();
+        let radius = 0.5 * b.bounds().size().x * scale;
+        for step in -40..=40 {
+            let reach = radius * (1.0 + step as f32 * 1e-3);
+            let centre =
+                Vec3::new(0.0, 0.0, 0.5) + if dir.y == 0.0 { Vec3::new(-reach, 0.5, 0.0) } else { -dir * reach };
+            let pl = Placement {
+                scale,
+                rotation_deg: Vec3::new(17.0, 41.0, 63.0),
+                translation: centre - b.bounds().center(),
+            };
+            mc.query(&pl, &mut c);
+            let moved: Vec<Vec3> = mc.b_world().collect();
+            let exact = geometry::Bounds::of_points(&moved).overlaps(&a.bounds());
+            assert_eq!(c.aabb_overlap, exact, "step {step} along {dir}");
+            (yes, no) = (yes + exact as usize, no + !exact as usize);
+        }
+    }
+    assert!(yes > 10 && no > 10, "the sweep crosses the boundary ({yes} overlapping, {no} apart)");
+}
+
 fn cube_collider(b: &Mesh) -> (SdfCollider, f32) {
     let a = load("cube_7526.off");
     let md = MeshDistance::new(&a, SignMethod::Auto);

@@ -16,6 +16,7 @@ use super::tri_tri::triangles_intersect;
 use crate::bvh::MeshBvh;
 use crate::distance::MeshDistance;
 use crate::mesh::{Bounds, Mesh};
+use crate::occupancy::SurfaceCell;
 use crate::placement::{Placement, RigidTransform};
 use crate::point_tree::{Mapped, PointTree, Visit};
 use crate::sign::SignMethod;
@@ -38,6 +39,10 @@ pub struct MeshContact {
     pub colliding: bool,
 }
 
+/// A point in a cell the other mesh's surface passes through, decided after the walk: its index,
+/// its position in the other's frame, and that cell (none without an occupancy grid).
+type Near = (u32, Vec3A, Option<SurfaceCell>);
+
 /// A and B prepared for the mesh method; `query` reuses its buffers (no allocation once warm).
 pub struct MeshCollider {
     a: MeshDistance,
@@ -52,8 +57,8 @@ pub struct MeshCollider {
     a_parts: Components,
     b_parts: Components,
     /// Points whose cells hold the other mesh's surface (or all of them without an occupancy
-    /// grid): index, and position in the other's frame.
-    near: Vec<(u32, Vec3A)>,
+    /// grid): index, position in the other's frame, and the cell.
+    near: Vec<Near>,
     flags: Vec<bool>,
     /// One bit per vertex: inside the other mesh (yields the index lists in order, no sort).
     a_mask: Vec<u64>,
@@ -121,8 +126,10 @@ impl MeshCollider {
         out.a_in_b.clear();
         out.touching = false;
         // The broad phase: B's moved box, exact, from the few clusters that reach its faces.
-        let b_world = self.b_tree.mapped_bounds(&xf.forward);
-        out.aabb_overlap = b_world.overlaps(&self.a.bounds);
+        let (inner, outer) = self.b_tree.mapped_bracket(&xf.forward);
+        out.aabb_overlap = inner.overlaps(&self.a.bounds)
+            || (outer.overlaps(&self.a.bounds) && self.b_tree.mapped_bounds(&xf.forward).overlaps(&self.a.bounds));
+        let b_world = outer;
         if !out.aabb_overlap {
             out.colliding = false;
             return;
@@ -153,7 +160,7 @@ fn inside_points(
     m: &Affine3A,
     target: &MeshDistance,
     keep: Option<&Bounds>,
-    (near, flags): &mut (&mut Vec<(u32, Vec3A)>, &mut Vec<bool>),
+    (near, flags): &mut (&mut Vec<Near>, &mut Vec<bool>),
     mask: &mut [u64],
     inside: &mut Vec<u32>,
 ) {
@@ -187,17 +194,21 @@ fn inside_points(
                     continue;
                 }
                 let q = m.transform_point3a(p);
-                match occ.and_then(|o| o.classify(q)) {
-                    Some(true) => set(mask, i),
-                    Some(false) => {}
-                    None => near.push((i, q)),
+                match occ.map(|o| o.classify_or_cell(q)) {
+                    Some(Ok(true)) => set(mask, i),
+                    Some(Ok(false)) => {}
+                    Some(Err(cell)) => near.push((i, q, Some(cell))),
+                    None => near.push((i, q, None)),
                 }
             }
         },
     );
     let (mask, near) = state;
-    set_flags(flags, near, grain(target), |(_, q)| target.inside(*q));
-    for (&(i, _), _) in near.iter().zip(flags.iter()).filter(|f| *f.1) {
+    set_flags(flags, near, grain(target), |&(_, q, cell)| match cell {
+        Some(cell) => target.inside_in(cell, q),
+        None => target.inside(q),
+    });
+    for (&(i, _, _), _) in near.iter().zip(flags.iter()).filter(|f| *f.1) {
         set(mask, i);
     }
     for (w, &bits) in mask.iter().enumerate() {

@@ -250,7 +250,26 @@ impl Local {
 
     /// The answer at `p` in surface cell `c` (whose centre is `centre`), or `None` (see the
     /// module's comment).
+    #[inline]
     pub(super) fn decide(&self, bvh: &MeshBvh, c: usize, centre: Vec3A, p: Vec3A) -> Option<bool> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("popcnt") {
+            // SAFETY: the CPU has POPCNT (detected just now).
+            return unsafe { self.decide_popcnt(bvh, c, centre, p) };
+        }
+        self.decide_body(bvh, c, centre, p)
+    }
+
+    /// [`Local::decide`] with the POPCNT instruction for the surface cell's rank (on the path
+    /// to every load that follows; baseline x86-64 counts bits in a dozen instructions).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "popcnt")]
+    fn decide_popcnt(&self, bvh: &MeshBvh, c: usize, centre: Vec3A, p: Vec3A) -> Option<bool> {
+        self.decide_body(bvh, c, centre, p)
+    }
+
+    #[inline(always)]
+    fn decide_body(&self, bvh: &MeshBvh, c: usize, centre: Vec3A, p: Vec3A) -> Option<bool> {
         let s = self.rank(c)?;
         let reference = *self.reference.get(s)?;
         if reference.is_nan() {
@@ -279,9 +298,10 @@ impl Local {
             let mut odd = 0;
             for c in tris.chunks(4) {
                 let t = std::array::from_fn(|l| &bvh.triangles[c[l.min(c.len() - 1)] as usize]);
-                odd ^= (ray.segment_crossed4(t) & ((1 << c.len()) - 1)).count_ones();
+                // The parity of all the lanes' crossings is that of the XOR of their masks.
+                odd ^= ray.segment_crossed4(t) & ((1 << c.len()) - 1);
             }
-            return Some((reference > 0.5) != (odd & 1 == 1));
+            return Some((reference > 0.5) != (odd.count_ones() & 1 == 1));
         }
         // Four of the cell's triangles a step, as above.
         let hits = tris.chunks(4).flat_map(|c| {

@@ -53,6 +53,15 @@ pub const MIN_CELLS: usize = 1 << 15;
 /// Most cells of an automatic grid (one byte each: 4 MiB).
 pub const MAX_CELLS: usize = 1 << 22;
 
+/// A cell the surface passes through, as [`Occupancy::classify_or_cell`] located it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceCell {
+    /// The cell's (i, j, k) as floats.
+    index: Vec3A,
+    /// Its index in the grid (x fastest).
+    cell: u32,
+}
+
 /// Inside/outside/surface cells over a closed mesh's box (see the module's comment).
 #[derive(Debug, Clone)]
 pub struct Occupancy {
@@ -245,10 +254,27 @@ impl Occupancy {
     #[inline]
     pub fn decide(&self, bvh: &MeshBvh, p: impl Into<Vec3A>) -> Option<bool> {
         let p = p.into();
-        let Some((c, index)) = self.locate_index(p) else { return Some(false) };
+        match self.classify_or_cell(p) {
+            Ok(inside) => Some(inside),
+            Err(cell) => self.decide_in(bvh, cell, p),
+        }
+    }
+
+    /// [`Occupancy::classify`], or the surface cell `p` lies in, to hand to
+    /// [`Occupancy::decide_in`] without locating `p` again.
+    #[inline(always)]
+    pub fn classify_or_cell(&self, p: Vec3A) -> Result<bool, SurfaceCell> {
+        let Some((c, index)) = self.locate_index(p) else { return Ok(false) };
+        Self::answer(self.cells[c]).ok_or(SurfaceCell { index, cell: c as u32 })
+    }
+
+    /// [`Occupancy::decide`] for a point of the surface cell `cell` (from
+    /// [`Occupancy::classify_or_cell`] on the same point).
+    #[inline]
+    pub fn decide_in(&self, bvh: &MeshBvh, cell: SurfaceCell, p: Vec3A) -> Option<bool> {
         // The centre from the cell's indices as floats (as `centre` computes it, without its
         // integer divisions).
-        Self::answer(self.cells[c]).or_else(|| self.local.decide(bvh, c, self.origin + (index + 0.5) * self.cell, p))
+        self.local.decide(bvh, cell.cell as usize, self.origin + (cell.index + 0.5) * self.cell, p)
     }
 
     /// `Some(inside)` when every point of the box `centre ± half` has that answer because the
