@@ -41,17 +41,18 @@ pub const MAX_WINDING_CELLS: usize = 1 << 18;
 const MAX_WINDING_WORK: usize = 200_000_000;
 
 /// Cells per triangle the automatic resolution aims at (bounded by [`MIN_CELLS`], [`MAX_CELLS`]).
-/// Points near the surface cost a local test, so their number falls with the cell size: 64
-/// against 32 cut the mesh method's cube_7526-in-armadillo query by a quarter for 1.3× the
-/// build time (0.16 → 0.21 s with both meshes).
-const CELLS_PER_TRIANGLE: usize = 64;
+/// Points near the surface cost a local test, so their number falls with the cell size: on the
+/// mesh method's cube_7526-in-armadillo query, 32 → 64 took 37 → 28 µs and, after other
+/// changes, 64 → 128 took 22.7 → 19.5 µs, for a build of 0.16 → 0.21 → 0.29 s (both meshes)
+/// and about 25 MB more memory at 128 than at 64.
+const CELLS_PER_TRIANGLE: usize = 128;
 /// Cells along each side of the blocks a winding-number grid decides whole.
 const BLOCK: usize = 4;
 
 /// Fewest cells of an automatic grid.
 pub const MIN_CELLS: usize = 1 << 15;
-/// Most cells of an automatic grid (one byte each: 4 MiB).
-pub const MAX_CELLS: usize = 1 << 22;
+/// Most cells of an automatic grid (one byte each: 8 MiB).
+pub const MAX_CELLS: usize = 1 << 23;
 
 /// A cell the surface passes through, as [`Occupancy::classify_or_cell`] located it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,7 +102,7 @@ impl Occupancy {
     }
 
     /// The grid for a mesh whose inside is w > ½ (any mesh: open, non-manifold, self-crossing),
-    /// with `tree` built on `bvh`: about 256 cells per triangle, at most [`MAX_WINDING_CELLS`]
+    /// with `tree` built on `bvh`: about 512 cells per triangle, at most [`MAX_WINDING_CELLS`]
     /// (fine cells leave fewer points near the boundary undecided: on suzanne 4× the cells
     /// halved them). `None` when the mesh's boundary is so long that bounding the cells would
     /// cost more than it saves.
