@@ -155,26 +155,42 @@ def placed(a, b):
 def seed_table(tmp, exe):
     """scipy's map_coordinates (order 1) on the seed table's own points: each B's vertices, placed
     as in the collision bench, in armadillo's samples-x 64 grid (the bench's); microseconds per
-    call, the points handed over already moved (levelsets' figure moves them too)."""
+    call, the points handed over already moved (levelsets' figure moves them too). Two figures a
+    mesh: φ alone at every vertex, and the whole SDF method done with scipy and numpy (φ at every
+    vertex; at the vertices with φ < 0 the VFF's three components, the penalty forces, their sum,
+    the moved box's centre and the torque about it), the work levelsets' `sdf` row does."""
     from scipy.ndimage import map_coordinates
     path = os.path.join(tmp, "armadillo.off_64.npy")
-    if not os.path.exists(path):
+    vff_path = os.path.join(tmp, "armadillo.off_64_vff.npy")
+    if not os.path.exists(vff_path):
         subprocess.run([exe, "sdf", os.path.join(ASSETS, "armadillo.off"), "-o", path, "--samples-x", "64",
-                        "--backend", "cpu", "-q"], check=True)
+                        "--vff", vff_path, "--backend", "cpu", "-q"], check=True)
     grid = np.load(path).astype(np.float64)
+    vff = [np.ascontiguousarray(np.load(vff_path)[..., d], dtype=np.float64) for d in range(3)]
     meta = json.load(open(os.path.join(tmp, "armadillo.off_64.json")))
     o, h = np.array(meta["origin"]), meta["spacing"]
     a, _ = load("armadillo.off")
-    out = {}
+    out, whole = {}, {}
     for name in ["sphere_162.off", "cube_7526.off", "cube.off", "suzanne.obj"]:
         b, _ = load(name)
-        coords = ((placed(a, b) - o) / h).T.copy()
+        moved = placed(a, b)
+        coords = ((moved - o) / h).T.copy()
         reps = 200
         def many():
             for _ in range(reps):
                 map_coordinates(grid, coords, order=1)
         out[name] = median_time(many, 5) / reps * 1e6
-    return out
+        def method():
+            for _ in range(reps):
+                phi = map_coordinates(grid, coords, order=1)
+                inside = np.nonzero(phi < 0)[0]
+                c = coords[:, inside]
+                v = np.stack([map_coordinates(g, c, order=1) for g in vff], -1)
+                f = -phi[inside, None] * v
+                centre = (moved.min(0) + moved.max(0)) / 2
+                total, torque = f.sum(0), np.cross(moved[inside] - centre, f).sum(0)
+        whole[name] = median_time(method, 5) / reps * 1e6
+    return {"phi": out, "sdf_method": whole}
 
 
 def pairs(results, exe, tmp, rounds=3):
