@@ -30,6 +30,7 @@ pub mod grid;
 pub mod nearest_vertex;
 pub mod occupancy;
 pub mod packet;
+mod pages;
 pub mod point_tree;
 pub mod sign;
 pub mod tri_box;
