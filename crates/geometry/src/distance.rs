@@ -103,24 +103,25 @@ impl MeshDistance {
     pub fn inside_in(&self, cell: SurfaceCell, p: Vec3A) -> bool {
         // Without a grid (`cell` came from another's), the whole test.
         let Some(o) = &self.occupancy else { return self.inside(p) };
-        o.decide_in(&self.bvh, cell, p).unwrap_or_else(|| match &self.winding {
-            Some(w) => w.inside(&self.bvh, p.into()),
-            None => inside_by_one_ray(&self.bvh, p.into()),
-        })
+        o.decide_in(&self.bvh, cell, p).unwrap_or_else(|| self.inside_by_mesh(p.into()))
     }
 
     /// [`MeshDistance::inside`] past the occupancy grid's free cells.
     #[inline(never)]
     fn inside_near_surface(&self, p: Vec3) -> bool {
+        match &self.occupancy {
+            Some(o) => o.decide(&self.bvh, p).unwrap_or_else(|| self.inside_by_mesh(p)),
+            None if self.winding.is_none() => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
+            None => self.inside_by_mesh(p),
+        }
+    }
+
+    /// Containment where no cell decides: the winding number, or one ray's parity (the grid
+    /// has settled the points where rays disagree).
+    fn inside_by_mesh(&self, p: Vec3) -> bool {
         match &self.winding {
-            Some(w) => match &self.occupancy {
-                Some(o) => o.decide(&self.bvh, p).unwrap_or_else(|| w.inside(&self.bvh, p)),
-                None => w.inside(&self.bvh, p),
-            },
-            None => match &self.occupancy {
-                Some(o) => o.decide(&self.bvh, p).unwrap_or_else(|| inside_by_one_ray(&self.bvh, p)),
-                None => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
-            },
+            Some(w) => w.inside(&self.bvh, p),
+            None => inside_by_one_ray(&self.bvh, p),
         }
     }
 

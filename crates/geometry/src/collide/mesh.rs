@@ -125,11 +125,12 @@ impl MeshCollider {
         out.b_in_a.clear();
         out.a_in_b.clear();
         out.touching = false;
-        // The broad phase: B's moved box, exact, from the few clusters that reach its faces.
+        // The broad phase on B's exact moved box, bracketed first: a box inside it (the extreme
+        // vertices' images) and one around it (the moved root box); the exact box is walked
+        // only when the two disagree about meeting A's box.
         let (inner, outer) = self.b_tree.mapped_bracket(&xf.forward);
         out.aabb_overlap = inner.overlaps(&self.a.bounds)
             || (outer.overlaps(&self.a.bounds) && self.b_tree.mapped_bounds(&xf.forward).overlaps(&self.a.bounds));
-        let b_world = outer;
         if !out.aabb_overlap {
             out.colliding = false;
             return;
@@ -137,7 +138,8 @@ impl MeshCollider {
         // B's vertices inside A, then A's vertices (those in B's moved box) inside B.
         let mut scratch = (&mut self.near, &mut self.flags);
         inside_points(&self.b_tree, &xf.forward, &self.a, None, &mut scratch, &mut self.b_mask, &mut out.b_in_a);
-        let keep = Some(&b_world);
+        // A box holding B is enough to pass over A's vertices that cannot be inside it.
+        let keep = Some(&outer);
         inside_points(&self.a_tree, &xf.inverse, &self.b, keep, &mut scratch, &mut self.a_mask, &mut out.a_in_b);
         // A component partly inside the other mesh has an edge crossing its surface — when that
         // inside is bounded by the surface (parity on a closed mesh); an open mesh's w > ½ region
