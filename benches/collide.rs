@@ -3,11 +3,11 @@
 //! are measured by (point containment; trilinear lookups of the Nx=128 grid on one core).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use geometry::bake::bake;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
-use geometry::corner_table::CornerTable;
 use geometry::grid::Interp;
+use geometry::grid::bake::bake;
+use geometry::grid::corner_table::CornerTable;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, Placement};
 use glam::{Vec3, Vec3A};

@@ -4,8 +4,8 @@
 //! distances at 10^5 random points.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use geometry::bake::{Search, bake, bake_nearest_vertex, bake_with};
-use geometry::nearest_vertex::NearestVertex;
+use geometry::baseline::nearest_vertex::NearestVertex;
+use geometry::grid::bake::{Search, bake, bake_nearest_vertex, bake_with};
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance};
 use glam::Vec3;
@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
         // part times the peers on such points): in packets along a Morton curve, and one query
         // at a time on all threads.
         let b = m.bounds().padded(0.1 * m.bounds().diagonal());
-        let mut rng = geometry::sample::SplitMix64(7);
+        let mut rng = geometry::mesh::sample::SplitMix64(7);
         let mut r = || rng.next_f64() as f32;
         let pts: Vec<Vec3> = (0..100_000).map(|_| b.min + b.size() * Vec3::new(r(), r(), r())).collect();
         let mut out = vec![0.0; pts.len()];

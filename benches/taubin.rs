@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use geometry::Adjacency;
-use geometry::taubin::{Mode, Schedule, Smoother};
+use geometry::smooth::taubin::{Mode, Schedule, Smoother};
 use levelsets_bench::asset;
 use rayon::prelude::*;
 use std::hint::black_box;

@@ -1,6 +1,6 @@
 //! SDF baking on the GPU: the BVH and triangles in storage buffers, one invocation per sample
 //! (`shaders/bake.wgsl`), grids larger than one storage binding baked in slabs of whole rows.
-//! Mirrors `geometry::bake::bake`; tests hold it to the CPU within 1e-5 of the box diagonal.
+//! Mirrors `geometry::grid::bake::bake`; tests hold it to the CPU within 1e-5 of the box diagonal.
 
 use crate::context::{GpuContext, GpuError};
 use crate::shaders;

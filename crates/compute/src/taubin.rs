@@ -1,12 +1,12 @@
 //! Taubin iterations on the GPU: the CSR one-ring in storage buffers, positions ping-ponging
 //! between two buffers, up to [`PASSES_PER_SUBMIT`] passes recorded into one submission.
-//! Mirrors `geometry::taubin` (tests hold it to the CPU result).
+//! Mirrors `geometry::smooth::taubin` (tests hold it to the CPU result).
 
 use crate::context::{GpuContext, GpuError};
 use crate::shaders;
 use crate::util::{Slot, bind, groups, layout, pipeline_with, read_back, storage, storage_empty, wait};
 use geometry::Adjacency;
-use geometry::taubin::{Mode, Schedule};
+use geometry::smooth::taubin::{Mode, Schedule};
 use glam::{Vec3, Vec4};
 
 /// Passes recorded per submission (each a dispatch with its own λ or −μ).
@@ -117,7 +117,7 @@ impl GpuSmoother {
         }
     }
 
-    /// One iteration of `mode` (see `geometry::taubin`), submitted without waiting.
+    /// One iteration of `mode` (see `geometry::smooth::taubin`), submitted without waiting.
     pub fn step(&mut self, mode: Mode, lambda: f32, mu: f32) {
         match mode {
             Mode::Shrink => self.passes(&[lambda]),

@@ -6,41 +6,22 @@
 
 #![warn(missing_docs)]
 
-pub mod io;
-pub mod mesh;
-
-pub use mesh::{Bounds, Mesh, MeshError};
-pub mod adjacency;
-pub mod laplacian;
-pub mod taubin;
-pub mod topology;
-mod union_find;
-
-pub use adjacency::Adjacency;
-pub use topology::Topology;
-pub mod bake;
-pub mod batch;
+pub mod baseline;
 pub mod bvh;
-pub mod bvh16;
-pub mod bvh4;
-pub mod closest_point;
-pub mod corner_table;
+pub mod collide;
 pub mod distance;
 pub mod grid;
-pub mod nearest_vertex;
+pub mod io;
+pub mod mesh;
 pub mod occupancy;
-pub mod packet;
-mod pages;
-pub mod point_tree;
+pub mod query;
 pub mod sign;
-pub mod tri_box;
+pub(crate) mod simd;
+pub mod smooth;
 
+pub use collide::placement::Placement;
 pub use distance::MeshDistance;
 pub use grid::{GridSpec, SdfGrid};
-pub mod collide;
-pub mod force;
-pub mod placement;
-pub mod reorder;
-pub mod sample;
-
-pub use placement::Placement;
+pub use mesh::adjacency::Adjacency;
+pub use mesh::topology::Topology;
+pub use mesh::{Bounds, Mesh, MeshError};

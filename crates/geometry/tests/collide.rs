@@ -3,12 +3,12 @@
 
 mod common;
 use common::*;
-use geometry::bake::bake;
 use geometry::bvh::MeshBvh;
-use geometry::closest_point::closest_point_brute;
 use geometry::collide::mesh::{MeshCollider, MeshContact, surfaces_intersect};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
+use geometry::grid::bake::bake;
+use geometry::query::point_mesh::closest_point_brute;
 use geometry::sign::SignMethod;
 use geometry::sign::winding::winding_number_brute;
 use geometry::{GridSpec, Mesh, MeshDistance, Placement, SdfGrid};

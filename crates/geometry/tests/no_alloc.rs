@@ -4,13 +4,13 @@
 
 mod common;
 use common::*;
-use geometry::adjacency::Adjacency;
-use geometry::bake::bake;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
+use geometry::grid::bake::bake;
+use geometry::mesh::adjacency::Adjacency;
 use geometry::sign::SignMethod;
-use geometry::taubin::{Mode, Smoother};
+use geometry::smooth::taubin::{Mode, Smoother};
 use geometry::{GridSpec, MeshDistance, Placement};
 use glam::Vec3;
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -3,9 +3,9 @@
 
 mod common;
 use common::*;
-use geometry::bake::{Search, bake, bake_with};
 use geometry::bvh::MeshBvh;
-use geometry::closest_point::{closest_point, closest_point_brute, closest_point_from};
+use geometry::grid::bake::{Search, bake, bake_with};
+use geometry::query::point_mesh::{closest_point, closest_point_brute, closest_point_from};
 use geometry::sign::SignMethod;
 use geometry::sign::parity::{WatertightRay, count_crossings};
 use geometry::sign::winding::winding_number_brute;

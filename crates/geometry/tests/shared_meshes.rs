@@ -2,7 +2,7 @@
 
 mod common;
 use common::*;
-use geometry::taubin::{Mode, Schedule, Smoother};
+use geometry::smooth::taubin::{Mode, Schedule, Smoother};
 use geometry::{Adjacency, Topology};
 
 #[test]
@@ -62,7 +62,7 @@ fn icosphere_volume_under_each_mode() {
     let noisy: Vec<_> = m.positions.iter().map(|p| *p * (1.0 + 0.004 * (rng.f32() - 0.5))).collect();
     let v0 = geometry::mesh::signed_volume(&noisy, &m.triangles);
     let norm = |p: &[glam::Vec3]| {
-        geometry::laplacian::differential_coordinates(p, &adj).iter().map(|d| d.length() as f64).sum::<f64>()
+        geometry::smooth::laplacian::differential_coordinates(p, &adj).iter().map(|d| d.length() as f64).sum::<f64>()
     };
     let n0 = norm(&noisy);
     let mut s = Smoother::new(&noisy, adj.clone());
@@ -107,8 +107,8 @@ fn smoother_equals_the_csr_reference_pass() {
         s.run(Mode::Taubin, &Schedule::constant(0.5), 0.53, 3);
         let (mut a, mut b) = (m.positions.clone(), m.positions.clone());
         for _ in 0..3 {
-            geometry::taubin::laplacian_pass(&a, &mut b, &adj, 0.5);
-            geometry::taubin::laplacian_pass(&b, &mut a, &adj, -0.53);
+            geometry::smooth::taubin::laplacian_pass(&a, &mut b, &adj, 0.5);
+            geometry::smooth::taubin::laplacian_pass(&b, &mut a, &adj, -0.53);
         }
         let scale = m.bounds().diagonal();
         for (i, (p, q)) in s.positions().iter().zip(&a).enumerate() {

@@ -4,7 +4,7 @@ use crate::output::{check_extension, emit_json, load_mesh, ms_since, write_outpu
 use anyhow::Result;
 use geometry::Adjacency;
 use geometry::io::{npy_f32_bytes, ply_bytes};
-use geometry::laplacian::{delta_colors, differential_coordinates, norm_quantile};
+use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -4,7 +4,7 @@ use crate::output::{check_extension, load_mesh, write_output};
 use crate::render::{View, render};
 use anyhow::{Result, bail};
 use geometry::Adjacency;
-use geometry::laplacian::{delta_colors, differential_coordinates, norm_quantile};
+use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -3,7 +3,7 @@
 use crate::output::{check_extension, emit_json, load_mesh, ms_since, write_output};
 use anyhow::{Result, bail};
 use geometry::io::xyz_string;
-use geometry::sample::sample_surface;
+use geometry::mesh::sample::sample_surface;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -6,7 +6,7 @@ use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress};
 use anyhow::{Result, bail};
 use geometry::io::write_mesh;
 use geometry::mesh::signed_volume;
-use geometry::taubin::{Mode, Schedule, Smoother};
+use geometry::smooth::taubin::{Mode, Schedule, Smoother};
 use geometry::{Adjacency, Mesh};
 use serde_json::json;
 use std::path::PathBuf;

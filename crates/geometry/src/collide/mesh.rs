@@ -12,15 +12,15 @@
 //! descent is skipped when a connected component of either mesh has vertices both inside and
 //! outside the other, closed one, since its edges then cross the other's surface.
 
-use super::tri_tri::triangles_intersect;
 use crate::bvh::MeshBvh;
+use crate::bvh::point_tree::{Mapped, PointTree, Visit};
+use crate::collide::placement::{Placement, RigidTransform};
 use crate::distance::MeshDistance;
+use crate::mesh::union_find::UnionFind;
 use crate::mesh::{Bounds, Mesh};
 use crate::occupancy::SurfaceCell;
-use crate::placement::{Placement, RigidTransform};
-use crate::point_tree::{Mapped, PointTree, Visit};
+use crate::query::triangle_triangle::triangles_intersect;
 use crate::sign::SignMethod;
-use crate::union_find::UnionFind;
 use glam::{Affine3A, DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 

@@ -1,12 +1,13 @@
 //! Contact between a central mesh A and a moving mesh B, two ways: the meshes themselves
 //! ([`mesh`]) and A's sampled SDF ([`sdf`]); both start from the same broad phase.
 
+pub mod force;
 pub mod mesh;
+pub mod placement;
 pub mod sdf;
-pub mod tri_tri;
 
+use crate::collide::placement::RigidTransform;
 use crate::mesh::Bounds;
-use crate::placement::RigidTransform;
 use glam::{Vec3, Vec3A};
 
 /// The broad phase's answer.

@@ -3,11 +3,11 @@
 //! uses the VFF interpolated the same way.
 
 use super::broad_phase_with;
-use crate::corner_table::CornerTable;
-use crate::force::{ForceSum, penalty};
+use crate::collide::force::{ForceSum, penalty};
+use crate::collide::placement::{Placement, RigidTransform};
+use crate::grid::corner_table::CornerTable;
 use crate::grid::{Interp, SdfGrid};
 use crate::mesh::{Bounds, Mesh};
-use crate::placement::{Placement, RigidTransform};
 use glam::{Vec3, Vec3A};
 
 /// What the SDF method found, and the penalty force on B.
@@ -62,7 +62,7 @@ pub struct SdfCollider {
     table: CornerTable,
     /// B's vertices for the AVX2 pass, when the CPU has it (eight vertices a step).
     #[cfg(target_arch = "x86_64")]
-    soa: Option<crate::corner_table::avx2::Soa>,
+    soa: Option<crate::grid::corner_table::avx2::Soa>,
 }
 
 impl SdfCollider {
@@ -83,7 +83,7 @@ impl SdfCollider {
         #[cfg(target_arch = "x86_64")]
         if let Some(soa) = &self.soa {
             // SAFETY: `soa` exists only when `avx2::usable` found AVX2 on this CPU (see `new`).
-            let (lo, hi) = unsafe { crate::corner_table::avx2::pass(table, &xf.forward, soa, found) };
+            let (lo, hi) = unsafe { crate::grid::corner_table::avx2::pass(table, &xf.forward, soa, found) };
             let b_world = Bounds { min: lo.into(), max: hi.into() };
             return super::BroadPhase { overlap: b_world.overlaps(&self.a_bounds), b_world };
         }
@@ -105,7 +105,8 @@ impl SdfCollider {
         SdfCollider {
             a_bounds,
             #[cfg(target_arch = "x86_64")]
-            soa: crate::corner_table::avx2::usable(&table).then(|| crate::corner_table::avx2::Soa::new(&b_local)),
+            soa: crate::grid::corner_table::avx2::usable(&table)
+                .then(|| crate::grid::corner_table::avx2::Soa::new(&b_local)),
             b_local,
             b_centre: b.bounds().center(),
             b_centroid: b.volume_centroid(),

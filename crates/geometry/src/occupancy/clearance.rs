@@ -83,7 +83,7 @@ mod tests {
     fn chamfer_equals_brute_force_chessboard_distance() {
         let dims = [13, 9, 11];
         let n = dims[0] * dims[1] * dims[2];
-        let mut rng = crate::sample::SplitMix64(0x9E3779B97F4A7C15);
+        let mut rng = crate::mesh::sample::SplitMix64(0x9E3779B97F4A7C15);
         // Sparse random surface cells, so distances reach several cells.
         let marks: Vec<bool> = (0..n).map(|_| rng.next_u64().is_multiple_of(97)).collect();
         let got = clearance(dims, |c| marks[c]);

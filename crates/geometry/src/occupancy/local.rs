@@ -15,7 +15,7 @@
 
 use super::{Occupancy, clears_half, winding_slope};
 use crate::bvh::MeshBvh;
-use crate::closest_point::closest_on_triangle;
+use crate::query::point_mesh::closest_on_triangle;
 use crate::sign::parity::{WatertightRay, inside_by_parity};
 use crate::sign::winding::{AMBIGUOUS, WindingTree};
 use glam::Vec3A;
@@ -382,7 +382,7 @@ mod tests {
 
     #[test]
     fn clipping_keeps_the_part_of_the_triangle_in_the_box() {
-        let mut rng = crate::sample::SplitMix64(31);
+        let mut rng = crate::mesh::sample::SplitMix64(31);
         let mut r = || rng.next_f64() as f32 * 2.0 - 1.0;
         let (lo, hi) = (Vec3A::splat(-0.5), Vec3A::splat(0.5));
         for _ in 0..2000 {

@@ -301,7 +301,7 @@ mod tests {
 
     #[test]
     fn four_at_once_equal_one_at_a_time() {
-        let mut rng = crate::sample::SplitMix64(0x9E3779B97F4A7C15);
+        let mut rng = crate::mesh::sample::SplitMix64(0x9E3779B97F4A7C15);
         let mut rnd = move || rng.next_f64() as f32;
         let (mut tied, mut hits) = (0, 0);
         for round in 0..20_000 {

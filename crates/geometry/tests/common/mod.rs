@@ -107,11 +107,11 @@ pub fn box_mesh(min: Vec3, max: Vec3) -> Mesh {
 }
 
 /// The library's documented generator, with helpers for test points.
-pub struct Rng(geometry::sample::SplitMix64);
+pub struct Rng(geometry::mesh::sample::SplitMix64);
 
 impl Rng {
     pub fn new(seed: u64) -> Rng {
-        Rng(geometry::sample::SplitMix64(seed))
+        Rng(geometry::mesh::sample::SplitMix64(seed))
     }
     pub fn next_u64(&mut self) -> u64 {
         self.0.next_u64()

@@ -2,8 +2,12 @@
 //! the queries and the GPU traverse: nodes as obvhs' `Bvh2Node`s and triangles stored in leaf
 //! order so a leaf's triangles are contiguous.
 
-use crate::bvh4::Bvh4;
-use crate::bvh16::Bvh16;
+pub mod point_tree;
+pub mod wide16;
+pub mod wide4;
+
+use crate::bvh::wide4::Bvh4;
+use crate::bvh::wide16::Bvh16;
 use crate::mesh::Mesh;
 use glam::{Mat3A, Vec3, Vec3A};
 use obvhs::bvh2::Bvh2;
@@ -241,7 +245,7 @@ mod tests {
 
     #[test]
     fn oriented_box_bounds_the_distance_to_its_points() {
-        let mut rng = crate::sample::SplitMix64(9);
+        let mut rng = crate::mesh::sample::SplitMix64(9);
         let mut r = || rng.next_f64() as f32 - 0.5;
         for _ in 0..50 {
             // A thin tilted patch, as a leaf's triangles are.

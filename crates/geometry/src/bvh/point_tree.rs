@@ -234,7 +234,7 @@ mod tests {
     use super::*;
 
     fn cloud(n: usize) -> Vec<Vec3> {
-        let mut rng = crate::sample::SplitMix64(0x2545F4914F6CDD1D);
+        let mut rng = crate::mesh::sample::SplitMix64(0x2545F4914F6CDD1D);
         let mut rnd = || rng.next_f64() as f32;
         (0..n).map(|_| Vec3::new(rnd() * 3.0 - 1.0, rnd(), rnd() * 0.5 + 7.0)).collect()
     }

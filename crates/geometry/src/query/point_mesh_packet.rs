@@ -16,12 +16,12 @@
 
 use crate::bvh::MeshBvh;
 #[cfg(target_arch = "x86_64")]
+use crate::bvh::wide4::{LEAF, Node4};
+use crate::bvh::wide16::Lanes16;
+#[cfg(target_arch = "x86_64")]
 use crate::bvh::{LeafTriangle, Stack};
 #[cfg(target_arch = "x86_64")]
-use crate::bvh4::{LEAF, Node4};
-use crate::bvh16::Lanes16;
-#[cfg(target_arch = "x86_64")]
-use crate::closest_point::{Slack, closest_on_triangle};
+use crate::query::point_mesh::{Slack, closest_on_triangle};
 use glam::Vec3A;
 #[cfg(target_arch = "x86_64")]
 use lanes::{Avx2, Avx512, Simd};
@@ -363,7 +363,7 @@ unsafe fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
 // Each method is unsafe only for its target feature, which is exactly its intrinsics' contract.
 #[allow(unsafe_op_in_unsafe_fn)]
 mod lanes {
-    use crate::bvh16::Lanes16;
+    use crate::bvh::wide16::Lanes16;
     use std::arch::x86_64::*;
 
     pub(super) trait Simd: Copy {
@@ -558,12 +558,12 @@ mod lanes {
 mod tests {
     use super::*;
     use crate::Mesh;
-    use crate::closest_point::closest_point_brute;
+    use crate::query::point_mesh::closest_point_brute;
     use glam::Vec3;
 
     #[test]
     fn packets_give_the_brute_force_distance_bits_degenerate_triangles_included() {
-        let mut rng = crate::sample::SplitMix64(17);
+        let mut rng = crate::mesh::sample::SplitMix64(17);
         let mut r = || rng.next_f64() as f32 * 2.0 - 1.0;
         let mut ran = 0;
         for round in 0..40 {

@@ -1,5 +1,11 @@
 //! The triangle mesh: positions and faces, its box, area and signed volume.
 
+pub mod adjacency;
+pub mod morton;
+pub mod sample;
+pub mod topology;
+pub(crate) mod union_find;
+
 use glam::{DVec3, Vec3};
 
 /// An axis-aligned box, `min <= max` on every axis for a non-empty box.

@@ -8,7 +8,7 @@
 //! (alternated binaries, one and two threads), every distance equal. It costs about twice the
 //! four-wide tree's memory again (1.5 KB a node, about 115 bytes a triangle).
 
-use crate::bvh4::{Bvh4, LEAF};
+use crate::bvh::wide4::{Bvh4, LEAF};
 
 /// Sixteen f32 lanes, aligned for one AVX-512 load.
 #[derive(Debug, Clone, Copy)]

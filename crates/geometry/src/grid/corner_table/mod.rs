@@ -37,7 +37,7 @@ impl CornerTable {
         let (nx, ny, nz) = (spec.dims.x as usize, spec.dims.y as usize, spec.dims.z as usize);
         assert_eq!(values.len(), nx * ny * nz, "φ must have one value per sample");
         let (sy, sx) = (nz, ny * nz);
-        let mut quads = crate::pages::with_capacity(values.len());
+        let mut quads = crate::simd::pages::with_capacity(values.len());
         for i in 0..nx {
             // On the last row and column the missing neighbours repeat the sample: no cell
             // reads them (the last cell starts at dims − 2).

@@ -1,12 +1,12 @@
 //! Signed distances at many arbitrary points at once, on all threads: the points are ordered
 //! along a Morton curve so that consecutive ones are near each other, then answered a packet at
-//! a time ([`crate::packet`]) where the CPU has AVX2 or AVX-512F, each packet starting from its
+//! a time ([`crate::query::point_mesh_packet`]) where the CPU has AVX2 or AVX-512F, each packet starting from its
 //! predecessor's triangles; with parity signs a point near an already signed one (nearer than
 //! either's distance to the surface) copies its sign. The values are [`MeshDistance::signed`]'s,
 //! bit for bit.
 
 use crate::distance::MeshDistance;
-use crate::packet::{LANES, Packet, closest, width};
+use crate::query::point_mesh_packet::{LANES, Packet, closest, width};
 use crate::sign::SignMethod;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;

@@ -1,14 +1,16 @@
 //! `MeshDistance`: a mesh prepared for exact signed-distance and containment queries (BVH plus
 //! sign method), reusable across many single queries and by the grid bake.
 
+mod many;
+
 use crate::bvh::MeshBvh;
-use crate::closest_point::{ClosestHit, closest_point};
+use crate::mesh::topology::Topology;
 use crate::mesh::{Bounds, Mesh};
 use crate::occupancy::{Occupancy, SurfaceCell};
+use crate::query::point_mesh::{ClosestHit, closest_point};
 use crate::sign::SignMethod;
 use crate::sign::parity::{inside_by_one_ray, inside_by_parity};
 use crate::sign::winding::{DEFAULT_BETA, WindingTree};
-use crate::topology::Topology;
 use glam::{Vec3, Vec3A};
 
 /// A signed closest-point answer.

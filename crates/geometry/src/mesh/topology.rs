@@ -2,7 +2,7 @@
 //! vertices, connected components, degenerate faces, closedness, Euler characteristic and genus.
 
 use crate::mesh::Mesh;
-use crate::union_find::UnionFind;
+use crate::mesh::union_find::UnionFind;
 
 /// Counts that describe a mesh's topology (see [`Topology::of`]).
 #[derive(Debug, Clone, PartialEq)]

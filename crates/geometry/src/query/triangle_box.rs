@@ -85,7 +85,7 @@ mod tests {
 
     #[test]
     fn agrees_with_clipping() {
-        let mut rng = crate::sample::SplitMix64(7);
+        let mut rng = crate::mesh::sample::SplitMix64(7);
         let (c, h) = (Vec3A::new(0.1, -0.2, 0.3), Vec3A::new(0.5, 0.7, 0.3));
         let (mut hits, mut misses) = (0, 0);
         for _ in 0..20_000 {

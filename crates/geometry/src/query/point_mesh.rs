@@ -2,8 +2,8 @@
 //! mesh through its BVH (nearer child first, subtrees pruned by their box's squared distance
 //! against the best so far).
 
+use crate::bvh::wide4::LEAF;
 use crate::bvh::{MeshBvh, Stack};
-use crate::bvh4::LEAF;
 use glam::{Vec3, Vec3A, Vec4};
 
 /// Which part of a triangle the closest point lies on.
@@ -163,7 +163,7 @@ fn search(bvh: &MeshBvh, p: Vec3A, best_d2: f32, best: Option<(Vec3A, u32, Featu
 #[target_feature(enable = "avx512f")]
 unsafe fn search16(
     bvh: &MeshBvh,
-    w: &crate::bvh16::Bvh16,
+    w: &crate::bvh::wide16::Bvh16,
     p: Vec3A,
     best_d2: f32,
     best: Option<(Vec3A, u32, Feature)>,
@@ -180,7 +180,7 @@ trait Wide {
     fn within(&self, e: u32, p: Vec3A, best_d2: f32) -> (u32, [f32; 16], &[u32], &[u32]);
 }
 
-impl Wide for crate::bvh4::Bvh4 {
+impl Wide for crate::bvh::wide4::Bvh4 {
     #[inline(always)]
     fn root(&self) -> (u32, u32) {
         (self.root, self.root_count)
@@ -201,7 +201,7 @@ impl Wide for crate::bvh4::Bvh4 {
 }
 
 #[cfg(target_arch = "x86_64")]
-impl Wide for crate::bvh16::Bvh16 {
+impl Wide for crate::bvh::wide16::Bvh16 {
     #[inline(always)]
     fn root(&self) -> (u32, u32) {
         (0, 0)

@@ -1,8 +1,8 @@
 //! Vertex orders for cache locality: a Morton (Z-order) curve over the positions' box, so that
 //! one-ring neighbours sit close in memory and a CSR sweep's gathers hit the cache.
 
-use crate::adjacency::Adjacency;
 use crate::mesh::Bounds;
+use crate::mesh::adjacency::Adjacency;
 use glam::Vec3;
 
 /// `order[new] = old`: vertices sorted by the 30-bit Morton code of their position (ties by index).

@@ -6,8 +6,8 @@
 //! One pass is a parallel CSR sweep into a second buffer; the buffers swap, so iterating
 //! allocates nothing.
 
-use crate::adjacency::Adjacency;
-use crate::reorder::{inverse, morton_order};
+use crate::mesh::adjacency::Adjacency;
+use crate::mesh::morton::{inverse, morton_order};
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 use std::fmt;

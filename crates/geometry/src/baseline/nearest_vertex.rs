@@ -3,8 +3,8 @@
 //! overestimates distances near faces and can flip signs on flat regions.
 
 use crate::bvh::MeshBvh;
-use crate::closest_point::closest_point;
 use crate::mesh::Mesh;
+use crate::query::point_mesh::closest_point;
 use glam::Vec3;
 
 /// Nearest-vertex queries: a BVH over the vertices and each vertex's summed face normal.

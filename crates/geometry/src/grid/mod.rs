@@ -4,6 +4,9 @@
 //! Layout: value[i, j, k] is at `origin + h·(i, j, k)`, stored in C order (k fastest), exactly as
 //! the `.npy` files hold it.
 
+pub mod bake;
+pub mod corner_table;
+
 use crate::mesh::Bounds;
 use glam::{IVec3, UVec3, Vec3, Vec3A};
 

@@ -1,7 +1,7 @@
 //! Whole-grid signed distance and vector force field, on all threads.
 //!
 //! Distances: where the CPU has AVX-512F (AVX2), slabs of two x planes are answered in packets
-//! of 2×2×4 (2×2×2) samples, one tree walk a packet ([`crate::packet`]), the packets snaking
+//! of 2×2×4 (2×2×2) samples, one tree walk a packet ([`crate::query::point_mesh_packet`]), the packets snaking
 //! along z so each starts from its neighbour's triangles. Elsewhere rows along z are the unit of
 //! work and each query starts from the previous sample's closest triangle: its distance bounds
 //! the search from the outset (usually it is the answer). Every search returns the exact minimum
@@ -14,11 +14,11 @@
 //! grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so only samples
 //! near the surface or the boundary evaluate w. The values stay exact.
 
-use crate::closest_point::closest_point_from;
+use crate::baseline::nearest_vertex::NearestVertex;
 use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid};
-use crate::nearest_vertex::NearestVertex;
 use crate::occupancy::{MIN_CELLS, Occupancy};
+use crate::query::point_mesh::closest_point_from;
 use crate::sign::SignMethod;
 use crate::sign::parity::inside_by_parity;
 use glam::Vec3;
@@ -60,7 +60,7 @@ pub type Progress<'a> = &'a (dyn Fn(usize) + Sync);
 /// How the bake finds closest points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Search {
-    /// One tree walk per packet of this many samples ([`crate::packet`]: 16 with AVX-512F,
+    /// One tree walk per packet of this many samples ([`crate::query::point_mesh_packet`]: 16 with AVX-512F,
     /// 8 with AVX2); a width this CPU cannot run falls back to [`Search::OneByOne`].
     Packets(usize),
     /// One search per sample, from the previous sample's triangle.
@@ -70,7 +70,7 @@ pub enum Search {
 impl Search {
     /// The fastest this CPU runs.
     pub fn best() -> Search {
-        crate::packet::width().map_or(Search::OneByOne, Search::Packets)
+        crate::query::point_mesh_packet::width().map_or(Search::OneByOne, Search::Packets)
     }
 }
 
@@ -124,7 +124,7 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
         }
     };
     let lanes = match search {
-        Search::Packets(n) if crate::packet::width().is_some_and(|w| n == 8 || n == w) => n,
+        Search::Packets(n) if crate::query::point_mesh_packet::width().is_some_and(|w| n == 8 || n == w) => n,
         _ => 0,
     };
     if lanes > 0 {
@@ -171,7 +171,7 @@ fn slab_distances(
     vals: &mut [f32],
     mut dirs: Option<&mut [Vec3]>,
 ) {
-    use crate::packet::{LANES, Packet, closest};
+    use crate::query::point_mesh_packet::{LANES, Packet, closest};
     let [nx, ny, nz] = spec.dims.to_array();
     let planes = (vals.len() / (ny * nz) as usize) as u32;
     debug_assert!(i0 + planes <= nx);

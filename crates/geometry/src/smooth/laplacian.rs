@@ -1,7 +1,7 @@
 //! Differential coordinates δ_i = v_i − (1/d_i) Σ_{j∈N(i)} v_j (the uniform Laplacian), and the
 //! colours that show |δ|.
 
-use crate::adjacency::Adjacency;
+use crate::mesh::adjacency::Adjacency;
 use glam::Vec3;
 use rayon::prelude::*;
 

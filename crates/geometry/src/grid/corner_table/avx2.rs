@@ -28,7 +28,7 @@ pub(crate) struct Soa {
 impl Soa {
     pub(crate) fn new(points: &[Vec3A]) -> Soa {
         let n = points.len();
-        let mut ids = crate::reorder::morton_order(&points.iter().map(|p| Vec3::from(*p)).collect::<Vec<_>>());
+        let mut ids = crate::mesh::morton::morton_order(&points.iter().map(|p| Vec3::from(*p)).collect::<Vec<_>>());
         if let Some(&last) = ids.last() {
             ids.resize(n.next_multiple_of(8), last);
         }

@@ -1,0 +1,6 @@
+//! Geometric queries, one question for one pair of inputs a file.
+
+pub mod point_mesh;
+pub mod point_mesh_packet;
+pub mod triangle_box;
+pub mod triangle_triangle;
