@@ -1,4 +1,4 @@
-//! The seed's timing table redone: sphere_162, cube_7526 and suzanne against armadillo, placed to
+//! The study's timing table redone: sphere_162, cube_7526 and suzanne against armadillo, placed to
 //! overlap its surface, by the mesh method and the SDF method; plus the per-point costs the peers
 //! are measured by (point containment; trilinear lookups of the Nx=128 grid on one core).
 
@@ -18,7 +18,7 @@ use std::hint::black_box;
 /// B scaled to a fifth of A's diagonal, centred on one of A's surface vertices.
 fn placement(a: &geometry::Mesh, b: &geometry::Mesh) -> Placement {
     let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
-    Placement { scale, rotation_deg: Vec3::new(20.0, 30.0, 40.0), translation: a.positions[1000] - b.bounds().center() }
+    Placement { scale, rotation_deg: Vec3::new(20.0, 30.0, 40.0), translation: a.positions[1000] - b.bounds().centre() }
 }
 
 fn bench(c: &mut Criterion) {
@@ -28,13 +28,13 @@ fn bench(c: &mut Criterion) {
     let grid = bake(&md, spec, true, &|_| {});
     let table = CornerTable::new(&grid.spec, &grid.values);
     let mut g = c.benchmark_group("collide/armadillo");
-    // cube.off (8 vertices) is most likely the seed's cube; cube_7526 is the issue's.
+    // cube.off (8 vertices) is most likely the study's cube; cube_7526 is the issue's.
     for b_name in ["sphere_162.off", "cube_7526.off", "cube.off", "suzanne.obj"] {
         let b = asset(b_name);
         let pl = placement(&a, &b);
         // Trilinear φ alone at B's placed vertices, handed over already moved: what scipy's
         // map_coordinates is timed on (benches/peers/peers.py, seed_table_us).
-        let xf = pl.transform(b.bounds().center());
+        let xf = pl.transform(b.bounds().centre());
         let moved: Vec<Vec3A> = b.positions.iter().map(|p| Vec3A::from(xf.apply(*p))).collect();
         let mut phi = vec![0.0f32; moved.len()];
         g.bench_function(format!("phi_batch/{b_name}"), |bch| {
@@ -55,7 +55,7 @@ fn bench(c: &mut Criterion) {
     let pts: Vec<Vec3> = (0..10242)
         .map(|i| {
             let p = probe.positions[i % probe.vertex_count()];
-            a.bounds().center() + p * (0.3 + 0.1 * (i as f32 / 10242.0)) * a.bounds().size()
+            a.bounds().centre() + p * (0.3 + 0.1 * (i as f32 / 10242.0)) * a.bounds().size()
         })
         .collect();
     g.throughput(Throughput::Elements(pts.len() as u64));
@@ -67,7 +67,7 @@ fn bench(c: &mut Criterion) {
         let sd = MeshDistance::new(&spot, SignMethod::Parity).with_occupancy();
         let s = 0.8 * spot.bounds().diagonal() / a.bounds().diagonal();
         let moved: Vec<Vec3> =
-            a.positions.iter().map(|p| spot.bounds().center() + (*p - a.bounds().center()) * s).collect();
+            a.positions.iter().map(|p| spot.bounds().centre() + (*p - a.bounds().centre()) * s).collect();
         bch.iter(|| black_box(moved.par_iter().filter(|p| sd.inside(**p)).count()))
     });
     g.finish();
@@ -114,7 +114,7 @@ fn bench(c: &mut Criterion) {
     // The same on 1e6 points in mesh order (a torus's vertices across the grid): the access
     // pattern of a moving mesh's vertices, where neighbours share cache lines.
     let torus = levelsets_bench::torus(1000);
-    let coherent: Vec<Vec3> = torus.positions.iter().map(|p| bb.center() + *p * 0.3 * bb.size()).collect();
+    let coherent: Vec<Vec3> = torus.positions.iter().map(|p| bb.centre() + *p * 0.3 * bb.size()).collect();
     g.bench_function("trilinear_phi_1e6_mesh_order_one_core", |bch| {
         bch.iter(|| black_box(coherent.iter().map(|p| grid128.trilinear(*p).unwrap_or(0.0)).sum::<f32>()))
     });

@@ -45,7 +45,7 @@ fn bench(c: &mut Criterion) {
     let pl = Placement {
         scale: 0.3 * a.bounds().diagonal() / b.bounds().diagonal(),
         rotation_deg: Vec3::new(10.0, 0.0, 0.0),
-        translation: a.bounds().center() - b.bounds().center(),
+        translation: a.bounds().centre() - b.bounds().centre(),
     };
     let mut g = c.benchmark_group(format!("gpu/{adapter}/collide_1M_vertices"));
     g.throughput(Throughput::Elements(b.vertex_count() as u64));

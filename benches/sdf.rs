@@ -1,11 +1,11 @@
 //! Whole-grid SDF on armadillo and bunny at samples-x 64 and 128, all threads: exact (BVH, parity
 //! signs; also in packets of eight and one search per sample, what CPUs without AVX-512F run),
-//! exact with winding-number signs, and the seed's nearest-vertex approximation; exact signed
+//! exact with winding-number signs, and the study's nearest-vertex approximation; exact signed
 //! distances at 10^5 random points.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use geometry::baseline::nearest_vertex::NearestVertex;
-use geometry::grid::bake::{Search, bake, bake_nearest_vertex, bake_with};
+use geometry::baseline::nearest_vertex::{NearestVertex, bake_nearest_vertex};
+use geometry::grid::bake::{Search, bake, bake_with};
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance};
 use glam::Vec3;

@@ -1,5 +1,5 @@
 // Per-vertex collision of B against A's sampled SDF: move the vertex by B's placement, look up
-// phi and the VFF in A's grid (trilinear, or the seed's inverse-distance weights), flag phi < 0
+// phi and the VFF in A's grid (trilinear, or the study's inverse-distance weights), flag phi < 0
 // and write the penalty force F = -k * phi * VFF. A workgroup reduction sums the forces, the
 // moments p x F and B's moved box, one partial per workgroup. Mirrors geometry::collide::sdf.
 // Two entry points: the grid in storage buffers (collide_buffer) or in 3D textures

@@ -24,7 +24,7 @@ pub fn render(mesh: &Mesh, colors: Option<&[[u8; 3]]>, view: View) -> RgbImage {
     let (w, h) = (view.width * ss, view.height * ss);
     let rot = Mat3::from_rotation_x(view.pitch.to_radians()) * Mat3::from_rotation_y(view.yaw.to_radians());
     let b = mesh.bounds();
-    let c = b.center();
+    let c = b.centre();
     let pts: Vec<Vec3> = mesh.positions.iter().map(|p| rot * (*p - c)).collect();
     let ext = pts.iter().fold(Vec3::ZERO, |m, p| m.max(p.abs()));
     let scale = 0.92 * (w as f32 / (2.0 * ext.x.max(1e-30))).min(h as f32 / (2.0 * ext.y.max(1e-30)));

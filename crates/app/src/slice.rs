@@ -1,4 +1,4 @@
-//! Slice pictures of a signed distance grid in the seed's colours: outside cyan to blue, inside
+//! Slice pictures of a signed distance grid in the study's colours: outside cyan to blue, inside
 //! red, both darker toward zero, the zero contour in black; optionally VFF arrows on top.
 
 use geometry::SdfGrid;

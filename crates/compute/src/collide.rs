@@ -210,7 +210,7 @@ impl GpuCollider {
             n: n as u32,
             spec: grid.spec,
             a_bounds,
-            b_centre: b.bounds().center(),
+            b_centre: b.bounds().centre(),
             b_centroid: b.volume_centroid(),
             staged: Vec::new(),
         }
@@ -276,7 +276,7 @@ impl GpuCollider {
         out.phi.clear();
         out.forces.clear();
         out.aabb_overlap = t.b_world.overlaps(&self.a_bounds);
-        out.point = t.b_world.center();
+        out.point = t.b_world.centre();
         out.centroid = xf.apply(self.b_centroid);
         if out.aabb_overlap {
             self.staged = read_back(&self.ctx, &self.per_vertex, 0, self.n as usize)?;

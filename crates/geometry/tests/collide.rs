@@ -21,7 +21,7 @@ fn random_placement(rng: &mut Rng, a: &Mesh, b: &Mesh, rel: f32) -> Placement {
     let v = a.positions[(rng.next_u64() % a.vertex_count() as u64) as usize];
     let jitter = (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 0.1 * a.bounds().diagonal();
     let rotation_deg = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 360.0;
-    Placement { scale, rotation_deg, translation: v + jitter - b.bounds().center() }
+    Placement { scale, rotation_deg, translation: v + jitter - b.bounds().centre() }
 }
 
 #[test]
@@ -38,7 +38,7 @@ fn mesh_method_equals_brute_force_containment() {
             for _ in 0..4 {
                 let pl = random_placement(&mut rng, &a, &b, 0.3);
                 mc.query(&pl, &mut c);
-                let xf = pl.transform(b.bounds().center());
+                let xf = pl.transform(b.bounds().centre());
                 let world: Vec<Vec3> = b.positions.iter().map(|p| xf.apply(*p)).collect();
                 // Outside a surface's box its winding number is below 0.5 (the box subtends less than
                 // a half sphere), so the brute force may skip those points without assuming anything.
@@ -215,7 +215,7 @@ fn broad_phase_is_the_box_of_the_moved_vertices() {
             let pl = Placement {
                 scale,
                 rotation_deg: Vec3::new(17.0, 41.0, 63.0),
-                translation: centre - b.bounds().center(),
+                translation: centre - b.bounds().centre(),
             };
             mc.query(&pl, &mut c);
             let moved: Vec<Vec3> = mc.b_world().collect();
@@ -270,7 +270,7 @@ fn trilinear_force_is_linear_in_depth() {
     let k = 3.0;
     let force_at = |sc: &mut SdfCollider, depth: f32| {
         let mut c = SdfContact::default();
-        let centre = probe.bounds().center();
+        let centre = probe.bounds().centre();
         sc.query(
             &Placement { translation: Vec3::new(face - depth, 0.05, 0.02) - centre, ..Default::default() },
             Interp::Trilinear,

@@ -7,7 +7,8 @@ use geometry::bvh::MeshBvh;
 use geometry::grid::bake::{Search, bake, bake_with};
 use geometry::query::point_mesh::{closest_point, closest_point_brute, closest_point_from};
 use geometry::sign::SignMethod;
-use geometry::sign::parity::{WatertightRay, count_crossings};
+use geometry::query::ray_triangle::WatertightRay;
+use geometry::sign::parity::count_crossings;
 use geometry::sign::winding::winding_number_brute;
 use geometry::{GridSpec, MeshDistance, Topology};
 use glam::Vec3;
@@ -127,13 +128,12 @@ fn sixteen_wide_search_gives_the_four_wide_distances() {
     for name in CLOSED.iter().chain(&["teapot_open.obj", "suzanne.obj", "cube.off"]) {
         let m = load(name);
         let wide = MeshBvh::new(&m);
-        if wide.wide16.is_none() {
+        if wide.wide16().is_none() {
             // No AVX-512F here (or a one-leaf tree): only the four-wide search exists, and the
             // brute-force test above holds it.
             continue;
         }
-        let mut four = MeshBvh::new(&m);
-        four.wide16 = None;
+        let four = MeshBvh::new(&m).without_wide16();
         let b = m.bounds().padded(0.2 * m.bounds().diagonal());
         let (mut near16, mut near4) = (0, 0);
         for i in 0..3000 {

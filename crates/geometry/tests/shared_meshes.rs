@@ -53,7 +53,7 @@ fn icosphere_volume_under_each_mode() {
         assert!(v < last, "shrink must reduce the volume: {v} !< {last}");
         last = v;
     }
-    // Inflate with the seed's (λ, μ) = (0.25, 0.30) grows it.
+    // Inflate with the study's (λ, μ) = (0.25, 0.30) grows it.
     let mut s = Smoother::new(&m.positions, adj.clone());
     s.run(Mode::Inflate, &Schedule::constant(0.25), 0.30, 10);
     assert!(geometry::mesh::signed_volume(s.positions(), &m.triangles) > m.signed_volume());
@@ -107,8 +107,8 @@ fn smoother_equals_the_csr_reference_pass() {
         s.run(Mode::Taubin, &Schedule::constant(0.5), 0.53, 3);
         let (mut a, mut b) = (m.positions.clone(), m.positions.clone());
         for _ in 0..3 {
-            geometry::smooth::taubin::laplacian_pass(&a, &mut b, &adj, 0.5);
-            geometry::smooth::taubin::laplacian_pass(&b, &mut a, &adj, -0.53);
+            geometry::smooth::laplacian::laplacian_pass(&a, &mut b, &adj, 0.5);
+            geometry::smooth::laplacian::laplacian_pass(&b, &mut a, &adj, -0.53);
         }
         let scale = m.bounds().diagonal();
         for (i, (p, q)) in s.positions().iter().zip(&a).enumerate() {

@@ -49,7 +49,7 @@ pub struct Args {
     /// Padding of A's grid in mesh units (default 5 % of the box's largest side).
     #[arg(long)]
     padding: Option<f32>,
-    /// trilinear, or idw (the seed's inverse-distance weights).
+    /// trilinear, or idw (the study's inverse-distance weights).
     #[arg(long, default_value = "trilinear")]
     interp: Interp,
     /// Elasticity k of the penalty force F = −k·φ·VFF.
@@ -210,8 +210,8 @@ fn exact_force(
             penalty(-hit.distance, dir, k)
         })
         .collect();
-    let xf = placement.transform(mesh_b.bounds().center());
-    let point = geometry::Bounds::of_points(b_world).center();
+    let xf = placement.transform(mesh_b.bounds().centre());
+    let point = geometry::Bounds::of_points(b_world).centre();
     let centroid = xf.apply(mesh_b.volume_centroid());
     let pts = || c.b_in_a.iter().map(|&i| b_world[i as usize]);
     let (total, torque) = total_and_torque(pts(), &forces, point);

@@ -6,8 +6,8 @@ use crate::backend::{Backend, Choice};
 use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_output};
 use crate::slice::{SliceAt, render_slice};
 use anyhow::{Result, anyhow, bail};
-use geometry::baseline::nearest_vertex::NearestVertex;
-use geometry::grid::bake::{DistanceMethod, bake, bake_nearest_vertex};
+use geometry::baseline::nearest_vertex::{NearestVertex, bake_nearest_vertex};
+use geometry::grid::bake::{DistanceMethod, bake};
 use geometry::io::{npy_f32_bytes, parse_npy_f32};
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, SdfGrid, Topology};
@@ -35,7 +35,7 @@ pub struct Args {
     /// auto (parity if closed, else winding), parity or winding.
     #[arg(long, default_value = "auto")]
     sign: SignMethod,
-    /// exact (BVH closest point) or nearest-vertex (the seed's approximation).
+    /// exact (BVH closest point) or nearest-vertex (the study's approximation).
     #[arg(long, default_value = "exact")]
     method: DistanceMethod,
     /// Also write the vector force field, float32 (nx, ny, nz, 3).
@@ -159,7 +159,7 @@ pub fn run(a: Args) -> Result<()> {
 
 /// `--points`: φ at the points of a float32 (n, 3) array, written as float32 (n,) with
 /// VALUES.json beside it (points, sign, method, mesh, timings). Runs on the CPU: exact
-/// distances in packets along a Morton curve, or the seed's nearest vertex.
+/// distances in packets along a Morton curve, or the study's nearest vertex.
 fn run_points(a: &Args, path: &Path) -> Result<()> {
     if a.vff.is_some() || a.slice.is_some() || a.png.is_some() {
         bail!("--points writes values at points; --vff, --slice and --png are for grids");

@@ -1,3 +1,6 @@
-//! The study's own methods, kept as the reference they are measured against.
+//! The study's own methods, kept as the references they are measured against: the distance to
+//! the nearest vertex signed by its normal ([`nearest_vertex`]) and inverse-distance weights in
+//! a grid cell ([`idw`]).
 
+pub mod idw;
 pub mod nearest_vertex;

@@ -1,11 +1,15 @@
-//! The seed's approximation, kept to measure against: the distance to the nearest *vertex* (not
+//! The study's approximation, kept to measure against: the distance to the nearest *vertex* (not
 //! the nearest surface point), signed by the normals of the faces around that vertex. It
 //! overestimates distances near faces and can flip signs on flat regions.
 
 use crate::bvh::MeshBvh;
+use crate::grid::SdfGrid;
+use crate::grid::bake::{Progress, for_each_row};
+use crate::grid::spec::GridSpec;
 use crate::mesh::Mesh;
 use crate::query::point_mesh::closest_point;
 use glam::Vec3;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Nearest-vertex queries: a BVH over the vertices and each vertex's summed face normal.
 pub struct NearestVertex {
@@ -45,4 +49,24 @@ impl NearestVertex {
     pub fn position(&self, v: u32) -> Vec3 {
         self.positions[v as usize]
     }
+}
+
+/// The study's nearest-vertex φ and VFF over `spec` (unit vector toward the nearest vertex at inside samples).
+pub fn bake_nearest_vertex(nv: &NearestVertex, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
+    let nz = spec.dims.z as usize;
+    let ny = spec.dims.y as usize;
+    let done = AtomicUsize::new(0);
+    let row = |r: usize, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
+        let (i, j) = ((r / ny) as u32, (r % ny) as u32);
+        for k in 0..nz {
+            let p = spec.point(i, j, k as u32);
+            let (d, v) = nv.signed(p);
+            vals[k] = d;
+            if let Some(dv) = dirs.as_deref_mut() {
+                dv[k] = if d < 0.0 { (nv.position(v) - p).normalize_or_zero() } else { Vec3::ZERO };
+            }
+        }
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+    };
+    for_each_row(spec, with_vff, row)
 }

@@ -6,7 +6,7 @@ use crate::mesh::Bounds;
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
 
 /// Most points in a leaf.
-pub const LEAF: usize = 8;
+pub const LEAF_POINTS: usize = 8;
 
 /// One node: the box of its points and where they are in tree order.
 #[derive(Debug, Clone, Copy)]
@@ -50,7 +50,8 @@ impl PointTree {
     /// Builds the tree over `points` (O(n log n)).
     pub fn new(points: &[Vec3]) -> PointTree {
         let mut ids: Vec<u32> = (0..points.len() as u32).collect();
-        let mut tree = PointTree { nodes: Vec::with_capacity(2 * points.len() / LEAF + 1), ..Default::default() };
+        let mut tree =
+            PointTree { nodes: Vec::with_capacity(2 * points.len() / LEAF_POINTS + 1), ..Default::default() };
         if !points.is_empty() {
             tree.split(points, &mut ids, 0);
         }
@@ -65,13 +66,13 @@ impl PointTree {
         let b = Bounds::of_points(ids.iter().map(|&i| &points[i as usize]));
         let me = self.nodes.len();
         self.nodes.push(Node {
-            centre: b.center().into(),
+            centre: b.centre().into(),
             half: (b.size() * 0.5).into(),
             start: offset as u32,
             end: (offset + ids.len()) as u32,
             next: 0,
         });
-        if ids.len() > LEAF {
+        if ids.len() > LEAF_POINTS {
             let size = b.size();
             let axis = if size.x >= size.y && size.x >= size.z {
                 0
@@ -126,7 +127,7 @@ impl PointTree {
 
     /// Walks the tree from the root with `state` lent to three callbacks: `visit` says what to
     /// do with each node reached; `all` receives the input indices of a node's points at once,
-    /// `leaf` a descended leaf's points (at most [`LEAF`]: input indices, and positions in the
+    /// `leaf` a descended leaf's points (at most [`LEAF_POINTS`]: input indices, and positions in the
     /// tree's frame).
     #[inline(always)]
     pub fn walk<S>(
@@ -255,7 +256,7 @@ mod tests {
             },
             |_, _| unreachable!("nothing is handed over whole"),
             |seen, ids, leaf| {
-                assert!(ids.len() <= LEAF && ids.len() == leaf.len());
+                assert!(ids.len() <= LEAF_POINTS && ids.len() == leaf.len());
                 for (&i, &p) in ids.iter().zip(leaf) {
                     assert_eq!(Vec3A::from(pts[i as usize]), p);
                     seen[i as usize] += 1;

@@ -4,16 +4,11 @@
 //! are the four-wide tree's, copied lane for lane, and the lane arithmetic is the same in the same
 //! order, so the distances are the same bits and the searches give the same answers.
 //!
-//! The bake of armadillo's grid runs 1.13–1.16× faster on it than on the four-wide SSE search
-//! (alternated binaries, one and two threads), every distance equal. It costs about twice the
-//! four-wide tree's memory again (1.5 KB a node, about 115 bytes a triangle).
+//! It costs about twice the four-wide tree's memory again (1.5 KB a node, about 115 bytes a
+//! triangle); its speed-up over the four-wide search is in the benchmark report.
 
-use crate::bvh::wide4::{Bvh4, LEAF};
-
-/// Sixteen f32 lanes, aligned for one AVX-512 load.
-#[derive(Debug, Clone, Copy)]
-#[repr(C, align(64))]
-pub struct Lanes16(pub [f32; 16]);
+use super::wide4::{Bvh4, LEAF_BIT};
+pub use crate::simd::lanes::Lanes16;
 
 /// Up to sixteen children; unused lanes are empty (AABB min +∞, max −∞, no oriented box).
 #[derive(Debug, Clone)]
@@ -28,7 +23,7 @@ pub struct Node16 {
     pub axes: [[Lanes16; 3]; 3],
     /// Oriented box half sizes (+∞: no oriented box).
     pub half: [Lanes16; 3],
-    /// Children: an inner node of [`Bvh16::nodes`], or a leaf ([`LEAF`] bit, first triangle).
+    /// Children: an inner node of [`Bvh16::nodes`], or a leaf ([`LEAF_BIT`], first triangle).
     pub child: [u32; 16],
     /// Triangles of a leaf child (0 for inner ones).
     pub count: [u32; 16],
@@ -36,21 +31,26 @@ pub struct Node16 {
     pub used: u32,
 }
 
-/// The sixteen-wide tree; node 0 is the root (absent when the four-wide root is a leaf).
-#[derive(Debug, Clone, Default)]
+/// The sixteen-wide tree; node 0 is the root. Built only where the CPU has AVX-512F, so that
+/// owning one proves the closest-point search may run AVX-512 instructions on it.
+#[derive(Debug, Clone)]
 pub struct Bvh16 {
     /// Inner nodes.
     pub nodes: Vec<Node16>,
 }
 
 impl Bvh16 {
-    /// The view of `wide` (`None` when its root is a leaf or it is empty: the four-wide search
-    /// serves those).
-    pub fn from_bvh4(wide: &Bvh4) -> Option<Bvh16> {
-        if wide.root & LEAF != 0 || wide.nodes.is_empty() {
+    /// The view of `wide`: `None` on a CPU without AVX-512F, and when `wide`'s root is a leaf
+    /// or it is empty (the four-wide search serves those).
+    pub(crate) fn from_bvh4(wide: &Bvh4) -> Option<Bvh16> {
+        #[cfg(target_arch = "x86_64")]
+        let detected = std::arch::is_x86_feature_detected!("avx512f");
+        #[cfg(not(target_arch = "x86_64"))]
+        let detected = false;
+        if !detected || wide.root & LEAF_BIT != 0 || wide.nodes.is_empty() {
             return None;
         }
-        let mut out = Bvh16::default();
+        let mut out = Bvh16 { nodes: Vec::new() };
         out.collapse(wide, wide.root);
         Some(out)
     }
@@ -75,7 +75,7 @@ impl Bvh16 {
             if c == u32::MAX {
                 continue;
             }
-            if c & LEAF != 0 {
+            if c & LEAF_BIT != 0 {
                 lanes.push((n4, l));
             } else {
                 let g = &wide.nodes[c as usize];
@@ -84,7 +84,7 @@ impl Bvh16 {
         }
         for (k, &(src, l)) in lanes.iter().enumerate() {
             let s = &wide.nodes[src as usize];
-            let child = if s.child[l] & LEAF != 0 { s.child[l] } else { self.collapse(wide, s.child[l]) };
+            let child = if s.child[l] & LEAF_BIT != 0 { s.child[l] } else { self.collapse(wide, s.child[l]) };
             let n = &mut self.nodes[slot];
             for a in 0..3 {
                 n.min[a].0[k] = s.min[a][l];
@@ -107,40 +107,17 @@ impl Bvh16 {
 impl Node16 {
     /// Squared distance from `p` to each child, the larger of its two boxes' (the four-wide
     /// node's formula, lane for lane; +∞ in unused lanes).
-    ///
-    /// # Safety
-    /// The CPU must have AVX-512F.
     #[target_feature(enable = "avx512f")]
     #[inline]
-    pub unsafe fn distances_squared(&self, p: glam::Vec3A) -> std::arch::x86_64::__m512 {
-        use std::arch::x86_64::*;
-        // SAFETY: `Lanes16` is 64-byte aligned and holds sixteen floats.
-        let ld = |l: &Lanes16| unsafe { _mm512_load_ps(l.0.as_ptr()) };
-        let (px, py, pz) = (_mm512_set1_ps(p.x), _mm512_set1_ps(p.y), _mm512_set1_ps(p.z));
-        let zero = _mm512_setzero_ps();
-        let gap = |lo: &Lanes16, hi: &Lanes16, c: __m512| {
-            _mm512_max_ps(_mm512_max_ps(_mm512_sub_ps(ld(lo), c), _mm512_sub_ps(c, ld(hi))), zero)
-        };
-        let (ax, ay, az) = (
-            gap(&self.min[0], &self.max[0], px),
-            gap(&self.min[1], &self.max[1], py),
-            gap(&self.min[2], &self.max[2], pz),
-        );
-        let aabb = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(ax, ax), _mm512_mul_ps(ay, ay)), _mm512_mul_ps(az, az));
-        let d = [
-            _mm512_sub_ps(px, ld(&self.centre[0])),
-            _mm512_sub_ps(py, ld(&self.centre[1])),
-            _mm512_sub_ps(pz, ld(&self.centre[2])),
-        ];
-        let mut obb = zero;
-        for (row, half) in self.axes.iter().zip(&self.half) {
-            let q = _mm512_add_ps(
-                _mm512_add_ps(_mm512_mul_ps(ld(&row[0]), d[0]), _mm512_mul_ps(ld(&row[1]), d[1])),
-                _mm512_mul_ps(ld(&row[2]), d[2]),
-            );
-            let q = _mm512_max_ps(_mm512_sub_ps(_mm512_abs_ps(q), ld(half)), zero);
-            obb = _mm512_add_ps(obb, _mm512_mul_ps(q, q));
-        }
-        _mm512_max_ps(aabb, obb)
+    pub(crate) fn distances_squared(&self, p: glam::Vec3A) -> crate::simd::lanes::Avx512 {
+        use crate::query::point_box::box_distance_squared;
+        use crate::simd::lanes::{Arith, Avx512, Simd};
+        // SAFETY: this function is compiled for AVX-512F and runs only where the CPU has it.
+        let px = unsafe { Avx512::splat(p.x) };
+        let ld = |l: &Lanes16| px.load_like(l);
+        let ld3 = |v: &[Lanes16; 3]| [ld(&v[0]), ld(&v[1]), ld(&v[2])];
+        let p = [px, px.splat_like(p.y), px.splat_like(p.z)];
+        let axes = [ld3(&self.axes[0]), ld3(&self.axes[1]), ld3(&self.axes[2])];
+        box_distance_squared(&p, &ld3(&self.min), &ld3(&self.max), &ld3(&self.centre), &axes, &ld3(&self.half))
     }
 }

@@ -7,13 +7,14 @@
 //! the side it bounds the distance far more tightly than the axis-aligned one (far from the
 //! surface most of the leaves near the closest point are rejected by it alone).
 
-use crate::bvh::OrientedBox;
+use super::OrientedBox;
+use crate::query::point_box::box_distance_squared;
 use glam::{Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;
 
 /// A child reference: an inner node of [`Bvh4::nodes`], or (with this bit) a leaf whose
 /// triangles start at the low bits (leaf-order index) and number [`Node4::count`].
-pub const LEAF: u32 = 1 << 31;
+pub const LEAF_BIT: u32 = 1 << 31;
 
 /// Up to four children: their boxes in lanes; unused lanes are empty (AABB min +∞, max −∞).
 #[derive(Debug, Clone, Copy)]
@@ -28,7 +29,7 @@ pub struct Node4 {
     pub axes: [[Vec4; 3]; 3],
     /// Oriented box half sizes along its axes (+∞ where a child has none: no bound).
     pub half: [Vec4; 3],
-    /// Children (see [`LEAF`]); `u32::MAX` in unused lanes.
+    /// Children (see [`LEAF_BIT`]); `u32::MAX` in unused lanes.
     pub child: [u32; 4],
     /// Number of triangles of a leaf child (0 for inner ones).
     pub count: [u32; 4],
@@ -39,19 +40,8 @@ impl Node4 {
     /// lanes).
     #[inline(always)]
     pub fn distances_squared(&self, p: Vec3A) -> Vec4 {
-        let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
-        let gap = |lo: Vec4, hi: Vec4, c: Vec4| (lo - c).max(c - hi).max(Vec4::ZERO);
-        let (ax, ay, az) =
-            (gap(self.min[0], self.max[0], px), gap(self.min[1], self.max[1], py), gap(self.min[2], self.max[2], pz));
-        let aabb = ax * ax + ay * ay + az * az;
-        let (dx, dy, dz) = (px - self.centre[0], py - self.centre[1], pz - self.centre[2]);
-        let mut obb = Vec4::ZERO;
-        for (row, half) in self.axes.iter().zip(&self.half) {
-            let q = (row[0] * dx + row[1] * dy + row[2] * dz).abs() - *half;
-            let q = q.max(Vec4::ZERO);
-            obb += q * q;
-        }
-        aabb.max(obb)
+        let s = Vec4::splat;
+        box_distance_squared(&[s(p.x), s(p.y), s(p.z)], &self.min, &self.max, &self.centre, &self.axes, &self.half)
     }
 }
 
@@ -83,7 +73,7 @@ impl Bvh4 {
     fn collapse(&mut self, bvh: &Bvh2, boxes: &[OrientedBox], n: u32) -> u32 {
         let node = &bvh.nodes[n as usize];
         if node.prim_count > 0 {
-            return LEAF | node.first_index;
+            return LEAF_BIT | node.first_index;
         }
         let area = |i: u32| {
             let b = &bvh.nodes[i as usize].aabb;

@@ -14,11 +14,11 @@
 
 use crate::bvh::MeshBvh;
 use crate::bvh::point_tree::{Mapped, PointTree, Visit};
-use crate::collide::placement::{Placement, RigidTransform};
+use crate::collide::placement::{Placement, SimilarityTransform};
 use crate::distance::MeshDistance;
-use crate::mesh::union_find::UnionFind;
+use crate::mesh::components::Components;
 use crate::mesh::{Bounds, Mesh};
-use crate::occupancy::SurfaceCell;
+use crate::occupancy::{CellAnswer, SurfaceCell};
 use crate::query::triangle_triangle::triangles_intersect;
 use crate::sign::SignMethod;
 use glam::{Affine3A, DVec3, Vec3, Vec3A};
@@ -53,7 +53,7 @@ pub struct MeshCollider {
     b_local: Vec<Vec3>,
     b_centre: Vec3,
     /// The last query's placement of B.
-    xf: RigidTransform,
+    xf: SimilarityTransform,
     a_parts: Components,
     b_parts: Components,
     /// Points whose cells hold the other mesh's surface (or all of them without an occupancy
@@ -72,7 +72,7 @@ impl MeshCollider {
     /// vertices; signs by `sign` (auto: parity for closed meshes, winding for open ones).
     pub fn new(a: &Mesh, b: &Mesh, sign: SignMethod) -> MeshCollider {
         let n = a.vertex_count().max(b.vertex_count());
-        let placement = Placement::default().transform(b.bounds().center());
+        let placement = Placement::default().transform(b.bounds().centre());
         // The two meshes' structures are independent: built side by side.
         let side =
             |m: &Mesh| (MeshDistance::new(m, sign).with_occupancy(), PointTree::new(&m.positions), Components::of(m));
@@ -83,7 +83,7 @@ impl MeshCollider {
             a_tree,
             b_tree,
             b_local: b.positions.clone(),
-            b_centre: b.bounds().center(),
+            b_centre: b.bounds().centre(),
             xf: placement,
             a_parts,
             b_parts,
@@ -197,9 +197,9 @@ fn inside_points(
                 }
                 let q = m.transform_point3a(p);
                 match occ.map(|o| o.classify_or_cell(q)) {
-                    Some(Ok(true)) => set(mask, i),
-                    Some(Ok(false)) => {}
-                    Some(Err(cell)) => near.push((i, q, Some(cell))),
+                    Some(CellAnswer::Decided(true)) => set(mask, i),
+                    Some(CellAnswer::Decided(false)) => {}
+                    Some(CellAnswer::Surface(cell)) => near.push((i, q, Some(cell))),
                     None => near.push((i, q, None)),
                 }
             }
@@ -240,55 +240,9 @@ fn set_flags<T: Sync>(flags: &mut Vec<bool>, items: &[T], grain: usize, test: im
     }
 }
 
-/// Connected components of a mesh's vertices (through its triangles).
-struct Components {
-    label: Vec<u32>,
-    size: Vec<u32>,
-}
-
-impl Components {
-    fn of(mesh: &Mesh) -> Components {
-        let mut uf = UnionFind::new(mesh.vertex_count());
-        for t in &mesh.triangles {
-            uf.union(t[0], t[1]);
-            uf.union(t[1], t[2]);
-        }
-        let mut root_label = vec![u32::MAX; mesh.vertex_count()];
-        let (mut label, mut size) = (Vec::with_capacity(mesh.vertex_count()), Vec::new());
-        for v in 0..mesh.vertex_count() as u32 {
-            let r = uf.find(v) as usize;
-            if root_label[r] == u32::MAX {
-                root_label[r] = size.len() as u32;
-                size.push(0);
-            }
-            label.push(root_label[r]);
-            size[root_label[r] as usize] += 1;
-        }
-        Components { label, size }
-    }
-
-    /// Whether some component has some but not all of its vertices among `members`.
-    fn partly(&self, members: &[u32], counts: &mut Vec<u32>) -> bool {
-        if members.is_empty() {
-            return false;
-        }
-        // One component (most meshes): partly when some but not all are members (`members`
-        // are distinct vertices).
-        if let [size] = self.size[..] {
-            return (members.len() as u32) < size;
-        }
-        counts.clear();
-        counts.resize(self.size.len(), 0);
-        for &m in members {
-            counts[self.label[m as usize] as usize] += 1;
-        }
-        counts.iter().zip(&self.size).any(|(&c, &s)| c > 0 && c < s)
-    }
-}
-
 /// Whether any triangle of A meets any triangle of B (B's BVH in its frame, mapped by `xf`).
 /// Simultaneous descent of both trees, pruning pairs whose boxes do not overlap.
-pub fn surfaces_intersect(a: &MeshBvh, b: &MeshBvh, xf: &RigidTransform, stack: &mut Vec<(u32, u32)>) -> bool {
+pub fn surfaces_intersect(a: &MeshBvh, b: &MeshBvh, xf: &SimilarityTransform, stack: &mut Vec<(u32, u32)>) -> bool {
     stack.clear();
     stack.push((0, 0));
     let (an, bn) = (&a.bvh.nodes, &b.bvh.nodes);

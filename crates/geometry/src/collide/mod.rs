@@ -6,7 +6,7 @@ pub mod mesh;
 pub mod placement;
 pub mod sdf;
 
-use crate::collide::placement::RigidTransform;
+use crate::collide::placement::SimilarityTransform;
 use crate::mesh::Bounds;
 use glam::{Vec3, Vec3A};
 
@@ -20,7 +20,7 @@ pub struct BroadPhase {
 }
 
 /// Moves B's vertices into `world` (reused buffer) and tests the boxes, in one pass.
-pub fn broad_phase(b_local: &[Vec3], xf: &RigidTransform, a_bounds: &Bounds, world: &mut Vec<Vec3>) -> BroadPhase {
+pub fn broad_phase(b_local: &[Vec3], xf: &SimilarityTransform, a_bounds: &Bounds, world: &mut Vec<Vec3>) -> BroadPhase {
     // Resize (a no-op once warm), then write by index.
     world.resize(b_local.len(), Vec3::ZERO);
     broad_phase_with(b_local, xf, a_bounds, |i, q| world[i as usize] = q.into())
@@ -31,7 +31,7 @@ pub fn broad_phase(b_local: &[Vec3], xf: &RigidTransform, a_bounds: &Bounds, wor
 #[inline(always)]
 pub fn broad_phase_with<P: Copy + Into<Vec3A>>(
     b_local: &[P],
-    xf: &RigidTransform,
+    xf: &SimilarityTransform,
     a_bounds: &Bounds,
     mut each: impl FnMut(u32, Vec3A),
 ) -> BroadPhase {

@@ -28,18 +28,18 @@ impl Placement {
     }
 
     /// The map and its inverse for a mesh whose box centre is `centre`.
-    pub fn transform(&self, centre: Vec3) -> RigidTransform {
+    pub fn transform(&self, centre: Vec3) -> SimilarityTransform {
         let r = self.rotation();
         let c = Vec3A::from(centre);
         let lin = r * Mat3A::from_diagonal(Vec3::splat(self.scale));
         let forward = Affine3A { matrix3: lin, translation: c + Vec3A::from(self.translation) - lin * c };
-        RigidTransform { forward, inverse: forward.inverse(), scale: self.scale }
+        SimilarityTransform { forward, inverse: forward.inverse(), scale: self.scale }
     }
 }
 
 /// A similarity transform and its inverse (local ↔ world).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RigidTransform {
+pub struct SimilarityTransform {
     /// Local → world.
     pub forward: Affine3A,
     /// World → local.
@@ -48,7 +48,7 @@ pub struct RigidTransform {
     pub scale: f32,
 }
 
-impl RigidTransform {
+impl SimilarityTransform {
     /// Local → world.
     #[inline(always)]
     pub fn apply(&self, p: Vec3) -> Vec3 {

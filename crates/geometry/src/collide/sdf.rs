@@ -1,10 +1,11 @@
-//! The SDF method: every vertex of B inside A's grid looks up φ (trilinear or the seed's
+//! The SDF method: every vertex of B inside A's grid looks up φ (trilinear or the study's
 //! inverse-distance weights over the cell's 8 corners); φ < 0 means contact. The penalty force
 //! uses the VFF interpolated the same way.
 
 use super::broad_phase_with;
+use crate::baseline::idw::weighted_sum;
 use crate::collide::force::{ForceSum, penalty};
-use crate::collide::placement::{Placement, RigidTransform};
+use crate::collide::placement::{Placement, SimilarityTransform};
 use crate::grid::corner_table::CornerTable;
 use crate::grid::{Interp, SdfGrid};
 use crate::mesh::{Bounds, Mesh};
@@ -25,7 +26,7 @@ pub struct SdfContact {
     pub total: Vec3,
     /// Torque of the forces about `point`.
     pub torque: Vec3,
-    /// Where the total is applied: the centre of B's moved box (the seed's choice).
+    /// Where the total is applied: the centre of B's moved box (the study's choice).
     pub point: Vec3,
     /// B's moved volume centroid (an alternative point of application).
     pub centroid: Vec3,
@@ -50,7 +51,7 @@ pub struct SdfCollider {
     b_centre: Vec3,
     b_centroid: Vec3,
     /// The last query's placement (B's world positions are computed from it on demand).
-    xf: RigidTransform,
+    xf: SimilarityTransform,
     /// Scratch, one entry per vertex: what the pass found at the vertices inside, and one bit
     /// per vertex saying which (the SIMD pass finds them in its own order; the bits give them
     /// back ascending without a sort).
@@ -68,7 +69,7 @@ pub struct SdfCollider {
 impl SdfCollider {
     /// Moves B by `xf`, boxes it and finds the vertices with trilinear φ < 0 with their forces
     /// (`hits`, `hit_bits`): eight vertices a step where the CPU allows (AVX2), else one by one.
-    fn trilinear_pass(&mut self, xf: &RigidTransform, k: f32) -> super::BroadPhase {
+    fn trilinear_pass(&mut self, xf: &SimilarityTransform, k: f32) -> super::BroadPhase {
         self.hit_bits.fill(0);
         let (table, lk) = (&self.table, *self.table.lookup());
         // The VFF exists: checked in `new`.
@@ -108,7 +109,7 @@ impl SdfCollider {
             soa: crate::grid::corner_table::avx2::usable(&table)
                 .then(|| crate::grid::corner_table::avx2::Soa::new(&b_local)),
             b_local,
-            b_centre: b.bounds().center(),
+            b_centre: b.bounds().centre(),
             b_centroid: b.volume_centroid(),
             xf: Placement::default().transform(Vec3::ZERO),
             hits: vec![Hit::default(); b.vertex_count()],
@@ -178,7 +179,7 @@ impl SdfCollider {
             Interp::Idw => broad_phase_with(&self.b_local, &xf, &self.a_bounds, |_, _| {}),
         };
         out.aabb_overlap = bp.overlap;
-        out.point = bp.b_world.center();
+        out.point = bp.b_world.centre();
         out.centroid = xf.apply(self.b_centroid);
         if !bp.overlap {
             // No contact without overlapping boxes, whatever φ interpolates to near A's box.
@@ -194,9 +195,9 @@ impl SdfCollider {
                     for (i, p) in self.b_local.iter().map(|p| Vec3::from(xf.forward.transform_point3a(*p))).enumerate()
                     {
                         let Some((idx, w)) = self.grid.weights(p, interp) else { continue };
-                        let phi: f32 = (0..8).map(|c| w[c] * self.grid.values[idx[c]]).sum();
+                        let phi = weighted_sum(&idx, &w, &self.grid.values);
                         if phi < 0.0 {
-                            let v: Vec3 = (0..8).map(|c| w[c] * vff[idx[c]]).sum();
+                            let v = weighted_sum(&idx, &w, vff);
                             let f = penalty(phi, v, k);
                             out.b_in_a.push(i as u32);
                             out.phi.push(phi);

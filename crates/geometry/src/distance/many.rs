@@ -6,6 +6,7 @@
 //! bit for bit.
 
 use crate::distance::MeshDistance;
+use crate::mesh::morton::morton_order;
 use crate::query::point_mesh_packet::{LANES, Packet, closest, width};
 use crate::sign::SignMethod;
 use glam::{Vec3, Vec3A};
@@ -74,51 +75,6 @@ impl MeshDistance {
             if !p.is_finite() {
                 *o = f32::NAN;
             }
-        }
-    }
-}
-
-/// The indices of the finite points of `points` along a Morton curve over their box (10 bits an
-/// axis); the non-finite ones are left out.
-fn morton_order(points: &[Vec3]) -> Vec<u32> {
-    let finite = || points.iter().filter(|p| p.is_finite());
-    let lo = finite().fold(Vec3::INFINITY, |a, p| a.min(*p));
-    let hi = finite().fold(Vec3::NEG_INFINITY, |a, p| a.max(*p));
-    let scale = Vec3::splat(1023.0) / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
-    let mut keyed: Vec<(u32, u32)> = points
-        .par_iter()
-        .enumerate()
-        .filter(|(_, p)| p.is_finite())
-        .map(|(i, p)| {
-            let q = ((*p - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0)).as_uvec3();
-            (spread(q.x) | spread(q.y) << 1 | spread(q.z) << 2, i as u32)
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
-}
-
-/// The 10 low bits of `v` spread to every third bit.
-fn spread(v: u32) -> u32 {
-    let mut x = v & 0x3ff;
-    x = (x | x << 16) & 0x0300_00ff;
-    x = (x | x << 8) & 0x0300_f00f;
-    x = (x | x << 4) & 0x030c_30c3;
-    (x | x << 2) & 0x0924_9249
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn spread_puts_bits_three_apart() {
-        for v in [0u32, 1, 2, 3, 0x155, 0x2aa, 0x3ff] {
-            let s = spread(v);
-            for b in 0..10 {
-                assert_eq!((s >> (3 * b)) & 1, (v >> b) & 1, "{v:#x} bit {b}");
-            }
-            assert_eq!(s & !0x0924_9249, 0, "{v:#x}: only every third bit");
         }
     }
 }

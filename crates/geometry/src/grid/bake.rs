@@ -14,7 +14,6 @@
 //! grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so only samples
 //! near the surface or the boundary evaluate w. The values stay exact.
 
-use crate::baseline::nearest_vertex::NearestVertex;
 use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid};
 use crate::occupancy::{MIN_CELLS, Occupancy};
@@ -30,7 +29,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub enum DistanceMethod {
     /// The exact distance to the nearest surface point (BVH).
     Exact,
-    /// The seed's nearest-vertex approximation.
+    /// The study's nearest-vertex approximation ([`crate::baseline::nearest_vertex`]).
     NearestVertex,
 }
 
@@ -88,8 +87,7 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
     let h = spec.spacing;
     let slack = 1e-5 * (h + md.bounds.diagonal());
     // Worth its build (about one evaluation per cell) once the grid has twice the fewest cells
-    // an occupancy grid has in samples (bunny at samples-x 64, 213k samples: 1.77 -> 0.61 s);
-    // a cell per eight samples, MIN_CELLS at least.
+    // an occupancy grid has in samples; a cell per eight samples, MIN_CELLS at least.
     let samples = spec.len().unwrap_or(0);
     let occupancy = match md.winding_tree() {
         Some(tree) if md.occupancy().is_none() && samples > 2 * MIN_CELLS => {
@@ -211,29 +209,9 @@ fn slab_distances(
     }
 }
 
-/// The seed's nearest-vertex φ and VFF (unit vector toward the nearest vertex at inside samples).
-pub fn bake_nearest_vertex(nv: &NearestVertex, spec: GridSpec, with_vff: bool, progress: Progress) -> SdfGrid {
-    let nz = spec.dims.z as usize;
-    let ny = spec.dims.y as usize;
-    let done = AtomicUsize::new(0);
-    let row = |r: usize, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
-        let (i, j) = ((r / ny) as u32, (r % ny) as u32);
-        for k in 0..nz {
-            let p = spec.point(i, j, k as u32);
-            let (d, v) = nv.signed(p);
-            vals[k] = d;
-            if let Some(dv) = dirs.as_deref_mut() {
-                dv[k] = if d < 0.0 { (nv.position(v) - p).normalize_or_zero() } else { Vec3::ZERO };
-            }
-        }
-        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-    };
-    for_each_row(spec, with_vff, row)
-}
-
 /// Allocates φ (and the VFF) for `spec` and fills them row by row (rows of nz samples along z,
 /// `row(r, values, vff)` with r = i·ny + j) on all threads.
-fn for_each_row(
+pub(crate) fn for_each_row(
     spec: GridSpec,
     with_vff: bool,
     row: impl Fn(usize, &mut [f32], Option<&mut [Vec3]>) + Sync,

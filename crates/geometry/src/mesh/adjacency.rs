@@ -1,6 +1,7 @@
 //! One-ring adjacency as compressed sparse rows: the neighbours of vertex `i` are
 //! `neighbors[offsets[i]..offsets[i + 1]]`, ascending, without duplicates.
 
+use super::morton::inverse;
 use crate::mesh::Mesh;
 
 /// The one-ring N(i) of every vertex, in CSR form.
@@ -88,6 +89,24 @@ impl Adjacency {
     }
 }
 
+impl Adjacency {
+    /// The same one-rings with vertices renumbered: new vertex `a` is old `order[a]`; rows stay
+    /// sorted ascending in the new numbering.
+    pub fn permuted(&self, order: &[u32]) -> Adjacency {
+        let rank = inverse(order);
+        let mut offsets = Vec::with_capacity(self.offsets.len());
+        let mut neighbors = Vec::with_capacity(self.neighbors.len());
+        offsets.push(0);
+        for &old in order {
+            let start = neighbors.len();
+            neighbors.extend(self.neighbors(old as usize).iter().map(|&j| rank[j as usize]));
+            neighbors[start..].sort_unstable();
+            offsets.push(neighbors.len() as u32);
+        }
+        Adjacency { offsets, neighbors }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,5 +129,17 @@ mod tests {
         let a = Adjacency::from_mesh(&m);
         assert_eq!(a.neighbors(0), &[1, 2]);
         assert_eq!(a.degree(3), 0);
+    }
+    #[test]
+    fn permuted_rings_follow_the_renumbering() {
+        let adj = Adjacency::from_triangles(4, &[[0, 1, 2], [0, 2, 3]]);
+        let order = [1u32, 3, 0, 2];
+        let rank = inverse(&order);
+        let q = adj.permuted(&order);
+        for (new, &old) in order.iter().enumerate() {
+            let mut mapped: Vec<u32> = adj.neighbors(old as usize).iter().map(|&j| rank[j as usize]).collect();
+            mapped.sort_unstable();
+            assert_eq!(q.neighbors(new), &mapped[..]);
+        }
     }
 }

@@ -1,76 +1,18 @@
-//! The triangle mesh: positions and faces, its box, area and signed volume.
+//! The triangle mesh: positions and faces, its box, area and signed volume; and what is derived
+//! from its connectivity alone (topology, components, one-ring adjacency, a vertex order for
+//! locality) or from its surface (random samples).
 
 pub mod adjacency;
+pub mod bounds;
+pub mod components;
 pub mod morton;
 pub mod sample;
 pub mod topology;
 pub(crate) mod union_find;
 
+pub use bounds::Bounds;
+
 use glam::{DVec3, Vec3};
-
-/// An axis-aligned box, `min <= max` on every axis for a non-empty box.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bounds {
-    /// Smallest corner.
-    pub min: Vec3,
-    /// Largest corner.
-    pub max: Vec3,
-}
-
-impl Bounds {
-    /// The empty box (min = +inf, max = -inf): growing it by a point gives that point.
-    pub const EMPTY: Bounds = Bounds { min: Vec3::INFINITY, max: Vec3::NEG_INFINITY };
-
-    /// The smallest box holding every point (EMPTY for none).
-    pub fn of_points<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> Bounds {
-        points.into_iter().fold(Bounds::EMPTY, |b, p| b.grow(*p))
-    }
-    /// This box grown to hold `p`.
-    pub fn grow(self, p: Vec3) -> Bounds {
-        Bounds { min: self.min.min(p), max: self.max.max(p) }
-    }
-    /// Side lengths.
-    pub fn size(&self) -> Vec3 {
-        self.max - self.min
-    }
-    /// Centre point.
-    pub fn center(&self) -> Vec3 {
-        (self.min + self.max) * 0.5
-    }
-    /// Length of the diagonal.
-    pub fn diagonal(&self) -> f32 {
-        self.size().length()
-    }
-    /// Whether the boxes share at least one point (touching counts).
-    pub fn overlaps(&self, o: &Bounds) -> bool {
-        self.min.cmple(o.max).all() && o.min.cmple(self.max).all()
-    }
-    /// Whether `p` lies in the closed box.
-    pub fn contains(&self, p: Vec3) -> bool {
-        self.min.cmple(p).all() && p.cmple(self.max).all()
-    }
-    /// The side of cubic cells of which about `target` cover the box, an axis thinner than a
-    /// cell taking one (a flat box is covered in two dimensions, a segment in one). Positive for
-    /// any box, empty or degenerate.
-    pub fn cell_side(&self, target: usize) -> f32 {
-        let mut s = self.size().max(Vec3::ZERO).to_array();
-        s.sort_by(|a, b| b.total_cmp(a));
-        let target = target.max(1) as f32;
-        for k in (1..=3).rev() {
-            // k dimensions count when the thinnest of them still holds a cell.
-            let side = (s[..k].iter().product::<f32>() / target).powf(1.0 / k as f32);
-            if side > 0.0 && side.is_finite() && s[k - 1] >= side {
-                return side;
-            }
-        }
-        1.0
-    }
-
-    /// The box grown by `d` on every side.
-    pub fn padded(&self, d: f32) -> Bounds {
-        Bounds { min: self.min - Vec3::splat(d), max: self.max + Vec3::splat(d) }
-    }
-}
 
 /// A triangle mesh: f32 positions and counter-clockwise (outward-facing) triangles of indices.
 ///
@@ -186,7 +128,7 @@ impl Mesh {
             vol += v;
             acc += v * (a + b + c) / 4.0;
         }
-        if vol.abs() < 1e-300 { self.bounds().center() } else { (acc / vol).as_vec3() }
+        if vol.abs() < 1e-300 { self.bounds().centre() } else { (acc / vol).as_vec3() }
     }
 
     /// A copy with vertices of bit-identical positions merged into the first one, triangles remapped
@@ -250,16 +192,6 @@ mod tests {
         let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         let polys: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
         Mesh::from_polygons(p, &polys).unwrap()
-    }
-
-    #[test]
-    fn cell_sides_of_solid_flat_and_thin_boxes() {
-        let b = |x: f32, y: f32, z: f32| Bounds { min: Vec3::ZERO, max: Vec3::new(x, y, z) };
-        assert!((b(1.0, 1.0, 1.0).cell_side(1000) - 0.1).abs() < 1e-6);
-        assert!((b(1.0, 1.0, 0.0).cell_side(100) - 0.1).abs() < 1e-6, "flat: a 10 x 10 sheet");
-        assert!((b(2.0, 0.0, 0.0).cell_side(10) - 0.2).abs() < 1e-6, "a segment");
-        assert!((b(1.0, 1.0, 0.001).cell_side(100) - 0.1).abs() < 1e-6, "thinner than a cell");
-        assert_eq!(b(0.0, 0.0, 0.0).cell_side(10), 1.0);
     }
 
     #[test]

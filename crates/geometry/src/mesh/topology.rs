@@ -1,8 +1,9 @@
 //! The edge map of a mesh and what it tells: boundary and non-manifold edges, non-manifold
 //! vertices, connected components, degenerate faces, closedness, Euler characteristic and genus.
 
+use super::components::Components;
+use super::union_find::UnionFind;
 use crate::mesh::Mesh;
-use crate::mesh::union_find::UnionFind;
 
 /// Counts that describe a mesh's topology (see [`Topology::of`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -80,7 +81,6 @@ impl Topology {
             let slot = t.iter().position(|&x| x == v).unwrap_or(0);
             f * 3 + slot as u32
         };
-        let mut comps = UnionFind::new(n);
         let (mut edges, mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) = (0, 0, 0, 0);
         let mut i = 0;
         while i < half.len() {
@@ -90,7 +90,6 @@ impl Topology {
                 j += 1;
             }
             let (u, v) = ((key >> 32) as u32, key as u32);
-            comps.union(u, v);
             edges += 1;
             match j - i {
                 1 => boundary_edges += 1,
@@ -125,11 +124,8 @@ impl Topology {
             }
         }
         let nonmanifold_vertices = nonmanifold.iter().filter(|&&b| b).count();
-        for t in tris {
-            comps.union(t[0], t[1]);
-            comps.union(t[1], t[2]);
-        }
-        let components = (0..n as u32).filter(|&v| used[v as usize] && comps.find(v) == v).count();
+        // Every unused vertex is a component of its own; the others' components are the mesh's.
+        let components = Components::of(mesh).count() - (n - used_vertices);
         let closed = boundary_edges == 0 && nonmanifold_edges == 0;
         let euler = used_vertices as i64 - edges as i64 + tris.len() as i64;
         let genus = (closed && inconsistent_edges == 0).then(|| components as i64 - euler / 2);

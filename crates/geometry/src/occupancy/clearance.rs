@@ -11,7 +11,7 @@
 /// The largest clearance recorded (six bits beside the cell's two-bit state).
 pub(super) const MAX_CLEARANCE: u8 = 63;
 
-/// The clearance of every cell, in C order over `dims`: `MAX_CLEARANCE` at most, 0 for cells
+/// The clearance of every cell, indexed x fastest over `dims` ([`super::cell_index`]): `MAX_CLEARANCE` at most, 0 for cells
 /// next to a surface cell and for surface cells themselves (`surface(i)`). Cells beyond the grid
 /// count as surface-free.
 pub(super) fn clearance(dims: [usize; 3], surface: impl Fn(usize) -> bool) -> Vec<u8> {
@@ -24,7 +24,7 @@ pub(super) fn clearance(dims: [usize; 3], surface: impl Fn(usize) -> bool) -> Ve
     for k in 0..nz {
         for j in 0..ny {
             for i in 0..nx {
-                if surface((k * ny + j) * nx + i) {
+                if surface(super::cell_index(dims, i, j, k)) {
                     d[at(i, j, k)] = 0;
                 }
             }

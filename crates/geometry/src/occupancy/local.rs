@@ -13,10 +13,13 @@
 //! A cell whose centre lies (nearly) on one of its triangles has no reference: its points go to
 //! the whole mesh.
 
-use super::{Occupancy, clears_half, winding_slope};
+use super::Occupancy;
+use super::clip::clip_to_box;
 use crate::bvh::MeshBvh;
-use crate::query::point_mesh::closest_on_triangle;
-use crate::sign::parity::{WatertightRay, inside_by_parity};
+use crate::query::point_triangle::closest_on_triangle;
+use crate::query::ray_triangle::WatertightRay;
+use crate::sign::boundary::{clears_half, winding_slope};
+use crate::sign::parity::inside_by_parity;
 use crate::sign::winding::{AMBIGUOUS, WindingTree};
 use glam::Vec3A;
 use rayon::prelude::*;
@@ -129,7 +132,7 @@ impl Local {
     /// offset, so the segment lies along no axis (nor in the plane of an axis-aligned face).
     fn via_free_neighbour(&self, occ: &Occupancy, bvh: &MeshBvh, s: usize, c: usize, centre: Vec3A) -> Option<bool> {
         let [nx, ny, nz] = occ.dims;
-        let (i, j, k) = (c % nx, (c / nx) % ny, c / (nx * ny));
+        let (i, j, k) = super::cell_ijk(occ.dims, c);
         let nudge = occ.cell * Vec3A::new(0.1183, 0.0727, 0.0531);
         let neighbours = [
             (i > 0).then(|| c - 1),
@@ -324,42 +327,6 @@ impl Local {
         let w = reference + jumps as f32;
         clears_half(w, d.length() * self.slope[s] + AMBIGUOUS)
     }
-}
-
-/// Triangle `t` clipped to the box [lo, hi] (Sutherland–Hodgman, one axis-aligned plane at a
-/// time): the polygon's corners and their count (0 when it misses the box).
-fn clip_to_box(t: [Vec3A; 3], lo: Vec3A, hi: Vec3A) -> ([Vec3A; 12], usize) {
-    // Each plane adds at most one corner: 3 + 6 ≤ 12.
-    let (mut a, mut b) = ([Vec3A::ZERO; 12], [Vec3A::ZERO; 12]);
-    a[..3].copy_from_slice(&t);
-    let (mut src, mut dst, mut len) = (&mut a, &mut b, 3);
-    for axis in 0..3 {
-        for (bound, keep_below) in [(lo[axis], false), (hi[axis], true)] {
-            let inside = |v: Vec3A| if keep_below { v[axis] <= bound } else { v[axis] >= bound };
-            if src[..len].iter().all(|v| inside(*v)) {
-                continue;
-            }
-            let mut n = 0;
-            for i in 0..len {
-                let (p, q) = (src[i], src[(i + 1) % len]);
-                if inside(p) {
-                    dst[n] = p;
-                    n += 1;
-                }
-                if inside(p) != inside(q) {
-                    let s = (bound - p[axis]) / (q[axis] - p[axis]);
-                    dst[n] = p + (q - p) * s;
-                    n += 1;
-                }
-            }
-            std::mem::swap(&mut src, &mut dst);
-            len = n;
-            if len == 0 {
-                return (*src, 0);
-            }
-        }
-    }
-    (*src, len)
 }
 
 #[cfg(test)]

@@ -1,6 +1,10 @@
 //! Geometric queries, one question for one pair of inputs a file.
 
+pub mod point_box;
 pub mod point_mesh;
 pub mod point_mesh_packet;
+pub mod point_triangle;
+pub mod ray_triangle;
+pub mod slack;
 pub mod triangle_box;
 pub mod triangle_triangle;

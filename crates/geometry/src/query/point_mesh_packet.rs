@@ -14,17 +14,21 @@
 //! them over the mesh, is therefore the single search's bit for bit (only the triangle and point
 //! of an exact tie may differ).
 
+#[cfg(target_arch = "x86_64")]
+use super::point_box::box_distance_squared;
+#[cfg(target_arch = "x86_64")]
+use super::point_triangle::closest_on_triangle;
+#[cfg(target_arch = "x86_64")]
+use super::slack::Slack;
 use crate::bvh::MeshBvh;
 #[cfg(target_arch = "x86_64")]
-use crate::bvh::wide4::{LEAF, Node4};
-use crate::bvh::wide16::Lanes16;
+use crate::bvh::wide4::{LEAF_BIT, Node4};
 #[cfg(target_arch = "x86_64")]
 use crate::bvh::{LeafTriangle, Stack};
+use crate::simd::lanes::Lanes16;
 #[cfg(target_arch = "x86_64")]
-use crate::query::point_mesh::{Slack, closest_on_triangle};
+use crate::simd::lanes::{Avx2, Avx512, Simd};
 use glam::Vec3A;
-#[cfg(target_arch = "x86_64")]
-use lanes::{Avx2, Avx512, Simd};
 
 /// The most points in a packet.
 pub const LANES: usize = 16;
@@ -92,17 +96,19 @@ pub fn closest(bvh: &MeshBvh, pk: &mut Packet, lanes: usize, seeds: &[u32]) -> b
     false
 }
 
+/// [`answer`] compiled for AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn closest16(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
-    // SAFETY: AVX-512F as the caller checked; the generic code is inlined here.
+fn closest16(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
+    // SAFETY: this function is compiled for AVX-512F and runs only where the CPU has it.
     unsafe { answer::<Avx512>(bvh, pk, seeds) }
 }
 
+/// [`answer`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn closest8(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
-    // SAFETY: AVX2 as the caller checked; the generic code is inlined here.
+fn closest8(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
+    // SAFETY: this function is compiled for AVX2 and runs only where the CPU has it.
     unsafe { answer::<Avx2>(bvh, pk, seeds) }
 }
 
@@ -136,19 +142,24 @@ struct State<S> {
     tri: S,
 }
 
+/// The packet search with lanes `S`, inlined into a function compiled for its feature.
+///
+/// # Safety
+/// The CPU must have `S`'s target feature.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
-    // SAFETY (all blocks here): the caller runs with `S`'s target features.
-    let p = unsafe { [S::load(&pk.p[0]), S::load(&pk.p[1]), S::load(&pk.p[2])] };
+    // SAFETY: the caller guarantees `S`'s feature; from here on the lane values prove it.
+    let px = unsafe { S::load(&pk.p[0]) };
+    let p = [px, px.load_like(&pk.p[1]), px.load_like(&pk.p[2])];
     let mut floor = Lanes16([0.0; LANES]);
     for (l, f) in floor.0.iter_mut().enumerate().take(S::N) {
         let m = pk.p[0].0[l].abs().max(pk.p[1].0[l].abs()).max(pk.p[2].0[l].abs());
         *f = Slack::floor(bvh, m);
     }
-    let inf = unsafe { S::splat(f32::INFINITY) };
+    let inf = px.splat_like(f32::INFINITY);
     let mut s =
-        unsafe { State { p, best: inf, open: inf, floor: S::load(&floor), q: p, tri: S::splat(f32::from_bits(0)) } };
+        State { p, best: inf, open: inf, floor: px.load_like(&floor), q: p, tri: px.splat_like(f32::from_bits(0)) };
     if !bvh.triangles.is_empty() && bvh.wide.root != u32::MAX {
         // A handful of distinct seeds (neighbours mostly share theirs).
         let mut tried = [u32::MAX; 4];
@@ -158,21 +169,19 @@ unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
                 && let Some(slot) = tried.iter_mut().find(|t| **t == u32::MAX)
             {
                 *slot = k;
-                unsafe { test_triangle(&mut s, &bvh.triangles[k as usize], k) };
+                test_triangle(&mut s, &bvh.triangles[k as usize], k);
             }
         }
-        unsafe { walk(bvh, &mut s) };
+        walk(bvh, &mut s);
     }
-    unsafe {
-        S::store(s.best, &mut pk.d2);
-        for a in 0..3 {
-            S::store(s.q[a], &mut pk.q[a]);
-        }
-        let mut t = Lanes16([0.0; LANES]);
-        S::store(s.tri, &mut t);
-        for (o, v) in pk.tri.iter_mut().zip(t.0).take(S::N) {
-            *o = v.to_bits();
-        }
+    s.best.store(&mut pk.d2);
+    for a in 0..3 {
+        s.q[a].store(&mut pk.q[a]);
+    }
+    let mut t = Lanes16([0.0; LANES]);
+    s.tri.store(&mut t);
+    for (o, v) in pk.tri.iter_mut().zip(t.0).take(S::N) {
+        *o = v.to_bits();
     }
 }
 
@@ -180,20 +189,19 @@ unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
 /// improve inside it.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
+fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
     let wide = &bvh.wide;
     let mut stack: Stack<Entry> = Stack::new();
     stack.push(Entry { d: Lanes16([0.0; LANES]), e: wide.root, count: wide.root_count });
     while let Some(en) = stack.pop() {
-        // SAFETY (all blocks here): the caller runs with `S`'s target features.
-        let dv = unsafe { S::load(&en.d) };
-        if unsafe { S::bits(S::le(dv, s.open)) } == 0 {
+        let dv = s.best.load_like(&en.d);
+        if S::bits(S::le(dv, s.open)) == 0 {
             continue;
         }
-        if en.e & LEAF != 0 {
-            let start = en.e & !LEAF;
+        if en.e & LEAF_BIT != 0 {
+            let start = en.e & !LEAF_BIT;
             for k in start..start + en.count {
-                unsafe { test_triangle(s, &bvh.triangles[k as usize], k) };
+                test_triangle(s, &bvh.triangles[k as usize], k);
             }
             continue;
         }
@@ -204,14 +212,14 @@ unsafe fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
             if node.child[c] == u32::MAX {
                 continue;
             }
-            let dc = unsafe { child_distances(node, c, &s.p) };
-            let m = unsafe { S::le(dc, s.open) };
-            if unsafe { S::bits(m) } == 0 {
+            let dc = child_distances(node, c, &s.p);
+            let m = S::le(dc, s.open);
+            if S::bits(m) == 0 {
                 continue;
             }
-            let key = unsafe { S::min_where(m, dc) };
+            let key = S::min_where(m, dc);
             let mut en = Entry { d: Lanes16([0.0; LANES]), e: node.child[c], count: node.count[c] };
-            unsafe { S::store(dc, &mut en.d) };
+            dc.store(&mut en.d);
             // Insertion by decreasing key: the nearest is pushed last, popped first.
             let mut at = n;
             while at > 0 && kids[at - 1].0 < key {
@@ -227,38 +235,25 @@ unsafe fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
     }
 }
 
-/// Squared distance from every lane's point to child `c`'s boxes: the larger of the axis-aligned
-/// and the oriented box's ([`Node4::distances_squared`]'s formula, lanes being points here).
+/// Squared distance from every lane's point to child `c`'s boxes ([`box_distance_squared`],
+/// lanes being points here).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn child_distances<S: Simd>(n: &Node4, c: usize, p: &[S; 3]) -> S {
-    // SAFETY (all blocks here): the caller runs with `S`'s target features.
-    unsafe {
-        let b = |x: f32| S::splat(x);
-        let zero = S::splat(0.0);
-        let gap = |a: usize| S::max(S::max(S::sub(b(n.min[a][c]), p[a]), S::sub(p[a], b(n.max[a][c]))), zero);
-        let (ax, ay, az) = (gap(0), gap(1), gap(2));
-        let aabb = S::add(S::add(S::mul(ax, ax), S::mul(ay, ay)), S::mul(az, az));
-        let d = [S::sub(p[0], b(n.centre[0][c])), S::sub(p[1], b(n.centre[1][c])), S::sub(p[2], b(n.centre[2][c]))];
-        let mut obb = zero;
-        for r in 0..3 {
-            let row = &n.axes[r];
-            let q = S::add(S::add(S::mul(b(row[0][c]), d[0]), S::mul(b(row[1][c]), d[1])), S::mul(b(row[2][c]), d[2]));
-            let q = S::max(S::sub(S::abs(q), b(n.half[r][c])), zero);
-            obb = S::add(obb, S::mul(q, q));
-        }
-        S::max(aabb, obb)
-    }
+fn child_distances<S: Simd>(n: &Node4, c: usize, p: &[S; 3]) -> S {
+    let b = |x: f32| p[0].splat_like(x);
+    let lanes = |v: &[glam::Vec4; 3]| [b(v[0][c]), b(v[1][c]), b(v[2][c])];
+    let axes = [lanes(&n.axes[0]), lanes(&n.axes[1]), lanes(&n.axes[2])];
+    box_distance_squared(p, &lanes(&n.min), &lanes(&n.max), &lanes(&n.centre), &axes, &lanes(&n.half))
 }
 
 /// Ericson's closest point on triangle `t` (leaf-order index `k`) for every lane, keeping it
 /// where it is no farther than the lane's best.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
-    // SAFETY (all blocks here): the caller runs with `S`'s target features.
-    unsafe {
-        let b = |x: f32| S::splat(x);
+fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
+    {
+        let proof = s.p[0];
+        let b = |x: f32| proof.splat_like(x);
         let (mul, add, sub) = (S::mul, S::add, S::sub);
         let zero = b(0.0);
         let (ab, ac, cb) = (t.b - t.a, t.c - t.a, t.c - t.b);
@@ -326,10 +321,10 @@ unsafe fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
         if bad != 0 {
             let mut lanes = [Lanes16([0.0; LANES]); 7];
             for a in 0..3 {
-                S::store(q[a], &mut lanes[a]);
-                S::store(p[a], &mut lanes[4 + a]);
+                q[a].store(&mut lanes[a]);
+                p[a].store(&mut lanes[4 + a]);
             }
-            S::store(d2, &mut lanes[3]);
+            d2.store(&mut lanes[3]);
             for l in (0..S::N).filter(|l| bad & (1 << l) != 0) {
                 let pp = Vec3A::new(lanes[4].0[l], lanes[5].0[l], lanes[6].0[l]);
                 let (qq, _) = closest_on_triangle(pp, t.a, t.b, t.c);
@@ -339,9 +334,9 @@ unsafe fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
                 lanes[3].0[l] = (qq - pp).length_squared();
             }
             for a in 0..3 {
-                q[a] = S::load(&lanes[a]);
+                q[a] = d2.load_like(&lanes[a]);
             }
-            d2 = S::load(&lanes[3]);
+            d2 = d2.load_like(&lanes[3]);
         }
         let upd = le(d2, s.best);
         if S::bits(upd) == 0 {
@@ -353,204 +348,6 @@ unsafe fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
             *sa = S::blend(upd, *sa, qa);
         }
         s.tri = S::blend(upd, s.tri, b(f32::from_bits(k)));
-    }
-}
-
-/// The lane operations the packet code is written in, for AVX-512F (sixteen lanes, bit masks)
-/// and AVX2 (eight lanes, vector masks). Each is one instruction; every method requires its
-/// type's target feature and is inlined into a function that has it.
-#[cfg(target_arch = "x86_64")]
-// Each method is unsafe only for its target feature, which is exactly its intrinsics' contract.
-#[allow(unsafe_op_in_unsafe_fn)]
-mod lanes {
-    use crate::bvh::wide16::Lanes16;
-    use std::arch::x86_64::*;
-
-    pub(super) trait Simd: Copy {
-        type M: Copy;
-        const N: usize;
-        unsafe fn splat(x: f32) -> Self;
-        unsafe fn load(l: &Lanes16) -> Self;
-        unsafe fn store(v: Self, l: &mut Lanes16);
-        unsafe fn add(a: Self, b: Self) -> Self;
-        unsafe fn sub(a: Self, b: Self) -> Self;
-        unsafe fn mul(a: Self, b: Self) -> Self;
-        unsafe fn div(a: Self, b: Self) -> Self;
-        unsafe fn max(a: Self, b: Self) -> Self;
-        unsafe fn abs(a: Self) -> Self;
-        /// a ≤ b (false where either is NaN).
-        unsafe fn le(a: Self, b: Self) -> Self::M;
-        /// a ≥ b (false where either is NaN).
-        unsafe fn ge(a: Self, b: Self) -> Self::M;
-        /// Not a < b (true where either is NaN).
-        unsafe fn not_lt(a: Self, b: Self) -> Self::M;
-        unsafe fn and(a: Self::M, b: Self::M) -> Self::M;
-        unsafe fn or(a: Self::M, b: Self::M) -> Self::M;
-        /// (not a) and b.
-        unsafe fn and_not(a: Self::M, b: Self::M) -> Self::M;
-        /// One bit per lane.
-        unsafe fn bits(m: Self::M) -> u32;
-        /// b where m, a elsewhere.
-        unsafe fn blend(m: Self::M, a: Self, b: Self) -> Self;
-        /// The smallest lane where m (m not empty).
-        unsafe fn min_where(m: Self::M, a: Self) -> f32;
-    }
-
-    /// The five lane-wise arithmetic methods, one intrinsic each.
-    macro_rules! binary_ops {
-        ($t:ident, $add:ident, $sub:ident, $mul:ident, $div:ident, $max:ident) => {
-            #[inline(always)]
-            unsafe fn add(a: Self, b: Self) -> Self {
-                $t($add(a.0, b.0))
-            }
-            #[inline(always)]
-            unsafe fn sub(a: Self, b: Self) -> Self {
-                $t($sub(a.0, b.0))
-            }
-            #[inline(always)]
-            unsafe fn mul(a: Self, b: Self) -> Self {
-                $t($mul(a.0, b.0))
-            }
-            #[inline(always)]
-            unsafe fn div(a: Self, b: Self) -> Self {
-                $t($div(a.0, b.0))
-            }
-            #[inline(always)]
-            unsafe fn max(a: Self, b: Self) -> Self {
-                $t($max(a.0, b.0))
-            }
-        };
-    }
-
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx512(__m512);
-
-    impl Simd for Avx512 {
-        type M = __mmask16;
-        const N: usize = 16;
-        #[inline(always)]
-        unsafe fn splat(x: f32) -> Self {
-            Avx512(_mm512_set1_ps(x))
-        }
-        #[inline(always)]
-        unsafe fn load(l: &Lanes16) -> Self {
-            // SAFETY: `Lanes16` is 64-byte aligned and holds sixteen floats.
-            Avx512(unsafe { _mm512_load_ps(l.0.as_ptr()) })
-        }
-        #[inline(always)]
-        unsafe fn store(v: Self, l: &mut Lanes16) {
-            // SAFETY: as for `load`.
-            unsafe { _mm512_store_ps(l.0.as_mut_ptr(), v.0) }
-        }
-        binary_ops!(Avx512, _mm512_add_ps, _mm512_sub_ps, _mm512_mul_ps, _mm512_div_ps, _mm512_max_ps);
-        #[inline(always)]
-        unsafe fn abs(a: Self) -> Self {
-            Avx512(_mm512_abs_ps(a.0))
-        }
-
-        #[inline(always)]
-        unsafe fn le(a: Self, b: Self) -> __mmask16 {
-            _mm512_cmp_ps_mask::<_CMP_LE_OQ>(a.0, b.0)
-        }
-        #[inline(always)]
-        unsafe fn ge(a: Self, b: Self) -> __mmask16 {
-            _mm512_cmp_ps_mask::<_CMP_GE_OQ>(a.0, b.0)
-        }
-        #[inline(always)]
-        unsafe fn not_lt(a: Self, b: Self) -> __mmask16 {
-            _mm512_cmp_ps_mask::<_CMP_NLT_UQ>(a.0, b.0)
-        }
-        #[inline(always)]
-        unsafe fn and(a: __mmask16, b: __mmask16) -> __mmask16 {
-            a & b
-        }
-        #[inline(always)]
-        unsafe fn or(a: __mmask16, b: __mmask16) -> __mmask16 {
-            a | b
-        }
-        #[inline(always)]
-        unsafe fn and_not(a: __mmask16, b: __mmask16) -> __mmask16 {
-            !a & b
-        }
-        #[inline(always)]
-        unsafe fn bits(m: __mmask16) -> u32 {
-            m as u32
-        }
-        #[inline(always)]
-        unsafe fn blend(m: __mmask16, a: Self, b: Self) -> Self {
-            Avx512(_mm512_mask_blend_ps(m, a.0, b.0))
-        }
-        #[inline(always)]
-        unsafe fn min_where(m: __mmask16, a: Self) -> f32 {
-            _mm512_mask_reduce_min_ps(m, a.0)
-        }
-    }
-
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx2(__m256);
-
-    impl Simd for Avx2 {
-        type M = __m256;
-        const N: usize = 8;
-        #[inline(always)]
-        unsafe fn splat(x: f32) -> Self {
-            Avx2(_mm256_set1_ps(x))
-        }
-        #[inline(always)]
-        unsafe fn load(l: &Lanes16) -> Self {
-            // SAFETY: `Lanes16` is 64-byte aligned and holds sixteen floats (eight are read).
-            Avx2(unsafe { _mm256_load_ps(l.0.as_ptr()) })
-        }
-        #[inline(always)]
-        unsafe fn store(v: Self, l: &mut Lanes16) {
-            // SAFETY: as for `load`.
-            unsafe { _mm256_store_ps(l.0.as_mut_ptr(), v.0) }
-        }
-        binary_ops!(Avx2, _mm256_add_ps, _mm256_sub_ps, _mm256_mul_ps, _mm256_div_ps, _mm256_max_ps);
-        #[inline(always)]
-        unsafe fn abs(a: Self) -> Self {
-            Avx2(_mm256_andnot_ps(_mm256_set1_ps(-0.0), a.0))
-        }
-
-        #[inline(always)]
-        unsafe fn le(a: Self, b: Self) -> __m256 {
-            _mm256_cmp_ps::<_CMP_LE_OQ>(a.0, b.0)
-        }
-        #[inline(always)]
-        unsafe fn ge(a: Self, b: Self) -> __m256 {
-            _mm256_cmp_ps::<_CMP_GE_OQ>(a.0, b.0)
-        }
-        #[inline(always)]
-        unsafe fn not_lt(a: Self, b: Self) -> __m256 {
-            _mm256_cmp_ps::<_CMP_NLT_UQ>(a.0, b.0)
-        }
-        #[inline(always)]
-        unsafe fn and(a: __m256, b: __m256) -> __m256 {
-            _mm256_and_ps(a, b)
-        }
-        #[inline(always)]
-        unsafe fn or(a: __m256, b: __m256) -> __m256 {
-            _mm256_or_ps(a, b)
-        }
-        #[inline(always)]
-        unsafe fn and_not(a: __m256, b: __m256) -> __m256 {
-            _mm256_andnot_ps(a, b)
-        }
-        #[inline(always)]
-        unsafe fn bits(m: __m256) -> u32 {
-            _mm256_movemask_ps(m) as u32
-        }
-        #[inline(always)]
-        unsafe fn blend(m: __m256, a: Self, b: Self) -> Self {
-            Avx2(_mm256_blendv_ps(a.0, b.0, m))
-        }
-        #[inline(always)]
-        unsafe fn min_where(m: __m256, a: Self) -> f32 {
-            let v = _mm256_blendv_ps(_mm256_set1_ps(f32::INFINITY), a.0, m);
-            let h = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-            let h = _mm_min_ps(h, _mm_movehl_ps(h, h));
-            _mm_cvtss_f32(_mm_min_ss(h, _mm_shuffle_ps::<1>(h, h)))
-        }
     }
 }
 

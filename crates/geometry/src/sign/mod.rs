@@ -1,5 +1,6 @@
 //! Inside or outside: ray parity (closed meshes) and the generalized winding number (any mesh).
 
+pub mod boundary;
 pub mod parity;
 pub mod winding;
 

@@ -1,8 +1,7 @@
 //! Large lookup tables on 2 MiB pages: lookups that land at random in a table of tens of
-//! megabytes otherwise miss the TLB at almost every point; on huge pages the 36 MB corner table
-//! of armadillo at N = 128 answered 10⁶ random lookups 1.5× faster here (four alternating
-//! pairs). The 8 MB occupancy grids showed no gain (their queries stay near the surface). A hint
-//! only (Linux's transparent huge pages in `madvise` mode): no effect elsewhere or when the
+//! megabytes otherwise miss the TLB at almost every point (the corner table's gain is in the
+//! benchmark report; the occupancy grids, whose queries stay near the surface, showed none). A
+//! hint only (Linux's transparent huge pages in `madvise` mode): no effect elsewhere or when the
 //! kernel declines.
 
 /// An empty vector with room for `n` items whose buffer, large enough, is marked for huge

@@ -2,7 +2,7 @@
 //! colours that show |δ|.
 
 use crate::mesh::adjacency::Adjacency;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 /// δ for every vertex into `out` (length V); a vertex without neighbours gets δ = 0.
@@ -41,7 +41,7 @@ pub fn norm_quantile(deltas: &[Vec3], q: f32) -> f32 {
     *v
 }
 
-/// Per-vertex colours for |δ|: white at 0 toward pure blue at `scale` and beyond (the seed's
+/// Per-vertex colours for |δ|: white at 0 toward pure blue at `scale` and beyond (the study's
 /// picture); `scale` is typically the 99th percentile of |δ| so a few spikes do not wash it out.
 pub fn delta_colors(deltas: &[Vec3], scale: f32) -> Vec<[u8; 3]> {
     deltas
@@ -52,6 +52,31 @@ pub fn delta_colors(deltas: &[Vec3], scale: f32) -> Vec<[u8; 3]> {
             [rg, rg, 255]
         })
         .collect()
+}
+
+/// One pass dst_i = src_i − factor · δ_i(src), in parallel; vertices without neighbours keep
+/// their position. `factor = λ` shrinks, `factor = −μ` inflates.
+pub fn laplacian_pass(src: &[Vec3], dst: &mut [Vec3], adj: &Adjacency, factor: f32) {
+    const CHUNK: usize = 2048;
+    assert!(src.len() == adj.len() && dst.len() == adj.len(), "positions and adjacency disagree on the vertex count");
+    dst.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+        let base = c * CHUNK;
+        let offs = &adj.offsets[base..base + out.len() + 1];
+        for (k, d) in out.iter_mut().enumerate() {
+            let (b, e) = (offs[k] as usize, offs[k + 1] as usize);
+            let p = Vec3A::from(src[base + k]);
+            if b == e {
+                *d = p.into();
+                continue;
+            }
+            let mut sum = Vec3A::ZERO;
+            for &j in &adj.neighbors[b..e] {
+                sum += Vec3A::from(src[j as usize]);
+            }
+            // v − f·(v − mean) = (1 − f)·v + f·mean, with one division per vertex.
+            *d = (p * (1.0 - factor) + sum * (factor / (e - b) as f32)).into();
+        }
+    });
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The corner table's lookups eight points at a time (AVX2): the same arithmetic as the scalar
 //! path in the same order (B's rigid transform, the cell, the seven lerps; no fused
 //! multiply–adds), so φ, the cell and the moved box agree bit for bit. Each point's two quads
-//! are loaded whole and transposed into corner lanes (1.4× the same lookup by gathers).
+//! are loaded whole and transposed into corner lanes (cheaper than gathering each corner).
 //!
 //! Two callers: the SDF method's per-vertex pass ([`pass`], B's vertices moved and boxed on the
 //! way) and [`phi_batch`] (φ at given points).

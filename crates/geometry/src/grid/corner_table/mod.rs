@@ -18,8 +18,9 @@ use glam::{Vec3A, Vec4};
 pub struct CornerTable {
     lookup: CellLookup,
     quads: Vec<Vec4>,
-    /// The least φ over each block of `BLOCK`³ cells (its corners included), indexed like the
-    /// blocks in C order: a point whose block's least φ is ≥ 0 has trilinear φ ≥ 0 (each lerp
+    /// The least φ over each block of 2^`BLOCK_SHIFT` cells a side (its corners included; with
+    /// `BLOCK_SHIFT` = 0, one cell: the least of its 8 corners), indexed like the blocks in C
+    /// order: a point whose block's least φ is ≥ 0 has trilinear φ ≥ 0 (each lerp
     /// of non-negative values with a fraction in [0, 1] rounds to a non-negative value), so
     /// the per-vertex pass answers "not inside" from one float instead of eight.
     coarse: Vec<f32>,
@@ -28,7 +29,9 @@ pub struct CornerTable {
     coarse_nz: i32,
 }
 
-/// Cells per block edge in [`CornerTable`]'s coarse minima (a power of two).
+/// log2 of the cells per block edge in [`CornerTable`]'s coarse minima: 0, blocks of one cell
+/// (one float per cell, a quarter of the quads' memory), the size that served the SDF method
+/// best; larger blocks answer fewer lanes.
 pub(crate) const BLOCK_SHIFT: u32 = 0;
 
 impl CornerTable {
@@ -130,8 +133,8 @@ impl CornerTable {
 }
 
 /// The least φ over each block of cells (see [`CornerTable::coarse`]) and the blocks along x,
-/// y, z: block b spans cells [b·BLOCK, (b + 1)·BLOCK) up to the last cell, so the samples
-/// [b·BLOCK, (b + 1)·BLOCK] up to the last sample.
+/// y, z: with B = 2^`BLOCK_SHIFT`, block b spans cells [b·B, (b + 1)·B) up to the last cell, so
+/// the samples [b·B, (b + 1)·B] up to the last sample.
 fn coarse_minima(spec: &GridSpec, lookup: &CellLookup, values: &[f32]) -> (Vec<f32>, [i32; 3]) {
     let d = spec.dims.as_ivec3();
     let blocks = (lookup.last >> BLOCK_SHIFT as i32) + 1;

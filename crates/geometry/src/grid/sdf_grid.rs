@@ -1,0 +1,131 @@
+//! A sampled signed distance field: φ at every sample of a [`GridSpec`] and, optionally, the
+//! vector force field, with trilinear and inverse-distance lookups.
+
+use super::spec::GridSpec;
+use crate::baseline::idw::{idw_weights, weighted_sum};
+use glam::{UVec3, Vec3};
+
+/// A sampled signed distance field: φ at every sample (negative inside) and, optionally, the
+/// vector force field (unit vector toward the nearest surface point at inside samples, else 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SdfGrid {
+    /// Where the samples are.
+    pub spec: GridSpec,
+    /// φ per sample, C order.
+    pub values: Vec<f32>,
+    /// The VFF per sample, C order, when baked.
+    pub vff: Option<Vec<Vec3>>,
+}
+
+/// How a value between samples is interpolated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interp {
+    /// Trilinear over the 8 corners of the cell.
+    Trilinear,
+    /// The study's inverse-distance weights w_i = 1/|p − corner_i| (a corner hit exactly takes its value).
+    Idw,
+}
+
+impl std::str::FromStr for Interp {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "trilinear" => Ok(Interp::Trilinear),
+            "idw" => Ok(Interp::Idw),
+            _ => Err(format!("unknown interpolation '{s}' (trilinear or idw)")),
+        }
+    }
+}
+
+impl SdfGrid {
+    /// The 8 corner weights of `p`'s cell (same order as [`SdfGrid::corner_indices`]), or `None`
+    /// outside the grid.
+    #[inline(always)]
+    pub fn weights(&self, p: Vec3, interp: Interp) -> Option<([usize; 8], [f32; 8])> {
+        let (c, f) = self.spec.locate(p)?;
+        let idx = self.corner_indices(c);
+        let w = match interp {
+            Interp::Trilinear => {
+                let (x, y, z) = (f.x, f.y, f.z);
+                let (ix, iy, iz) = (1.0 - x, 1.0 - y, 1.0 - z);
+                [ix * iy * iz, ix * iy * z, ix * y * iz, ix * y * z, x * iy * iz, x * iy * z, x * y * iz, x * y * z]
+            }
+            Interp::Idw => idw_weights(f, self.spec.spacing),
+        };
+        Some((idx, w))
+    }
+
+    /// Linear indices of the 8 corners of cell `c`: (di, dj, dk) in binary order 000, 001, …, 111.
+    #[inline(always)]
+    pub fn corner_indices(&self, c: UVec3) -> [usize; 8] {
+        let base = self.spec.index(c.x, c.y, c.z);
+        let (sz, sy) = (1usize, self.spec.dims.z as usize);
+        let sx = sy * self.spec.dims.y as usize;
+        [base, base + sz, base + sy, base + sy + sz, base + sx, base + sx + sz, base + sx + sy, base + sx + sy + sz]
+    }
+
+    /// The linear index of the cell's (0, 0, 0) corner and the fractions within it, or `None`
+    /// outside the grid (see [`CellLookup::cell`]).
+    #[inline(always)]
+    pub fn cell(&self, p: Vec3) -> Option<(usize, Vec3)> {
+        self.spec.lookup().cell(p.into()).map(|(b, f)| (b, f.into()))
+    }
+
+    /// Trilinear interpolation of `data` (φ or the VFF) in the cell at `base` with fractions `f`
+    /// (see [`CellLookup::lerp`]).
+    #[inline(always)]
+    pub fn lerp_cell<T>(&self, data: &[T], base: usize, f: Vec3) -> T
+    where
+        T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
+    {
+        self.spec.lookup().lerp(data, base, f.into())
+    }
+
+    /// Trilinear φ at `p` (None outside the grid): [`SdfGrid::sample`] with
+    /// [`Interp::Trilinear`], through the per-vertex loops' fast path.
+    #[inline(always)]
+    pub fn trilinear(&self, p: Vec3) -> Option<f32> {
+        let (base, f) = self.cell(p)?;
+        Some(self.lerp_cell(&self.values, base, f))
+    }
+
+    /// φ at `p` (None outside the grid).
+    #[inline]
+    pub fn sample(&self, p: Vec3, interp: Interp) -> Option<f32> {
+        let (idx, w) = self.weights(p, interp)?;
+        Some(weighted_sum(&idx, &w, &self.values))
+    }
+
+    /// The VFF at `p`, interpolated the same way (None outside the grid or without a VFF).
+    #[inline]
+    pub fn sample_vff(&self, p: Vec3, interp: Interp) -> Option<Vec3> {
+        let vff = self.vff.as_ref()?;
+        let (idx, w) = self.weights(p, interp)?;
+        Some(weighted_sum(&idx, &w, vff))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trilinear_reproduces_a_linear_field_and_idw_hits_corners() {
+        let spec = GridSpec { origin: Vec3::ZERO, spacing: 0.5, dims: UVec3::new(3, 4, 5) };
+        let f = |p: Vec3| 1.0 + 2.0 * p.x - 3.0 * p.y + 0.5 * p.z;
+        let mut values = vec![0.0; spec.len().unwrap()];
+        for i in 0..3 {
+            for j in 0..4 {
+                for k in 0..5 {
+                    values[spec.index(i, j, k)] = f(spec.point(i, j, k));
+                }
+            }
+        }
+        let g = SdfGrid { spec, values, vff: None };
+        for p in [Vec3::new(0.3, 0.7, 1.1), Vec3::new(1.0, 1.5, 2.0), Vec3::ZERO] {
+            assert!((g.sample(p, Interp::Trilinear).unwrap() - f(p)).abs() < 1e-5, "{p}");
+        }
+        assert_eq!(g.sample(Vec3::new(0.5, 1.0, 1.5), Interp::Idw).unwrap(), f(Vec3::new(0.5, 1.0, 1.5)));
+        assert!(g.sample(Vec3::new(-0.1, 0.0, 0.0), Interp::Trilinear).is_none());
+    }
+}

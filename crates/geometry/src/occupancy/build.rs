@@ -1,0 +1,239 @@
+//! Building the grid: the surface's cells marked by triangle–box tests, the regions between
+//! them filled from one answer each (parity) or decided by the winding number's slope bound, the
+//! surface cells' local data, and the clearances.
+
+use super::{
+    BLOCK, CELLS_PER_TRIANGLE, INSIDE, MAX_CELLS, MAX_WINDING_CELLS, MAX_WINDING_WORK, MIN_CELLS, OUTSIDE, Occupancy,
+    STATE, SURFACE, UNKNOWN, cell_ijk, cell_index, clearance, local,
+};
+use crate::bvh::MeshBvh;
+use crate::mesh::Bounds;
+use crate::query::triangle_box::triangle_overlaps_box;
+use crate::sign::boundary::{boundary_edges, clears_half, winding_slope};
+use crate::sign::parity::inside_by_parity;
+use crate::sign::winding::{AMBIGUOUS, WindingTree};
+use glam::{IVec3, Vec3, Vec3A};
+use rayon::prelude::*;
+
+impl Occupancy {
+    /// The grid for a closed mesh's BVH and box, about `CELLS_PER_TRIANGLE` cells per
+    /// triangle with near-cubic cells. Costs one pass over the triangles, one over the cells and
+    /// one parity query per connected region of surface-free cells.
+    pub fn new(bvh: &MeshBvh, bounds: &Bounds) -> Occupancy {
+        let target = (bvh.triangles.len() * CELLS_PER_TRIANGLE).clamp(MIN_CELLS, MAX_CELLS);
+        Self::with_cells(bvh, bounds, target)
+    }
+
+    /// As [`Occupancy::new`] with about `target` cells.
+    pub fn with_cells(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> Occupancy {
+        let (mut occ, pairs) = Self::marked(bvh, bounds, target);
+        occ.fill(bvh);
+        occ.local = local::Local::for_parity(&occ, bvh, pairs);
+        occ.add_clearance();
+        occ
+    }
+
+    /// The grid for a mesh whose inside is w > ½ (any mesh: open, non-manifold, self-crossing),
+    /// with `tree` built on `bvh`: about 512 cells per triangle, at most [`MAX_WINDING_CELLS`]
+    /// (fine cells leave fewer points near the boundary undecided: on suzanne 4× the cells
+    /// halved them). `None` when the mesh's boundary is so long that bounding the cells would
+    /// cost more than it saves.
+    pub fn for_winding(bvh: &MeshBvh, tree: &WindingTree, bounds: &Bounds) -> Option<Occupancy> {
+        Self::for_winding_with_cells(bvh, tree, bounds, MAX_WINDING_CELLS)
+    }
+
+    /// As [`Occupancy::for_winding`] with at most `max_cells` cells (each costs about one
+    /// hierarchical evaluation to build).
+    pub fn for_winding_with_cells(
+        bvh: &MeshBvh,
+        tree: &WindingTree,
+        bounds: &Bounds,
+        max_cells: usize,
+    ) -> Option<Occupancy> {
+        let edges = boundary_edges(bvh);
+        let target = (bvh.triangles.len() * 4 * CELLS_PER_TRIANGLE)
+            .clamp(MIN_CELLS, max_cells.max(MIN_CELLS))
+            .min(MAX_WINDING_WORK / edges.len().max(1));
+        if target < MIN_CELLS / 8 {
+            return None;
+        }
+        let (mut occ, pairs) = Self::marked(bvh, bounds, target);
+        let radius = occ.radius();
+        let dims = occ.dims;
+        let (origin, cell) = (occ.origin, occ.cell);
+        let blocks = occ.surface_free_blocks(bvh, tree, &edges);
+        let [bx, by, _] = occ.dims.map(|n| n.div_ceil(BLOCK));
+        occ.cells.par_iter_mut().enumerate().with_min_len(64).for_each(|(idx, c)| {
+            if *c == SURFACE {
+                return;
+            }
+            let (i, j, k) = cell_ijk(dims, idx);
+            if let Some(state) = blocks[(k / BLOCK * by + j / BLOCK) * bx + i / BLOCK] {
+                *c = state;
+                return;
+            }
+            let centre = origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
+            *c = SURFACE;
+            let slope = winding_slope(&edges, centre, radius);
+            let spread = radius * slope + AMBIGUOUS;
+            if spread >= 0.5 {
+                return;
+            }
+            if let Some(inside) = clears_half(tree.winding_number(bvh, centre.into()), spread) {
+                *c = if inside { INSIDE } else { OUTSIDE };
+            }
+        });
+        occ.local = local::Local::for_winding(&occ, bvh, tree, &edges, pairs);
+        occ.add_clearance();
+        Some(occ)
+    }
+
+    /// Per block of [`BLOCK`]³ cells (x fastest), the state every cell in it has when one
+    /// evaluation at its centre decides the whole block: it holds no surface cell (so w is
+    /// smooth across it, its cells' padded boxes being clear of every triangle) and w there is
+    /// farther from ½ than the slope bound from the boundary edges times the block's radius, plus
+    /// the evaluation's error. On a closed mesh the bound is 0 (w is constant off the surface),
+    /// so every surface-free block is decided; on an open one, those far from the boundary.
+    fn surface_free_blocks(&self, bvh: &MeshBvh, tree: &WindingTree, edges: &[(Vec3A, Vec3A, f32)]) -> Vec<Option<u8>> {
+        let [nx, ny, nz] = self.dims;
+        let [bx, by, bz] = self.dims.map(|n| n.div_ceil(BLOCK));
+        (0..bx * by * bz)
+            .into_par_iter()
+            .map(|b| {
+                let lo = [b % bx, (b / bx) % by, b / (bx * by)].map(|v| v * BLOCK);
+                let hi = [(lo[0] + BLOCK).min(nx), (lo[1] + BLOCK).min(ny), (lo[2] + BLOCK).min(nz)];
+                for k in lo[2]..hi[2] {
+                    for j in lo[1]..hi[1] {
+                        let row = (k * ny + j) * nx;
+                        if self.cells[row + lo[0]..row + hi[0]].contains(&SURFACE) {
+                            return None;
+                        }
+                    }
+                }
+                let corner = |v: [usize; 3]| Vec3A::new(v[0] as f32, v[1] as f32, v[2] as f32) * self.cell;
+                let (a, z) = (self.origin + corner(lo), self.origin + corner(hi));
+                let centre = (a + z) * 0.5;
+                // The block's half diagonal with the cells' padding factor (see `radius`).
+                let radius = ((z - a) * 0.5025).length();
+                let spread = radius * winding_slope(edges, centre, radius) + AMBIGUOUS;
+                if spread >= 0.5 {
+                    return None;
+                }
+                clears_half(tree.winding_number(bvh, centre.into()), spread)
+                    .map(|inside| if inside { INSIDE } else { OUTSIDE })
+            })
+            .collect()
+    }
+
+    /// An empty grid of about `target` near-cubic cells over `bounds` with the surface's cells
+    /// marked, and the (cell, leaf-order triangle) pairs that marked them.
+    fn marked(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> (Occupancy, Vec<(u32, u32)>) {
+        let size = bounds.size().max(Vec3::splat(f32::MIN_POSITIVE));
+        let side = bounds.cell_side(target).max(size.max_element() / 1024.0);
+        let dims = (size / side).ceil().clamp(Vec3::ONE, Vec3::splat(1024.0)).as_uvec3();
+        let dims = [dims.x as usize, dims.y as usize, dims.z as usize];
+        let cell = size / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
+        let mut occ = Occupancy {
+            min: bounds.min.into(),
+            max: bounds.max.into(),
+            last: IVec3::new(dims[0] as i32 - 1, dims[1] as i32 - 1, dims[2] as i32 - 1),
+            origin: bounds.min.into(),
+            inv_cell: (Vec3::ONE / cell).into(),
+            cell: cell.into(),
+            dims,
+            cells: vec![UNKNOWN; dims[0] * dims[1] * dims[2]],
+            local: local::Local::default(),
+        };
+        let pairs = occ.mark_surface(bvh);
+        (occ, pairs)
+    }
+
+    /// Packs each cell's clearance above its state (once the states are final).
+    fn add_clearance(&mut self) {
+        let cl = clearance::clearance(self.dims, |c| self.cells[c] & STATE == SURFACE);
+        for (c, m) in self.cells.iter_mut().zip(cl) {
+            *c |= m << 2;
+        }
+    }
+
+    /// The cells a box [lo, hi] overlaps along each axis (clamped to the grid).
+    fn index_range(&self, lo: Vec3A, hi: Vec3A) -> [std::ops::RangeInclusive<usize>; 3] {
+        let (a, b) = ((lo - self.origin) * self.inv_cell, (hi - self.origin) * self.inv_cell);
+        std::array::from_fn(|d| {
+            let last = self.dims[d] - 1;
+            let from = (a[d].max(0.0) as usize).min(last);
+            let to = (b[d].max(0.0) as usize).min(last);
+            from..=to
+        })
+    }
+
+    /// Marks every cell a triangle touches, returning the (cell, triangle) pairs. Each
+    /// triangle's box is padded by a thousandth of a cell so rounding in the queries' cell index
+    /// never lands a point next to the surface in an unmarked cell.
+    fn mark_surface(&mut self, bvh: &MeshBvh) -> Vec<(u32, u32)> {
+        let cell = self.cell;
+        let mut pairs = Vec::with_capacity(bvh.triangles.len() * 4);
+        let pad = cell * 1e-3;
+        let half = cell * 0.5 + pad;
+        for (ti, t) in bvh.triangles.iter().enumerate() {
+            let (lo, hi) = (t.a.min(t.b).min(t.c) - pad, t.a.max(t.b).max(t.c) + pad);
+            let [ri, rj, rk] = self.index_range(lo, hi);
+            // Small triangles touch every cell of their box; test big ones cell by cell.
+            let few = ri.clone().count() * rj.clone().count() * rk.clone().count() <= 8;
+            for k in rk {
+                for j in rj.clone() {
+                    for i in ri.clone() {
+                        let centre = self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
+                        if few || triangle_overlaps_box(t.a, t.b, t.c, centre, half) {
+                            let c = cell_index(self.dims, i, j, k);
+                            self.cells[c] = SURFACE;
+                            pairs.push((c as u32, ti as u32));
+                        }
+                    }
+                }
+            }
+        }
+        pairs
+    }
+
+    /// Gives every face-connected region of unmarked cells the parity answer at one of its cells.
+    fn fill(&mut self, bvh: &MeshBvh) {
+        let [nx, ny, nz] = self.dims;
+        let mut stack = Vec::new();
+        for start in 0..self.cells.len() {
+            if self.cells[start] != UNKNOWN {
+                continue;
+            }
+            let status = if inside_by_parity(bvh, self.centre(start).into()) { INSIDE } else { OUTSIDE };
+            self.cells[start] = status;
+            stack.push(start);
+            while let Some(c) = stack.pop() {
+                let (i, j, k) = cell_ijk(self.dims, c);
+                let mut visit = |n: usize| {
+                    if self.cells[n] == UNKNOWN {
+                        self.cells[n] = status;
+                        stack.push(n);
+                    }
+                };
+                if i > 0 {
+                    visit(c - 1);
+                }
+                if i + 1 < nx {
+                    visit(c + 1);
+                }
+                if j > 0 {
+                    visit(c - nx);
+                }
+                if j + 1 < ny {
+                    visit(c + nx);
+                }
+                if k > 0 {
+                    visit(c - nx * ny);
+                }
+                if k + 1 < nz {
+                    visit(c + nx * ny);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,112 @@
+//! The closest point on one triangle to a point (Ericson, Real-Time Collision Detection
+//! §5.1.5), and which feature of the triangle it lies on.
+
+use glam::Vec3A;
+
+/// Which part of a triangle the closest point lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    /// The interior of the face.
+    Face,
+    /// Edge k: 0 = ab, 1 = bc, 2 = ca.
+    Edge(u8),
+    /// Corner k: 0 = a, 1 = b, 2 = c.
+    Vertex(u8),
+}
+
+/// The closest point on triangle (a, b, c) to `p`, and the feature it lies on. Degenerate
+/// triangles (segments, points) get the closest point on what they are.
+#[inline]
+pub fn closest_on_triangle(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feature) {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, Feature::Vertex(0));
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, Feature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (a + v * ab, Feature::Edge(0));
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, Feature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (a + w * ac, Feature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + w * (c - b), Feature::Edge(1));
+    }
+    let denom = va + vb + vc;
+    if denom.abs() <= f32::MIN_POSITIVE || !denom.is_finite() {
+        // Collinear corners that passed the region tests: take the best of the three edges.
+        return closest_on_degenerate(p, a, b, c);
+    }
+    let inv = 1.0 / denom;
+    let v = vb * inv;
+    let w = vc * inv;
+    (a + ab * v + ac * w, Feature::Face)
+}
+
+fn closest_on_degenerate(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feature) {
+    let seg = |s: Vec3A, e: Vec3A| {
+        let d = e - s;
+        let l = d.dot(d);
+        let t = if l > 0.0 { ((p - s).dot(d) / l).clamp(0.0, 1.0) } else { 0.0 };
+        s + d * t
+    };
+    let cands = [(seg(a, b), Feature::Edge(0)), (seg(b, c), Feature::Edge(1)), (seg(c, a), Feature::Edge(2))];
+    let mut best = cands[0];
+    for c in &cands[1..] {
+        if (c.0 - p).length_squared() < (best.0 - p).length_squared() {
+            best = *c;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regions_of_a_right_triangle() {
+        let (a, b, c) = (Vec3A::ZERO, Vec3A::X, Vec3A::Y);
+        let cases = [
+            (Vec3A::new(0.2, 0.2, 1.0), Vec3A::new(0.2, 0.2, 0.0), Feature::Face),
+            (Vec3A::new(-1.0, -1.0, 0.0), a, Feature::Vertex(0)),
+            (Vec3A::new(2.0, -0.5, 0.0), b, Feature::Vertex(1)),
+            (Vec3A::new(-0.5, 3.0, 0.0), c, Feature::Vertex(2)),
+            (Vec3A::new(0.5, -1.0, 0.3), Vec3A::new(0.5, 0.0, 0.0), Feature::Edge(0)),
+            (Vec3A::new(1.0, 1.0, 0.0), Vec3A::new(0.5, 0.5, 0.0), Feature::Edge(1)),
+            (Vec3A::new(-1.0, 0.5, 0.0), Vec3A::new(0.0, 0.5, 0.0), Feature::Edge(2)),
+        ];
+        for (p, q, f) in cases {
+            let (got, gf) = closest_on_triangle(p, a, b, c);
+            assert!((got - q).length() < 1e-6, "{p}: {got} vs {q}");
+            assert_eq!(gf, f, "{p}");
+        }
+    }
+
+    #[test]
+    fn degenerate_triangle_is_a_segment() {
+        let (q, _) = closest_on_triangle(Vec3A::new(0.5, 1.0, 0.0), Vec3A::ZERO, Vec3A::X, Vec3A::X * 2.0);
+        assert!((q - Vec3A::new(0.5, 0.0, 0.0)).length() < 1e-6);
+    }
+}
