@@ -24,7 +24,7 @@ pub fn idw_weights(f: Vec3, h: f32) -> [f32; 8] {
     w
 }
 
-/// Σ w_k · data[idx_k] over a cell's 8 corners, in corner order (φ or the VFF).
+/// Σ w_k · data\[idx_k\] over a cell's 8 corners, in corner order (φ or the VFF).
 #[inline]
 pub fn weighted_sum<T>(idx: &[usize; 8], w: &[f32; 8], data: &[T]) -> T
 where

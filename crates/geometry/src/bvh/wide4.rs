@@ -7,7 +7,7 @@
 //! the side it bounds the distance far more tightly than the axis-aligned one (far from the
 //! surface most of the leaves near the closest point are rejected by it alone).
 
-use super::OrientedBox;
+use super::oriented_box::OrientedBox;
 use crate::query::point_box::box_distance_squared;
 use glam::{Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;

@@ -65,14 +65,14 @@ impl SdfGrid {
     }
 
     /// The linear index of the cell's (0, 0, 0) corner and the fractions within it, or `None`
-    /// outside the grid (see [`CellLookup::cell`]).
+    /// outside the grid (see [`CellLookup::cell`](super::CellLookup::cell)).
     #[inline(always)]
     pub fn cell(&self, p: Vec3) -> Option<(usize, Vec3)> {
         self.spec.lookup().cell(p.into()).map(|(b, f)| (b, f.into()))
     }
 
     /// Trilinear interpolation of `data` (φ or the VFF) in the cell at `base` with fractions `f`
-    /// (see [`CellLookup::lerp`]).
+    /// (see [`CellLookup::lerp`](super::CellLookup::lerp)).
     #[inline(always)]
     pub fn lerp_cell<T>(&self, data: &[T], base: usize, f: Vec3) -> T
     where

@@ -2,9 +2,9 @@
 //! them filled from one answer each (parity) or decided by the winding number's slope bound, the
 //! surface cells' local data, and the clearances.
 
+use super::cells::{Cells, INSIDE, OUTSIDE, STATE, SURFACE, UNKNOWN, cell_ijk, cell_index};
 use super::{
-    BLOCK, CELLS_PER_TRIANGLE, INSIDE, MAX_CELLS, MAX_WINDING_CELLS, MAX_WINDING_WORK, MIN_CELLS, OUTSIDE, Occupancy,
-    STATE, SURFACE, UNKNOWN, cell_ijk, cell_index, clearance, local,
+    BLOCK, CELLS_PER_TRIANGLE, MAX_CELLS, MAX_WINDING_CELLS, MAX_WINDING_WORK, MIN_CELLS, Occupancy, clearance, local,
 };
 use crate::bvh::MeshBvh;
 use crate::mesh::Bounds;
@@ -28,7 +28,7 @@ impl Occupancy {
     pub fn with_cells(bvh: &MeshBvh, bounds: &Bounds, target: usize) -> Occupancy {
         let (mut occ, pairs) = Self::marked(bvh, bounds, target);
         occ.fill(bvh);
-        occ.local = local::Local::for_parity(&occ, bvh, pairs);
+        occ.local = local::Local::for_parity(&occ.grid, bvh, pairs);
         occ.add_clearance();
         occ
     }
@@ -58,12 +58,12 @@ impl Occupancy {
             return None;
         }
         let (mut occ, pairs) = Self::marked(bvh, bounds, target);
-        let radius = occ.radius();
-        let dims = occ.dims;
-        let (origin, cell) = (occ.origin, occ.cell);
+        let radius = occ.grid.radius();
+        let dims = occ.grid.dims;
+        let (origin, cell) = (occ.grid.origin, occ.grid.cell);
         let blocks = occ.surface_free_blocks(bvh, tree, &edges);
-        let [bx, by, _] = occ.dims.map(|n| n.div_ceil(BLOCK));
-        occ.cells.par_iter_mut().enumerate().with_min_len(64).for_each(|(idx, c)| {
+        let [bx, by, _] = occ.grid.dims.map(|n| n.div_ceil(BLOCK));
+        occ.grid.cells.par_iter_mut().enumerate().with_min_len(64).for_each(|(idx, c)| {
             if *c == SURFACE {
                 return;
             }
@@ -83,7 +83,7 @@ impl Occupancy {
                 *c = if inside { INSIDE } else { OUTSIDE };
             }
         });
-        occ.local = local::Local::for_winding(&occ, bvh, tree, &edges, pairs);
+        occ.local = local::Local::for_winding(&occ.grid, bvh, tree, &edges, pairs);
         occ.add_clearance();
         Some(occ)
     }
@@ -95,8 +95,8 @@ impl Occupancy {
     /// the evaluation's error. On a closed mesh the bound is 0 (w is constant off the surface),
     /// so every surface-free block is decided; on an open one, those far from the boundary.
     fn surface_free_blocks(&self, bvh: &MeshBvh, tree: &WindingTree, edges: &[(Vec3A, Vec3A, f32)]) -> Vec<Option<u8>> {
-        let [nx, ny, nz] = self.dims;
-        let [bx, by, bz] = self.dims.map(|n| n.div_ceil(BLOCK));
+        let [nx, ny, nz] = self.grid.dims;
+        let [bx, by, bz] = self.grid.dims.map(|n| n.div_ceil(BLOCK));
         (0..bx * by * bz)
             .into_par_iter()
             .map(|b| {
@@ -105,13 +105,13 @@ impl Occupancy {
                 for k in lo[2]..hi[2] {
                     for j in lo[1]..hi[1] {
                         let row = (k * ny + j) * nx;
-                        if self.cells[row + lo[0]..row + hi[0]].contains(&SURFACE) {
+                        if self.grid.cells[row + lo[0]..row + hi[0]].contains(&SURFACE) {
                             return None;
                         }
                     }
                 }
-                let corner = |v: [usize; 3]| Vec3A::new(v[0] as f32, v[1] as f32, v[2] as f32) * self.cell;
-                let (a, z) = (self.origin + corner(lo), self.origin + corner(hi));
+                let corner = |v: [usize; 3]| Vec3A::new(v[0] as f32, v[1] as f32, v[2] as f32) * self.grid.cell;
+                let (a, z) = (self.grid.origin + corner(lo), self.grid.origin + corner(hi));
                 let centre = (a + z) * 0.5;
                 // The block's half diagonal with the cells' padding factor (see `radius`).
                 let radius = ((z - a) * 0.5025).length();
@@ -133,7 +133,7 @@ impl Occupancy {
         let dims = (size / side).ceil().clamp(Vec3::ONE, Vec3::splat(1024.0)).as_uvec3();
         let dims = [dims.x as usize, dims.y as usize, dims.z as usize];
         let cell = size / Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
-        let mut occ = Occupancy {
+        let grid = Cells {
             min: bounds.min.into(),
             max: bounds.max.into(),
             last: IVec3::new(dims[0] as i32 - 1, dims[1] as i32 - 1, dims[2] as i32 - 1),
@@ -142,25 +142,25 @@ impl Occupancy {
             cell: cell.into(),
             dims,
             cells: vec![UNKNOWN; dims[0] * dims[1] * dims[2]],
-            local: local::Local::default(),
         };
+        let mut occ = Occupancy { grid, local: local::Local::default() };
         let pairs = occ.mark_surface(bvh);
         (occ, pairs)
     }
 
     /// Packs each cell's clearance above its state (once the states are final).
     fn add_clearance(&mut self) {
-        let cl = clearance::clearance(self.dims, |c| self.cells[c] & STATE == SURFACE);
-        for (c, m) in self.cells.iter_mut().zip(cl) {
+        let cl = clearance::clearance(self.grid.dims, |c| self.grid.cells[c] & STATE == SURFACE);
+        for (c, m) in self.grid.cells.iter_mut().zip(cl) {
             *c |= m << 2;
         }
     }
 
     /// The cells a box [lo, hi] overlaps along each axis (clamped to the grid).
     fn index_range(&self, lo: Vec3A, hi: Vec3A) -> [std::ops::RangeInclusive<usize>; 3] {
-        let (a, b) = ((lo - self.origin) * self.inv_cell, (hi - self.origin) * self.inv_cell);
+        let (a, b) = ((lo - self.grid.origin) * self.grid.inv_cell, (hi - self.grid.origin) * self.grid.inv_cell);
         std::array::from_fn(|d| {
-            let last = self.dims[d] - 1;
+            let last = self.grid.dims[d] - 1;
             let from = (a[d].max(0.0) as usize).min(last);
             let to = (b[d].max(0.0) as usize).min(last);
             from..=to
@@ -171,7 +171,7 @@ impl Occupancy {
     /// triangle's box is padded by a thousandth of a cell so rounding in the queries' cell index
     /// never lands a point next to the surface in an unmarked cell.
     fn mark_surface(&mut self, bvh: &MeshBvh) -> Vec<(u32, u32)> {
-        let cell = self.cell;
+        let cell = self.grid.cell;
         let mut pairs = Vec::with_capacity(bvh.triangles.len() * 4);
         let pad = cell * 1e-3;
         let half = cell * 0.5 + pad;
@@ -183,10 +183,10 @@ impl Occupancy {
             for k in rk {
                 for j in rj.clone() {
                     for i in ri.clone() {
-                        let centre = self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
+                        let centre = self.grid.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
                         if few || triangle_overlaps_box(t.a, t.b, t.c, centre, half) {
-                            let c = cell_index(self.dims, i, j, k);
-                            self.cells[c] = SURFACE;
+                            let c = cell_index(self.grid.dims, i, j, k);
+                            self.grid.cells[c] = SURFACE;
                             pairs.push((c as u32, ti as u32));
                         }
                     }
@@ -198,20 +198,20 @@ impl Occupancy {
 
     /// Gives every face-connected region of unmarked cells the parity answer at one of its cells.
     fn fill(&mut self, bvh: &MeshBvh) {
-        let [nx, ny, nz] = self.dims;
+        let [nx, ny, nz] = self.grid.dims;
         let mut stack = Vec::new();
-        for start in 0..self.cells.len() {
-            if self.cells[start] != UNKNOWN {
+        for start in 0..self.grid.cells.len() {
+            if self.grid.cells[start] != UNKNOWN {
                 continue;
             }
-            let status = if inside_by_parity(bvh, self.centre(start).into()) { INSIDE } else { OUTSIDE };
-            self.cells[start] = status;
+            let status = if inside_by_parity(bvh, self.grid.centre(start).into()) { INSIDE } else { OUTSIDE };
+            self.grid.cells[start] = status;
             stack.push(start);
             while let Some(c) = stack.pop() {
-                let (i, j, k) = cell_ijk(self.dims, c);
+                let (i, j, k) = cell_ijk(self.grid.dims, c);
                 let mut visit = |n: usize| {
-                    if self.cells[n] == UNKNOWN {
-                        self.cells[n] = status;
+                    if self.grid.cells[n] == UNKNOWN {
+                        self.grid.cells[n] = status;
                         stack.push(n);
                     }
                 };

@@ -24,7 +24,7 @@ pub(super) fn clearance(dims: [usize; 3], surface: impl Fn(usize) -> bool) -> Ve
     for k in 0..nz {
         for j in 0..ny {
             for i in 0..nx {
-                if surface(super::cell_index(dims, i, j, k)) {
+                if surface(super::cells::cell_index(dims, i, j, k)) {
                     d[at(i, j, k)] = 0;
                 }
             }

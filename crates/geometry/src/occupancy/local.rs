@@ -13,7 +13,7 @@
 //! A cell whose centre lies (nearly) on one of its triangles has no reference: its points go to
 //! the whole mesh.
 
-use super::Occupancy;
+use super::cells::Cells;
 use super::clip::clip_to_box;
 use crate::bvh::MeshBvh;
 use crate::query::point_triangle::closest_on_triangle;
@@ -64,7 +64,7 @@ const BELOW_IN: u8 = 8;
 impl Local {
     /// Lists and centre answers by parity: from a surface-free face neighbour where the cell
     /// has one, else by the three-ray vote at the centre.
-    pub(super) fn for_parity(occ: &Occupancy, bvh: &MeshBvh, pairs: Vec<(u32, u32)>) -> Local {
+    pub(super) fn for_parity(occ: &Cells, bvh: &MeshBvh, pairs: Vec<(u32, u32)>) -> Local {
         let mut local = Self::lists(occ, pairs);
         let cells = local.cell_ids();
         let clear = occ.radius() * 2e-4;
@@ -89,7 +89,7 @@ impl Local {
     /// Surface cell `s`'s [`Slab`] (no sides when it has no reference or no mean normal). The
     /// answer on each side is taken at the cell point farthest out along ±n (a corner pulled
     /// in by a hundredth), from the centre's by the local test.
-    fn slab(&self, occ: &Occupancy, bvh: &MeshBvh, s: usize, c: usize) -> Slab {
+    fn slab(&self, occ: &Cells, bvh: &MeshBvh, s: usize, c: usize) -> Slab {
         let tris = || self.triangles(s).iter().map(|&t| &bvh.triangles[t as usize]);
         let n = tris().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>().normalize_or_zero();
         if n == Vec3A::ZERO || self.reference[s].is_nan() {
@@ -130,9 +130,9 @@ impl Local {
     /// and only this cell's triangles can cross it, so the answer is the neighbour's, flipped by
     /// an odd number of crossings. The point is the neighbour's centre nudged by a generic
     /// offset, so the segment lies along no axis (nor in the plane of an axis-aligned face).
-    fn via_free_neighbour(&self, occ: &Occupancy, bvh: &MeshBvh, s: usize, c: usize, centre: Vec3A) -> Option<bool> {
+    fn via_free_neighbour(&self, occ: &Cells, bvh: &MeshBvh, s: usize, c: usize, centre: Vec3A) -> Option<bool> {
         let [nx, ny, nz] = occ.dims;
-        let (i, j, k) = super::cell_ijk(occ.dims, c);
+        let (i, j, k) = super::cells::cell_ijk(occ.dims, c);
         let nudge = occ.cell * Vec3A::new(0.1183, 0.0727, 0.0531);
         let neighbours = [
             (i > 0).then(|| c - 1),
@@ -142,8 +142,7 @@ impl Local {
             (k > 0).then(|| c - nx * ny),
             (k + 1 < nz).then(|| c + nx * ny),
         ];
-        let (n, inside) =
-            neighbours.into_iter().flatten().find_map(|n| Occupancy::answer(occ.cells[n]).map(|a| (n, a)))?;
+        let (n, inside) = neighbours.into_iter().flatten().find_map(|n| Cells::answer(occ.cells[n]).map(|a| (n, a)))?;
         let target = occ.centre(n) + nudge;
         let ray = WatertightRay::new(centre.into(), (target - centre).into());
         let crossings: i32 = self
@@ -159,7 +158,7 @@ impl Local {
 
     /// Lists, centre winding numbers and slope bounds.
     pub(super) fn for_winding(
-        occ: &Occupancy,
+        occ: &Cells,
         bvh: &MeshBvh,
         tree: &WindingTree,
         edges: &[(Vec3A, Vec3A, f32)],
@@ -188,7 +187,7 @@ impl Local {
 
     /// The per-cell lists from the marking's (cell, triangle) pairs. (Cells without triangles
     /// may be undecided too, on winding-number grids; they have no list.)
-    fn lists(occ: &Occupancy, mut pairs: Vec<(u32, u32)>) -> Local {
+    fn lists(occ: &Cells, mut pairs: Vec<(u32, u32)>) -> Local {
         let n = occ.cells.len();
         let mut bits = vec![0u64; n.div_ceil(64)];
         for &(c, _) in &pairs {
@@ -393,9 +392,9 @@ mod tests {
         // clamp, so the outer cube alone shows where the cells are.
         let (p, polys) = box_polygons(Vec3::ZERO, Vec3::ONE, 0);
         let cube = Mesh::from_polygons(p, &polys).unwrap();
-        let probe = Occupancy::new(&MeshBvh::new(&cube), &cube.bounds());
+        let probe = super::super::Occupancy::new(&MeshBvh::new(&cube), &cube.bounds());
         for offset in [0.5f32, 0.0] {
-            let at = |i: f32| probe.origin.x + (i + offset) * probe.cell.x;
+            let at = |i: f32| probe.grid.origin.x + (i + offset) * probe.grid.cell.x;
             let (mut p, mut polys) = box_polygons(Vec3::ZERO, Vec3::ONE, 0);
             let (q, inner) =
                 box_polygons(Vec3::new(at(8.0), at(10.0), at(6.0)), Vec3::new(at(20.0), at(19.0), at(25.0)), 8);
@@ -403,8 +402,8 @@ mod tests {
             polys.extend(inner);
             let mesh = Mesh::from_polygons(p, &polys).unwrap();
             let bvh = MeshBvh::new(&mesh);
-            let occ = Occupancy::new(&bvh, &mesh.bounds());
-            assert_eq!((occ.dims, occ.cell), (probe.dims, probe.cell));
+            let occ = super::super::Occupancy::new(&bvh, &mesh.bounds());
+            assert_eq!((occ.grid.dims, occ.grid.cell), (probe.grid.dims, probe.grid.cell));
             let local = &occ.local;
             let (mut via, mut checked) = (0, 0);
             for (s, c) in local.cell_ids().into_iter().enumerate() {
@@ -412,10 +411,10 @@ mod tests {
                 if r.is_nan() {
                     continue;
                 }
-                let centre = occ.centre(c);
+                let centre = occ.grid.centre(c);
                 let vote = inside_by_parity(&bvh, centre.into());
                 assert_eq!(r > 0.5, vote, "cell {c} at {centre} (offset {offset})");
-                if let Some(v) = local.via_free_neighbour(&occ, &bvh, s, c, centre) {
+                if let Some(v) = local.via_free_neighbour(&occ.grid, &bvh, s, c, centre) {
                     assert_eq!(v, vote, "cell {c} at {centre} (offset {offset}), from its neighbour");
                     via += 1;
                 }

@@ -13,25 +13,19 @@
 //! ([`crate::sign::boundary`]) times the cell's radius, stays clear of ½ by more than the
 //! hierarchical evaluation's error is decided whole.
 //!
-//! Cells are indexed x fastest: cell (i, j, k) is `(k·ny + j)·nx + i` ([`cell_index`]), unlike
+//! Cells are indexed x fastest: cell (i, j, k) is `(k·ny + j)·nx + i` (`cell_index`), unlike
 //! the SDF grids' samples (C order, z fastest, as NumPy holds them).
 
 mod build;
+mod cells;
 mod clearance;
 mod clip;
 mod local;
 
 use crate::bvh::MeshBvh;
 use crate::simd::truncate::truncate;
-use glam::{IVec3, Vec3A};
-
-const OUTSIDE: u8 = 0;
-const INSIDE: u8 = 1;
-/// The surface passes through the cell (or, for winding numbers, the bound cannot decide it).
-const SURFACE: u8 = 2;
-const UNKNOWN: u8 = 3;
-/// A cell's byte: its state in these bits, its [`clearance`] above them.
-const STATE: u8 = 3;
+use cells::{Cells, STATE, SURFACE, cell_index};
+use glam::Vec3A;
 
 /// Most cells of a winding-number grid (each costs one hierarchical evaluation to build).
 pub const MAX_WINDING_CELLS: usize = 1 << 18;
@@ -71,59 +65,30 @@ pub enum CellAnswer {
 /// Inside/outside/surface cells over a closed mesh's box (see the module's comment).
 #[derive(Debug, Clone)]
 pub struct Occupancy {
-    /// The box's corners (SIMD lanes for the per-point test).
-    min: Vec3A,
-    max: Vec3A,
-    /// dims − 1 per axis: the last cell.
-    last: IVec3,
-    origin: Vec3A,
-    /// Cells per unit length along each axis.
-    inv_cell: Vec3A,
-    /// Cell size along each axis.
-    cell: Vec3A,
-    dims: [usize; 3],
-    /// Per cell: the state (`cell & STATE`) and the clearance (`cell >> 2`).
-    cells: Vec<u8>,
+    /// The cells and their answers.
+    grid: Cells,
     /// The surface cells' triangles and reference answers.
     local: local::Local,
 }
 
 impl Occupancy {
-    /// Half the cell's diagonal plus the marking's padding: how far from its centre a point the
-    /// cell answers for can be.
-    pub(super) fn radius(&self) -> f32 {
-        (self.cell * 0.5025).length()
-    }
-
-    /// The centre of cell `idx`.
-    pub(super) fn centre(&self, idx: usize) -> Vec3A {
-        let (i, j, k) = self.ijk(idx);
-        self.origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * self.cell
-    }
-
-    /// The (i, j, k) of linear cell index `idx` (see [`cell_index`]).
-    #[inline(always)]
-    fn ijk(&self, idx: usize) -> (usize, usize, usize) {
-        cell_ijk(self.dims, idx)
-    }
-
     /// Cells along x, y and z.
     pub fn dims(&self) -> [usize; 3] {
-        self.dims
+        self.grid.dims
     }
 
     /// Fraction of cells the surface passes through.
     pub fn surface_fraction(&self) -> f64 {
-        self.cells.iter().filter(|&&c| c & STATE == SURFACE).count() as f64 / self.cells.len() as f64
+        self.grid.cells.iter().filter(|&&c| c & STATE == SURFACE).count() as f64 / self.grid.cells.len() as f64
     }
 
     /// `Some(inside)` when `p`'s cell holds no surface (outside the box: `Some(false)`), `None`
     /// when the surface passes through it.
     #[inline(always)]
     pub fn classify(&self, p: impl Into<Vec3A>) -> Option<bool> {
-        match self.locate(p.into()) {
+        match self.grid.locate(p.into()) {
             None => Some(false),
-            Some(c) => Self::answer(self.cells[c]),
+            Some(c) => Cells::answer(self.grid.cells[c]),
         }
     }
 
@@ -143,8 +108,8 @@ impl Occupancy {
     /// [`Occupancy::decide_in`] without locating `p` again.
     #[inline(always)]
     pub fn classify_or_cell(&self, p: Vec3A) -> CellAnswer {
-        let Some((c, index)) = self.locate_index(p) else { return CellAnswer::Decided(false) };
-        match Self::answer(self.cells[c]) {
+        let Some((c, index)) = self.grid.locate_index(p) else { return CellAnswer::Decided(false) };
+        match Cells::answer(self.grid.cells[c]) {
             Some(inside) => CellAnswer::Decided(inside),
             None => CellAnswer::Surface(SurfaceCell { index, cell: c as u32 }),
         }
@@ -156,7 +121,7 @@ impl Occupancy {
     pub fn decide_in(&self, bvh: &MeshBvh, cell: SurfaceCell, p: Vec3A) -> Option<bool> {
         // The centre from the cell's indices as floats (as `centre` computes it, without its
         // integer divisions).
-        self.local.decide(bvh, cell.cell as usize, self.origin + (cell.index + 0.5) * self.cell, p)
+        self.local.decide(bvh, cell.cell as usize, self.grid.origin + (cell.index + 0.5) * self.grid.cell, p)
     }
 
     /// `Some(inside)` when every point of the box `centre ± half` has that answer because the
@@ -165,60 +130,20 @@ impl Occupancy {
     #[inline(always)]
     pub fn classify_box(&self, centre: Vec3A, half: Vec3A) -> Option<bool> {
         let (lo, hi) = (centre - half, centre + half);
-        if (hi.cmplt(self.min) | lo.cmpgt(self.max)).any() {
+        if (hi.cmplt(self.grid.min) | lo.cmpgt(self.grid.max)).any() {
             return Some(false);
         }
-        if !(centre.cmpge(self.min) & centre.cmple(self.max)).all() {
+        if !(centre.cmpge(self.grid.min) & centre.cmple(self.grid.max)).all() {
             return None;
         }
-        let ([i, j, k], index) = truncate((centre - self.origin) * self.inv_cell, self.last);
-        let cell = self.cells[cell_index(self.dims, i as usize, j as usize, k as usize)];
-        let inside = Self::answer(cell)?;
+        let ([i, j, k], index) = truncate((centre - self.grid.origin) * self.grid.inv_cell, self.grid.last);
+        let cell = self.grid.cells[cell_index(self.grid.dims, i as usize, j as usize, k as usize)];
+        let inside = Cells::answer(cell)?;
         // The block spans cells index ± m. The marking's padding keeps the surface a thousandth
         // of a cell clear of it, far more than the rounding in the box or the cell index.
         let m = Vec3A::splat((cell >> 2) as f32);
-        let block_lo = self.origin + (index - m) * self.cell;
-        let block_hi = self.origin + (index + m + 1.0) * self.cell;
+        let block_lo = self.grid.origin + (index - m) * self.grid.cell;
+        let block_hi = self.grid.origin + (index + m + 1.0) * self.grid.cell;
         (lo.cmpge(block_lo) & hi.cmple(block_hi)).all().then_some(inside)
     }
-
-    #[inline(always)]
-    fn answer(cell: u8) -> Option<bool> {
-        match cell & STATE {
-            OUTSIDE => Some(false),
-            INSIDE => Some(true),
-            _ => None,
-        }
-    }
-
-    /// The index of `p`'s cell, `None` outside the box.
-    #[inline(always)]
-    fn locate(&self, p: Vec3A) -> Option<usize> {
-        self.locate_index(p).map(|(c, _)| c)
-    }
-
-    /// [`Occupancy::locate`] with the cell's (i, j, k) as floats.
-    #[inline(always)]
-    fn locate_index(&self, p: Vec3A) -> Option<(usize, Vec3A)> {
-        if !(p.cmpge(self.min) & p.cmple(self.max)).all() {
-            return None;
-        }
-        // In the box: q ≥ 0 up to rounding, so truncation is floor; the last cell takes the
-        // box's far faces. Packed truncation: lane-by-lane saturating casts cost a third more.
-        let q = (p - self.origin) * self.inv_cell;
-        let ([i, j, k], index) = truncate(q, self.last);
-        Some((cell_index(self.dims, i as usize, j as usize, k as usize), index))
-    }
-}
-
-/// The linear index of cell (i, j, k) in a grid of `dims` cells: x fastest, `(k·ny + j)·nx + i`.
-#[inline(always)]
-pub(super) fn cell_index(dims: [usize; 3], i: usize, j: usize, k: usize) -> usize {
-    (k * dims[1] + j) * dims[0] + i
-}
-
-/// The (i, j, k) of linear cell index `idx` ([`cell_index`]'s inverse).
-#[inline(always)]
-pub(super) fn cell_ijk(dims: [usize; 3], idx: usize) -> (usize, usize, usize) {
-    (idx % dims[0], (idx / dims[0]) % dims[1], idx / (dims[0] * dims[1]))
 }

@@ -3,7 +3,7 @@
 //! - inflate: v′ = v + μ δ(v), then v ← v′ − λ δ(v′)
 //! - taubin:  v′ = v − λ δ(v), then v ← v′ + μ δ(v′)   (μ > λ > 0, k_PB = 1/λ − 1/μ > 0)
 //!
-//! One pass is a parallel sweep ([`super::sweep`]) into a second buffer; the buffers swap, so
+//! One pass is a parallel sweep (`smooth::sweep`) into a second buffer; the buffers swap, so
 //! iterating allocates nothing.
 
 use super::sweep::Sweep;
