@@ -1,7 +1,26 @@
 // Whole-grid exact signed distance and vector force field, one invocation per sample.
-// Mirrors geometry::bake: closest point on the BVH (nearer child first, boxes pruned against the
-// best squared distance plus a rounding slack, Ericson's point-triangle test), then the sign by three watertight parity
-// rays with a majority vote (closed meshes) or the hierarchical winding number (open meshes).
+// Mirrors geometry::grid::bake: the closest point on the BVH (nearer child first, boxes pruned
+// against the best squared distance plus the rounding slack, Ericson's point-triangle test),
+// then the sign by watertight parity rays along the shortest ways out of the box with a
+// majority vote (closed meshes) or by the winding number w > 1/2, summed exactly where the
+// hierarchical value is ambiguous (open meshes).
+//
+// The constants shared with the CPU (SLACK_*, RAY_DIRECTIONS, AMBIGUOUS, STACK, F32_*) are not
+// written here: compute::shaders::bake prepends them, generated from the Rust definitions.
+//
+// Where the GPU can differ from the CPU, and why (tests hold the signs equal on the shared
+// meshes and on samples on the edges, vertices and face planes of a cube and an icosahedron):
+// - WGSL has no f64. Where an edge function of the watertight test is exactly zero in f32, the
+//   CPU recomputes the three in f64 (exact for products of f32 values); here each is recomputed
+//   as a difference of products with fma (Kahan's algorithm, whose sign is exact when fma is
+//   fused, as on current GPUs and on llvmpipe with FMA; unfused it falls back to plain f32).
+//   The hit parameter t is then summed in f32, so a ray origin within rounding of a triangle's
+//   plane may see that triangle differently; such a sample lies within rounding of the surface.
+// - WGSL's division and sqrt are not correctly rounded (2.5 ulp in Vulkan), so distances can
+//   differ in the last bits and two exit distances that tie within that can order the rays
+//   differently; on a closed mesh every ray has the same parity.
+// - The exact winding sum is taken in f32 (the CPU's in f64), and the near field uses WGSL's
+//   atan2 (the CPU's a polynomial); both stay far inside AMBIGUOUS.
 
 struct Node {
     min: vec3<f32>,
@@ -33,8 +52,6 @@ struct Params {
 @group(0) @binding(4) var<storage, read_write> values: array<f32>;
 @group(0) @binding(5) var<storage, read_write> vff: array<vec4<f32>>;
 
-const STACK: u32 = 64u;
-const PI: f32 = 3.14159265358979;
 
 fn box_d2(p: vec3<f32>, mn: vec3<f32>, mx: vec3<f32>) -> f32 {
     let d = max(max(mn - p, p - mx), vec3<f32>(0.0));
@@ -65,10 +82,10 @@ fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -
         return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
     }
     let denom = va + vb + vc;
-    if (abs(denom) <= 1.17549435e-38) {
+    if (abs(denom) <= F32_MIN_POSITIVE || abs(denom) > F32_MAX) {
         // Collinear corners: the best of the three edges.
         var best = a;
-        var bd = 3.4e38;
+        var bd = F32_MAX;
         for (var e = 0u; e < 3u; e = e + 1u) {
             var s = a; var t = b;
             if (e == 1u) { s = b; t = c; }
@@ -89,16 +106,15 @@ fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -
 
 // Closest surface point to p.
 fn closest_point(p: vec3<f32>) -> vec3<f32> {
-    var stack: array<u32, 64>;
+    var stack: array<u32, STACK>;
     var sp = 1u;
     stack[0] = 0u;
-    var best_d2 = 3.4e38;
+    var best_d2 = F32_MAX;
     var best = p;
-    // The CPU search's rounding slack (geometry::closest_point::Slack): boxes stay open within
-    // best_d2 (1 + 2^-20)^2 (1 + 2^-12) + (2^-20 (|p| + extent))^2 (1 + 2^12).
-    let b = 9.5367432e-7 * (max(abs(p.x), max(abs(p.y), abs(p.z))) + params.extent);
-    let floor = b * b * 4097.0;
-    var open = 3.4e38;
+    // The CPU search's rounding slack (geometry::query::slack::Slack).
+    let b = SLACK_REL * (max(abs(p.x), max(abs(p.y), abs(p.z))) + params.extent);
+    let floor = b * b * SLACK_FLOOR_FACTOR;
+    var open = F32_MAX;
     loop {
         if (sp == 0u) { break; }
         sp = sp - 1u;
@@ -108,7 +124,7 @@ fn closest_point(p: vec3<f32>) -> vec3<f32> {
             for (var k = node.first_index; k < node.first_index + node.prim_count; k = k + 1u) {
                 let q = closest_on_triangle(p, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz);
                 let d2 = dot(q - p, q - p);
-                if (d2 <= best_d2) { best_d2 = d2; best = q; open = min(best_d2 * 1.0002461 + floor, 3.4e38); }
+                if (d2 <= best_d2) { best_d2 = d2; best = q; open = min(best_d2 * SLACK_GROW + floor, F32_MAX); }
             }
             continue;
         }
@@ -158,6 +174,18 @@ fn top_left(d: vec2<f32>) -> bool {
     return d.y > 0.0 || (d.y == 0.0 && d.x > 0.0);
 }
 
+// a * b - c * d with its sign exact when fma is fused (Kahan): w = c d rounded, e = w - c d
+// exactly, f = a b - w rounded; the sum has a relative error of a few ulp and is zero only when
+// a b = c d.
+fn diff_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    let w = c * d;
+    let e = fma(-c, d, w);
+    let f = fma(a, b, -w);
+    return f + e;
+}
+
+// Whether the ray's half line t > 0 crosses the triangle: geometry::query::ray_triangle's
+// WatertightRay::crossing, with the tie rules of its top-left convention.
 fn crosses(r: WRay, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> bool {
     let a = a0 - r.origin;
     let b = b0 - r.origin;
@@ -168,9 +196,24 @@ fn crosses(r: WRay, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> bool {
     let by = comp(b, r.k.y) - r.shear.y * comp(b, r.k.z);
     let cx = comp(c, r.k.x) - r.shear.x * comp(c, r.k.z);
     let cy = comp(c, r.k.y) - r.shear.y * comp(c, r.k.z);
-    let u = cx * by - cy * bx;
-    let v = ax * cy - ay * cx;
-    let w = bx * ay - by * ax;
+    var u = cx * by - cy * bx;
+    var v = ax * cy - ay * cx;
+    var w = bx * ay - by * ax;
+    // Mixed signs: the ray passes outside (decided in f32, as on the CPU).
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) { return false; }
+    let az = r.shear.z * comp(a, r.k.z);
+    let bz = r.shear.z * comp(b, r.k.z);
+    let cz = r.shear.z * comp(c, r.k.z);
+    if (u != 0.0 && v != 0.0 && w != 0.0) {
+        let det = u + v + w;
+        let t = u * az + v * bz + w * cz;
+        return (t > 0.0) == (det > 0.0) && t != 0.0;
+    }
+    // An edge function is exactly zero: recompute the three with their signs exact (the CPU
+    // does this in f64), then break ties on the edges' directions.
+    u = diff_of_products(cx, by, cy, bx);
+    v = diff_of_products(ax, cy, ay, cx);
+    w = diff_of_products(bx, ay, by, ax);
     let det = u + v + w;
     if (det == 0.0) { return false; }
     let s = sign(det);
@@ -182,7 +225,7 @@ fn crosses(r: WRay, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> bool {
     if (us == 0.0 && !top_left((pc - pb) * s)) { return false; }
     if (vs == 0.0 && !top_left((pa - pc) * s)) { return false; }
     if (ws == 0.0 && !top_left((pb - pa) * s)) { return false; }
-    let t = u * (r.shear.z * comp(a, r.k.z)) + v * (r.shear.z * comp(b, r.k.z)) + w * (r.shear.z * comp(c, r.k.z));
+    let t = u * az + v * bz + w * cz;
     return t * s > 0.0;
 }
 
@@ -193,11 +236,11 @@ fn hits_box(r: WRay, mn: vec3<f32>, mx: vec3<f32>) -> bool {
     let hi = max(t1, t2);
     let tmin = max(max(max(lo.x, lo.y), lo.z), 0.0);
     let tmax = min(min(hi.x, hi.y), hi.z);
-    return tmin <= tmax * (1.0 + 4.0 * 1.1920929e-7);
+    return tmin <= tmax * (1.0 + 4.0 * F32_EPSILON);
 }
 
 fn crossings(r: WRay) -> u32 {
-    var stack: array<u32, 64>;
+    var stack: array<u32, STACK>;
     var sp = 1u;
     stack[0] = 0u;
     var count = 0u;
@@ -219,17 +262,39 @@ fn crossings(r: WRay) -> u32 {
     return count;
 }
 
-const DIRS = array<vec3<f32>, 3>(
-    vec3<f32>(0.8263939, 0.4531546, 0.3343572),
-    vec3<f32>(-0.3987341, 0.7702113, -0.4977786),
-    vec3<f32>(0.2628766, -0.5829178, 0.7688793),
-);
+// The six directions (RAY_DIRECTIONS and their opposites) in order of the distance along each
+// from p to the exit of the root's box, stably sorted (geometry::sign::parity::exit_directions).
+fn exit_directions(p: vec3<f32>) -> array<vec3<f32>, 6> {
+    let lo = nodes[0].min;
+    let hi = nodes[0].max;
+    var t: array<f32, 6>;
+    var d: array<vec3<f32>, 6>;
+    for (var k = 0u; k < 6u; k = k + 1u) {
+        var dir = RAY_DIRECTIONS[k / 2u];
+        if (k % 2u == 1u) { dir = -dir; }
+        let e = select((lo - p) / dir, (hi - p) / dir, dir > vec3<f32>(0.0));
+        let tk = min(min(e.x, e.y), e.z);
+        // Insertion: later candidates go after equal ones, as a stable sort keeps them.
+        var at = k;
+        while (at > 0u && t[at - 1u] > tk) {
+            t[at] = t[at - 1u];
+            d[at] = d[at - 1u];
+            at = at - 1u;
+        }
+        t[at] = tk;
+        d[at] = dir;
+    }
+    return d;
+}
 
+// Odd crossings along at least two of the three shortest rays out of the box
+// (geometry::sign::parity::inside_by_parity).
 fn inside_parity(p: vec3<f32>) -> bool {
     if (any(p < params.box_min) || any(p > params.box_max)) { return false; }
+    let dirs = exit_directions(p);
     var odd = 0u;
     for (var k = 0u; k < 3u; k = k + 1u) {
-        odd = odd + (crossings(make_ray(p, DIRS[k])) & 1u);
+        odd = odd + (crossings(make_ray(p, dirs[k])) & 1u);
         if (odd >= 2u || (odd == 0u && k == 1u)) { break; }
     }
     return odd >= 2u;
@@ -247,8 +312,10 @@ fn solid_angle(q: vec3<f32>, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> f32
     return 2.0 * atan2(det, den) / (4.0 * PI);
 }
 
-fn winding_number(q: vec3<f32>) -> f32 {
-    var stack: array<u32, 64>;
+// w(q): hierarchical (far clusters by their expansion) when `approximate`, else the plain sum
+// over every triangle (geometry::sign::winding::WindingTree::evaluate).
+fn winding_number(q: vec3<f32>, approximate: bool) -> f32 {
+    var stack: array<u32, STACK>;
     var sp = 1u;
     stack[0] = 0u;
     var sum = 0.0;
@@ -259,7 +326,7 @@ fn winding_number(q: vec3<f32>) -> f32 {
         let nf = wind[5u * i];
         let d = wind[5u * i + 1u].xyz - q;
         let d2 = dot(d, d);
-        if (d2 > nf.w) {
+        if (approximate && d2 > nf.w) {
             // Dipole plus second order, as geometry::sign::winding::far_field.
             let m0 = wind[5u * i + 2u].xyz;
             let m1 = wind[5u * i + 3u].xyz;
@@ -284,6 +351,14 @@ fn winding_number(q: vec3<f32>) -> f32 {
     return sum;
 }
 
+// w > 1/2, exactly: the hierarchical value decides unless it lies within AMBIGUOUS of 1/2,
+// where the exact sum is taken (geometry::sign::winding::WindingTree::inside).
+fn inside_winding(q: vec3<f32>) -> bool {
+    let w = winding_number(q, true);
+    if (abs(w - 0.5) > AMBIGUOUS) { return w > 0.5; }
+    return winding_number(q, false) > 0.5;
+}
+
 @compute @workgroup_size(64)
 fn bake(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let s = gid.x + gid.y * nwg.x * 64u;
@@ -299,7 +374,7 @@ fn bake(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     let d = length(q - p);
     var inside = false;
     if (d > 0.0) {
-        if (params.sign_mode == 0u) { inside = inside_parity(p); } else { inside = winding_number(p) > 0.5; }
+        if (params.sign_mode == 0u) { inside = inside_parity(p); } else { inside = inside_winding(p); }
     }
     var phi = d;
     if (inside) { phi = -d; }

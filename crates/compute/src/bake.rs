@@ -9,8 +9,7 @@ use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, SdfGrid};
 use glam::{Vec3, Vec4};
 
-/// The traversal stack in the shader holds this many nodes.
-const STACK: usize = 64;
+use crate::shaders::BAKE_STACK as STACK;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -100,7 +99,7 @@ impl GpuBaker {
         }
         let none = wgpu::BufferUsages::empty();
         Ok(GpuBaker {
-            pipeline: crate::util::pipeline(ctx, "bake", shaders::BAKE, "bake"),
+            pipeline: crate::util::pipeline(ctx, "bake", &shaders::bake(), "bake"),
             nodes: storage(ctx, "bvh nodes", &nodes, none),
             tris: storage(ctx, "triangles", &tris, none),
             wind: storage(ctx, "winding", &wind, none),

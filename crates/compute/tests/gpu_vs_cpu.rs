@@ -144,3 +144,57 @@ fn taubin_matches_the_cpu() {
         }
     }
 }
+
+/// A cube and an icosahedron whose vertices, edge midpoints and face planes hold grid samples
+/// (the icosahedron with the golden ratio taken as 13/8, so its corners sit on the grid): rays
+/// from samples in face planes and on edges graze the surface, where the watertight test's tie
+/// rules decide. The GPU's signs must be the CPU's at every sample, by parity and by winding
+/// numbers. Samples on the surface (within rounding of it: 1e-6 of the box's diagonal, where
+/// the winding number is ½ and either sign is right) have no sign to compare.
+#[test]
+fn bake_signs_match_the_cpu_on_grazing_samples() {
+    let Some(ctx) = gpu() else { return };
+    let cube = load("cube.off");
+    let ico = load("icosahedron.off");
+    let on_grid = |v: f32| {
+        if v.abs() < 0.1 {
+            0.0
+        } else if v.abs() < 0.7 {
+            v.signum()
+        } else {
+            v.signum() * 1.625
+        }
+    };
+    let ico = Mesh::new(
+        ico.positions.iter().map(|p| Vec3::new(on_grid(p.x), on_grid(p.y), on_grid(p.z))).collect(),
+        ico.triangles,
+    )
+    .unwrap();
+    let cases = [
+        ("cube", &cube, GridSpec { origin: Vec3::splat(-1.5), spacing: 0.125, dims: glam::UVec3::splat(25) }),
+        ("icosahedron", &ico, GridSpec { origin: Vec3::splat(-2.0), spacing: 0.0625, dims: glam::UVec3::splat(65) }),
+    ];
+    for (name, m, spec) in cases {
+        for sign in [SignMethod::Parity, SignMethod::Winding] {
+            let md = MeshDistance::new(m, sign);
+            let cpu = bake(&md, spec, false, &|_| {});
+            let gpu = GpuBaker::new(&ctx, &md).unwrap().bake(spec, false).unwrap();
+            let eps = 1e-6 * m.bounds().diagonal();
+            let (mut on_surface, mut inside) = (0, 0);
+            for (i, (&c, &g)) in cpu.values.iter().zip(&gpu.values).enumerate() {
+                if c.abs() <= eps {
+                    on_surface += 1;
+                    assert!(g.abs() <= eps, "{name} {sign} sample {i}: on the surface, gpu {g}");
+                    continue;
+                }
+                assert_eq!(c < 0.0, g < 0.0, "{name} {sign} sample {i} at {}: cpu {c}, gpu {g}", {
+                    let (nz, ny) = (spec.dims.z, spec.dims.y);
+                    let s = i as u32;
+                    spec.point(s / (ny * nz), (s / nz) % ny, s % nz)
+                });
+                inside += (c < 0.0) as usize;
+            }
+            assert!(on_surface > 50 && inside > 1000, "{name} {sign}: {on_surface} on the surface, {inside} inside");
+        }
+    }
+}

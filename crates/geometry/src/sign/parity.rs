@@ -50,14 +50,15 @@ pub fn inside_by_one_ray(bvh: &MeshBvh, p: Vec3) -> bool {
     count_crossings(bvh, &WatertightRay::new(p, d)) & 1 == 1
 }
 
-/// The six generic directions sorted by the distance along each from `p` to the box's exit.
+/// The six generic directions sorted by the distance along each from `p` to the box's exit
+/// (stably: of two equal distances the earlier candidate first, as the GPU bake sorts them).
 fn exit_directions(lo: Vec3, hi: Vec3, p: Vec3) -> [(f32, Vec3); 6] {
     let mut cands = [(0.0f32, Vec3::ZERO); 6];
     for (k, d) in RAY_DIRECTIONS.iter().flat_map(|d| [*d, -*d]).enumerate() {
         let t = Vec3::select(d.cmpgt(Vec3::ZERO), (hi - p) / d, (lo - p) / d).min_element();
         cands[k] = (t, d);
     }
-    cands.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    cands.sort_by(|a, b| a.0.total_cmp(&b.0));
     cands
 }
 
