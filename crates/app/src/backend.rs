@@ -1,7 +1,7 @@
 //! `--backend cpu|gpu|auto`: which device runs the work, and saying so on stderr.
 
 use anyhow::{Result, bail};
-use compute::GpuContext;
+use compute::{AdapterPolicy, GpuContext};
 use std::str::FromStr;
 
 /// The user's choice.
@@ -9,9 +9,10 @@ use std::str::FromStr;
 pub enum Backend {
     /// Always the CPU.
     Cpu,
-    /// A GPU adapter (lavapipe counts), or fail.
+    /// Any GPU adapter (software ones such as lavapipe count), or fail.
     Gpu,
-    /// A GPU adapter when one is found, else the CPU.
+    /// A real GPU adapter when one is found (discrete, then integrated, then virtual; software
+    /// adapters do not count), else the CPU.
     Auto,
 }
 
@@ -45,12 +46,15 @@ impl Choice {
     }
 }
 
-/// Opens a GPU for `gpu` and `auto` (falling back for `auto`), saying which on stderr.
+/// Opens a GPU for `gpu` (any adapter) and `auto` (real GPUs only, else the CPU), saying in
+/// one line on stderr which it runs on.
 pub fn choose(b: Backend, quiet: bool) -> Result<Choice> {
-    if b == Backend::Cpu {
-        return Ok(Choice::Cpu);
-    }
-    match GpuContext::new() {
+    let policy = match b {
+        Backend::Cpu => return Ok(Choice::Cpu),
+        Backend::Gpu => AdapterPolicy::Any,
+        Backend::Auto => AdapterPolicy::HardwareOnly,
+    };
+    match GpuContext::with_policy(policy) {
         Ok(ctx) => {
             if !quiet {
                 eprintln!("backend: GPU adapter {}", ctx.describe());
@@ -59,10 +63,73 @@ pub fn choose(b: Backend, quiet: bool) -> Result<Choice> {
         }
         Err(e) if b == Backend::Auto => {
             if !quiet {
-                eprintln!("backend: {e}; falling back to the CPU");
+                let why = match e {
+                    compute::GpuError::SoftwareOnly(name) => format!("no real GPU (only the software adapter {name})"),
+                    compute::GpuError::NoAdapter => "no GPU adapter".to_string(),
+                    e => e.to_string(),
+                };
+                eprintln!("backend: {why}; running on the CPU");
             }
             Ok(Choice::Cpu)
         }
         Err(e) => bail!("--backend gpu: {e}"),
     }
+}
+
+/// Prepares the process environment so that opening a GPU prints nothing of its own: a private
+/// `XDG_RUNTIME_DIR` where none usable is set (Mesa's Wayland code otherwise complains that it
+/// is invalid), and Mesa's warning that lavapipe is not a conformant driver silenced (`--backend
+/// gpu` on lavapipe is a deliberate choice, and the one line above names the adapter).
+///
+/// Call it first thing in `main`, before any thread starts: it sets environment variables.
+pub fn quiet_gpu_environment() {
+    let usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| private_dir(std::path::Path::new(&d)));
+    if !usable {
+        let dir = std::env::temp_dir().join(format!("levelsets-runtime-{}", uid()));
+        let made = std::fs::create_dir_all(&dir).is_ok() && make_private(&dir);
+        if made && private_dir(&dir) {
+            // SAFETY: called at the start of `main`, before any other thread exists, so nothing
+            // reads the environment concurrently.
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+        }
+    }
+    if std::env::var_os("MESA_VK_IGNORE_CONFORMANCE_WARNING").is_none() {
+        // SAFETY: as above.
+        unsafe { std::env::set_var("MESA_VK_IGNORE_CONFORMANCE_WARNING", "1") };
+    }
+}
+
+/// Whether `d` is a directory only its owner may enter (what the XDG spec asks of the runtime
+/// directory; elsewhere any directory).
+fn private_dir(d: &std::path::Path) -> bool {
+    let Ok(meta) = std::fs::metadata(d) else { return false };
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        meta.is_dir() && meta.mode() & 0o077 == 0 && meta.uid() == uid()
+    }
+    #[cfg(not(unix))]
+    meta.is_dir()
+}
+
+#[cfg(unix)]
+fn make_private(d: &std::path::Path) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(d, std::fs::Permissions::from_mode(0o700)).is_ok()
+}
+
+#[cfg(not(unix))]
+fn make_private(_: &std::path::Path) -> bool {
+    true
+}
+
+/// The user's id (for a per-user runtime directory).
+fn uid() -> u32 {
+    #[cfg(unix)]
+    // SAFETY: getuid has no preconditions and cannot fail.
+    unsafe {
+        libc::getuid()
+    }
+    #[cfg(not(unix))]
+    0
 }

@@ -39,6 +39,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    backend::quiet_gpu_environment();
+    output::on_interrupt();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(a) => cmd::info::run(a),

@@ -25,7 +25,7 @@ pub fn check_grid(spec: &GridSpec, need: u128, max_memory: Option<&str>) -> Resu
 }
 
 /// "4G", "512M", "1000000" → bytes.
-fn parse_bytes(s: &str) -> Result<u64, String> {
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
     let s = s.trim();
     let (num, mul) = match s.chars().last() {
         Some('K' | 'k') => (&s[..s.len() - 1], 1u64 << 10),

@@ -5,7 +5,8 @@ use anyhow::{Result, bail};
 use geometry::Mesh;
 use geometry::io::{read_mesh, write_atomic};
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Flags every computing command shares.
@@ -47,9 +48,35 @@ pub fn emit_json(json: bool, value: &serde_json::Value) {
     }
 }
 
-/// Writes bytes atomically (temporary file, then rename).
+/// Outputs being written now: an interrupt removes their temporary files.
+static WRITING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Writes bytes atomically (temporary file, then rename). An interrupt while it writes removes
+/// the temporary file ([`on_interrupt`]).
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
-    Ok(write_atomic(path, bytes)?)
+    if let Ok(mut w) = WRITING.lock() {
+        w.push(path.to_path_buf());
+    }
+    let result = write_atomic(path, bytes);
+    if let Ok(mut w) = WRITING.lock() {
+        w.retain(|p| p != path);
+    }
+    Ok(result?)
+}
+
+/// Ctrl-C (SIGINT, and SIGTERM): stop at once, removing the temporary file of any output being
+/// written (a finished output was renamed into place whole; an unstarted one does not exist),
+/// and exit with 130. Installed once at the start of `main`.
+pub fn on_interrupt() {
+    let _ = ctrlc::set_handler(|| {
+        if let Ok(w) = WRITING.lock() {
+            for p in w.iter() {
+                let _ = std::fs::remove_file(geometry::io::temp_path(p));
+            }
+        }
+        eprintln!("interrupted");
+        std::process::exit(130);
+    });
 }
 
 /// Checks that an output's extension is one of `allowed` before any work is done.

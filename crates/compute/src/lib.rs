@@ -14,4 +14,4 @@ pub mod shaders;
 pub mod taubin;
 mod util;
 
-pub use context::{GpuContext, GpuError};
+pub use context::{AdapterPolicy, GpuContext, GpuError};

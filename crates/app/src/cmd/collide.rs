@@ -124,7 +124,12 @@ pub fn run(a: Args) -> Result<()> {
         let sign = a.sign.resolve(closed);
         let settings = format!("{:?}|{:?}|{}", spec, a.padding.map(f32::to_bits), sign);
         let key = cache::key(&mesh_a, &settings);
-        let cached = if a.no_cache { None } else { cache::load(&key).filter(|g| g.spec == spec && g.vff.is_some()) };
+        let cache_max = cache::max_bytes().map_err(|e| anyhow::anyhow!(e))?;
+        let cached = if a.no_cache {
+            None
+        } else {
+            cache::load(&key, a.common.quiet).filter(|g| g.spec == spec && g.vff.is_some())
+        };
         let was_cached = cached.is_some();
         let choice = crate::backend::choose(a.backend, a.common.quiet)?;
         let grid: SdfGrid = match cached {
@@ -145,7 +150,7 @@ pub fn run(a: Args) -> Result<()> {
                         g
                     }
                 };
-                cache::store(&key, &g);
+                cache::store(&key, &g, cache_max);
                 g
             }
         };

@@ -105,10 +105,16 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, colors: Option<&[[u8; 3]]>) -> IoRes
     write_atomic(path, &bytes)
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it into place.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> IoResult<()> {
+/// The temporary file [`write_atomic`] writes before renaming it to `path`: beside it, named
+/// for it and for this process (so an interrupted writer can remove it).
+pub fn temp_path(path: &Path) -> std::path::PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes `bytes` to a temporary file beside `path` ([`temp_path`]), then renames it into place.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> IoResult<()> {
+    let tmp = temp_path(path);
     let fail = |e: std::io::Error| MeshIoError::whole(format!("cannot write: {e}")).in_file(path);
     std::fs::write(&tmp, bytes).map_err(fail)?;
     std::fs::rename(&tmp, path).map_err(|e| {

@@ -3,14 +3,28 @@
 
 use super::error::{IoResult, MeshIoError};
 
-/// Splits `bytes` into lines (1-based numbers), dropping `#` comments.
+/// Splits `bytes` into lines (1-based numbers), dropping `#` comments and a leading UTF-8 byte
+/// order mark. A line ends at `\n`, `\r\n` or a lone `\r` (old Mac files), so line numbers are
+/// those an editor shows whatever the line endings, mixed ones included.
 pub(crate) fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
-    bytes.split(|&b| b == b'\n').enumerate().map(|(i, l)| {
-        let l = match l.iter().position(|&b| b == b'#') {
-            Some(p) => &l[..p],
-            None => l,
+    let mut rest = Some(bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes));
+    let mut n = 0;
+    std::iter::from_fn(move || {
+        let r = rest?;
+        n += 1;
+        let (line, next) = match r.iter().position(|&b| b == b'\n' || b == b'\r') {
+            Some(p) => {
+                let end = if r[p] == b'\r' && r.get(p + 1) == Some(&b'\n') { p + 2 } else { p + 1 };
+                (&r[..p], Some(&r[end..]))
+            }
+            None => (r, None),
         };
-        (i + 1, l)
+        rest = next;
+        let line = match line.iter().position(|&b| b == b'#') {
+            Some(p) => &line[..p],
+            None => line,
+        };
+        Some((n, line))
     })
 }
 
@@ -103,4 +117,17 @@ pub(crate) fn clip(s: &str) -> String {
 /// header claiming billions of elements allocates nothing before the data is seen.
 pub(crate) fn bounded_capacity(claimed: usize, remaining: usize, min_bytes: usize) -> usize {
     claimed.min(remaining / min_bytes.max(1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_endings_of_every_kind_and_a_bom() {
+        let got: Vec<(usize, &[u8])> = lines(b"\xef\xbb\xbfa\nb\r\nc\rd # x\n\ne").collect();
+        let want: Vec<(usize, &[u8])> = vec![(1, b"a"), (2, b"b"), (3, b"c"), (4, b"d "), (5, b""), (6, b"e")];
+        assert_eq!(got, want);
+        assert_eq!(lines(b"x\n").count(), 2, "a final newline leaves an empty last line");
+    }
 }

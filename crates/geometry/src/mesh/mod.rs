@@ -16,8 +16,9 @@ use glam::{DVec3, Vec3};
 
 /// A triangle mesh: f32 positions and counter-clockwise (outward-facing) triangles of indices.
 ///
-/// Invariants kept by [`Mesh::new`]: every index is `< positions.len()`, every coordinate is finite.
-/// Degenerate and duplicate triangles are allowed (the topology report counts them).
+/// Invariants kept by [`Mesh::new`]: every index is `< positions.len()`, every coordinate is
+/// finite, and some triangle has a positive area. Degenerate and duplicate triangles are allowed
+/// besides (the topology report counts them).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Mesh {
     /// Vertex positions, in the input's order.
@@ -53,6 +54,12 @@ pub enum MeshError {
         /// The vertex (0-based).
         vertex: usize,
     },
+    /// Every triangle has zero area: there is no surface to measure distances to.
+    #[error("all {triangles} triangles have zero area: no surface")]
+    ZeroArea {
+        /// Triangles given.
+        triangles: usize,
+    },
     /// More vertices than a u32 index can address.
     #[error("{0} vertices: more than 2^32 - 1 cannot be indexed")]
     TooManyVertices(usize),
@@ -76,7 +83,16 @@ impl Mesh {
                 return Err(MeshError::IndexOutOfRange { triangle: t, index: i, vertices: n });
             }
         }
-        Ok(Mesh { positions, triangles })
+        let mesh = Mesh { positions, triangles };
+        // Usually settled by the first triangle.
+        let area = |t: usize| {
+            let [a, b, c] = mesh.corners(t).map(|p| p.as_dvec3());
+            (b - a).cross(c - a).length_squared()
+        };
+        if !(0..mesh.triangles.len()).any(|t| area(t) > 0.0) {
+            return Err(MeshError::ZeroArea { triangles: mesh.triangles.len() });
+        }
+        Ok(mesh)
     }
 
     /// Number of vertices.

@@ -1,0 +1,41 @@
+//! Ctrl-C during long work: the process stops within a second, exits with 130 and leaves no
+//! output and no temporary file behind.
+#![cfg(unix)]
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn asset(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(name).display().to_string()
+}
+
+#[test]
+fn sigint_stops_a_long_bake_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = dir.path().join("g.npy");
+    let vff = dir.path().join("v.npy");
+    // A bake of several seconds (about 30 million samples).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_levelsets"))
+        .args(["sdf", &asset("armadillo.off"), "-o", grid.to_str().unwrap(), "--samples-x", "300", "--backend", "cpu"])
+        .args(["--vff", vff.to_str().unwrap()])
+        .env("LEVELSETS_CACHE", dir.path().join("cache"))
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    assert!(child.try_wait().unwrap().is_none(), "the bake ended before the signal: make it longer");
+    // SAFETY: kill has no memory-safety preconditions; the pid is our live child's.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let sent = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(sent.elapsed() < Duration::from_secs(1), "still running a second after Ctrl-C");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert_eq!(status.code(), Some(130));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
