@@ -21,24 +21,60 @@ pub struct Common {
 }
 
 /// Reading the input mesh.
-#[derive(clap::Args, Clone, Copy)]
+#[derive(clap::Args, Clone, Copy, Default)]
 pub struct Input {
     /// Merge vertices with bit-identical positions first (STL files need it to be closed).
     #[arg(long)]
     pub merge: bool,
+    /// Turn triangles so the orientation is consistent and closed parts face outward (then
+    /// ray parity may decide signs; without it an inconsistently oriented mesh gets winding
+    /// numbers).
+    #[arg(long)]
+    pub orient: bool,
 }
 
-/// Reads a mesh, optionally merging bit-identical vertices (and saying so on stderr).
-pub fn load_mesh(path: &Path, merge: bool, quiet: bool) -> Result<Mesh> {
-    let mesh = read_mesh(path)?;
-    if merge {
+/// Reads a mesh, merging bit-identical vertices and making the orientation consistent when
+/// `input` asks (saying so on stderr unless `quiet`).
+pub fn load_mesh(path: &Path, input: Input, quiet: bool) -> Result<Mesh> {
+    let mut mesh = read_mesh(path)?;
+    if input.merge {
         let (m, removed) = mesh.merged_duplicates();
         if !quiet {
             eprintln!("{}: merged {removed} duplicate vertices", path.display());
         }
-        return Ok(m);
+        mesh = m;
+    }
+    if input.orient {
+        let (m, turned) = geometry::mesh::orient::orient_consistently(&mesh);
+        if !quiet {
+            eprintln!("{}: turned {turned} triangles to a consistent, outward orientation", path.display());
+        }
+        mesh = m;
     }
     Ok(mesh)
+}
+
+/// One warning line on stderr (unless `quiet`) naming what is degenerate in the mesh: zero-area
+/// and duplicate triangles, unreferenced vertices, inconsistently oriented edges. The commands
+/// still answer (degenerate triangles bound nothing; unreferenced vertices do not move; an
+/// inconsistent orientation takes winding-number signs unless `--orient` mends it).
+pub fn warn_degenerate(path: &Path, topo: &geometry::Topology, quiet: bool) {
+    if quiet {
+        return;
+    }
+    let mut parts = Vec::new();
+    let mut say = |n: usize, what: &str| {
+        if n > 0 {
+            parts.push(format!("{n} {what}"));
+        }
+    };
+    say(topo.degenerate_faces, "zero-area triangles");
+    say(topo.duplicate_faces, "duplicate triangles");
+    say(topo.isolated_vertices, "unreferenced vertices");
+    say(topo.inconsistent_edges, "inconsistently oriented edges (winding-number signs; --orient mends it)");
+    if !parts.is_empty() {
+        eprintln!("warning: {}: {}", path.display(), parts.join(", "));
+    }
 }
 
 /// Prints the summary: pretty JSON on stdout with `--json`.

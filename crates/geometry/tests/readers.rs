@@ -76,7 +76,10 @@ fn arb_mesh() -> impl Strategy<Value = Mesh> {
     (3usize..40).prop_flat_map(|n| {
         let pts = prop::collection::vec(prop::array::uniform3(-1e6f32..1e6f32), n);
         let tris = prop::collection::vec(prop::array::uniform3(0u32..n as u32), 1..60);
-        (pts, tris).prop_map(|(p, t)| Mesh::new(p.into_iter().map(Vec3::from_array).collect(), t).unwrap())
+        // Meshes need a triangle of positive area; random ones almost always have one.
+        (pts, tris).prop_filter_map("a triangle of positive area", |(p, t)| {
+            Mesh::new(p.into_iter().map(Vec3::from_array).collect(), t).ok()
+        })
     })
 }
 

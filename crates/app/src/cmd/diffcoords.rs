@@ -36,7 +36,7 @@ pub fn run(a: Args) -> Result<()> {
     if !(0.0..=1.0).contains(&a.quantile) {
         anyhow::bail!("--quantile must lie in [0, 1], got {}", a.quantile);
     }
-    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
+    let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let t0 = Instant::now();
     let adj = Adjacency::from_mesh(&mesh);
     let t_adj = ms_since(t0);

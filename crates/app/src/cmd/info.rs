@@ -18,9 +18,11 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
+    let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let t0 = Instant::now();
     let topo = Topology::of(&mesh);
+    let self_intersections =
+        geometry::query::self_intersection::count_self_intersections(&geometry::bvh::MeshBvh::new(&mesh), usize::MAX);
     let volume = mesh.signed_volume();
     let area = mesh.area();
     let b = mesh.bounds();
@@ -38,6 +40,9 @@ pub fn run(a: Args) -> Result<()> {
         "isolated_vertices": topo.isolated_vertices,
         "components": topo.components,
         "degenerate_faces": topo.degenerate_faces,
+        "duplicate_faces": topo.duplicate_faces,
+        "self_intersections": self_intersections,
+        "consistently_oriented": topo.inconsistent_edges == 0,
         "volume": volume,
         "area": area,
         "euler": topo.euler,
@@ -58,9 +63,14 @@ pub fn run(a: Args) -> Result<()> {
             topo.nonmanifold_vertices
         );
         println!(
-            "  components {}  degenerate faces {}  isolated vertices {}  inconsistently oriented edges {}",
-            topo.components, topo.degenerate_faces, topo.isolated_vertices, topo.inconsistent_edges
+            "  components {}  degenerate faces {}  duplicate faces {}  isolated vertices {}  inconsistently oriented edges {}",
+            topo.components,
+            topo.degenerate_faces,
+            topo.duplicate_faces,
+            topo.isolated_vertices,
+            topo.inconsistent_edges
         );
+        println!("  self-intersecting face pairs {self_intersections}");
         let genus = topo.genus.map_or("n/a (open)".to_string(), |g| g.to_string());
         println!("  volume {volume:.6}  area {area:.6}  euler {}  genus {genus}", topo.euler);
         println!("  bbox min {:?} max {:?}", b.min.to_array(), b.max.to_array());

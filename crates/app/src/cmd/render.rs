@@ -52,7 +52,7 @@ pub fn run(a: Args) -> Result<()> {
     if !(a.yaw.is_finite() && a.pitch.is_finite()) {
         bail!("--yaw and --pitch must be finite");
     }
-    let mesh = load_mesh(&a.mesh, false, true)?;
+    let mesh = load_mesh(&a.mesh, crate::output::Input::default(), true)?;
     let colors = match a.color {
         Color::Flat => None,
         Color::Delta => {

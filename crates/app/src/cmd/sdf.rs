@@ -2,7 +2,7 @@
 //! [--method exact|nearest-vertex] [--vff VFF.npy] [--slice AXIS=T --png SLICE.png]`, or
 //! `levelsets sdf MESH --points POINTS.npy -o VALUES.npy`: φ at given points instead of a grid.
 
-use crate::backend::{Backend, Choice};
+use crate::backend::Backend;
 use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_output};
 use crate::slice::{SliceAt, render_slice};
 use anyhow::{Result, anyhow, bail};
@@ -74,20 +74,12 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(points) = &a.points {
         return run_points(&a, points);
     }
-    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
-    let spec = GridSpec::for_bounds(&mesh.bounds(), a.samples_x, a.padding)?;
+    let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
+    let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
     crate::memory::check_grid(&spec, spec.bytes_needed(a.vff.is_some()), a.max_memory.as_deref())?;
     let t0 = Instant::now();
-    let closed = Topology::of(&mesh).closed;
-    let sign = a.sign.resolve(closed);
-    if a.method == DistanceMethod::Exact && !a.common.quiet {
-        let why = if a.sign == SignMethod::Auto {
-            if closed { " (auto: the mesh is closed)" } else { " (auto: the mesh is open)" }
-        } else {
-            ""
-        };
-        eprintln!("sign: {sign}{why}");
-    }
+    let topo = Topology::of(&mesh);
+    crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
     let rows = spec.dims.x as u64 * spec.dims.y as u64;
     let pb = progress(rows, a.common.quiet, "sdf");
     let tick = |n: usize| {
@@ -96,29 +88,33 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     let with_vff = a.vff.is_some();
-    let (grid, t_build, backend_name) = match a.method {
+    let (grid, t_build, backend_name, sign) = match a.method {
         DistanceMethod::NearestVertex => {
             let nv = NearestVertex::new(&mesh);
             let tb = ms_since(t0);
-            (bake_nearest_vertex(&nv, spec, with_vff, &tick), tb, "cpu".to_string())
+            (bake_nearest_vertex(&nv, spec, with_vff, &tick), tb, "cpu".to_string(), None)
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_closed(&mesh, sign, closed);
+            let md = MeshDistance::with_topology(&mesh, a.sign, &topo);
+            say_sign(&md, a.sign, a.common.quiet);
             let tb = ms_since(t0);
             let choice = crate::backend::choose(a.backend, a.common.quiet)?;
-            let g = match &choice {
-                Choice::Gpu(ctx) => gpu_bake(ctx, &md, spec, with_vff)?,
-                Choice::Cpu => bake(&md, spec, with_vff, &tick),
-            };
-            (g, tb, choice.name())
+            let (g, name) = crate::backend::run_with_fallback(
+                &choice,
+                a.backend,
+                a.common.quiet,
+                "the bake",
+                |ctx| gpu_bake(ctx, &md, spec, with_vff),
+                || bake(&md, spec, with_vff, &tick),
+            )?;
+            (g, tb, name, Some(md.sign))
         }
     };
     pb.finish_and_clear();
     let total = ms_since(t0);
     let (min, max) = grid.values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     let inside = grid.values.iter().filter(|&&v| v < 0.0).count();
-    let sign_name =
-        if a.method == DistanceMethod::NearestVertex { "vertex-normals".to_string() } else { sign.to_string() };
+    let sign_name = sign.map_or("vertex-normals".to_string(), |s| s.to_string());
     let ms = json!({"total": total, "build": t_build, "bake": total - t_build});
     let info = json!({
         "origin": spec.origin.to_array(), "spacing": spec.spacing, "dims": spec.dims.to_array(),
@@ -176,29 +172,30 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
     if let Some(k) = pts.iter().position(|p| !p.is_finite()) {
         bail!("{}: point {k} is not finite ({})", path.display(), pts[k]);
     }
-    let mesh = load_mesh(&a.mesh, a.input.merge, a.common.quiet)?;
+    let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let t0 = Instant::now();
-    let closed = Topology::of(&mesh).closed;
-    let sign = a.sign.resolve(closed);
+    let topo = Topology::of(&mesh);
+    crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
     let mut values = vec![0.0f32; pts.len()];
     let t_build;
-    match a.method {
+    let sign_name = match a.method {
         DistanceMethod::NearestVertex => {
             let nv = NearestVertex::new(&mesh);
             t_build = ms_since(t0);
             for (v, p) in values.iter_mut().zip(&pts) {
                 *v = nv.signed(*p).0;
             }
+            "vertex-normals".to_string()
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_closed(&mesh, sign, closed);
+            let md = MeshDistance::with_topology(&mesh, a.sign, &topo);
+            say_sign(&md, a.sign, a.common.quiet);
             t_build = ms_since(t0);
             md.signed_distances(&pts, &mut values);
+            md.sign.to_string()
         }
-    }
+    };
     let total = ms_since(t0);
-    let sign_name =
-        if a.method == DistanceMethod::NearestVertex { "vertex-normals".to_string() } else { sign.to_string() };
     let ms = json!({"total": total, "build": t_build, "query": total - t_build});
     let (min, max) = values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     let inside = values.iter().filter(|&&v| v < 0.0).count();
@@ -219,6 +216,14 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
                 "inside_points": inside, "backend": "cpu", "ms": ms}),
     );
     Ok(())
+}
+
+/// The one line that says how signs are decided, and why when `auto` chose.
+fn say_sign(md: &MeshDistance, asked: SignMethod, quiet: bool) {
+    if !quiet {
+        let why = if asked == SignMethod::Auto { format!(" (auto: {})", md.facts.reason()) } else { String::new() };
+        eprintln!("sign: {}{why}", md.sign);
+    }
 }
 
 /// Writes GRID.npy and GRID.json beside it.

@@ -8,9 +8,10 @@ use crate::mesh::topology::Topology;
 use crate::mesh::{Bounds, Mesh};
 use crate::occupancy::{Occupancy, SurfaceCell};
 use crate::query::point_mesh::{ClosestHit, closest_point};
-use crate::sign::SignMethod;
+use crate::query::self_intersection::count_self_intersections;
 use crate::sign::parity::{inside_by_one_ray, inside_by_parity};
 use crate::sign::winding::{DEFAULT_BETA, WindingTree};
+use crate::sign::{SignFacts, SignMethod};
 use glam::{Vec3, Vec3A};
 
 /// A signed closest-point answer.
@@ -32,24 +33,32 @@ pub struct MeshDistance {
     pub sign: SignMethod,
     /// Whether the mesh is closed (no boundary or non-manifold edge).
     pub closed: bool,
+    /// What the sign method was chosen by.
+    pub facts: SignFacts,
     winding: Option<WindingTree>,
     occupancy: Option<Occupancy>,
 }
 
 impl MeshDistance {
     /// Builds the BVH and, for the winding method, its dipole tree. `Auto` becomes parity on a
-    /// closed mesh and winding otherwise.
+    /// closed, consistently oriented mesh that does not intersect itself (looked for through
+    /// the BVH), and winding numbers otherwise ([`SignFacts`]).
     pub fn new(mesh: &Mesh, sign: SignMethod) -> MeshDistance {
-        let closed = Topology::of(mesh).closed;
-        Self::with_closed(mesh, sign, closed)
+        Self::with_topology(mesh, sign, &Topology::of(mesh))
     }
 
-    /// As [`MeshDistance::new`] when closedness is already known.
-    pub fn with_closed(mesh: &Mesh, sign: SignMethod, closed: bool) -> MeshDistance {
+    /// As [`MeshDistance::new`] when the mesh's topology is already known.
+    pub fn with_topology(mesh: &Mesh, sign: SignMethod, topology: &Topology) -> MeshDistance {
         let bvh = MeshBvh::new(mesh);
-        let sign = sign.resolve(closed);
+        let closed = topology.closed;
+        let mut facts =
+            SignFacts { closed, consistently_oriented: topology.inconsistent_edges == 0, self_intersecting: false };
+        if sign == SignMethod::Auto && facts.parity_valid() {
+            facts.self_intersecting = count_self_intersections(&bvh, 1) > 0;
+        }
+        let sign = sign.resolve(&facts);
         let winding = (sign == SignMethod::Winding).then(|| WindingTree::new(&bvh, DEFAULT_BETA));
-        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, winding, occupancy: None }
+        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, facts, winding, occupancy: None }
     }
 
     /// Adds an [`Occupancy`] grid for fast containment queries: [`MeshDistance::inside`] then

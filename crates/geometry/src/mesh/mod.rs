@@ -6,6 +6,7 @@ pub mod adjacency;
 pub mod bounds;
 pub mod components;
 pub mod morton;
+pub mod orient;
 pub mod sample;
 pub mod topology;
 pub(crate) mod union_find;

@@ -28,6 +28,8 @@ pub struct Topology {
     pub components: usize,
     /// Triangles with a repeated index or zero area.
     pub degenerate_faces: usize,
+    /// Triangles over the same three vertices as an earlier one (in any order).
+    pub duplicate_faces: usize,
     /// No boundary and no non-manifold edges.
     pub closed: bool,
     /// V − E + F over used vertices.
@@ -64,6 +66,18 @@ impl Topology {
             }
         }
         half.sort_unstable();
+        let duplicate_faces = {
+            let mut keys: Vec<[u32; 3]> = tris
+                .iter()
+                .map(|t| {
+                    let mut k = *t;
+                    k.sort_unstable();
+                    k
+                })
+                .collect();
+            keys.sort_unstable();
+            keys.windows(2).filter(|w| w[0] == w[1]).count()
+        };
 
         let mut used = vec![false; n];
         for t in tris {
@@ -139,6 +153,7 @@ impl Topology {
             inconsistent_edges,
             components,
             degenerate_faces,
+            duplicate_faces,
             closed,
             euler,
             genus,

@@ -14,7 +14,8 @@ pub enum SignMethod {
     Parity,
     /// Hierarchical generalized winding number > 0.5 (open, non-manifold, self-intersecting).
     Winding,
-    /// Parity on closed meshes, winding otherwise.
+    /// Parity on closed, consistently oriented meshes that do not pass through themselves;
+    /// winding otherwise (see [`SignFacts`]).
     Auto,
 }
 
@@ -40,11 +41,45 @@ impl fmt::Display for SignMethod {
     }
 }
 
+/// What `Auto` decides by: ray parity tells inside from outside only on a closed surface that
+/// is consistently oriented and does not pass through itself (where two parts overlap, a point
+/// inside both crosses the surface an even number of times; its winding number is 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SignFacts {
+    /// No boundary and no non-manifold edge.
+    pub closed: bool,
+    /// Every manifold edge is traversed once each way.
+    pub consistently_oriented: bool,
+    /// Some two non-adjacent triangles intersect (`false` when not looked for: an open or
+    /// inconsistently oriented mesh takes winding numbers anyway).
+    pub self_intersecting: bool,
+}
+
+impl SignFacts {
+    /// Whether ray parity is valid.
+    pub fn parity_valid(&self) -> bool {
+        self.closed && self.consistently_oriented && !self.self_intersecting
+    }
+
+    /// Why `Auto` chose what it chose, in a few words ("the mesh is closed", …).
+    pub fn reason(&self) -> &'static str {
+        if !self.closed {
+            "the mesh is open"
+        } else if !self.consistently_oriented {
+            "the mesh is inconsistently oriented"
+        } else if self.self_intersecting {
+            "the mesh intersects itself"
+        } else {
+            "the mesh is closed"
+        }
+    }
+}
+
 impl SignMethod {
-    /// `Auto` resolved for a mesh that is (or is not) closed.
-    pub fn resolve(self, closed: bool) -> SignMethod {
+    /// `Auto` resolved by `facts`: parity where it is valid, winding numbers elsewhere.
+    pub fn resolve(self, facts: &SignFacts) -> SignMethod {
         match self {
-            SignMethod::Auto if closed => SignMethod::Parity,
+            SignMethod::Auto if facts.parity_valid() => SignMethod::Parity,
             SignMethod::Auto => SignMethod::Winding,
             m => m,
         }
