@@ -76,6 +76,33 @@ pub fn choose(b: Backend, quiet: bool) -> Result<Choice> {
     }
 }
 
+/// Runs `gpu` on the GPU `choice` holds, or `cpu` on the CPU. When the GPU work fails (out of
+/// memory, a failed submission, a lost device, a limit exceeded) and the user asked for `auto`,
+/// says so in one line and runs `cpu`; with `gpu` the failure is the command's error. Returns
+/// the result and where it ran ("cpu" or the adapter's name).
+pub fn run_with_fallback<T>(
+    choice: &Choice,
+    asked: Backend,
+    quiet: bool,
+    what: &str,
+    gpu: impl FnOnce(&GpuContext) -> Result<T>,
+    cpu: impl FnOnce() -> T,
+) -> Result<(T, String)> {
+    match choice {
+        Choice::Cpu => Ok((cpu(), "cpu".into())),
+        Choice::Gpu(ctx) => match gpu(ctx) {
+            Ok(v) => Ok((v, ctx.info.name.clone())),
+            Err(e) if asked == Backend::Auto => {
+                if !quiet {
+                    eprintln!("backend: {what} failed on the GPU ({e:#}); running on the CPU");
+                }
+                Ok((cpu(), "cpu".into()))
+            }
+            Err(e) => Err(e.context(format!("{what} on the GPU"))),
+        },
+    }
+}
+
 /// Prepares the process environment so that opening a GPU prints nothing of its own: a private
 /// `XDG_RUNTIME_DIR` where none usable is set (Mesa's Wayland code otherwise complains that it
 /// is invalid), and Mesa's warning that lavapipe is not a conformant driver silenced (`--backend

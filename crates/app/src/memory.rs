@@ -6,22 +6,41 @@ use geometry::GridSpec;
 /// Refuses a grid whose `need` bytes exceed the limit: `max_memory` ("4G", "512M", a byte
 /// count) or, by default, a quarter of physical memory. The message says what it would need.
 pub fn check_grid(spec: &GridSpec, need: u128, max_memory: Option<&str>) -> Result<()> {
+    let what = format!(
+        "the grid {}x{}x{} ({} samples)",
+        spec.dims.x,
+        spec.dims.y,
+        spec.dims.z,
+        spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128
+    );
+    check_bytes(&what, need, max_memory)
+}
+
+/// Refuses work described by `what` whose `need` bytes exceed the limit (see [`check_grid`]).
+pub fn check_bytes(what: &str, need: u128, max_memory: Option<&str>) -> Result<()> {
     let limit = match max_memory {
         Some(s) => parse_bytes(s).map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?,
         None => physical_memory() / 4,
     };
     if need > limit as u128 {
         bail!(
-            "the grid {}x{}x{} ({} samples) needs about {} but the limit is {} (a quarter of physical memory unless --max-memory says otherwise)",
-            spec.dims.x,
-            spec.dims.y,
-            spec.dims.z,
-            spec.dims.x as u128 * spec.dims.y as u128 * spec.dims.z as u128,
+            "{what} needs about {} but the limit is {} (a quarter of physical memory unless --max-memory says otherwise)",
             human(need),
             human(limit as u128)
         );
     }
     Ok(())
+}
+
+/// The grid over `bounds` by SPEC's rule, its errors named by the flags that set them.
+pub fn grid_spec(bounds: &geometry::Bounds, samples_x: u32, padding: Option<f32>) -> Result<GridSpec> {
+    use geometry::grid::GridError;
+    GridSpec::for_bounds(bounds, samples_x, padding).map_err(|e| match e {
+        GridError::TooFewSamples(_) => anyhow::anyhow!("--samples-x: {e}"),
+        GridError::BadPadding(_) => anyhow::anyhow!("--padding: {e}"),
+        GridError::Flat => anyhow::anyhow!("{e}; give a --padding"),
+        GridError::Overflow => anyhow::anyhow!("--samples-x {samples_x}: {e}"),
+    })
 }
 
 /// "4G", "512M", "1000000" → bytes.

@@ -166,3 +166,33 @@ fn odd_but_valid_files_load_as_the_plain_one() {
         assert_eq!(info(&data("odd").join(odd)), plain, "{odd}");
     }
 }
+
+#[test]
+fn limits_say_the_limit_and_the_flag_that_raises_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = asset("cube.off");
+    let (c, s, g) = ["c.xyz", "s.obj", "g.npy"].map(|f| dir.path().join(f).display().to_string()).into();
+    let o = |f: &str| match f {
+        "c.xyz" => c.as_str(),
+        "s.obj" => s.as_str(),
+        _ => g.as_str(),
+    };
+    let cases = [
+        (vec!["sample-points", &cube, "-n", "100000000000", "-o", o("c.xyz")], "--max-memory"),
+        (vec!["sample-points", &cube, "-n", "1000", "-o", o("c.xyz"), "--max-memory", "10K"], "limit is"),
+        (vec!["smooth", &cube, "-o", o("s.obj"), "--iterations", "99999999999"], "--max-iterations"),
+        (vec!["sdf", &cube, "-o", o("g.npy"), "--samples-x", "1"], "--samples-x"),
+        (vec!["sdf", &cube, "-o", o("g.npy"), "--samples-x", "100000"], "--max-memory"),
+        (vec!["collide", &cube, &cube, "--samples-x", "1"], "--samples-x"),
+        (vec!["sdf", &cube, "-o", o("g.npy"), "--padding=-1"], "--padding"),
+    ];
+    let cache = tempfile::tempdir().unwrap();
+    for (a, needle) in cases {
+        let args: Vec<String> = a.iter().map(|s| s.to_string()).collect();
+        let out = run(&args, cache.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: no '{needle}' in {err}");
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}

@@ -1,7 +1,7 @@
 //! `levelsets collide MESH_A MESH_B [--translate X,Y,Z] [--rotate RX,RY,RZ] [--scale S]
 //! [--method mesh|sdf|both] [--samples-x N] [--interp trilinear|idw] [--k K] [--indices]`.
 
-use crate::backend::{Backend, Choice};
+use crate::backend::Backend;
 use crate::cache;
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::{Result, bail};
@@ -12,7 +12,7 @@ use geometry::grid::Interp;
 use geometry::grid::bake::bake;
 use geometry::grid::corner_table::CornerTable;
 use geometry::sign::SignMethod;
-use geometry::{GridSpec, MeshDistance, Placement, SdfGrid};
+use geometry::{MeshDistance, Placement, SdfGrid};
 use glam::Vec3;
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -73,6 +73,8 @@ pub struct Args {
     max_memory: Option<String>,
     #[command(flatten)]
     common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -82,12 +84,14 @@ pub fn run(a: Args) -> Result<()> {
     if !a.k.is_finite() {
         bail!("--k must be a finite number");
     }
-    let mesh_a = load_mesh(&a.mesh_a, false, a.common.quiet)?;
-    let mesh_b = load_mesh(&a.mesh_b, false, a.common.quiet)?;
+    let mesh_a = load_mesh(&a.mesh_a, a.input, a.common.quiet)?;
+    let mesh_b = load_mesh(&a.mesh_b, a.input, a.common.quiet)?;
+    crate::output::warn_degenerate(&a.mesh_a, &geometry::Topology::of(&mesh_a), a.common.quiet);
+    crate::output::warn_degenerate(&a.mesh_b, &geometry::Topology::of(&mesh_b), a.common.quiet);
     let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
     if a.method != Method::Mesh {
         // Checked before any work: the bake (φ, VFF, the cache file) and the collider's table.
-        let spec = GridSpec::for_bounds(&mesh_a.bounds(), a.samples_x, a.padding)?;
+        let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
         let need = spec.bytes_needed(true) + CornerTable::bytes_for(&spec);
         crate::memory::check_grid(&spec, need, a.max_memory.as_deref())?;
     }
@@ -119,10 +123,10 @@ pub fn run(a: Args) -> Result<()> {
     }
     if a.method != Method::Mesh {
         let tb = Instant::now();
-        let spec = GridSpec::for_bounds(&mesh_a.bounds(), a.samples_x, a.padding)?;
-        let closed = geometry::Topology::of(&mesh_a).closed;
-        let sign = a.sign.resolve(closed);
-        let settings = format!("{:?}|{:?}|{}", spec, a.padding.map(f32::to_bits), sign);
+        let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
+        let topo = geometry::Topology::of(&mesh_a);
+        // The requested method: with the mesh in the key, what `auto` resolves to is fixed.
+        let settings = format!("{:?}|{:?}|{}", spec, a.padding.map(f32::to_bits), a.sign);
         let key = cache::key(&mesh_a, &settings);
         let cache_max = cache::max_bytes().map_err(|e| anyhow::anyhow!(e))?;
         let cached = if a.no_cache {
@@ -135,21 +139,25 @@ pub fn run(a: Args) -> Result<()> {
         let grid: SdfGrid = match cached {
             Some(g) => g,
             None => {
-                let md = MeshDistance::with_closed(&mesh_a, sign, closed);
-                let g = match &choice {
-                    Choice::Gpu(ctx) => compute::bake::GpuBaker::new(ctx, &md)?.bake(spec, true)?,
-                    Choice::Cpu => {
-                        let pb =
-                            crate::output::progress(spec.dims.x as u64 * spec.dims.y as u64, a.common.quiet, "bake A");
-                        let g = bake(&md, spec, true, &|n| {
-                            if n.is_multiple_of(64) {
-                                pb.set_position(n as u64);
-                            }
-                        });
-                        pb.finish_and_clear();
-                        g
-                    }
+                let md = MeshDistance::with_topology(&mesh_a, a.sign, &topo);
+                let cpu_bake = || {
+                    let pb = crate::output::progress(spec.dims.x as u64 * spec.dims.y as u64, a.common.quiet, "bake A");
+                    let g = bake(&md, spec, true, &|n| {
+                        if n.is_multiple_of(64) {
+                            pb.set_position(n as u64);
+                        }
+                    });
+                    pb.finish_and_clear();
+                    g
                 };
+                let (g, _) = crate::backend::run_with_fallback(
+                    &choice,
+                    a.backend,
+                    a.common.quiet,
+                    "the bake",
+                    |ctx| Ok(compute::bake::GpuBaker::new(ctx, &md)?.bake(spec, true)?),
+                    cpu_bake,
+                )?;
                 cache::store(&key, &g, cache_max);
                 g
             }
@@ -158,20 +166,36 @@ pub fn run(a: Args) -> Result<()> {
         let mut sc = SdfCollider::new(grid, mesh_a.bounds(), &mesh_b);
         let mut c = SdfContact::default();
         let ts = Instant::now();
-        let mut gpu = match &choice {
-            Choice::Gpu(ctx) => Some(compute::collide::GpuCollider::new(ctx, sc.grid(), mesh_a.bounds(), &mesh_b)?),
-            Choice::Cpu => None,
-        };
+        let (mut gpu, _) = crate::backend::run_with_fallback(
+            &choice,
+            a.backend,
+            a.common.quiet,
+            "the collision setup",
+            |ctx| Ok(Some(compute::collide::GpuCollider::new(ctx, sc.grid(), mesh_a.bounds(), &mesh_b)?)),
+            || None,
+        )?;
         let setup_ms = ms_since(ts);
         let tq = Instant::now();
-        match gpu.as_mut() {
-            Some(g) => g.query(&placement, a.interp, a.k, &mut c)?,
-            None => sc.query(&placement, a.interp, a.k, &mut c),
+        let on_gpu = match gpu.as_mut() {
+            Some(g) => g.query(&placement, a.interp, a.k, &mut c).map_err(anyhow::Error::from),
+            None => Err(anyhow::anyhow!("no GPU")),
+        };
+        match on_gpu {
+            Ok(()) => {}
+            Err(e) if gpu.is_some() && a.backend != Backend::Auto => {
+                return Err(e.context("the collision query on the GPU"));
+            }
+            Err(e) => {
+                if gpu.take().is_some() && !a.common.quiet {
+                    eprintln!("backend: the collision query failed on the GPU ({e:#}); running on the CPU");
+                }
+                sc.query(&placement, a.interp, a.k, &mut c);
+            }
         }
         let ms = ms_since(tq);
         aabb_overlap = c.aabb_overlap;
         let mut s = json!({"colliding": !c.b_in_a.is_empty(), "b_in_a": c.b_in_a.len(), "ms": ms, "bake_ms": bake_ms,
-                           "cached": was_cached, "gpu_setup_ms": setup_ms, "interp": format!("{:?}", a.interp).to_lowercase(), "backend": choice.name(),
+                           "cached": was_cached, "gpu_setup_ms": setup_ms, "interp": format!("{:?}", a.interp).to_lowercase(), "backend": if gpu.is_some() { choice.name() } else { "cpu".to_string() },
                            "dims": spec.dims.to_array()});
         if a.indices {
             s["b_in_a_indices"] = json!(c.b_in_a);

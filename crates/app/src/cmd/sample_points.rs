@@ -24,14 +24,26 @@ pub struct Args {
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
+    /// Refuse a cloud whose points and text need more memory than this, e.g. 8G (default: a
+    /// quarter of physical memory).
+    #[arg(long)]
+    max_memory: Option<String>,
 }
+
+/// Bytes a point takes while the cloud is made: its position and normal, and its text line.
+const BYTES_PER_POINT: u128 = 24 + 96;
 
 pub fn run(a: Args) -> Result<()> {
     check_extension(&a.output, &["xyz"], "the point cloud")?;
-    if a.n == 0 || a.n > 100_000_000 {
-        bail!("-n must be between 1 and 100000000, got {}", a.n);
+    if a.n == 0 {
+        bail!("-n must be at least 1");
     }
-    let mesh = load_mesh(&a.mesh, false, true)?;
+    crate::memory::check_bytes(
+        &format!("a cloud of {} points", a.n),
+        a.n as u128 * BYTES_PER_POINT,
+        a.max_memory.as_deref(),
+    )?;
+    let mesh = load_mesh(&a.mesh, crate::output::Input::default(), true)?;
     let t0 = Instant::now();
     let pts = sample_surface(&mesh, a.n, a.seed);
     if pts.is_empty() {
