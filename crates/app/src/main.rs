@@ -8,6 +8,7 @@ mod memory;
 mod output;
 mod render;
 mod slice;
+mod ui;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -17,7 +18,7 @@ use std::process::ExitCode;
 #[command(name = "levelsets", version, about, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
@@ -36,13 +37,16 @@ enum Command {
     SamplePoints(cmd::sample_points::Args),
     /// A headless picture of a mesh (optionally coloured by |δ|).
     Render(cmd::render::Args),
+    /// The real-time window: meshes, smoothing, SDF, collisions with force arrows, physics.
+    View(ui::Args),
 }
 
 fn main() -> ExitCode {
     backend::quiet_gpu_environment();
     output::on_interrupt();
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = match cli.command.unwrap_or(Command::View(ui::Args::default())) {
+        Command::View(a) => ui::run(a),
         Command::Info(a) => cmd::info::run(a),
         Command::Diffcoords(a) => cmd::diffcoords::run(a),
         Command::Smooth(a) => cmd::smooth::run(a),

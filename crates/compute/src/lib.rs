@@ -10,6 +10,7 @@
 pub mod bake;
 pub mod collide;
 pub mod context;
+pub mod render;
 pub mod shaders;
 pub mod taubin;
 mod util;

@@ -16,6 +16,9 @@ pub const BAKE_BODY: &str = include_str!("../../../shaders/bake.wgsl");
 /// Per-vertex transform, φ / VFF lookup, penalty force and its reduction.
 pub const COLLIDE: &str = include_str!("../../../shaders/collide.wgsl");
 
+/// The 3D view: lit meshes, lines, instanced arrows.
+pub const RENDER: &str = include_str!("../../../shaders/render.wgsl");
+
 /// Nodes the bake shader's traversal stacks hold (trees deeper than this are refused).
 pub const BAKE_STACK: usize = 64;
 
@@ -67,8 +70,13 @@ pub fn bake() -> String {
 }
 
 /// Every shader as it is compiled, with its file name in `shaders/`, for validation.
-pub fn all() -> [(&'static str, String); 3] {
-    [("taubin.wgsl", TAUBIN.into()), ("bake.wgsl", bake()), ("collide.wgsl", COLLIDE.into())]
+pub fn all() -> [(&'static str, String); 4] {
+    [
+        ("taubin.wgsl", TAUBIN.into()),
+        ("bake.wgsl", bake()),
+        ("collide.wgsl", COLLIDE.into()),
+        ("render.wgsl", RENDER.into()),
+    ]
 }
 
 #[cfg(test)]

@@ -176,3 +176,43 @@ pub(crate) fn pipeline_with(
         cache: None,
     })
 }
+
+/// The RGBA8 pixels of a `size` texture, rows top to bottom without padding.
+pub(crate) fn read_back_texture(ctx: &GpuContext, tex: &wgpu::Texture, size: (u32, u32)) -> Result<Vec<u8>, GpuError> {
+    ctx.check()?;
+    let (w, h) = size;
+    // Rows of a texture-to-buffer copy are padded to 256 bytes.
+    let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("texture readback"),
+        size: row as u64 * h as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    enc.copy_texture_to_buffer(
+        tex.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &staging,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
+        },
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+    );
+    ctx.queue.submit([enc.finish()]);
+    let slice = staging.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Failed(e.to_string()))?;
+    rx.recv().map_err(|e| GpuError::Failed(e.to_string()))?.map_err(|e| GpuError::Failed(e.to_string()))?;
+    let data = slice.get_mapped_range().map_err(|e| GpuError::Failed(e.to_string()))?;
+    let mut out = Vec::with_capacity((w * h * 4) as usize);
+    for r in 0..h as usize {
+        out.extend_from_slice(&data[r * row as usize..r * row as usize + w as usize * 4]);
+    }
+    drop(data);
+    staging.unmap();
+    ctx.check()?;
+    Ok(out)
+}

@@ -1,0 +1,627 @@
+//! `levelsets view [A] [B]`: the real-time window (eframe + egui on wgpu). A and B drawn lit and
+//! depth-tested with per-vertex colours, orbit / pan / zoom, B moved with the mouse; every frame
+//! the collision methods run, colliding vertices are highlighted and the penalty forces drawn as
+//! 3D arrows; A can be smoothed frame by frame while its distance structures are rebuilt in the
+//! background; a physics mode lets the penalty push B. `--script` drives it for demos and tests.
+
+pub mod camera;
+pub mod physics;
+pub mod scene;
+pub mod script;
+
+use anyhow::{Result, anyhow};
+use camera::Camera;
+use compute::render::{Arrow, GpuMesh, LineVertex, MeshStyle, MeshVertex, Overlay, Renderer};
+use geometry::Mesh;
+use geometry::io::{Format, parse_mesh, read_mesh};
+use geometry::smooth::taubin::Mode;
+use glam::{Mat4, Vec2, Vec3};
+use scene::{Method, Scene};
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// `view`'s arguments.
+#[derive(clap::Args, Default)]
+pub struct Args {
+    /// Mesh A, the one that stays (default: the Stanford Armadillo, built in).
+    pub mesh_a: Option<PathBuf>,
+    /// Mesh B, the one that moves (default: a sphere, built in).
+    pub mesh_b: Option<PathBuf>,
+    /// A script of commands run one a frame (see `ui::script`): moves, waits, screenshots.
+    #[arg(long)]
+    pub script: Option<PathBuf>,
+    /// Run this many frames, then (with --screenshot) take a picture of the window.
+    #[arg(long)]
+    pub frames: Option<u32>,
+    /// Where the picture of the window goes (.png).
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Close the window when the script or the frames are done.
+    #[arg(long)]
+    pub exit: bool,
+}
+
+/// The built-in shapes, so the window opens from any folder.
+const ARMADILLO: &[u8] = include_bytes!("../../../../assets/armadillo.off");
+const SPHERE: &[u8] = include_bytes!("../../../../assets/sphere_642.obj");
+const CUBE: &[u8] = include_bytes!("../../../../assets/cube.off");
+const SUZANNE: &[u8] = include_bytes!("../../../../assets/suzanne.obj");
+
+/// A built-in shape by name: armadillo, sphere, cube or suzanne.
+pub fn builtin(name: &str) -> Option<Mesh> {
+    let (bytes, format) = match name {
+        "armadillo" => (ARMADILLO, Format::Off),
+        "sphere" => (SPHERE, Format::Obj),
+        "cube" => (CUBE, Format::Off),
+        "suzanne" => (SUZANNE, Format::Obj),
+        _ => return None,
+    };
+    parse_mesh(bytes, format).ok()
+}
+
+/// Opens the window and runs until it is closed (or the script says exit).
+pub fn run(a: Args) -> Result<()> {
+    let load = |p: &Option<PathBuf>, default: &str| -> Result<Mesh> {
+        match p {
+            Some(p) => Ok(read_mesh(p)?),
+            None => builtin(default).ok_or_else(|| anyhow!("the built-in {default} does not parse")),
+        }
+    };
+    let (mesh_a, mesh_b) = (load(&a.mesh_a, "armadillo")?, load(&a.mesh_b, "sphere")?);
+    let mut script = match &a.script {
+        Some(p) => script::Script::parse(&std::fs::read_to_string(p).map_err(|e| anyhow!("{}: {e}", p.display()))?)
+            .map_err(|e| anyhow!("{}: {e}", p.display()))?,
+        None => script::Script::default(),
+    };
+    if let Some(n) = a.frames {
+        script.push(script::Step::Wait(n));
+    }
+    if let Some(p) = &a.screenshot {
+        crate::output::check_extension(p, &["png"], "the screenshot")?;
+        script.push(script::Step::Screenshot(p.clone()));
+    }
+    if a.exit {
+        script.push(script::Step::Exit);
+    }
+    let options = eframe::NativeOptions {
+        renderer: eframe::Renderer::Wgpu,
+        viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("levelsets"),
+        ..Default::default()
+    };
+    let failed: Arc<Mutex<Option<String>>> = Arc::default();
+    let failed_in = failed.clone();
+    eframe::run_native(
+        "levelsets",
+        options,
+        Box::new(move |cc| Ok(Box::new(ViewApp::new(cc, Scene::new(mesh_a, mesh_b), script, failed_in)))),
+    )
+    .map_err(|e| anyhow!("the window could not open: {e}"))?;
+    match failed.lock().ok().and_then(|f| f.clone()) {
+        Some(e) => Err(anyhow!(e)),
+        None => Ok(()),
+    }
+}
+
+/// How a drag in the view is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DragMode {
+    /// Turn the camera (right button: pan; wheel or pinch: zoom).
+    Orbit,
+    /// Move B in the view plane (shift: along the view direction).
+    MoveB,
+    /// Turn B about the view axes.
+    RotateB,
+}
+
+/// The window's state: the scene, the camera, the GPU resources and the panels' settings.
+pub struct ViewApp {
+    /// What is shown and simulated.
+    pub scene: Scene,
+    /// The orbit camera.
+    pub camera: Camera,
+    /// What a left drag does.
+    pub drag: DragMode,
+    /// Draw face normals.
+    pub flat: bool,
+    /// Draw the triangles' edges.
+    pub wireframe: bool,
+    /// Draw the per-vertex penalty forces.
+    pub show_forces: bool,
+    /// Draw the total force at B's centre.
+    pub show_total: bool,
+    /// Arrows' length as a fraction of A's diagonal for the largest force.
+    pub arrow_scale: f32,
+    renderer: Option<Renderer>,
+    a_gpu: Option<GpuMesh>,
+    b_gpu: Option<(GpuMesh, usize)>,
+    texture: Option<(egui::TextureId, (u32, u32))>,
+    frame_ms: VecDeque<f64>,
+    render_ms: f64,
+    last: Instant,
+    script: script::Script,
+    shot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
+    waiting_shot: Option<PathBuf>,
+    failed: Arc<Mutex<Option<String>>>,
+    load_path: String,
+    message: Option<String>,
+    frames: u64,
+}
+
+impl ViewApp {
+    /// The app on eframe's wgpu device (the renderer shares it); without one (no adapter) the
+    /// panels still work and the view says why it is empty.
+    pub fn new(
+        cc: &eframe::CreationContext<'_>,
+        scene: Scene,
+        script: script::Script,
+        failed: Arc<Mutex<Option<String>>>,
+    ) -> ViewApp {
+        let renderer = cc.wgpu_render_state.as_ref().map(|rs| {
+            let ctx = compute::GpuContext::from_device(rs.device.clone(), rs.queue.clone(), rs.adapter.get_info());
+            Renderer::new(&ctx, Some(&rs.adapter))
+        });
+        let camera = Camera::fit(&view_bounds(&scene), 0.5, 0.35, 1.6);
+        ViewApp {
+            scene,
+            camera,
+            drag: DragMode::Orbit,
+            flat: false,
+            wireframe: false,
+            show_forces: true,
+            show_total: true,
+            arrow_scale: 0.15,
+            renderer,
+            a_gpu: None,
+            b_gpu: None,
+            texture: None,
+            frame_ms: VecDeque::new(),
+            render_ms: 0.0,
+            last: Instant::now(),
+            script,
+            shot: Arc::default(),
+            waiting_shot: None,
+            failed,
+            load_path: String::new(),
+            message: None,
+            frames: 0,
+        }
+    }
+
+    /// Frames drawn so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    fn side_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("levelsets");
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            egui::CollapsingHeader::new("Meshes").default_open(true).show(ui, |ui| {
+                let s = &self.scene;
+                let topo = geometry::Topology::of(&s.a);
+                ui.label(format!(
+                    "A: {} vertices, {} faces, {}, genus {}, volume {:.4}",
+                    s.a.vertex_count(),
+                    s.a.triangle_count(),
+                    if topo.closed { "closed" } else { "open" },
+                    topo.genus.map_or("n/a".into(), |g| g.to_string()),
+                    s.a.signed_volume()
+                ));
+                ui.label(format!("B: {} vertices, {} faces", s.b.vertex_count(), s.b.triangle_count()));
+                ui.horizontal(|ui| {
+                    ui.label("B:");
+                    for name in ["sphere", "cube", "suzanne"] {
+                        if ui.button(name).clicked()
+                            && let Some(m) = builtin(name)
+                        {
+                            self.scene.set_b(m);
+                            self.b_gpu = None;
+                        }
+                    }
+                });
+                ui.horizontal(|ui| {
+                    ui.label("file:");
+                    ui.text_edit_singleline(&mut self.load_path);
+                    if ui.button("load as B").clicked() {
+                        self.load_b(PathBuf::from(self.load_path.trim()));
+                    }
+                });
+                ui.label("(or drop an OBJ, OFF, PLY or STL file on the window)");
+                if let Some(m) = &self.message {
+                    ui.colored_label(egui::Color32::from_rgb(190, 30, 30), m);
+                }
+            });
+            egui::CollapsingHeader::new("View").default_open(true).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.selectable_value(&mut self.drag, DragMode::Orbit, "orbit");
+                    ui.selectable_value(&mut self.drag, DragMode::MoveB, "move B");
+                    ui.selectable_value(&mut self.drag, DragMode::RotateB, "rotate B");
+                });
+                ui.checkbox(&mut self.flat, "flat shading");
+                ui.checkbox(&mut self.wireframe, "wireframe");
+                if ui.button("fit to view").clicked() {
+                    self.camera = Camera::fit(&view_bounds(&self.scene), self.camera.yaw, self.camera.pitch, 1.6);
+                }
+            });
+            egui::CollapsingHeader::new("Smoothing").default_open(true).show(ui, |ui| {
+                let sm = &mut self.scene.smoothing;
+                ui.horizontal(|ui| {
+                    ui.selectable_value(&mut sm.mode, Mode::Shrink, "shrink");
+                    ui.selectable_value(&mut sm.mode, Mode::Inflate, "inflate");
+                    ui.selectable_value(&mut sm.mode, Mode::Taubin, "taubin");
+                });
+                ui.add(egui::Slider::new(&mut sm.lambda, 0.01..=0.99).text("λ"));
+                ui.add(egui::Slider::new(&mut sm.mu, 0.01..=0.99).text("μ"));
+                if let Err(e) = sm.mode.check(sm.lambda, sm.mu) {
+                    ui.colored_label(egui::Color32::from_rgb(190, 30, 30), e);
+                }
+                let valid = sm.mode.check(sm.lambda, sm.mu).is_ok();
+                ui.horizontal(|ui| {
+                    let play = if self.scene.smoothing.playing { "pause" } else { "play" };
+                    if ui.add_enabled(valid, egui::Button::new(play)).clicked() {
+                        self.scene.smoothing.playing = !self.scene.smoothing.playing;
+                    }
+                    if ui.add_enabled(valid, egui::Button::new("step")).clicked() {
+                        self.scene.step_smoothing();
+                    }
+                    if ui.button("reset").clicked() {
+                        self.scene.smoothing.playing = false;
+                        self.scene.reset_smoothing();
+                    }
+                });
+                let mut by_delta = self.scene.delta_quantile.is_some();
+                ui.checkbox(&mut by_delta, "colour A by |δ|");
+                let mut q = self.scene.delta_quantile.unwrap_or(0.95);
+                if by_delta {
+                    ui.add(egui::Slider::new(&mut q, 0.5..=1.0).text("quantile"));
+                }
+                self.scene.delta_quantile = by_delta.then_some(q);
+                ui.label(format!("iterations {}", self.scene.iterations));
+                let pts: egui_plot::PlotPoints =
+                    self.scene.volumes.iter().enumerate().map(|(i, v)| [i as f64, *v]).collect();
+                egui_plot::Plot::new("volume").height(110.0).show(ui, |p| p.line(egui_plot::Line::new("volume", pts)));
+            });
+            egui::CollapsingHeader::new("Collisions").default_open(true).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.selectable_value(&mut self.scene.method, Method::Mesh, "mesh");
+                    ui.selectable_value(&mut self.scene.method, Method::Sdf, "SDF");
+                    ui.selectable_value(&mut self.scene.method, Method::Both, "both");
+                });
+                ui.add(egui::Slider::new(&mut self.scene.k, 1e-3..=1e5).logarithmic(true).text("k"));
+                ui.checkbox(&mut self.show_forces, "per-vertex forces");
+                ui.checkbox(&mut self.show_total, "total force");
+                ui.add(egui::Slider::new(&mut self.arrow_scale, 0.01..=1.0).logarithmic(true).text("arrow length"));
+                let s = &self.scene;
+                ui.label(format!(
+                    "mesh: {} ({} of B in A, {} of A in B)",
+                    if s.mesh_contact.colliding { "colliding" } else { "apart" },
+                    s.mesh_contact.b_in_a.len(),
+                    s.mesh_contact.a_in_b.len()
+                ));
+                ui.label(format!(
+                    "SDF: {} of B inside, |F| = {:.4}",
+                    s.sdf_contact.b_in_a.len(),
+                    s.sdf_contact.total.length()
+                ));
+                let mut physics = self.scene.physics.is_some();
+                if ui.checkbox(&mut physics, "physics (the penalty pushes B)").changed() {
+                    self.scene.set_physics(physics);
+                }
+                ui.checkbox(&mut self.scene.gravity, "gravity");
+                if ui.add_enabled(self.scene.physics.is_some(), egui::Button::new("throw B at A")).clicked() {
+                    self.scene.throw_at_a();
+                }
+            });
+            egui::CollapsingHeader::new("Timing").default_open(true).show(ui, |ui| {
+                let t = self.scene.timings;
+                let frame = self.frame_ms.back().copied().unwrap_or(0.0);
+                ui.label(format!("frame {frame:.2} ms  render {:.2} ms", self.render_ms));
+                ui.label(format!("mesh {:.3} ms  SDF {:.3} ms  smoothing {:.3} ms", t.mesh, t.sdf, t.smooth));
+                let rebuilding = if self.scene.rebuilding() { " (rebuilding…)" } else { "" };
+                ui.label(format!("A's SDF and BVH rebuilt in {:.0} ms{rebuilding}", t.rebuild));
+                let pts: egui_plot::PlotPoints =
+                    self.frame_ms.iter().enumerate().map(|(i, v)| [i as f64, *v]).collect();
+                egui_plot::Plot::new("frames").height(90.0).show(ui, |p| p.line(egui_plot::Line::new("frame ms", pts)));
+            });
+        });
+    }
+
+    fn load_b(&mut self, path: PathBuf) {
+        match read_mesh(&path) {
+            Ok(m) => {
+                self.scene.set_b(m);
+                self.b_gpu = None;
+                self.message = None;
+            }
+            Err(e) => self.message = Some(e.to_string()),
+        }
+    }
+
+    /// Mouse and keyboard on the view.
+    fn interact(&mut self, response: &egui::Response, ui: &egui::Ui) {
+        let height = response.rect.height();
+        let d = response.drag_delta();
+        let delta = Vec2::new(d.x, d.y);
+        let (right, up) = self.camera.right_up();
+        let upp = self.camera.units_per_pixel(height);
+        let shift = ui.input(|i| i.modifiers.shift);
+        if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
+            self.camera.pan(delta, height);
+        } else if response.dragged_by(egui::PointerButton::Primary) {
+            match self.drag {
+                DragMode::Orbit => self.camera.orbit(delta),
+                DragMode::MoveB if shift => {
+                    let forward = (self.camera.target - self.camera.eye()).normalize();
+                    self.scene.placement.translation += forward * (-delta.y * upp);
+                }
+                DragMode::MoveB => self.scene.placement.translation += (delta.x * right - delta.y * up) * upp,
+                DragMode::RotateB => {
+                    self.scene.placement.rotation_deg += Vec3::new(delta.y, delta.x, 0.0) * 0.5;
+                }
+            }
+        }
+        if response.hovered() {
+            let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+            self.camera.zoom((-scroll * 0.002).exp() / zoom);
+        }
+        // The keyboard moves B: arrows in the view plane, page up / down along the view axis.
+        let step = 0.01 * self.scene.a_original.bounds().diagonal();
+        ui.input(|i| {
+            let k = |key| i.key_down(key);
+            let mut m = Vec3::ZERO;
+            if k(egui::Key::ArrowLeft) {
+                m -= right;
+            }
+            if k(egui::Key::ArrowRight) {
+                m += right;
+            }
+            if k(egui::Key::ArrowUp) {
+                m += up;
+            }
+            if k(egui::Key::ArrowDown) {
+                m -= up;
+            }
+            if k(egui::Key::PageUp) {
+                m += (self.camera.target - self.camera.eye()).normalize();
+            }
+            if k(egui::Key::PageDown) {
+                m -= (self.camera.target - self.camera.eye()).normalize();
+            }
+            self.scene.placement.translation += m * step;
+        });
+    }
+
+    /// Draws the scene into the renderer's target and shows it.
+    fn view(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let size = ui.available_size();
+        let (w, h) = ((size.x * ui.pixels_per_point()) as u32, (size.y * ui.pixels_per_point()) as u32);
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        self.interact(&response, ui);
+        let Some(rs) = frame.wgpu_render_state() else {
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "no GPU adapter: nothing to draw with",
+                egui::FontId::default(),
+                egui::Color32::DARK_RED,
+            );
+            return;
+        };
+        let t0 = Instant::now();
+        let overlay = self.overlay();
+        let Some(renderer) = self.renderer.as_mut() else { return };
+        let (a_colors, b_colors) = self.scene.colors();
+        let style_a = MeshStyle { flat: self.flat, wireframe: self.wireframe, ..Default::default() };
+        let b_model = Mat4::from(self.scene.placement.transform(self.scene.b.bounds().centre()).forward);
+        let style_b = MeshStyle { model: b_model, flat: self.flat, wireframe: self.wireframe, unlit: false };
+        let va = mesh_vertices(&self.scene.a, &a_colors);
+        match &mut self.a_gpu {
+            Some(g) => renderer.update(g, Some(&va), style_a),
+            None => self.a_gpu = Some(renderer.upload(&va, &self.scene.a.triangles, style_a)),
+        }
+        let vb = mesh_vertices(&self.scene.b, &b_colors);
+        let b_id = self.scene.b.vertex_count();
+        match &mut self.b_gpu {
+            Some((g, n)) if *n == b_id => renderer.update(g, Some(&vb), style_b),
+            _ => self.b_gpu = Some((renderer.upload(&vb, &self.scene.b.triangles, style_b), b_id)),
+        }
+        let aspect = w.max(1) as f32 / h.max(1) as f32;
+        let meshes: Vec<&GpuMesh> =
+            [self.a_gpu.as_ref(), self.b_gpu.as_ref().map(|b| &b.0)].into_iter().flatten().collect();
+        renderer.draw((w.max(1), h.max(1)), self.camera.view_proj(aspect), self.camera.eye(), &meshes, &overlay);
+        let Some(view) = renderer.color_view() else { return };
+        let mut egui_renderer = rs.renderer.write();
+        let id = match self.texture {
+            Some((id, s)) if s == (w.max(1), h.max(1)) => {
+                egui_renderer.update_egui_texture_from_wgpu_texture(&rs.device, view, wgpu::FilterMode::Linear, id);
+                id
+            }
+            Some((id, _)) => {
+                egui_renderer.update_egui_texture_from_wgpu_texture(&rs.device, view, wgpu::FilterMode::Linear, id);
+                self.texture = Some((id, (w.max(1), h.max(1))));
+                id
+            }
+            None => {
+                let id = egui_renderer.register_native_texture(&rs.device, view, wgpu::FilterMode::Linear);
+                self.texture = Some((id, (w.max(1), h.max(1))));
+                id
+            }
+        };
+        drop(egui_renderer);
+        ui.painter().image(
+            id,
+            rect,
+            egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+            egui::Color32::WHITE,
+        );
+        self.render_ms = t0.elapsed().as_secs_f64() * 1e3;
+    }
+
+    /// The ground grid, the axes and the arrows of this frame.
+    pub fn overlay(&self) -> Overlay {
+        let ab = self.scene.a_original.bounds();
+        let mut lines = ground_grid(&ab);
+        let diag = ab.diagonal();
+        let mut arrows = Vec::new();
+        let c = &self.scene.sdf_contact;
+        let largest = c.forces.iter().map(|f| f.length()).fold(0.0f32, f32::max);
+        if largest > 0.0 {
+            let scale = self.arrow_scale * diag / largest;
+            let width = 0.0025 * diag;
+            if self.show_forces {
+                let world = self.scene.b_world();
+                for (&i, f) in c.b_in_a.iter().zip(&c.forces) {
+                    let p = world[i as usize];
+                    arrows.push(Arrow {
+                        start: p.to_array(),
+                        end: (p + *f * scale).to_array(),
+                        color: [0.85, 0.15, 0.1, 1.0],
+                        width,
+                    });
+                }
+            }
+            if self.show_total && c.total.length() > 0.0 {
+                let len = self.arrow_scale * diag * 2.0;
+                let end = c.point + c.total.normalize() * len;
+                arrows.push(Arrow {
+                    start: c.point.to_array(),
+                    end: end.to_array(),
+                    color: [0.1, 0.2, 0.85, 1.0],
+                    width: 2.5 * width,
+                });
+            }
+        }
+        // Axes at A's box minimum.
+        let o = ab.min;
+        for (d, col) in
+            [(Vec3::X, [0.8, 0.1, 0.1, 1.0]), (Vec3::Y, [0.1, 0.6, 0.1, 1.0]), (Vec3::Z, [0.1, 0.2, 0.8, 1.0])]
+        {
+            lines.push(LineVertex { position: o.to_array(), color: col });
+            lines.push(LineVertex { position: (o + d * 0.25 * diag).to_array(), color: col });
+        }
+        Overlay { lines, arrows }
+    }
+
+    fn run_script(&mut self, ctx: &egui::Context) {
+        if let Some(path) = &self.waiting_shot {
+            let img = self.shot.lock().ok().and_then(|mut s| s.take());
+            match img {
+                Some(img) => {
+                    if let Err(e) = save_png(path, &img) {
+                        *self.failed.lock().unwrap() = Some(e.to_string());
+                        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                    }
+                    self.waiting_shot = None;
+                }
+                None => {
+                    ctx.request_repaint();
+                    return;
+                }
+            }
+        }
+        while let Some(step) = self.script.next_step() {
+            match step {
+                script::Step::Wait(n) => {
+                    if n > 1 {
+                        self.script.push_front(script::Step::Wait(n - 1));
+                    }
+                    break;
+                }
+                script::Step::Screenshot(p) => {
+                    let slot = self.shot.clone();
+                    ctx.request_screenshot(move |img| {
+                        if let Ok(mut s) = slot.lock() {
+                            *s = Some(img);
+                        }
+                    });
+                    self.waiting_shot = Some(p);
+                    break;
+                }
+                script::Step::Exit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
+                other => script::apply(&other, &mut self.scene),
+            }
+        }
+        if !self.script.is_empty() {
+            ctx.request_repaint();
+        }
+    }
+}
+
+impl eframe::App for ViewApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let now = Instant::now();
+        let dt = now.duration_since(self.last).as_secs_f32();
+        self.last = now;
+        self.frame_ms.push_back(dt as f64 * 1e3);
+        if self.frame_ms.len() > 240 {
+            self.frame_ms.pop_front();
+        }
+        let ctx = ui.ctx().clone();
+        self.run_script(&ctx);
+        let dropped = ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf()));
+        if let Some(p) = dropped {
+            self.load_b(p);
+        }
+        self.scene.update(dt);
+        egui::Panel::left("controls").default_size(340.0).show(ui, |ui| self.side_panel(ui));
+        egui::CentralPanel::default().show(ui, |ui| self.view(ui, frame));
+        self.frames += 1;
+        // Live: collisions, smoothing and physics change every frame.
+        ctx.request_repaint();
+    }
+}
+
+/// A and B's box together, for fitting the camera.
+fn view_bounds(s: &Scene) -> geometry::Bounds {
+    let ab = s.a_original.bounds();
+    s.b_world().iter().fold(ab, |b, p| b.grow(*p))
+}
+
+/// Area-weighted vertex normals and the given colours.
+pub fn mesh_vertices(m: &Mesh, colors: &[[f32; 4]]) -> Vec<MeshVertex> {
+    let mut n = vec![Vec3::ZERO; m.vertex_count()];
+    for t in 0..m.triangle_count() {
+        let [a, b, c] = m.corners(t);
+        let f = (b - a).cross(c - a);
+        for &i in &m.triangles[t] {
+            n[i as usize] += f;
+        }
+    }
+    m.positions
+        .iter()
+        .zip(&n)
+        .zip(colors)
+        .map(|((p, n), c)| MeshVertex { position: p.to_array(), normal: n.normalize_or_zero().to_array(), color: *c })
+        .collect()
+}
+
+/// A ground grid under `b` (at its lowest y), ten cells a side over twice its footprint.
+pub fn ground_grid(b: &geometry::Bounds) -> Vec<LineVertex> {
+    let c = b.centre();
+    let half = b.size().x.max(b.size().z);
+    let y = b.min.y;
+    let color = [0.55, 0.57, 0.6, 1.0];
+    let mut v = Vec::new();
+    for k in 0..=10 {
+        let t = -half + 2.0 * half * k as f32 / 10.0;
+        for (p, q) in [
+            (Vec3::new(c.x + t, y, c.z - half), Vec3::new(c.x + t, y, c.z + half)),
+            (Vec3::new(c.x - half, y, c.z + t), Vec3::new(c.x + half, y, c.z + t)),
+        ] {
+            v.push(LineVertex { position: p.to_array(), color });
+            v.push(LineVertex { position: q.to_array(), color });
+        }
+    }
+    v
+}
+
+fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<()> {
+    let [w, h] = img.size;
+    let rgba: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
+    let buf = image::RgbaImage::from_raw(w as u32, h as u32, rgba)
+        .ok_or_else(|| anyhow!("a screenshot of the wrong size"))?;
+    let mut bytes = Vec::new();
+    buf.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+    crate::output::write_output(path, &bytes)
+}

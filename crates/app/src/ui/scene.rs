@@ -1,0 +1,361 @@
+//! What the window shows and runs, without the window: A and B, B's placement, smoothing of A
+//! frame by frame, A's SDF and distance structures (rebuilt in the background whenever A
+//! changes, and swapped in when ready), the collision queries of each frame, the physics mode,
+//! and the colours and arrows they produce.
+
+use super::physics::RigidBody;
+use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::grid::Interp;
+use geometry::grid::bake::bake;
+use geometry::sign::SignMethod;
+use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
+use geometry::smooth::taubin::{Mode, Smoother};
+use geometry::{Adjacency, GridSpec, Mesh, MeshDistance, Placement, SdfGrid, Topology};
+use glam::Vec3;
+use std::sync::mpsc::{Receiver, channel};
+use std::time::Instant;
+
+/// Which collision method runs every frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The meshes themselves (exact; no forces).
+    Mesh,
+    /// A's sampled SDF, with penalty forces.
+    Sdf,
+    /// Both, side by side.
+    Both,
+}
+
+/// Smoothing settings the sliders edit; they take effect at the next step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Smoothing {
+    /// Shrink, inflate or Taubin's λ|μ.
+    pub mode: Mode,
+    /// λ.
+    pub lambda: f32,
+    /// μ.
+    pub mu: f32,
+    /// Stepping every frame.
+    pub playing: bool,
+}
+
+impl Default for Smoothing {
+    fn default() -> Self {
+        Smoothing { mode: Mode::Taubin, lambda: 0.6307, mu: 0.6732, playing: false }
+    }
+}
+
+/// A's structures for collisions, built from one version of A.
+pub struct Built {
+    /// The version of A they were built from.
+    pub version: u64,
+    /// A's grid (with its VFF) and B, ready for per-vertex lookups.
+    pub sdf: SdfCollider,
+    /// Both meshes, ready for the mesh method.
+    pub mesh: MeshCollider,
+    /// How long the build took, milliseconds.
+    pub ms: f64,
+}
+
+/// Per-stage times of the last frame, milliseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// The mesh method's query.
+    pub mesh: f64,
+    /// The SDF method's query.
+    pub sdf: f64,
+    /// One smoothing step.
+    pub smooth: f64,
+    /// The last background rebuild of A's structures.
+    pub rebuild: f64,
+}
+
+/// The state of the view.
+pub struct Scene {
+    /// A as loaded.
+    pub a_original: Mesh,
+    /// A now (smoothed).
+    pub a: Mesh,
+    /// B in its own frame.
+    pub b: Mesh,
+    /// B's placement.
+    pub placement: Placement,
+    /// Which collision method runs.
+    pub method: Method,
+    /// The penalty's elasticity k.
+    pub k: f32,
+    /// Samples along x of A's grid.
+    pub samples_x: u32,
+    /// Smoothing settings.
+    pub smoothing: Smoothing,
+    /// Smoothing steps taken since the last reset.
+    pub iterations: usize,
+    /// A's signed volume after each step (the first is the original's).
+    pub volumes: Vec<f64>,
+    /// Colour A by |δ| (white to blue), this quantile of |δ| at full blue.
+    pub delta_quantile: Option<f32>,
+    /// The physics mode's body, when on.
+    pub physics: Option<RigidBody>,
+    /// Gravity in the physics mode.
+    pub gravity: bool,
+    /// B's translation when the physics mode started (the body moves relative to it).
+    physics_start: Vec3,
+    /// The last frame's contacts.
+    pub mesh_contact: MeshContact,
+    /// The last frame's SDF contact (forces).
+    pub sdf_contact: SdfContact,
+    /// Times of the last frame.
+    pub timings: Timings,
+    /// A's collision structures, when built.
+    pub built: Option<Built>,
+    smoother: Smoother,
+    adjacency: Adjacency,
+    version: u64,
+    pending: Option<(u64, Receiver<Built>)>,
+}
+
+impl Scene {
+    /// A scene of `a` and `b`, B placed beside A, A's structures building in the background.
+    pub fn new(a: Mesh, b: Mesh) -> Scene {
+        let adjacency = Adjacency::from_mesh(&a);
+        let smoother = Smoother::new(&a.positions, adjacency.clone());
+        let ab = a.bounds();
+        // B scaled to a fifth of A and placed off A's +x side.
+        let scale = 0.2 * ab.diagonal() / b.bounds().diagonal().max(1e-12);
+        let translation = ab.centre() + Vec3::X * (0.5 * ab.size().x + 0.3 * ab.diagonal()) - b.bounds().centre();
+        let mut s = Scene {
+            volumes: vec![a.signed_volume()],
+            a_original: a.clone(),
+            a,
+            b,
+            placement: Placement { scale, rotation_deg: Vec3::ZERO, translation },
+            method: Method::Sdf,
+            k: 1.0,
+            samples_x: 64,
+            smoothing: Smoothing::default(),
+            iterations: 0,
+            delta_quantile: None,
+            physics: None,
+            gravity: false,
+            physics_start: Vec3::ZERO,
+            mesh_contact: MeshContact::default(),
+            sdf_contact: SdfContact::default(),
+            timings: Timings::default(),
+            built: None,
+            smoother,
+            adjacency,
+            version: 0,
+            pending: None,
+        };
+        s.rebuild();
+        s
+    }
+
+    /// Starts building A's structures for the current A in a background thread (a build already
+    /// running finishes first and is then superseded).
+    pub fn rebuild(&mut self) {
+        let (a, b, version, samples_x) = (self.a.clone(), self.b.clone(), self.version, self.samples_x);
+        let (tx, rx) = channel();
+        std::thread::spawn(move || {
+            let t0 = Instant::now();
+            let md = MeshDistance::with_topology(&a, SignMethod::Auto, &Topology::of(&a));
+            let Ok(spec) = GridSpec::for_bounds(&a.bounds(), samples_x, None) else { return };
+            let grid: SdfGrid = bake(&md, spec, true, &|_| {});
+            let sdf = SdfCollider::new(grid, a.bounds(), &b);
+            let mesh = MeshCollider::new(&a, &b, SignMethod::Auto);
+            let _ = tx.send(Built { version, sdf, mesh, ms: t0.elapsed().as_secs_f64() * 1e3 });
+        });
+        self.pending = Some((version, rx));
+    }
+
+    /// Whether a background build is running.
+    pub fn rebuilding(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Takes a finished build (swapping it in) and, if A has changed since it started, starts
+    /// the next. Returns whether one was swapped in.
+    pub fn poll_rebuild(&mut self) -> bool {
+        let Some((v, rx)) = &self.pending else { return false };
+        let Ok(built) = rx.try_recv() else { return false };
+        let started = *v;
+        self.timings.rebuild = built.ms;
+        self.built = Some(built);
+        self.pending = None;
+        if started != self.version {
+            self.rebuild();
+        }
+        true
+    }
+
+    /// Waits for the running build (tests and scripted runs).
+    pub fn wait_rebuild(&mut self) {
+        while self.pending.is_some() {
+            if !self.poll_rebuild() {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+        }
+    }
+
+    /// One smoothing step with the current settings; A's structures are rebuilt in the
+    /// background.
+    pub fn step_smoothing(&mut self) {
+        let t0 = Instant::now();
+        let s = self.smoothing;
+        self.smoother.step(s.mode, s.lambda, s.mu);
+        self.a.positions.copy_from_slice(self.smoother.positions());
+        self.iterations += 1;
+        self.volumes.push(self.a.signed_volume());
+        self.timings.smooth = t0.elapsed().as_secs_f64() * 1e3;
+        self.a_changed();
+    }
+
+    /// A back as loaded.
+    pub fn reset_smoothing(&mut self) {
+        self.smoother.reset(&self.a_original.positions);
+        self.a.positions.copy_from_slice(&self.a_original.positions);
+        self.iterations = 0;
+        self.volumes = vec![self.a.signed_volume()];
+        self.a_changed();
+    }
+
+    fn a_changed(&mut self) {
+        self.version += 1;
+        if self.pending.is_none() {
+            self.rebuild();
+        }
+    }
+
+    /// Replaces B (a file loaded, a built-in shape), keeping its placement's centre where it was.
+    pub fn set_b(&mut self, b: Mesh) {
+        let old = self.b.bounds().centre() + self.placement.translation;
+        self.placement.translation = old - b.bounds().centre();
+        self.placement.scale *= self.b.bounds().diagonal() / b.bounds().diagonal().max(1e-12);
+        self.b = b;
+        self.built = None;
+        self.version += 1;
+        self.pending = None;
+        self.rebuild();
+    }
+
+    /// A frame: a smoothing step when playing, the physics steps over `dt` seconds when on
+    /// (four substeps, each with a fresh SDF query), the collision queries.
+    pub fn update(&mut self, dt: f32) {
+        self.poll_rebuild();
+        if self.smoothing.playing {
+            self.step_smoothing();
+        }
+        if self.physics.is_some() {
+            const SUBSTEPS: usize = 4;
+            let h = dt.clamp(0.0, 1.0 / 20.0) / SUBSTEPS as f32;
+            let g =
+                if self.gravity { Vec3::new(0.0, -0.5 * self.a_original.bounds().diagonal(), 0.0) } else { Vec3::ZERO };
+            for _ in 0..SUBSTEPS {
+                self.query();
+                let (total, torque) = (self.sdf_contact.total, self.sdf_contact.torque);
+                let Some(body) = &mut self.physics else { break };
+                body.gravity = g;
+                body.step(total, torque, h);
+                self.placement.translation = self.physics_start + body.position;
+                self.placement.rotation_deg = body.rotation_deg();
+            }
+        }
+        self.query();
+    }
+
+    /// Starts or stops the physics mode (B at rest where it is). Starting sets k so that the
+    /// penalty stops B within a fraction of a second: the body's mass times (2π / 0.2 s)² spread
+    /// over a twentieth of B's vertices.
+    pub fn set_physics(&mut self, on: bool) {
+        if !on {
+            self.physics = None;
+            return;
+        }
+        let s = self.placement.scale;
+        let mut body =
+            RigidBody::new(self.b.signed_volume() * (s as f64).powi(3), 0.5 * s * self.b.bounds().diagonal());
+        body.rotation = glam::Quat::from_euler(
+            glam::EulerRot::ZYX,
+            self.placement.rotation_deg.z.to_radians(),
+            self.placement.rotation_deg.y.to_radians(),
+            self.placement.rotation_deg.x.to_radians(),
+        );
+        let omega = std::f32::consts::TAU / 0.2;
+        self.k = body.mass * omega * omega / (0.05 * self.b.vertex_count() as f32).max(1.0);
+        self.physics_start = self.placement.translation;
+        self.physics = Some(body);
+        self.method = if self.method == Method::Mesh { Method::Sdf } else { self.method };
+    }
+
+    /// In the physics mode, sends B toward A's centre at a speed that crosses A's box in about a
+    /// second.
+    pub fn throw_at_a(&mut self) {
+        let target = self.a_original.bounds().centre();
+        let from = self.b.bounds().centre() + self.placement.translation;
+        let speed = self.a_original.bounds().diagonal();
+        if let Some(body) = &mut self.physics {
+            body.velocity = (target - from).normalize_or_zero() * speed;
+        }
+    }
+
+    /// Runs the chosen collision methods for B's placement now.
+    pub fn query(&mut self) {
+        let Some(b) = &mut self.built else { return };
+        if self.method != Method::Sdf {
+            let t = Instant::now();
+            b.mesh.query(&self.placement, &mut self.mesh_contact);
+            self.timings.mesh = t.elapsed().as_secs_f64() * 1e3;
+        } else {
+            self.mesh_contact = MeshContact::default();
+        }
+        if self.method != Method::Mesh {
+            let t = Instant::now();
+            b.sdf.query(&self.placement, Interp::Trilinear, self.k, &mut self.sdf_contact);
+            self.timings.sdf = t.elapsed().as_secs_f64() * 1e3;
+        } else {
+            self.sdf_contact = SdfContact::default();
+        }
+    }
+
+    /// B's vertices in the world.
+    pub fn b_world(&self) -> Vec<Vec3> {
+        let xf = self.placement.transform(self.b.bounds().centre());
+        self.b.positions.iter().map(|p| xf.apply(*p)).collect()
+    }
+
+    /// Per-vertex colours (linear RGBA): A by |δ| when asked, else a warm grey, its vertices
+    /// inside B dark green; B a cool grey, its vertices inside A light green (the study's
+    /// colours).
+    pub fn colors(&self) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+        const A_BASE: [f32; 4] = [0.82, 0.78, 0.72, 1.0];
+        const B_BASE: [f32; 4] = [0.62, 0.68, 0.80, 1.0];
+        const LIGHT_GREEN: [f32; 4] = [0.45, 0.95, 0.45, 1.0];
+        const DARK_GREEN: [f32; 4] = [0.05, 0.45, 0.10, 1.0];
+        let mut a: Vec<[f32; 4]> = match self.delta_quantile {
+            Some(q) => {
+                let d = differential_coordinates(&self.a.positions, &self.adjacency);
+                let scale = norm_quantile(&d, q).max(1e-20);
+                delta_colors(&d, scale)
+                    .iter()
+                    .map(|c| [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0, 1.0])
+                    .collect()
+            }
+            None => vec![A_BASE; self.a.vertex_count()],
+        };
+        let mut b = vec![B_BASE; self.b.vertex_count()];
+        let b_in_a = if self.method == Method::Mesh { &self.mesh_contact.b_in_a } else { &self.sdf_contact.b_in_a };
+        for &i in b_in_a {
+            b[i as usize] = LIGHT_GREEN;
+        }
+        for &i in &self.mesh_contact.a_in_b {
+            a[i as usize] = DARK_GREEN;
+        }
+        (a, b)
+    }
+
+    /// Whether the last frame found contact (by the methods that ran).
+    pub fn colliding(&self) -> bool {
+        self.mesh_contact.colliding || self.sdf_contact.b_in_a.iter().len() > 0
+    }
+}

@@ -1,0 +1,151 @@
+//! Scripts for the window (`view --script FILE`), one command a line, `#` comments, run one
+//! command a frame (a `wait` holds for its frames):
+//!
+//! ```text
+//! move X,Y,Z        B's translation (as collide's --translate)
+//! rotate X,Y,Z      B's rotation, degrees
+//! scale S           B's scale
+//! method mesh|sdf|both
+//! smooth N          N smoothing steps now
+//! physics on|off    the physics mode
+//! gravity on|off
+//! throw             send B at A (physics mode)
+//! wait N            let N frames pass
+//! screenshot OUT.png
+//! exit
+//! ```
+
+use super::scene::{Method, Scene};
+use std::collections::VecDeque;
+use std::path::PathBuf;
+
+/// One command.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// B's translation.
+    Move(glam::Vec3),
+    /// B's rotation in degrees.
+    Rotate(glam::Vec3),
+    /// B's scale.
+    Scale(f32),
+    /// The collision method.
+    Method(Method),
+    /// Smoothing steps.
+    Smooth(usize),
+    /// The physics mode on or off.
+    Physics(bool),
+    /// Gravity on or off.
+    Gravity(bool),
+    /// Send B at A.
+    Throw,
+    /// Let frames pass.
+    Wait(u32),
+    /// A picture of the window.
+    Screenshot(PathBuf),
+    /// Close the window.
+    Exit,
+}
+
+/// The commands still to run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Script {
+    steps: VecDeque<Step>,
+}
+
+impl Script {
+    /// Parses a script; the error names the line and what is wrong.
+    pub fn parse(text: &str) -> Result<Script, String> {
+        let mut steps = VecDeque::new();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let (cmd, arg) = line.split_once(char::is_whitespace).map_or((line, ""), |(c, a)| (c, a.trim()));
+            let bad = |what: &str| format!("line {}: {what}", n + 1);
+            let vec = || crate::output::parse_vec3(arg).map_err(|e| bad(&e));
+            let onoff = || match arg {
+                "on" => Ok(true),
+                "off" => Ok(false),
+                _ => Err(bad(&format!("'{cmd}' takes on or off, not '{arg}'"))),
+            };
+            steps.push_back(match cmd {
+                "move" => Step::Move(vec()?),
+                "rotate" => Step::Rotate(vec()?),
+                "scale" => Step::Scale(
+                    arg.parse()
+                        .ok()
+                        .filter(|s: &f32| *s > 0.0 && s.is_finite())
+                        .ok_or_else(|| bad("scale takes a positive number"))?,
+                ),
+                "method" => Step::Method(match arg {
+                    "mesh" => Method::Mesh,
+                    "sdf" => Method::Sdf,
+                    "both" => Method::Both,
+                    _ => return Err(bad("method is mesh, sdf or both")),
+                }),
+                "smooth" => Step::Smooth(arg.parse().map_err(|_| bad("smooth takes a count"))?),
+                "physics" => Step::Physics(onoff()?),
+                "gravity" => Step::Gravity(onoff()?),
+                "throw" => Step::Throw,
+                "wait" => Step::Wait(arg.parse().map_err(|_| bad("wait takes a number of frames"))?),
+                "screenshot" if !arg.is_empty() => Step::Screenshot(PathBuf::from(arg)),
+                "exit" => Step::Exit,
+                other => return Err(bad(&format!("unknown command '{other}'"))),
+            });
+        }
+        Ok(Script { steps })
+    }
+
+    /// Appends a command.
+    pub fn push(&mut self, s: Step) {
+        self.steps.push_back(s);
+    }
+
+    /// Puts a command back in front.
+    pub fn push_front(&mut self, s: Step) {
+        self.steps.push_front(s);
+    }
+
+    /// The next command.
+    pub fn next_step(&mut self) -> Option<Step> {
+        self.steps.pop_front()
+    }
+
+    /// Whether nothing is left.
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+}
+
+/// Carries out a command on the scene (not `wait`, `screenshot` or `exit`, which the window
+/// runs).
+pub fn apply(step: &Step, scene: &mut Scene) {
+    match step {
+        Step::Move(t) => scene.placement.translation = *t,
+        Step::Rotate(r) => scene.placement.rotation_deg = *r,
+        Step::Scale(s) => scene.placement.scale = *s,
+        Step::Method(m) => scene.method = *m,
+        Step::Smooth(n) => (0..*n).for_each(|_| scene.step_smoothing()),
+        Step::Physics(on) => scene.set_physics(*on),
+        Step::Gravity(on) => scene.gravity = *on,
+        Step::Throw => scene.throw_at_a(),
+        Step::Wait(_) | Step::Screenshot(_) | Step::Exit => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_every_command_and_names_the_bad_line() {
+        let s = Script::parse("# demo\nmove 1,-2,3\nrotate 0,90,0\nscale 0.5\nmethod both\nsmooth 3\nphysics on\ngravity off\nthrow\nwait 10\nscreenshot a.png\nexit\n").unwrap();
+        assert_eq!(s.steps.len(), 11);
+        assert_eq!(s.steps[0], Step::Move(glam::Vec3::new(1.0, -2.0, 3.0)));
+        assert_eq!(s.steps[8], Step::Wait(10));
+        assert!(Script::parse("move 1,2\n").unwrap_err().starts_with("line 1"));
+        assert!(Script::parse("wait\n\nfly\n").unwrap_err().starts_with("line 1"));
+        assert!(Script::parse("wait 1\n\nfly\n").unwrap_err().contains("line 3: unknown command 'fly'"));
+    }
+}
