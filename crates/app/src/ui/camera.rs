@@ -175,7 +175,7 @@ mod tests {
         let probe = c.view_proj(1.5).project_point3(before);
         c.pan(Vec2::new(100.0, 0.0), height);
         let after = c.view_proj(1.5).project_point3(before);
-        let moved_px = (after.x - probe.x) * 0.5 * height;
+        let moved_px = (after.x - probe.x) * 0.5 * height * 1.5;
         assert!((moved_px - 100.0).abs() < 0.5, "{moved_px}");
         c.zoom(0.5);
         assert!((c.distance - d * 0.5).abs() < 1e-4 * d);

@@ -133,6 +133,8 @@ pub struct ViewApp {
     pub show_total: bool,
     /// Arrows' length as a fraction of A's diagonal for the largest force.
     pub arrow_scale: f32,
+    /// The current drag started on B (it moves B whatever the drag mode).
+    dragging_b: bool,
     renderer: Option<Renderer>,
     a_gpu: Option<GpuMesh>,
     b_gpu: Option<(GpuMesh, usize)>,
@@ -172,6 +174,7 @@ impl ViewApp {
             show_forces: true,
             show_total: true,
             arrow_scale: 0.15,
+            dragging_b: false,
             renderer,
             a_gpu: None,
             b_gpu: None,
@@ -304,11 +307,17 @@ impl ViewApp {
                     s.sdf_contact.b_in_a.len(),
                     s.sdf_contact.total.length()
                 ));
+                if s.colliding() {
+                    ui.colored_label(egui::Color32::from_rgb(20, 120, 30), "contact");
+                }
                 let mut physics = self.scene.physics.is_some();
                 if ui.checkbox(&mut physics, "physics (the penalty pushes B)").changed() {
                     self.scene.set_physics(physics);
                 }
                 ui.checkbox(&mut self.scene.gravity, "gravity");
+                if let Some(b) = &self.scene.physics {
+                    ui.label(format!("energy {:.4}", b.energy()));
+                }
                 if ui.add_enabled(self.scene.physics.is_some(), egui::Button::new("throw B at A")).clicked() {
                     self.scene.throw_at_a();
                 }
@@ -316,9 +325,15 @@ impl ViewApp {
             egui::CollapsingHeader::new("Timing").default_open(true).show(ui, |ui| {
                 let t = self.scene.timings;
                 let frame = self.frame_ms.back().copied().unwrap_or(0.0);
-                ui.label(format!("frame {frame:.2} ms  render {:.2} ms", self.render_ms));
+                ui.label(format!("frame {frame:.2} ms  render {:.2} ms  ({} frames)", self.render_ms, self.frames()));
                 ui.label(format!("mesh {:.3} ms  SDF {:.3} ms  smoothing {:.3} ms", t.mesh, t.sdf, t.smooth));
-                let rebuilding = if self.scene.rebuilding() { " (rebuilding…)" } else { "" };
+                let rebuilding = if self.scene.rebuilding() {
+                    " (rebuilding…)"
+                } else if self.scene.built.as_ref().is_some_and(|b| b.version != self.scene.version()) {
+                    " (stale)"
+                } else {
+                    ""
+                };
                 ui.label(format!("A's SDF and BVH rebuilt in {:.0} ms{rebuilding}", t.rebuild));
                 let pts: egui_plot::PlotPoints =
                     self.frame_ms.iter().enumerate().map(|(i, v)| [i as f64, *v]).collect();
@@ -346,10 +361,19 @@ impl ViewApp {
         let (right, up) = self.camera.right_up();
         let upp = self.camera.units_per_pixel(height);
         let shift = ui.input(|i| i.modifiers.shift);
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            self.dragging_b = response.interact_pointer_pos().is_some_and(|p| {
+                let r = response.rect;
+                let ndc = Vec2::new((p.x - r.left()) / r.width() * 2.0 - 1.0, 1.0 - (p.y - r.top()) / r.height() * 2.0);
+                let (o, d) = self.camera.ray(ndc, r.width() / r.height().max(1.0));
+                self.scene.pick_b(o, d)
+            });
+        }
         if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
             self.camera.pan(delta, height);
         } else if response.dragged_by(egui::PointerButton::Primary) {
-            match self.drag {
+            let mode = if self.dragging_b && self.drag == DragMode::Orbit { DragMode::MoveB } else { self.drag };
+            match mode {
                 DragMode::Orbit => self.camera.orbit(delta),
                 DragMode::MoveB if shift => {
                     let forward = (self.camera.target - self.camera.eye()).normalize();

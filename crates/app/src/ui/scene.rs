@@ -169,6 +169,20 @@ impl Scene {
         self.pending = Some((version, rx));
     }
 
+    /// The version of A now (bumped by every change).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// Whether the ray from `origin` along unit `dir` passes through B's bounding sphere (in
+    /// the world, as placed): what a click on B picks.
+    pub fn pick_b(&self, origin: Vec3, dir: Vec3) -> bool {
+        let c = self.b.bounds().centre() + self.placement.translation;
+        let r = 0.5 * self.placement.scale * self.b.bounds().diagonal();
+        let t = (c - origin).dot(dir).max(0.0);
+        (origin + dir * t - c).length() <= r
+    }
+
     /// Whether a background build is running.
     pub fn rebuilding(&self) -> bool {
         self.pending.is_some()
@@ -357,5 +371,102 @@ impl Scene {
     /// Whether the last frame found contact (by the methods that ran).
     pub fn colliding(&self) -> bool {
         self.mesh_contact.colliding || self.sdf_contact.b_in_a.iter().len() > 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> Scene {
+        let a = super::super::builtin("cube").unwrap();
+        let b = super::super::builtin("sphere").unwrap();
+        let mut s = Scene::new(a, b);
+        s.samples_x = 24;
+        s.rebuild();
+        s.wait_rebuild();
+        s
+    }
+
+    #[test]
+    fn contact_colours_and_forces_follow_the_placement() {
+        let mut s = scene();
+        s.method = Method::Both;
+        s.query();
+        assert!(!s.colliding(), "B starts beside A");
+        let (a, b) = s.colors();
+        assert!(a.iter().chain(&b).all(|c| c[1] < 0.9 || c[0] > 0.6), "no green while apart");
+        // B at A's centre, smaller than A: B's vertices inside A, forces pushing them out.
+        s.placement.translation = s.a.bounds().centre() - s.b.bounds().centre();
+        s.placement.scale = 0.3 * s.a.bounds().diagonal() / s.b.bounds().diagonal();
+        s.query();
+        assert!(s.colliding() && s.mesh_contact.b_in_a.len() == s.b.vertex_count());
+        assert_eq!(s.sdf_contact.b_in_a.len(), s.b.vertex_count());
+        let (_, b) = s.colors();
+        assert!(b.iter().all(|c| *c == [0.45, 0.95, 0.45, 1.0]), "B's inside vertices light green");
+        // Each force points from the vertex toward A's surface (away from the centre).
+        let world = s.b_world();
+        for (&i, f) in s.sdf_contact.b_in_a.iter().zip(&s.sdf_contact.forces) {
+            assert!(f.dot(world[i as usize] - s.a.bounds().centre()) >= 0.0);
+        }
+    }
+
+    #[test]
+    fn smoothing_uses_the_sliders_and_the_rebuild_swaps_in() {
+        let mut s = scene();
+        let v0 = s.a.signed_volume();
+        s.smoothing = Smoothing { mode: Mode::Shrink, lambda: 0.5, mu: 0.5, playing: false };
+        let before = s.built.as_ref().unwrap().version;
+        s.step_smoothing();
+        // The same step by hand: v − λδ.
+        let mut by_hand = Smoother::new(&s.a_original.positions, Adjacency::from_mesh(&s.a_original));
+        by_hand.step(Mode::Shrink, 0.5, 0.5);
+        assert_eq!(s.a.positions, by_hand.positions());
+        assert!(s.a.signed_volume() < v0, "shrinking shrinks");
+        assert_eq!(s.volumes.len(), 2);
+        assert!(s.rebuilding());
+        s.wait_rebuild();
+        let after = s.built.as_ref().unwrap();
+        assert!(after.version > before, "the structures of the smoothed A are in");
+        // A λ changed between steps takes effect at once.
+        s.smoothing.lambda = 0.1;
+        let p = s.a.positions.clone();
+        s.step_smoothing();
+        let mut again = Smoother::new(&p, Adjacency::from_mesh(&s.a_original));
+        again.step(Mode::Shrink, 0.1, 0.5);
+        assert_eq!(s.a.positions, again.positions());
+        s.reset_smoothing();
+        assert_eq!(s.a.positions, s.a_original.positions);
+        s.wait_rebuild();
+    }
+
+    #[test]
+    fn picking_b_through_the_camera() {
+        let s = scene();
+        let cam = super::super::camera::Camera::fit(&s.a.bounds().grow(s.b_world()[0]), 0.4, 0.3, 1.5);
+        let centre = s.b.bounds().centre() + s.placement.translation;
+        let ndc = cam.view_proj(1.5).project_point3(centre).truncate();
+        let (o, d) = cam.ray(ndc, 1.5);
+        assert!(s.pick_b(o, d), "the ray through B's centre picks it");
+        let (o, d) = cam.ray(ndc + glam::Vec2::new(0.5, 0.5), 1.5);
+        assert!(!s.pick_b(o, d), "a ray well off B does not");
+    }
+
+    #[test]
+    fn physics_pushes_b_out_of_a() {
+        let mut s = scene();
+        s.method = Method::Sdf;
+        // B half in A's +x face: the penalty pushes it out along +x.
+        let ab = s.a.bounds();
+        s.placement.scale = 0.3 * ab.diagonal() / s.b.bounds().diagonal();
+        s.placement.translation = Vec3::new(ab.max.x, ab.centre().y, ab.centre().z) - s.b.bounds().centre();
+        s.set_physics(true);
+        let x0 = s.placement.translation.x;
+        for _ in 0..120 {
+            s.update(1.0 / 60.0);
+        }
+        assert!(s.placement.translation.x > x0, "pushed out: {} -> {}", x0, s.placement.translation.x);
+        let body = s.physics.unwrap();
+        assert!(body.position.y.abs() < 0.05 * ab.diagonal() && body.position.z.abs() < 0.05 * ab.diagonal());
     }
 }

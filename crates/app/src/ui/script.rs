@@ -6,7 +6,7 @@
 //! rotate X,Y,Z      B's rotation, degrees
 //! scale S           B's scale
 //! method mesh|sdf|both
-//! smooth N          N smoothing steps now
+//! smooth N          N smoothing steps now (and A's structures rebuilt for them)
 //! physics on|off    the physics mode
 //! gravity on|off
 //! throw             send B at A (physics mode)
@@ -126,7 +126,11 @@ pub fn apply(step: &Step, scene: &mut Scene) {
         Step::Rotate(r) => scene.placement.rotation_deg = *r,
         Step::Scale(s) => scene.placement.scale = *s,
         Step::Method(m) => scene.method = *m,
-        Step::Smooth(n) => (0..*n).for_each(|_| scene.step_smoothing()),
+        Step::Smooth(n) => {
+            (0..*n).for_each(|_| scene.step_smoothing());
+            // The scripted frames that follow see A's structures for the smoothed A.
+            scene.wait_rebuild();
+        }
         Step::Physics(on) => scene.set_physics(*on),
         Step::Gravity(on) => scene.gravity = *on,
         Step::Throw => scene.throw_at_a(),
