@@ -5,7 +5,7 @@ use geometry::SdfGrid;
 use image::{Rgb, RgbImage};
 
 /// Which plane and where: axis 0/1/2 and the fraction 0..=1 along it.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SliceAt {
     /// 0 = x, 1 = y, 2 = z.
     pub axis: usize,
@@ -29,6 +29,22 @@ impl std::str::FromStr for SliceAt {
         }
         Ok(SliceAt { axis, t })
     }
+}
+
+/// The study's colour of φ = `x` on a slice whose largest distances outside and inside are
+/// `max_out` and `max_in`: outside blue near the surface toward cyan far away, inside red, both
+/// darker toward zero.
+pub fn phi_color(x: f32, max_out: f32, max_in: f32) -> [u8; 3] {
+    let c = if x >= 0.0 {
+        let t = (x / max_out.max(1e-30)).sqrt().min(1.0);
+        let b = 0.35 + 0.65 * t;
+        [0.0, 255.0 * t * b, 255.0 * b]
+    } else {
+        let t = (-x / max_in.max(1e-30)).sqrt().min(1.0);
+        let b = 0.35 + 0.65 * t;
+        [255.0 * b, 40.0 * t * b, 40.0 * t * b]
+    };
+    c.map(|c: f32| c.round().clamp(0.0, 255.0) as u8)
 }
 
 /// Renders the slice, scaled up so its longer side has at least `min_side` pixels.
@@ -76,19 +92,8 @@ pub fn render_slice(grid: &SdfGrid, at: SliceAt, min_side: u32) -> RgbImage {
     for py in 0..h {
         for px in 0..w {
             let x = at(px, py);
-            let c = if x.abs() < half_pixel {
-                [0.0, 0.0, 0.0]
-            } else if x >= 0.0 {
-                let t = (x / max_out).sqrt();
-                // Blue near the surface toward cyan far away, darker toward zero.
-                let b = 0.35 + 0.65 * t;
-                [0.0, 255.0 * t * b, 255.0 * b]
-            } else {
-                let t = (-x / max_in).sqrt();
-                let b = 0.35 + 0.65 * t;
-                [255.0 * b, 40.0 * t * b, 40.0 * t * b]
-            };
-            img.put_pixel(px, py, Rgb(c.map(|c| c.round().clamp(0.0, 255.0) as u8)));
+            let c = if x.abs() < half_pixel { [0, 0, 0] } else { phi_color(x, max_out, max_in) };
+            img.put_pixel(px, py, Rgb(c));
         }
     }
     if let Some(vff) = &grid.vff {

@@ -293,6 +293,11 @@ impl Renderer {
         }
     }
 
+    /// The device the renderer draws with.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
     /// Whether frames are multisampled (4×) on this adapter.
     pub fn multisampled(&self) -> bool {
         self.samples > 1

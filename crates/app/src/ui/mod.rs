@@ -136,6 +136,8 @@ pub struct ViewApp {
     /// The current drag started on B (it moves B whatever the drag mode).
     dragging_b: bool,
     renderer: Option<Renderer>,
+    slice_tex: Option<(SliceKey, egui::TextureHandle)>,
+    slice_gpu: Option<(SliceKey, GpuMesh)>,
     a_gpu: Option<GpuMesh>,
     b_gpu: Option<(GpuMesh, usize)>,
     texture: Option<(egui::TextureId, (u32, u32))>,
@@ -160,8 +162,15 @@ impl ViewApp {
         script: script::Script,
         failed: Arc<Mutex<Option<String>>>,
     ) -> ViewApp {
+        let mut scene = scene;
         let renderer = cc.wgpu_render_state.as_ref().map(|rs| {
             let ctx = compute::GpuContext::from_device(rs.device.clone(), rs.queue.clone(), rs.adapter.get_info());
+            // The window's device bakes A's grid when it is a real GPU (software adapters are
+            // slower than the CPU bake, as for `--backend auto`).
+            if rs.adapter.get_info().device_type != wgpu::DeviceType::Cpu {
+                scene.gpu = Some(ctx.clone());
+                scene.rebuild();
+            }
             Renderer::new(&ctx, Some(&rs.adapter))
         });
         let camera = Camera::fit(&view_bounds(&scene), 0.5, 0.35, 1.6);
@@ -176,6 +185,8 @@ impl ViewApp {
             arrow_scale: 0.15,
             dragging_b: false,
             renderer,
+            slice_tex: None,
+            slice_gpu: None,
             a_gpu: None,
             b_gpu: None,
             texture: None,
@@ -285,6 +296,7 @@ impl ViewApp {
                     self.scene.volumes.iter().enumerate().map(|(i, v)| [i as f64, *v]).collect();
                 egui_plot::Plot::new("volume").height(110.0).show(ui, |p| p.line(egui_plot::Line::new("volume", pts)));
             });
+            egui::CollapsingHeader::new("SDF").default_open(true).show(ui, |ui| self.sdf_panel(ui));
             egui::CollapsingHeader::new("Collisions").default_open(true).show(ui, |ui| {
                 ui.horizontal(|ui| {
                     ui.selectable_value(&mut self.scene.method, Method::Mesh, "mesh");
@@ -340,6 +352,55 @@ impl ViewApp {
                 egui_plot::Plot::new("frames").height(90.0).show(ui, |p| p.line(egui_plot::Line::new("frame ms", pts)));
             });
         });
+    }
+
+    fn sdf_panel(&mut self, ui: &mut egui::Ui) {
+        let mut n = self.scene.samples_x;
+        let r = ui.add(egui::Slider::new(&mut n, 16..=256).text("samples along x"));
+        if r.drag_stopped() || (r.changed() && !r.dragged()) {
+            self.scene.samples_x = n;
+            self.scene.grid_changed();
+        }
+        let mut on_gpu = self.scene.gpu.is_some();
+        let can_gpu = self.renderer.is_some();
+        if ui.add_enabled(can_gpu, egui::Checkbox::new(&mut on_gpu, "bake on the GPU")).changed() {
+            self.scene.gpu = if on_gpu { self.renderer.as_ref().map(|r| r.context().clone()) } else { None };
+            self.scene.grid_changed();
+        }
+        if self.scene.rebuilding() {
+            let (done, rows) = &self.scene.progress;
+            let f = done.load(std::sync::atomic::Ordering::Relaxed) as f32 / (*rows).max(1) as f32;
+            ui.add(egui::ProgressBar::new(f).text("baking A's SDF in the background"));
+        }
+        let mut on = self.scene.slice.is_some();
+        ui.checkbox(&mut on, "slice");
+        let mut at = self.scene.slice.unwrap_or(crate::slice::SliceAt { axis: 2, t: 0.5 });
+        if on {
+            ui.horizontal(|ui| {
+                ui.selectable_value(&mut at.axis, 0, "x");
+                ui.selectable_value(&mut at.axis, 1, "y");
+                ui.selectable_value(&mut at.axis, 2, "z");
+                ui.checkbox(&mut self.scene.show_vff, "VFF arrows");
+            });
+            ui.add(egui::Slider::new(&mut at.t, 0.0..=1.0).text("position"));
+        }
+        self.scene.slice = on.then_some(at);
+        if let (Some(at), Some(b)) = (self.scene.slice, &self.scene.built) {
+            let key = SliceKey::new(b.version, b.ms, at, self.scene.show_vff);
+            if self.slice_tex.as_ref().is_none_or(|(k, _)| *k != key) {
+                let img = crate::slice::render_slice(b.sdf.grid(), at, 256);
+                let (w, h) = img.dimensions();
+                let rgba: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+                let color = egui::ColorImage::from_rgba_unmultiplied([w as usize, h as usize], &rgba);
+                let tex = ui.ctx().load_texture("slice", color, egui::TextureOptions::LINEAR);
+                self.slice_tex = Some((key, tex));
+            }
+            if let Some((_, tex)) = &self.slice_tex {
+                let size = tex.size_vec2();
+                let w = ui.available_width().min(320.0);
+                ui.image((tex.id(), egui::vec2(w, w * size.y / size.x.max(1.0))));
+            }
+        }
     }
 
     fn load_b(&mut self, path: PathBuf) {
@@ -434,7 +495,20 @@ impl ViewApp {
         };
         let t0 = Instant::now();
         let overlay = self.overlay();
+        let slice_key = match (self.scene.slice, &self.scene.built) {
+            (Some(at), Some(b)) => Some(SliceKey::new(b.version, b.ms, at, false)),
+            _ => None,
+        };
         let Some(renderer) = self.renderer.as_mut() else { return };
+        match (slice_key, &self.scene.built) {
+            (Some(key), Some(b)) if self.slice_gpu.as_ref().is_none_or(|(k, _)| *k != key) => {
+                let (v, t) = slice_plane(b.sdf.grid(), self.scene.slice.expect("a key has a slice"));
+                let style = MeshStyle { unlit: true, ..Default::default() };
+                self.slice_gpu = Some((key, renderer.upload(&v, &t, style)));
+            }
+            (None, _) => self.slice_gpu = None,
+            _ => {}
+        }
         let (a_colors, b_colors) = self.scene.colors();
         let style_a = MeshStyle { flat: self.flat, wireframe: self.wireframe, ..Default::default() };
         let b_model = Mat4::from(self.scene.placement.transform(self.scene.b.bounds().centre()).forward);
@@ -452,7 +526,10 @@ impl ViewApp {
         }
         let aspect = w.max(1) as f32 / h.max(1) as f32;
         let meshes: Vec<&GpuMesh> =
-            [self.a_gpu.as_ref(), self.b_gpu.as_ref().map(|b| &b.0)].into_iter().flatten().collect();
+            [self.a_gpu.as_ref(), self.b_gpu.as_ref().map(|b| &b.0), self.slice_gpu.as_ref().map(|s| &s.1)]
+                .into_iter()
+                .flatten()
+                .collect();
         renderer.draw((w.max(1), h.max(1)), self.camera.view_proj(aspect), self.camera.eye(), &meshes, &overlay);
         let Some(view) = renderer.color_view() else { return };
         let mut egui_renderer = rs.renderer.write();
@@ -515,6 +592,9 @@ impl ViewApp {
                     width: 2.5 * width,
                 });
             }
+        }
+        if let (Some(at), true, Some(b)) = (self.scene.slice, self.scene.show_vff, &self.scene.built) {
+            arrows.extend(vff_arrows(b.sdf.grid(), at));
         }
         // Axes at A's box minimum.
         let o = ab.min;
@@ -594,6 +674,106 @@ impl eframe::App for ViewApp {
         // Live: collisions, smoothing and physics change every frame.
         ctx.request_repaint();
     }
+}
+
+/// What a slice's picture and plane were made from (remade when it changes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SliceKey {
+    version: u64,
+    build_ms: u64,
+    axis: usize,
+    t: u32,
+    vff: bool,
+}
+
+impl SliceKey {
+    fn new(version: u64, build_ms: f64, at: crate::slice::SliceAt, vff: bool) -> SliceKey {
+        SliceKey { version, build_ms: build_ms.to_bits(), axis: at.axis, t: (at.t * 1e4) as u32, vff }
+    }
+}
+
+/// The grid samples of a slice as a lattice of unlit triangles coloured by φ.
+fn slice_plane(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> (Vec<MeshVertex>, Vec<[u32; 3]>) {
+    let (layer, u_ax, v_ax, nu, nv) = slice_axes(g, at);
+    let ijk = |u: u32, v: u32| {
+        let mut c = [0u32; 3];
+        c[at.axis] = layer;
+        c[u_ax] = u;
+        c[v_ax] = v;
+        c
+    };
+    let (mut max_out, mut max_in) = (1e-30f32, 1e-30f32);
+    let mut verts = Vec::with_capacity((nu * nv) as usize);
+    for v in 0..nv {
+        for u in 0..nu {
+            let c = ijk(u, v);
+            let x = g.values[g.spec.index(c[0], c[1], c[2])];
+            if x >= 0.0 { max_out = max_out.max(x) } else { max_in = max_in.max(-x) }
+        }
+    }
+    for v in 0..nv {
+        for u in 0..nu {
+            let c = ijk(u, v);
+            let x = g.values[g.spec.index(c[0], c[1], c[2])];
+            let col = crate::slice::phi_color(x, max_out, max_in).map(|k| k as f32 / 255.0);
+            verts.push(MeshVertex {
+                position: g.spec.point(c[0], c[1], c[2]).to_array(),
+                normal: [0.0; 3],
+                color: [col[0], col[1], col[2], 0.85],
+            });
+        }
+    }
+    let mut tris = Vec::new();
+    for v in 0..nv.saturating_sub(1) {
+        for u in 0..nu.saturating_sub(1) {
+            let i = v * nu + u;
+            tris.push([i, i + 1, i + nu + 1]);
+            tris.push([i, i + nu + 1, i + nu]);
+        }
+    }
+    (verts, tris)
+}
+
+/// The slice's layer index, its in-plane axes and their sample counts.
+fn slice_axes(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> (u32, usize, usize, u32, u32) {
+    let d = g.spec.dims.to_array();
+    let layer = ((d[at.axis] - 1) as f32 * at.t).round() as u32;
+    let (u_ax, v_ax) = match at.axis {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    };
+    (layer, u_ax, v_ax, d[u_ax], d[v_ax])
+}
+
+/// The VFF on every few inside samples of the slice, as green arrows of a few samples' length.
+fn vff_arrows(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> Vec<Arrow> {
+    let Some(vff) = &g.vff else { return Vec::new() };
+    let (layer, u_ax, v_ax, nu, nv) = slice_axes(g, at);
+    let step = (nu.max(nv) / 24).max(1);
+    let h = g.spec.spacing;
+    let mut out = Vec::new();
+    for u in (0..nu).step_by(step as usize) {
+        for v in (0..nv).step_by(step as usize) {
+            let mut c = [0u32; 3];
+            c[at.axis] = layer;
+            c[u_ax] = u;
+            c[v_ax] = v;
+            let idx = g.spec.index(c[0], c[1], c[2]);
+            if g.values[idx] >= 0.0 {
+                continue;
+            }
+            let p = g.spec.point(c[0], c[1], c[2]);
+            let end = p + vff[idx] * (step as f32 * h * 0.8);
+            out.push(Arrow {
+                start: p.to_array(),
+                end: end.to_array(),
+                color: [0.1, 0.65, 0.2, 1.0],
+                width: 0.12 * h * step as f32,
+            });
+        }
+    }
+    out
 }
 
 /// A and B's box together, for fitting the camera.

@@ -109,6 +109,14 @@ pub struct Scene {
     pub timings: Timings,
     /// A's collision structures, when built.
     pub built: Option<Built>,
+    /// The slice shown through A's grid, when on.
+    pub slice: Option<crate::slice::SliceAt>,
+    /// VFF arrows on the slice.
+    pub show_vff: bool,
+    /// Bake A's grid on this GPU (the window's device) instead of the CPU.
+    pub gpu: Option<compute::GpuContext>,
+    /// Rows of the running bake done so far, of `progress.1`.
+    pub progress: (std::sync::Arc<std::sync::atomic::AtomicUsize>, usize),
     smoother: Smoother,
     adjacency: Adjacency,
     version: u64,
@@ -143,6 +151,10 @@ impl Scene {
             sdf_contact: SdfContact::default(),
             timings: Timings::default(),
             built: None,
+            slice: None,
+            show_vff: false,
+            gpu: None,
+            progress: (Default::default(), 1),
             smoother,
             adjacency,
             version: 0,
@@ -157,11 +169,17 @@ impl Scene {
     pub fn rebuild(&mut self) {
         let (a, b, version, samples_x) = (self.a.clone(), self.b.clone(), self.version, self.samples_x);
         let (tx, rx) = channel();
+        let gpu = self.gpu.clone();
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let rows = GridSpec::for_bounds(&a.bounds(), samples_x, None).map_or(1, |g| (g.dims.x * g.dims.y) as usize);
+        self.progress = (done.clone(), rows);
         std::thread::spawn(move || {
             let t0 = Instant::now();
             let md = MeshDistance::with_topology(&a, SignMethod::Auto, &Topology::of(&a));
             let Ok(spec) = GridSpec::for_bounds(&a.bounds(), samples_x, None) else { return };
-            let grid: SdfGrid = bake(&md, spec, true, &|_| {});
+            let on_gpu = gpu.and_then(|ctx| compute::bake::GpuBaker::new(&ctx, &md).ok()?.bake(spec, true).ok());
+            let grid: SdfGrid = on_gpu
+                .unwrap_or_else(|| bake(&md, spec, true, &|n| done.store(n, std::sync::atomic::Ordering::Relaxed)));
             let sdf = SdfCollider::new(grid, a.bounds(), &b);
             let mesh = MeshCollider::new(&a, &b, SignMethod::Auto);
             let _ = tx.send(Built { version, sdf, mesh, ms: t0.elapsed().as_secs_f64() * 1e3 });
@@ -231,6 +249,11 @@ impl Scene {
         self.a.positions.copy_from_slice(&self.a_original.positions);
         self.iterations = 0;
         self.volumes = vec![self.a.signed_volume()];
+        self.a_changed();
+    }
+
+    /// A's grid settings changed (samples along x, the backend): rebuild.
+    pub fn grid_changed(&mut self) {
         self.a_changed();
     }
 

@@ -10,6 +10,8 @@
 //! physics on|off    the physics mode
 //! gravity on|off
 //! throw             send B at A (physics mode)
+//! slice z=0.5|off   the slice through A's grid, with VFF arrows
+//! delta Q|off       colour A by |δ|, quantile Q at full blue
 //! wait N            let N frames pass
 //! screenshot OUT.png
 //! exit
@@ -38,6 +40,10 @@ pub enum Step {
     Gravity(bool),
     /// Send B at A.
     Throw,
+    /// The slice through A's grid (`None`: off), with VFF arrows.
+    Slice(Option<crate::slice::SliceAt>),
+    /// Colour A by |δ| at this quantile (`None`: off).
+    Delta(Option<f32>),
     /// Let frames pass.
     Wait(u32),
     /// A picture of the window.
@@ -88,6 +94,15 @@ impl Script {
                 "physics" => Step::Physics(onoff()?),
                 "gravity" => Step::Gravity(onoff()?),
                 "throw" => Step::Throw,
+                "slice" if arg == "off" => Step::Slice(None),
+                "slice" => Step::Slice(Some(arg.parse().map_err(|e: String| bad(&e))?)),
+                "delta" if arg == "off" => Step::Delta(None),
+                "delta" => Step::Delta(Some(
+                    arg.parse()
+                        .ok()
+                        .filter(|q: &f32| (0.0..=1.0).contains(q))
+                        .ok_or_else(|| bad("delta takes a quantile in [0, 1] or off"))?,
+                )),
                 "wait" => Step::Wait(arg.parse().map_err(|_| bad("wait takes a number of frames"))?),
                 "screenshot" if !arg.is_empty() => Step::Screenshot(PathBuf::from(arg)),
                 "exit" => Step::Exit,
@@ -134,6 +149,11 @@ pub fn apply(step: &Step, scene: &mut Scene) {
         Step::Physics(on) => scene.set_physics(*on),
         Step::Gravity(on) => scene.gravity = *on,
         Step::Throw => scene.throw_at_a(),
+        Step::Slice(at) => {
+            scene.slice = *at;
+            scene.show_vff = at.is_some();
+        }
+        Step::Delta(q) => scene.delta_quantile = *q,
         Step::Wait(_) | Step::Screenshot(_) | Step::Exit => {}
     }
 }
