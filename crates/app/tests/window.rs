@@ -53,3 +53,52 @@ fn the_window_shows_the_meshes_and_arrows_only_on_contact() {
     assert!(t > 200, "{t} arrow pixels while touching");
     assert!(a < 20, "{a} arrow pixels while apart");
 }
+
+/// `render` draws what the window would: the arrows' red only when B touches A, the contact
+/// green on B's vertices inside A, a slice plane in the study's colours.
+#[test]
+fn render_draws_contact_arrows_and_slices() {
+    let have_gpu = compute::GpuContext::new().is_ok();
+    if !have_gpu {
+        let required = std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1");
+        assert!(!required, "LEVELSETS_REQUIRE_GPU=1 but no adapter");
+        eprintln!("SKIPPED: no GPU adapter");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let asset = |n: &str| {
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(n).display().to_string()
+    };
+    let picture = |extra: &[&str], name: &str| {
+        let png = dir.path().join(name);
+        let mut args = vec![
+            "render".to_string(),
+            asset("armadillo.off"),
+            asset("sphere_642.obj"),
+            "-o".into(),
+            png.display().to_string(),
+        ];
+        args.extend(["--scale", "12"].map(String::from));
+        if !extra.contains(&"--size") {
+            args.extend(["--size", "320x240"].map(String::from));
+        }
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let out = Command::new(env!("CARGO_BIN_EXE_levelsets")).args(&args).output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        image::open(&png).unwrap().to_rgba8()
+    };
+    let touching = picture(&["--translate", "30,0,0", "--arrows", "--color", "contact"], "t.png");
+    let apart = picture(&["--translate", "300,0,0", "--arrows", "--color", "contact"], "a.png");
+    assert!(red_arrow_pixels(&touching) > 50, "arrows while touching");
+    assert!(red_arrow_pixels(&apart) < 20, "no arrows while apart (the x axis is red too)");
+    // Contact colours alone (the arrows would cover them): the green seam where B enters A.
+    let touching = picture(&["--translate", "30,0,0", "--color", "contact", "--size", "640x480"], "tc.png");
+    let apart = picture(&["--translate", "300,0,0", "--color", "contact", "--size", "640x480"], "ac.png");
+    let green = |img: &image::RgbaImage| {
+        img.pixels().filter(|p| p[1] as i32 > p[0] as i32 + 40 && p[1] as i32 > p[2] as i32 + 40).count()
+    };
+    assert!(green(&touching) > green(&apart), "contact green while touching");
+    let slice = picture(&["--translate", "300,0,0", "--slice", "z=0.5", "--yaw", "0", "--pitch", "0"], "s.png");
+    let cyan = slice.pixels().filter(|p| p[0] < 60 && p[2] > 150).count();
+    assert!(cyan > 2000, "{cyan} pixels of the slice's blue");
+}

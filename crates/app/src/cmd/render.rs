@@ -1,24 +1,38 @@
-//! `levelsets render MESH -o IMAGE.png [--color flat|delta] [--yaw Y --pitch P] [--size WxH]`.
+//! `levelsets render MESH_A [MESH_B] -o IMAGE.png [--translate/--rotate/--scale] [--color
+//! flat|delta|sdf|contact] [--arrows] [--slice AXIS=T] [--yaw D --pitch D] [--size WxH]`: the
+//! window's 3D view drawn headless by the same renderer, on any GPU adapter (software ones
+//! included); where none exists, the software rasterizer draws A alone (flat or δ colours).
 
-use crate::output::{check_extension, load_mesh, write_output};
+use crate::output::{check_extension, load_mesh, parse_vec3, write_output};
 use crate::render::{View, render};
+use crate::slice::SliceAt;
+use crate::ui::camera::Camera;
+use crate::ui::scene::{Method, Scene};
 use anyhow::{Result, bail};
-use geometry::Adjacency;
+use compute::render::{MeshStyle, Renderer};
 use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
+use geometry::{Adjacency, Placement};
+use glam::Vec3;
 use std::path::PathBuf;
 
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Color {
-    /// Light grey.
+    /// Plain colours.
     Flat,
-    /// |δ| from white to blue, as `diffcoords` colours it.
+    /// A by |δ|, white to blue.
     Delta,
+    /// B's vertices by A's φ at them (the slice's colours).
+    Sdf,
+    /// The window's contact colours: B's vertices inside A light green, A's inside B dark green.
+    Contact,
 }
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The mesh.
+    /// Mesh A.
     mesh: PathBuf,
+    /// Mesh B (placed as `collide` places it).
+    mesh_b: Option<PathBuf>,
     /// The picture (.png).
     #[arg(short, long)]
     output: PathBuf,
@@ -28,11 +42,29 @@ pub struct Args {
     /// Quantile of |δ| that maps to full blue (with --color delta).
     #[arg(long, default_value_t = 0.99)]
     quantile: f32,
+    /// B's translation X,Y,Z (after scaling and rotating about its box centre).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    translate: Vec3,
+    /// B's rotation in degrees about X, then Y, then Z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    rotate: Vec3,
+    /// B's uniform scale about its box centre.
+    #[arg(long, default_value_t = 1.0)]
+    scale: f32,
+    /// The penalty forces on B as arrows (the SDF method; needs B).
+    #[arg(long)]
+    arrows: bool,
+    /// A slice through A's grid, e.g. z=0.5, drawn as a plane with its VFF arrows.
+    #[arg(long)]
+    slice: Option<SliceAt>,
+    /// Samples along x of A's grid (for --slice, --arrows, --color sdf|contact).
+    #[arg(long, default_value_t = 64)]
+    samples_x: u32,
     /// Turn about the vertical axis, degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     yaw: f32,
-    /// Tilt about the horizontal axis, degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Tilt above the horizon, degrees.
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     pitch: f32,
     /// Picture size, WIDTHxHEIGHT.
     #[arg(long, default_value = "640x480")]
@@ -52,16 +84,106 @@ pub fn run(a: Args) -> Result<()> {
     if !(a.yaw.is_finite() && a.pitch.is_finite()) {
         bail!("--yaw and --pitch must be finite");
     }
-    let mesh = load_mesh(&a.mesh, crate::output::Input::default(), true)?;
-    let colors = match a.color {
-        Color::Flat => None,
-        Color::Delta => {
-            let d = differential_coordinates(&mesh.positions, &Adjacency::from_mesh(&mesh));
-            Some(delta_colors(&d, norm_quantile(&d, a.quantile)))
+    if !(a.scale.is_finite() && a.scale > 0.0) {
+        bail!("--scale must be a positive number, got {}", a.scale);
+    }
+    if !(16..=512).contains(&a.samples_x) {
+        bail!("--samples-x must be between 16 and 512 for a picture, got {}", a.samples_x);
+    }
+    let needs_b = a.arrows || matches!(a.color, Color::Sdf | Color::Contact);
+    if needs_b && a.mesh_b.is_none() {
+        bail!("--arrows and --color sdf|contact need mesh B");
+    }
+    let mesh_a = load_mesh(&a.mesh, crate::output::Input::default(), true)?;
+    let mesh_b = a.mesh_b.as_ref().map(|p| load_mesh(p, crate::output::Input::default(), true)).transpose()?;
+    let ctx = match compute::GpuContext::with_policy(compute::AdapterPolicy::Any) {
+        Ok(ctx) => ctx,
+        Err(e) => {
+            if mesh_b.is_some() || a.slice.is_some() || a.arrows || matches!(a.color, Color::Sdf | Color::Contact) {
+                bail!("no GPU adapter ({e}): the software fallback draws mesh A alone, flat or by δ");
+            }
+            eprintln!("render: no GPU adapter ({e}); drawing with the software rasterizer");
+            let colors = (a.color == Color::Delta).then(|| delta_of(&mesh_a, a.quantile));
+            let img = render(&mesh_a, colors.as_deref(), View { yaw: a.yaw, pitch: a.pitch, width: w, height: h });
+            let mut bytes = Vec::new();
+            img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+            return write_output(&a.output, &bytes);
         }
     };
-    let img = render(&mesh, colors.as_deref(), View { yaw: a.yaw, pitch: a.pitch, width: w, height: h });
+    // The scene as the window holds it; without B, a point far away stands in (never drawn).
+    let b_or_dot = mesh_b.clone().unwrap_or_else(|| crate::ui::builtin("cube").expect("built in"));
+    let mut scene = Scene::new(mesh_a.clone(), b_or_dot);
+    scene.placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
+    scene.samples_x = a.samples_x;
+    scene.method = Method::Both;
+    scene.slice = a.slice;
+    scene.show_vff = a.slice.is_some();
+    let grid_needed = needs_b || a.slice.is_some();
+    if grid_needed {
+        scene.rebuild();
+        scene.wait_rebuild();
+        scene.query();
+    }
+    scene.delta_quantile = (a.color == Color::Delta).then_some(a.quantile);
+    // Contact colours only when asked (the forces stay for the arrows).
+    let (a_colors, mut b_colors) = if a.color == Color::Contact {
+        scene.colors()
+    } else {
+        let (m, s) = (std::mem::take(&mut scene.mesh_contact), std::mem::take(&mut scene.sdf_contact));
+        let plain = scene.colors();
+        (scene.mesh_contact, scene.sdf_contact) = (m, s);
+        plain
+    };
+    if a.color == Color::Sdf
+        && let Some(built) = &scene.built
+    {
+        let g = built.sdf.grid();
+        let world = scene.b_world();
+        let phis: Vec<f32> = world.iter().map(|p| g.trilinear(*p).unwrap_or(f32::INFINITY)).collect();
+        let (max_out, max_in) = phis
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold((1e-30f32, 1e-30f32), |(o, i), &x| if x >= 0.0 { (o.max(x), i) } else { (o, i.max(-x)) });
+        b_colors = phis
+            .iter()
+            .map(|&x| {
+                let c = if x.is_finite() { crate::slice::phi_color(x, max_out, max_in) } else { [200, 200, 200] };
+                [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0, 1.0]
+            })
+            .collect();
+    }
+    let mut r = Renderer::new(&ctx, None);
+    let a_gpu = r.upload(&crate::ui::mesh_vertices(&scene.a, &a_colors), &scene.a.triangles, MeshStyle::default());
+    let b_model = glam::Mat4::from(scene.placement.transform(scene.b.bounds().centre()).forward);
+    let b_gpu = mesh_b.as_ref().map(|b| {
+        r.upload(
+            &crate::ui::mesh_vertices(b, &b_colors),
+            &b.triangles,
+            MeshStyle { model: b_model, ..Default::default() },
+        )
+    });
+    let slice_gpu = match (a.slice, &scene.built) {
+        (Some(at), Some(built)) => {
+            let (v, t) = crate::ui::slice_plane(built.sdf.grid(), at);
+            Some(r.upload(&v, &t, MeshStyle { unlit: true, ..Default::default() }))
+        }
+        _ => None,
+    };
+    let overlay = crate::ui::overlay(&scene, 0.15, a.arrows, a.arrows);
+    let bounds = if mesh_b.is_some() { crate::ui::view_bounds(&scene) } else { mesh_a.bounds() };
+    let aspect = w as f32 / h as f32;
+    let camera = Camera::fit(&bounds, a.yaw.to_radians(), a.pitch.to_radians(), aspect);
+    let meshes: Vec<&compute::render::GpuMesh> =
+        [Some(&a_gpu), b_gpu.as_ref(), slice_gpu.as_ref()].into_iter().flatten().collect();
+    r.draw((w, h), camera.view_proj(aspect), camera.eye(), &meshes, &overlay);
+    let (_, _, px) = r.read_pixels()?;
+    let img = image::RgbaImage::from_raw(w, h, px).ok_or_else(|| anyhow::anyhow!("the picture has the wrong size"))?;
     let mut bytes = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
     write_output(&a.output, &bytes)
+}
+
+fn delta_of(mesh: &geometry::Mesh, q: f32) -> Vec<[u8; 3]> {
+    let d = differential_coordinates(&mesh.positions, &Adjacency::from_mesh(mesh));
+    delta_colors(&d, norm_quantile(&d, q))
 }

@@ -561,50 +561,7 @@ impl ViewApp {
 
     /// The ground grid, the axes and the arrows of this frame.
     pub fn overlay(&self) -> Overlay {
-        let ab = self.scene.a_original.bounds();
-        let mut lines = ground_grid(&ab);
-        let diag = ab.diagonal();
-        let mut arrows = Vec::new();
-        let c = &self.scene.sdf_contact;
-        let largest = c.forces.iter().map(|f| f.length()).fold(0.0f32, f32::max);
-        if largest > 0.0 {
-            let scale = self.arrow_scale * diag / largest;
-            let width = 0.0025 * diag;
-            if self.show_forces {
-                let world = self.scene.b_world();
-                for (&i, f) in c.b_in_a.iter().zip(&c.forces) {
-                    let p = world[i as usize];
-                    arrows.push(Arrow {
-                        start: p.to_array(),
-                        end: (p + *f * scale).to_array(),
-                        color: [0.85, 0.15, 0.1, 1.0],
-                        width,
-                    });
-                }
-            }
-            if self.show_total && c.total.length() > 0.0 {
-                let len = self.arrow_scale * diag * 2.0;
-                let end = c.point + c.total.normalize() * len;
-                arrows.push(Arrow {
-                    start: c.point.to_array(),
-                    end: end.to_array(),
-                    color: [0.1, 0.2, 0.85, 1.0],
-                    width: 2.5 * width,
-                });
-            }
-        }
-        if let (Some(at), true, Some(b)) = (self.scene.slice, self.scene.show_vff, &self.scene.built) {
-            arrows.extend(vff_arrows(b.sdf.grid(), at));
-        }
-        // Axes at A's box minimum.
-        let o = ab.min;
-        for (d, col) in
-            [(Vec3::X, [0.8, 0.1, 0.1, 1.0]), (Vec3::Y, [0.1, 0.6, 0.1, 1.0]), (Vec3::Z, [0.1, 0.2, 0.8, 1.0])]
-        {
-            lines.push(LineVertex { position: o.to_array(), color: col });
-            lines.push(LineVertex { position: (o + d * 0.25 * diag).to_array(), color: col });
-        }
-        Overlay { lines, arrows }
+        overlay(&self.scene, self.arrow_scale, self.show_forces, self.show_total)
     }
 
     fn run_script(&mut self, ctx: &egui::Context) {
@@ -676,6 +633,53 @@ impl eframe::App for ViewApp {
     }
 }
 
+/// The ground grid under A, the axes at its box's corner, and the arrows: per-vertex penalty
+/// forces (red, the longest `arrow_scale` of A's diagonal), the total at B's centre (blue), and
+/// the VFF on the slice (green) when the scene shows it.
+pub fn overlay(scene: &Scene, arrow_scale: f32, show_forces: bool, show_total: bool) -> Overlay {
+    let ab = scene.a_original.bounds();
+    let mut lines = ground_grid(&ab);
+    let diag = ab.diagonal();
+    let mut arrows = Vec::new();
+    let c = &scene.sdf_contact;
+    let largest = c.forces.iter().map(|f| f.length()).fold(0.0f32, f32::max);
+    if largest > 0.0 {
+        let scale = arrow_scale * diag / largest;
+        let width = 0.0025 * diag;
+        if show_forces {
+            let world = scene.b_world();
+            for (&i, f) in c.b_in_a.iter().zip(&c.forces) {
+                let p = world[i as usize];
+                arrows.push(Arrow {
+                    start: p.to_array(),
+                    end: (p + *f * scale).to_array(),
+                    color: [0.85, 0.15, 0.1, 1.0],
+                    width,
+                });
+            }
+        }
+        if show_total && c.total.length() > 0.0 {
+            let end = c.point + c.total.normalize() * arrow_scale * diag * 2.0;
+            arrows.push(Arrow {
+                start: c.point.to_array(),
+                end: end.to_array(),
+                color: [0.1, 0.2, 0.85, 1.0],
+                width: 2.5 * width,
+            });
+        }
+    }
+    if let (Some(at), true, Some(b)) = (scene.slice, scene.show_vff, &scene.built) {
+        arrows.extend(vff_arrows(b.sdf.grid(), at));
+    }
+    let o = ab.min;
+    for (d, col) in [(Vec3::X, [0.8, 0.1, 0.1, 1.0]), (Vec3::Y, [0.1, 0.6, 0.1, 1.0]), (Vec3::Z, [0.1, 0.2, 0.8, 1.0])]
+    {
+        lines.push(LineVertex { position: o.to_array(), color: col });
+        lines.push(LineVertex { position: (o + d * 0.25 * diag).to_array(), color: col });
+    }
+    Overlay { lines, arrows }
+}
+
 /// What a slice's picture and plane were made from (remade when it changes).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct SliceKey {
@@ -693,7 +697,7 @@ impl SliceKey {
 }
 
 /// The grid samples of a slice as a lattice of unlit triangles coloured by φ.
-fn slice_plane(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> (Vec<MeshVertex>, Vec<[u32; 3]>) {
+pub fn slice_plane(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> (Vec<MeshVertex>, Vec<[u32; 3]>) {
     let (layer, u_ax, v_ax, nu, nv) = slice_axes(g, at);
     let ijk = |u: u32, v: u32| {
         let mut c = [0u32; 3];
@@ -777,7 +781,7 @@ fn vff_arrows(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> Vec<Arrow> {
 }
 
 /// A and B's box together, for fitting the camera.
-fn view_bounds(s: &Scene) -> geometry::Bounds {
+pub fn view_bounds(s: &Scene) -> geometry::Bounds {
     let ab = s.a_original.bounds();
     s.b_world().iter().fold(ab, |b, p| b.grow(*p))
 }
