@@ -147,6 +147,9 @@ pub struct ViewApp {
     script: script::Script,
     shot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
     waiting_shot: Option<PathBuf>,
+    recording: Option<(u32, PathBuf, Vec<image::RgbaImage>)>,
+    /// The 3D view's rectangle in physical pixels (to crop recordings to it).
+    view_rect: egui::Rect,
     failed: Arc<Mutex<Option<String>>>,
     load_path: String,
     message: Option<String>,
@@ -196,6 +199,8 @@ impl ViewApp {
             script,
             shot: Arc::default(),
             waiting_shot: None,
+            recording: None,
+            view_rect: egui::Rect::NOTHING,
             failed,
             load_path: String::new(),
             message: None,
@@ -303,7 +308,7 @@ impl ViewApp {
                     ui.selectable_value(&mut self.scene.method, Method::Sdf, "SDF");
                     ui.selectable_value(&mut self.scene.method, Method::Both, "both");
                 });
-                ui.add(egui::Slider::new(&mut self.scene.k, 1e-3..=1e5).logarithmic(true).text("k"));
+                ui.add(egui::Slider::new(&mut self.scene.k, 1e-3..=1e9).logarithmic(true).text("k"));
                 ui.checkbox(&mut self.show_forces, "per-vertex forces");
                 ui.checkbox(&mut self.show_total, "total force");
                 ui.add(egui::Slider::new(&mut self.arrow_scale, 0.01..=1.0).logarithmic(true).text("arrow length"));
@@ -482,6 +487,7 @@ impl ViewApp {
         let size = ui.available_size();
         let (w, h) = ((size.x * ui.pixels_per_point()) as u32, (size.y * ui.pixels_per_point()) as u32);
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        self.view_rect = rect * ui.pixels_per_point();
         self.interact(&response, ui);
         let Some(rs) = frame.wgpu_render_state() else {
             ui.painter().text(
@@ -565,6 +571,27 @@ impl ViewApp {
     }
 
     fn run_script(&mut self, ctx: &egui::Context) {
+        if let Some((total, path, frames)) = &mut self.recording {
+            if let Some(img) = self.shot.lock().ok().and_then(|mut s| s.take()) {
+                frames.push(crop_half(&img, self.view_rect));
+            }
+            if frames.len() as u32 >= *total {
+                if let Err(e) = save_gif(path, frames) {
+                    *self.failed.lock().unwrap() = Some(e.to_string());
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+                self.recording = None;
+            } else {
+                let slot = self.shot.clone();
+                ctx.request_screenshot(move |img| {
+                    if let Ok(mut s) = slot.lock() {
+                        *s = Some(img);
+                    }
+                });
+                ctx.request_repaint();
+                return;
+            }
+        }
         if let Some(path) = &self.waiting_shot {
             let img = self.shot.lock().ok().and_then(|mut s| s.take());
             match img {
@@ -599,7 +626,22 @@ impl ViewApp {
                     self.waiting_shot = Some(p);
                     break;
                 }
-                script::Step::Exit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
+                script::Step::Record(n, p) => {
+                    self.recording = Some((n, p, Vec::new()));
+                    ctx.request_repaint();
+                    break;
+                }
+                script::Step::Exit => {
+                    let mut f: Vec<f64> = self.frame_ms.iter().copied().collect();
+                    f.sort_by(f64::total_cmp);
+                    let median = f.get(f.len() / 2).copied().unwrap_or(0.0);
+                    let t = self.scene.timings;
+                    eprintln!(
+                        "view: {} frames, median frame {median:.2} ms, last render {:.2} ms, mesh {:.3} ms, SDF {:.3} ms, rebuild {:.0} ms",
+                        self.frames, self.render_ms, t.mesh, t.sdf, t.rebuild
+                    );
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close)
+                }
                 other => script::apply(&other, &mut self.scene),
             }
         }
@@ -831,5 +873,32 @@ fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<()> {
         .ok_or_else(|| anyhow!("a screenshot of the wrong size"))?;
     let mut bytes = Vec::new();
     buf.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+    crate::output::write_output(path, &bytes)
+}
+
+/// The part of a window picture inside `rect` (physical pixels), at half size.
+fn crop_half(img: &egui::ColorImage, rect: egui::Rect) -> image::RgbaImage {
+    let [w, h] = img.size;
+    let rgba: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
+    let full = image::RgbaImage::from_raw(w as u32, h as u32, rgba).unwrap_or_default();
+    let (x0, y0) = (rect.left().max(0.0) as u32, rect.top().max(0.0) as u32);
+    let (x1, y1) = ((rect.right() as u32).min(w as u32), (rect.bottom() as u32).min(h as u32));
+    if x1 <= x0 + 2 || y1 <= y0 + 2 {
+        return full;
+    }
+    let view = image::imageops::crop_imm(&full, x0, y0, x1 - x0, y1 - y0).to_image();
+    image::imageops::resize(&view, (x1 - x0) / 2, (y1 - y0) / 2, image::imageops::FilterType::Triangle)
+}
+
+fn save_gif(path: &std::path::Path, frames: &[image::RgbaImage]) -> Result<()> {
+    let mut bytes = Vec::new();
+    {
+        let mut enc = image::codecs::gif::GifEncoder::new_with_speed(&mut bytes, 10);
+        enc.set_repeat(image::codecs::gif::Repeat::Infinite)?;
+        for f in frames {
+            let delay = image::Delay::from_numer_denom_ms(50, 1);
+            enc.encode_frame(image::Frame::from_parts(f.clone(), 0, 0, delay))?;
+        }
+    }
     crate::output::write_output(path, &bytes)
 }

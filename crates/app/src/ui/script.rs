@@ -14,6 +14,7 @@
 //! delta Q|off       colour A by |δ|, quantile Q at full blue
 //! wait N            let N frames pass
 //! screenshot OUT.png
+//! record N OUT.gif  an animated GIF of the 3D view over the next N frames
 //! exit
 //! ```
 
@@ -48,6 +49,8 @@ pub enum Step {
     Wait(u32),
     /// A picture of the window.
     Screenshot(PathBuf),
+    /// An animated GIF of the 3D view over the next frames.
+    Record(u32, PathBuf),
     /// Close the window.
     Exit,
 }
@@ -105,6 +108,16 @@ impl Script {
                 )),
                 "wait" => Step::Wait(arg.parse().map_err(|_| bad("wait takes a number of frames"))?),
                 "screenshot" if !arg.is_empty() => Step::Screenshot(PathBuf::from(arg)),
+                "record" => {
+                    let (n, path) =
+                        arg.split_once(char::is_whitespace).ok_or_else(|| bad("record takes FRAMES OUT.gif"))?;
+                    let n = n
+                        .parse()
+                        .ok()
+                        .filter(|n| (1..=1000).contains(n))
+                        .ok_or_else(|| bad("record takes 1 to 1000 frames"))?;
+                    Step::Record(n, PathBuf::from(path.trim()))
+                }
                 "exit" => Step::Exit,
                 other => return Err(bad(&format!("unknown command '{other}'"))),
             });
@@ -154,7 +167,7 @@ pub fn apply(step: &Step, scene: &mut Scene) {
             scene.show_vff = at.is_some();
         }
         Step::Delta(q) => scene.delta_quantile = *q,
-        Step::Wait(_) | Step::Screenshot(_) | Step::Exit => {}
+        Step::Wait(_) | Step::Screenshot(_) | Step::Record(..) | Step::Exit => {}
     }
 }
 
