@@ -2,8 +2,8 @@
 //! `EXPECT.tsv` saying what the message must mention): exit code 1, a message naming the file
 //! and the problem (its line or byte where it has one), no panic, and nothing written. Besides:
 //! a directory or a missing path given as the input, outputs that cannot be written, and the
-//! files that are odd but valid (a byte order mark, mixed or old-Mac line endings), which load
-//! as the plain file does.
+//! files that are odd but valid (a byte order mark, mixed or old-Mac line endings, PLY elements
+//! without properties), which load as the plain file does.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -164,6 +164,12 @@ fn odd_but_valid_files_load_as_the_plain_one() {
     assert_eq!(plain["faces"], 4);
     for odd in ["tetra_bom.obj", "tetra_crlf_mixed.obj", "tetra_cr_only.obj"] {
         assert_eq!(info(&data("odd").join(odd)), plain, "{odd}");
+    }
+    // Elements without properties, claimed 2^64 − 1 times (found by fuzzing: the reader looped
+    // over them): skipped, the triangle read.
+    for ply in ["tri_empty_elements.ply", "tri_empty_elements_ascii.ply"] {
+        let v = info(&data("odd").join(ply));
+        assert_eq!((v["vertices"].as_u64(), v["faces"].as_u64()), (Some(3), Some(1)), "{ply}");
     }
 }
 

@@ -235,6 +235,11 @@ fn read_ascii(data: &[u8], header_lines: usize, elements: &[Element], out: &mut 
                 out.normals = Some(Vec::with_capacity(bounded_capacity(el.count, data.len(), 6)));
             }
         }
+        if el.props.is_empty() {
+            // Records without properties hold nothing: skip them however many the header claims
+            // (looping over 2^64 empty records would never end).
+            continue;
+        }
         for r in 0..el.count {
             vals.clear();
             for (pi, p) in el.props.iter().enumerate() {
@@ -340,6 +345,10 @@ fn read_binary(data: &[u8], base: u64, enc: Encoding, elements: &[Element], out:
             if fields.is_some_and(|f| f.1.is_some()) {
                 out.normals = Some(Vec::with_capacity(el.count));
             }
+        }
+        if el.props.is_empty() {
+            // As in the ASCII reader: nothing to read, whatever the count.
+            continue;
         }
         for _ in 0..el.count {
             let start = base + c.pos as u64;
