@@ -902,3 +902,76 @@ fn save_gif(path: &std::path::Path, frames: &[image::RgbaImage]) -> Result<()> {
     }
     crate::output::write_output(path, &bytes)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use egui_kittest::kittest::Queryable;
+
+    fn gpu_or_skip() -> bool {
+        if compute::GpuContext::new().is_ok() {
+            return true;
+        }
+        assert!(
+            !std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1"),
+            "LEVELSETS_REQUIRE_GPU=1 but no adapter"
+        );
+        eprintln!("SKIPPED: no GPU adapter");
+        false
+    }
+
+    fn red(img: &image::RgbaImage) -> usize {
+        img.pixels().filter(|p| p[0] > 150 && p[1] < 70 && p[2] < 70).count()
+    }
+
+    /// The whole app headless (egui_kittest on the wgpu adapter): widgets found by their labels
+    /// drive the scene, a drag in the view turns the camera, and the frames show B's arrows only
+    /// while it touches A.
+    #[test]
+    fn the_panels_drive_the_scene_and_the_view_shows_contact() {
+        if !gpu_or_skip() {
+            return;
+        }
+        let mut h = egui_kittest::Harness::builder().with_size(egui::vec2(1100.0, 760.0)).wgpu().build_eframe(|cc| {
+            let scene = Scene::new(builtin("cube").unwrap(), builtin("sphere").unwrap());
+            ViewApp::new(cc, scene, script::Script::default(), Arc::default())
+        });
+        h.state_mut().scene.wait_rebuild();
+        h.run_steps(2);
+        let apart = h.render().unwrap();
+        assert!(red(&apart) < 20, "no arrows while apart");
+        // B into the cube's corner: contact, forces, arrows.
+        {
+            let s = &mut h.state_mut().scene;
+            s.placement.translation = Vec3::splat(0.9) - s.b.bounds().centre();
+        }
+        h.run_steps(2);
+        assert!(h.state().scene.colliding());
+        let touching = h.render().unwrap();
+        assert!(red(&touching) > 100, "{} arrow pixels while touching", red(&touching));
+        let first = touching.get_pixel(touching.width() * 2 / 3, touching.height() / 2);
+        assert!(touching.pixels().filter(|p| *p != first).count() > touching.len() / 40, "a non-uniform view");
+        // The k slider and the physics checkbox, found by their labels.
+        h.get_by_role_and_label(egui::accesskit::Role::Slider, "k").set_value_accesskit(5.0);
+        h.run_steps(1);
+        assert_eq!(h.state().scene.k, 5.0);
+        h.get_by_label("physics (the penalty pushes B)").click_accesskit();
+        h.run_steps(1);
+        assert!(h.state().scene.physics.is_some());
+        h.get_by_label("shrink").click_accesskit();
+        h.run_steps(1);
+        h.get_by_label("step").click_accesskit();
+        h.run_steps(1);
+        assert_eq!((h.state().scene.smoothing.mode, h.state().scene.iterations), (Mode::Shrink, 1));
+        // A drag in the middle of the view (not on B) turns the camera.
+        let yaw = h.state().camera.yaw;
+        let centre = egui::pos2(760.0, 120.0);
+        h.drag_at(centre);
+        h.run_steps(1);
+        h.hover_at(centre + egui::vec2(120.0, 0.0));
+        h.run_steps(1);
+        h.drop_at(centre + egui::vec2(120.0, 0.0));
+        h.run_steps(1);
+        assert!((h.state().camera.yaw - yaw).abs() > 0.1, "orbited: {yaw} -> {}", h.state().camera.yaw);
+    }
+}
