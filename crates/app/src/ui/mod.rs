@@ -289,6 +289,14 @@ impl ViewApp {
                         self.scene.reset_smoothing();
                     }
                 });
+                let mut gpu_smooth = self.scene.gpu_smoother.is_some();
+                if ui
+                    .add_enabled(self.renderer.is_some(), egui::Checkbox::new(&mut gpu_smooth, "smooth on the GPU"))
+                    .changed()
+                {
+                    let ctx = gpu_smooth.then(|| self.renderer.as_ref().map(|r| r.context().clone())).flatten();
+                    self.scene.set_gpu_smoothing(ctx);
+                }
                 let mut by_delta = self.scene.delta_quantile.is_some();
                 ui.checkbox(&mut by_delta, "colour A by |δ|");
                 let mut q = self.scene.delta_quantile.unwrap_or(0.95);

@@ -115,6 +115,9 @@ pub struct Scene {
     pub show_vff: bool,
     /// Bake A's grid on this GPU (the window's device) instead of the CPU.
     pub gpu: Option<compute::GpuContext>,
+    /// Smooth on this GPU pass (the window's device) instead of the CPU smoother.
+    pub gpu_smoother: Option<compute::taubin::GpuSmoother>,
+    gpu_smooth_ctx: Option<compute::GpuContext>,
     /// Rows of the running bake done so far, of `progress.1`.
     pub progress: (std::sync::Arc<std::sync::atomic::AtomicUsize>, usize),
     smoother: Smoother,
@@ -154,6 +157,8 @@ impl Scene {
             slice: None,
             show_vff: false,
             gpu: None,
+            gpu_smoother: None,
+            gpu_smooth_ctx: None,
             progress: (Default::default(), 1),
             smoother,
             adjacency,
@@ -235,8 +240,22 @@ impl Scene {
     pub fn step_smoothing(&mut self) {
         let t0 = Instant::now();
         let s = self.smoothing;
-        self.smoother.step(s.mode, s.lambda, s.mu);
-        self.a.positions.copy_from_slice(self.smoother.positions());
+        let on_gpu = self.gpu_smoother.as_mut().map(|g| {
+            g.step(s.mode, s.lambda, s.mu);
+            g.read_positions()
+        });
+        match on_gpu {
+            Some(Ok(p)) => {
+                self.a.positions.copy_from_slice(&p);
+                // The CPU smoother follows, so switching back continues from here.
+                self.smoother.reset(&p);
+            }
+            _ => {
+                self.gpu_smoother = None;
+                self.smoother.step(s.mode, s.lambda, s.mu);
+                self.a.positions.copy_from_slice(self.smoother.positions());
+            }
+        }
         self.iterations += 1;
         self.volumes.push(self.a.signed_volume());
         self.timings.smooth = t0.elapsed().as_secs_f64() * 1e3;
@@ -247,9 +266,19 @@ impl Scene {
     pub fn reset_smoothing(&mut self) {
         self.smoother.reset(&self.a_original.positions);
         self.a.positions.copy_from_slice(&self.a_original.positions);
+        if let Some(ctx) = self.gpu_smooth_ctx.clone() {
+            self.set_gpu_smoothing(Some(ctx));
+        }
         self.iterations = 0;
         self.volumes = vec![self.a.signed_volume()];
         self.a_changed();
+    }
+
+    /// Smoothing on `ctx`'s GPU from A's current positions (`None`: on the CPU).
+    pub fn set_gpu_smoothing(&mut self, ctx: Option<compute::GpuContext>) {
+        self.gpu_smoother =
+            ctx.as_ref().and_then(|c| compute::taubin::GpuSmoother::new(c, &self.a.positions, &self.adjacency).ok());
+        self.gpu_smooth_ctx = ctx.filter(|_| self.gpu_smoother.is_some());
     }
 
     /// A's grid settings changed (samples along x, the backend): rebuild.
@@ -473,6 +502,29 @@ mod tests {
         assert!(s.pick_b(o, d), "the ray through B's centre picks it");
         let (o, d) = cam.ray(ndc + glam::Vec2::new(0.5, 0.5), 1.5);
         assert!(!s.pick_b(o, d), "a ray well off B does not");
+    }
+
+    #[test]
+    fn gpu_smoothing_matches_the_cpu() {
+        let Ok(ctx) = compute::GpuContext::new() else {
+            assert!(!std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1"), "no adapter");
+            return;
+        };
+        let (mut cpu, mut gpu) = (scene(), scene());
+        gpu.set_gpu_smoothing(Some(ctx));
+        assert!(gpu.gpu_smoother.is_some());
+        for _ in 0..5 {
+            cpu.step_smoothing();
+            gpu.step_smoothing();
+        }
+        let diag = cpu.a.bounds().diagonal();
+        let worst = cpu.a.positions.iter().zip(&gpu.a.positions).map(|(p, q)| (*p - *q).length()).fold(0.0, f32::max);
+        assert!(worst < 1e-5 * diag, "{worst}");
+        gpu.reset_smoothing();
+        assert_eq!(gpu.a.positions, gpu.a_original.positions);
+        assert!(gpu.gpu_smoother.is_some(), "still on the GPU after a reset");
+        cpu.wait_rebuild();
+        gpu.wait_rebuild();
     }
 
     #[test]
