@@ -138,11 +138,17 @@ struct Targets {
 
 impl Renderer {
     /// Builds the pipelines on `ctx`'s device, with 4× multisampling where the adapter allows
-    /// it for the colour format (`adapter` may be `None`: no multisampling).
+    /// it for the colour format and is a real GPU (a software rasterizer would spend most of a
+    /// frame on it); `adapter` may be `None`: no multisampling.
     pub fn new(ctx: &GpuContext, adapter: Option<&wgpu::Adapter>) -> Renderer {
         let device = &ctx.device;
         let samples = match adapter {
-            Some(a) if a.get_texture_format_features(COLOR_FORMAT).flags.sample_count_supported(4) => 4,
+            Some(a)
+                if a.get_info().device_type != wgpu::DeviceType::Cpu
+                    && a.get_texture_format_features(COLOR_FORMAT).flags.sample_count_supported(4) =>
+            {
+                4
+            }
             _ => 1,
         };
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {

@@ -136,6 +136,8 @@ pub struct ViewApp {
     /// The current drag started on B (it moves B whatever the drag mode).
     dragging_b: bool,
     renderer: Option<Renderer>,
+    /// What the uploaded vertices show (they are rewritten when it changes).
+    drawn: Option<DrawKey>,
     slice_tex: Option<(SliceKey, egui::TextureHandle)>,
     slice_gpu: Option<(SliceKey, GpuMesh)>,
     a_gpu: Option<GpuMesh>,
@@ -188,6 +190,7 @@ impl ViewApp {
             arrow_scale: 0.15,
             dragging_b: false,
             renderer,
+            drawn: None,
             slice_tex: None,
             slice_gpu: None,
             a_gpu: None,
@@ -523,21 +526,44 @@ impl ViewApp {
             (None, _) => self.slice_gpu = None,
             _ => {}
         }
-        let (a_colors, b_colors) = self.scene.colors();
         let style_a = MeshStyle { flat: self.flat, wireframe: self.wireframe, ..Default::default() };
         let b_model = Mat4::from(self.scene.placement.transform(self.scene.b.bounds().centre()).forward);
         let style_b = MeshStyle { model: b_model, flat: self.flat, wireframe: self.wireframe, unlit: false };
-        let va = mesh_vertices(&self.scene.a, &a_colors);
-        match &mut self.a_gpu {
-            Some(g) => renderer.update(g, Some(&va), style_a),
-            None => self.a_gpu = Some(renderer.upload(&va, &self.scene.a.triangles, style_a)),
-        }
-        let vb = mesh_vertices(&self.scene.b, &b_colors);
+        // Vertices (normals, colours) are rewritten only when what they show changed: A's shape,
+        // its colouring, the contact lists. Moving B changes only its model matrix.
+        let s = &self.scene;
+        let b_in_a = if s.method == Method::Mesh { &s.mesh_contact.b_in_a } else { &s.sdf_contact.b_in_a };
+        let key = DrawKey {
+            version: s.version(),
+            delta: s.delta_quantile.map(f32::to_bits),
+            a_in_b: s.mesh_contact.a_in_b.clone(),
+            b_in_a: b_in_a.clone(),
+            b_vertices: s.b.vertex_count(),
+        };
+        let changed = self.drawn.as_ref() != Some(&key);
+        let colours = changed.then(|| self.scene.colors());
         let b_id = self.scene.b.vertex_count();
-        match &mut self.b_gpu {
-            Some((g, n)) if *n == b_id => renderer.update(g, Some(&vb), style_b),
-            _ => self.b_gpu = Some((renderer.upload(&vb, &self.scene.b.triangles, style_b), b_id)),
+        match (&mut self.a_gpu, &colours) {
+            (Some(g), Some((ac, _))) => renderer.update(g, Some(&mesh_vertices(&self.scene.a, ac)), style_a),
+            (Some(g), None) => renderer.update(g, None, style_a),
+            (None, _) => {
+                let (ac, _) = self.scene.colors();
+                self.a_gpu =
+                    Some(renderer.upload(&mesh_vertices(&self.scene.a, &ac), &self.scene.a.triangles, style_a));
+            }
         }
+        match (&mut self.b_gpu, &colours) {
+            (Some((g, n)), Some((_, bc))) if *n == b_id => {
+                renderer.update(g, Some(&mesh_vertices(&self.scene.b, bc)), style_b)
+            }
+            (Some((g, n)), None) if *n == b_id => renderer.update(g, None, style_b),
+            _ => {
+                let (_, bc) = self.scene.colors();
+                self.b_gpu =
+                    Some((renderer.upload(&mesh_vertices(&self.scene.b, &bc), &self.scene.b.triangles, style_b), b_id));
+            }
+        }
+        self.drawn = Some(key);
         let aspect = w.max(1) as f32 / h.max(1) as f32;
         let meshes: Vec<&GpuMesh> =
             [self.a_gpu.as_ref(), self.b_gpu.as_ref().map(|b| &b.0), self.slice_gpu.as_ref().map(|s| &s.1)]
@@ -728,6 +754,16 @@ pub fn overlay(scene: &Scene, arrow_scale: f32, show_forces: bool, show_total: b
         lines.push(LineVertex { position: (o + d * 0.25 * diag).to_array(), color: col });
     }
     Overlay { lines, arrows }
+}
+
+/// What the meshes' uploaded vertices were made from.
+#[derive(Debug, Clone, PartialEq)]
+struct DrawKey {
+    version: u64,
+    delta: Option<u32>,
+    a_in_b: Vec<u32>,
+    b_in_a: Vec<u32>,
+    b_vertices: usize,
 }
 
 /// What a slice's picture and plane were made from (remade when it changes).
