@@ -60,6 +60,15 @@ pub(crate) fn read_back<T: bytemuck::Pod>(
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     enc.copy_buffer_to_buffer(src, offset, &staging, 0, size);
     ctx.queue.submit([enc.finish()]);
+    let data = map_read(ctx, &staging)?;
+    let out = bytemuck::cast_slice(&data).to_vec();
+    drop(data);
+    staging.unmap();
+    Ok(out)
+}
+
+/// Maps a MAP_READ buffer once the submitted work is done and returns its bytes.
+fn map_read(ctx: &GpuContext, staging: &wgpu::Buffer) -> Result<wgpu::BufferView, GpuError> {
     let slice = staging.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -67,11 +76,7 @@ pub(crate) fn read_back<T: bytemuck::Pod>(
     });
     ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Failed(e.to_string()))?;
     rx.recv().map_err(|e| GpuError::Failed(e.to_string()))?.map_err(|e| GpuError::Failed(e.to_string()))?;
-    let data = slice.get_mapped_range().map_err(|e| GpuError::Failed(e.to_string()))?;
-    let out = bytemuck::cast_slice(&data).to_vec();
-    drop(data);
-    staging.unmap();
-    Ok(out)
+    slice.get_mapped_range().map_err(|e| GpuError::Failed(e.to_string()))
 }
 
 /// Waits for all submitted work.
@@ -199,14 +204,7 @@ pub(crate) fn read_back_texture(ctx: &GpuContext, tex: &wgpu::Texture, size: (u3
         wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
     );
     ctx.queue.submit([enc.finish()]);
-    let slice = staging.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Failed(e.to_string()))?;
-    rx.recv().map_err(|e| GpuError::Failed(e.to_string()))?.map_err(|e| GpuError::Failed(e.to_string()))?;
-    let data = slice.get_mapped_range().map_err(|e| GpuError::Failed(e.to_string()))?;
+    let data = map_read(ctx, &staging)?;
     let mut out = Vec::with_capacity((w * h * 4) as usize);
     for r in 0..h as usize {
         out.extend_from_slice(&data[r * row as usize..r * row as usize + w as usize * 4]);
