@@ -748,7 +748,8 @@ pub fn overlay(scene: &Scene, arrow_scale: f32, show_forces: bool, show_total: b
         arrows.extend(vff_arrows(b.sdf.grid(), at));
     }
     let o = ab.min;
-    for (d, col) in [(Vec3::X, [0.8, 0.1, 0.1, 1.0]), (Vec3::Y, [0.1, 0.6, 0.1, 1.0]), (Vec3::Z, [0.1, 0.2, 0.8, 1.0])]
+    for (d, col) in
+        [(Vec3::X, [0.9, 0.45, 0.45, 1.0]), (Vec3::Y, [0.1, 0.6, 0.1, 1.0]), (Vec3::Z, [0.1, 0.2, 0.8, 1.0])]
     {
         lines.push(LineVertex { position: o.to_array(), color: col });
         lines.push(LineVertex { position: (o + d * 0.25 * diag).to_array(), color: col });
