@@ -35,7 +35,7 @@ enum Command {
     Collide(cmd::collide::Args),
     /// Oriented point cloud sampled on the surface, area-weighted.
     SamplePoints(cmd::sample_points::Args),
-    /// A headless picture of a mesh (optionally coloured by |δ|).
+    /// The window's 3D view drawn headless: A and B placed, contact or δ colours, force arrows, a slice.
     Render(cmd::render::Args),
     /// The real-time window: meshes, smoothing, SDF, collisions with force arrows, physics.
     View(ui::Args),
