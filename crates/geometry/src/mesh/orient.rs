@@ -105,18 +105,10 @@ pub fn orient_consistently(mesh: &Mesh) -> (Mesh, usize) {
 mod tests {
     use super::*;
     use crate::mesh::topology::Topology;
-    use glam::Vec3;
-
-    fn cube() -> Mesh {
-        let p = (0..8).map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32)).collect();
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let polys: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
-        Mesh::from_polygons(p, &polys).unwrap()
-    }
 
     #[test]
     fn flipped_faces_and_an_inside_out_cube_are_mended() {
-        let good = cube();
+        let good = crate::mesh::tests::unit_cube();
         let mut bad = good.clone();
         for f in [1, 4, 7] {
             bad.triangles[f].swap(1, 2);
