@@ -1,13 +1,15 @@
 //! Sampled signed distance fields: where the samples are ([`spec`]), locating a point's cell
 //! ([`cell`]), the field itself ([`sdf_grid`]), the exact bake ([`bake`]), and φ laid out for
-//! per-point lookups ([`corner_table`]).
+//! per-point lookups ([`corner_table`]), and a field's zero level set as a mesh ([`marching_cubes`]).
 
 pub mod bake;
 pub mod cell;
 pub mod corner_table;
+pub mod marching_cubes;
 pub mod sdf_grid;
 pub mod spec;
 
 pub use cell::CellLookup;
+pub use marching_cubes::marching_cubes;
 pub use sdf_grid::{Interp, SdfGrid};
 pub use spec::{GridError, GridSpec};

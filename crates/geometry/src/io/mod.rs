@@ -1,4 +1,5 @@
-//! Reading and writing meshes (OBJ, OFF, PLY, STL), `.npy` arrays and point clouds, by extension.
+//! Reading and writing meshes (OBJ, OFF, PLY, STL), `.npy` arrays, point clouds and sphere
+//! trajectories, by extension.
 //! Every error names the file and the line or byte; outputs are written to a temporary file in the
 //! same folder and renamed into place, so no reader ever sees a partial file.
 
@@ -10,6 +11,7 @@ mod off;
 mod ply;
 mod stl;
 mod text;
+mod trajectory;
 
 pub use cloud::{parse_xyz, xyz_string};
 pub use error::{IoResult, Location, MeshIoError};
@@ -18,6 +20,7 @@ pub use obj::{obj_string, parse_obj};
 pub use off::parse_off;
 pub use ply::{PlyData, parse_ply, parse_ply_data, ply_bytes};
 pub use stl::{parse_stl, stl_bytes};
+pub use trajectory::{parse_trajectory, trajectory_string};
 
 use crate::mesh::Mesh;
 use std::path::Path;
