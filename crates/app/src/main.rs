@@ -6,6 +6,7 @@ mod cache;
 mod cmd;
 mod memory;
 mod output;
+mod plot;
 mod render;
 mod slice;
 mod ui;
@@ -35,6 +36,9 @@ enum Command {
     Collide(cmd::collide::Args),
     /// Oriented point cloud sampled on the surface, area-weighted.
     SamplePoints(cmd::sample_points::Args),
+    /// SIREN neural SDF: train on an oriented cloud, query, reconstruct, test a moving sphere.
+    #[command(subcommand)]
+    Siren(cmd::siren::Command),
     /// The window's 3D view drawn headless: A and B placed, contact or δ colours, force arrows, a slice.
     Render(cmd::render::Args),
     /// The real-time window: meshes, smoothing, SDF, collisions with force arrows, physics.
@@ -54,6 +58,7 @@ fn main() -> ExitCode {
         Command::Collide(a) => cmd::collide::run(a),
         Command::SamplePoints(a) => cmd::sample_points::run(a),
         Command::Render(a) => cmd::render::run(a),
+        Command::Siren(c) => cmd::siren::run_command(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -100,6 +100,14 @@ pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(result?)
 }
 
+/// Writes a mesh as OBJ or PLY (binary) by the path's extension, atomically as
+/// [`write_output`]; the caller has checked the extension.
+pub fn write_mesh_output(path: &Path, mesh: &geometry::Mesh) -> Result<()> {
+    let ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    let bytes = if ply { geometry::io::ply_bytes(mesh, None) } else { geometry::io::obj_string(mesh).into_bytes() };
+    write_output(path, &bytes)
+}
+
 /// Ctrl-C (SIGINT, and SIGTERM): stop at once, removing the temporary file of any output being
 /// written (a finished output was renamed into place whole; an unstarted one does not exist),
 /// and exit with 130. Installed once at the start of `main`.

@@ -35,12 +35,68 @@ const MESH_COMMANDS: &[&str] = &[
 ];
 
 /// The commands that read `.npy` points.
-const POINTS_COMMANDS: &[&str] = &["sdf {cube} --points {in} -o {out}/v.npy --backend cpu"];
+const POINTS_COMMANDS: &[&str] =
+    &["sdf {cube} --points {in} -o {out}/v.npy --backend cpu", "siren query {model} {in} -o {out}/v.npy"];
+
+/// The commands that read an oriented cloud or query points as text.
+const CLOUD_COMMANDS: &[&str] = &[
+    "siren train {in} -o {out}/m.siren --width 4 --layers 1 --steps 1 --batch 8",
+    "siren query {model} {in} -o {out}/v.npy",
+];
+
+/// The commands that read a model.
+const MODEL_COMMANDS: &[&str] = &[
+    "siren query {in} {traj} -o {out}/v.npy",
+    "siren mesh {in} --samples-x 8 -o {out}/m.obj",
+    "siren trajectory {in} {traj} --json",
+    "siren train {kitten} -o {out}/m.siren --resume {in} --steps 1",
+];
+
+/// The commands that read a trajectory.
+const TRAJECTORY_COMMANDS: &[&str] =
+    &["siren trajectory {model} {in} --json", "siren trajectory {model} {in} --mode swept"];
+
+/// A small valid model, trained once for the whole run.
+fn model() -> &'static str {
+    static MODEL: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    MODEL.get_or_init(|| {
+        let dir = Box::leak(Box::new(tempfile::tempdir().unwrap()));
+        let path = dir.path().join("tiny.siren").display().to_string();
+        let cache = tempfile::tempdir().unwrap();
+        let a: Vec<String> = [
+            "siren",
+            "train",
+            &asset("pointclouds/kitten.xyz"),
+            "-o",
+            &path,
+            "--width",
+            "8",
+            "--layers",
+            "1",
+            "--steps",
+            "2",
+            "--batch",
+            "16",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let o = run(&a, cache.path());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        path
+    })
+}
 
 fn args(template: &str, input: &str, out: &Path) -> Vec<String> {
     template
         .split_whitespace()
-        .map(|w| w.replace("{in}", input).replace("{out}", out.to_str().unwrap()).replace("{cube}", &asset("cube.off")))
+        .map(|w| {
+            let w =
+                w.replace("{in}", input).replace("{out}", out.to_str().unwrap()).replace("{cube}", &asset("cube.off"));
+            let w = w.replace("{traj}", &asset("trajectories/triceratops_horn_fast.txt"));
+            let w = w.replace("{kitten}", &asset("pointclouds/kitten.xyz"));
+            if w.contains("{model}") { w.replace("{model}", model()) } else { w }
+        })
         .collect()
 }
 
@@ -93,12 +149,9 @@ fn every_command_fails_cleanly_on_every_bad_file() {
         let commands = match name.rsplit('.').next() {
             Some("obj" | "off" | "ply" | "stl") => MESH_COMMANDS,
             Some("npy") => POINTS_COMMANDS,
-            // Clouds: no command reads them yet; the reader is checked directly.
-            Some("xyz") => {
-                let e = geometry::io::read_cloud(&path).expect_err(name).to_string();
-                assert!(e.contains(name) && e.to_lowercase().contains(&needle.to_lowercase()), "{name}: {e}");
-                continue;
-            }
+            Some("xyz") => CLOUD_COMMANDS,
+            Some("siren") => MODEL_COMMANDS,
+            Some("txt") => TRAJECTORY_COMMANDS,
             other => panic!("{name}: no commands for {other:?}"),
         };
         for c in commands {

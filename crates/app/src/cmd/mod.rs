@@ -6,4 +6,5 @@ pub mod info;
 pub mod render;
 pub mod sample_points;
 pub mod sdf;
+pub mod siren;
 pub mod smooth;

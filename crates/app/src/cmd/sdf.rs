@@ -1,13 +1,15 @@
 //! `levelsets sdf MESH -o GRID.npy --samples-x N [--padding P] [--sign auto|parity|winding]
-//! [--method exact|nearest-vertex] [--vff VFF.npy] [--slice AXIS=T --png SLICE.png]`, or
+//! [--method exact|nearest-vertex] [--vff VFF.npy] [--slice AXIS=T --png SLICE.png]
+//! [--mesh-out OUT.obj]`, or
 //! `levelsets sdf MESH --points POINTS.npy -o VALUES.npy`: φ at given points instead of a grid.
 
 use crate::backend::Backend;
-use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_output};
+use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_mesh_output, write_output};
 use crate::slice::{SliceAt, render_slice};
 use anyhow::{Result, anyhow, bail};
 use geometry::baseline::nearest_vertex::{NearestVertex, bake_nearest_vertex};
 use geometry::grid::bake::{DistanceMethod, bake};
+use geometry::grid::marching_cubes;
 use geometry::io::{npy_f32_bytes, parse_npy_f32};
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, SdfGrid, Topology};
@@ -47,6 +49,9 @@ pub struct Args {
     /// Where to write the slice picture.
     #[arg(long)]
     png: Option<PathBuf>,
+    /// Also write the grid's zero level set, welded, by marching cubes (OBJ or PLY).
+    #[arg(long)]
+    mesh_out: Option<PathBuf>,
     /// cpu, gpu or auto.
     #[arg(long, default_value = "auto")]
     backend: Backend,
@@ -70,6 +75,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     if a.png.is_some() != a.slice.is_some() {
         bail!("--slice and --png go together");
+    }
+    if let Some(m) = &a.mesh_out {
+        check_extension(m, &["obj", "ply"], "--mesh-out")?;
     }
     if let Some(points) = &a.points {
         return run_points(&a, points);
@@ -133,6 +141,14 @@ pub fn run(a: Args) -> Result<()> {
         img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
         write_output(png, &bytes)?;
     }
+    let mut surface = None;
+    if let Some(out) = &a.mesh_out {
+        let t = Instant::now();
+        let m = marching_cubes(&spec, &grid.values, 0.0);
+        let ms = ms_since(t);
+        write_mesh_output(out, &m)?;
+        surface = Some(json!({"vertices": m.positions.len(), "faces": m.triangles.len(), "ms": ms}));
+    }
     let samples = spec.len().unwrap_or(0);
     if !a.common.quiet && !a.common.json {
         eprintln!(
@@ -148,7 +164,8 @@ pub fn run(a: Args) -> Result<()> {
         a.common.json,
         &json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
                 "sign": sign_name, "method": a.method.to_string(), "min": min, "max": max,
-                "inside_samples": inside, "samples": samples, "backend": backend_name, "ms": ms}),
+                "inside_samples": inside, "samples": samples, "backend": backend_name, "ms": ms,
+                "zero_level_set": surface}),
     );
     Ok(())
 }
@@ -157,8 +174,8 @@ pub fn run(a: Args) -> Result<()> {
 /// VALUES.json beside it (points, sign, method, mesh, timings). Runs on the CPU: exact
 /// distances in packets along a Morton curve, or the study's nearest vertex.
 fn run_points(a: &Args, path: &Path) -> Result<()> {
-    if a.vff.is_some() || a.slice.is_some() || a.png.is_some() {
-        bail!("--points writes values at points; --vff, --slice and --png are for grids");
+    if a.vff.is_some() || a.slice.is_some() || a.png.is_some() || a.mesh_out.is_some() {
+        bail!("--points writes values at points; --vff, --slice, --png and --mesh-out are for grids");
     }
     if a.backend == Backend::Gpu {
         bail!("--points runs on the CPU only (no --backend gpu)");

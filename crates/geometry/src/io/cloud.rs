@@ -39,6 +39,36 @@ pub fn parse_xyz(bytes: &[u8], counted: bool) -> IoResult<Vec<(Vec3, Vec3)>> {
     Ok(out)
 }
 
+/// Parses points as text, `x y z` a line (normals after them, `x y z nx ny nz`, are read and
+/// dropped), so that a cloud file serves as query points too.
+pub fn parse_points(bytes: &[u8]) -> IoResult<Vec<Vec3>> {
+    let mut out = Vec::new();
+    for (ln, line) in lines(bytes) {
+        let toks: Vec<&[u8]> = tokens(line).collect();
+        if toks.is_empty() {
+            continue;
+        }
+        if toks.len() != 3 && toks.len() != 6 {
+            return Err(MeshIoError::line(
+                ln,
+                format!("expected 'x y z' (or 'x y z nx ny nz'), found {} numbers", toks.len()),
+            ));
+        }
+        let mut v = [0.0f32; 3];
+        for (k, t) in toks.iter().take(3).enumerate() {
+            v[k] = parse_f32(t, ln, "point")?;
+        }
+        for t in &toks[3..] {
+            parse_f32(t, ln, "normal")?;
+        }
+        out.push(Vec3::from(v));
+    }
+    if out.is_empty() {
+        return Err(MeshIoError::whole("the points file is empty"));
+    }
+    Ok(out)
+}
+
 /// `.xyz` text of an oriented cloud.
 pub fn xyz_string(points: &[(Vec3, Vec3)]) -> String {
     let mut s = String::with_capacity(points.len() * 64);

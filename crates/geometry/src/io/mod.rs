@@ -13,7 +13,7 @@ mod stl;
 mod text;
 mod trajectory;
 
-pub use cloud::{parse_xyz, xyz_string};
+pub use cloud::{parse_points, parse_xyz, xyz_string};
 pub use error::{IoResult, Location, MeshIoError};
 pub use npy::{npy_f32_bytes, parse_npy_f32};
 pub use obj::{obj_string, parse_obj};
@@ -91,6 +91,27 @@ pub fn read_cloud(path: &Path) -> IoResult<Vec<(glam::Vec3, glam::Vec3)>> {
             _ => Err(MeshIoError::whole("the PLY file has no points with nx ny nz")),
         }),
         _ => Err(MeshIoError::whole(format!("unknown point cloud extension '.{ext}' (use .xyz, .pwn or .ply)"))),
+    };
+    r.map_err(|e| e.in_file(path))
+}
+
+/// Reads query points: `.xyz` text (`x y z`, normals allowed and dropped) or a float32 (n, 3)
+/// `.npy`, by extension.
+pub fn read_points(path: &Path) -> IoResult<Vec<glam::Vec3>> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let bytes = read_file(path)?;
+    let r = match ext.as_str() {
+        "xyz" | "txt" => parse_points(&bytes),
+        "npy" => parse_npy_f32(&bytes).and_then(|(shape, v)| {
+            if shape.len() != 2 || shape[1] != 3 {
+                return Err(MeshIoError::whole(format!("expected a float32 (n, 3) array, found shape {shape:?}")));
+            }
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(MeshIoError::whole(format!("point {} is not finite", i / 3)));
+            }
+            Ok(v.chunks_exact(3).map(glam::Vec3::from_slice).collect())
+        }),
+        _ => Err(MeshIoError::whole(format!("unknown points extension '.{ext}' (use .xyz or .npy)"))),
     };
     r.map_err(|e| e.in_file(path))
 }

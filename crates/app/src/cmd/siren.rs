@@ -1,0 +1,425 @@
+//! `levelsets siren train|query|mesh|trajectory`: fit a SIREN neural SDF to an oriented cloud,
+//! query it, reconstruct its zero level set, and test a moving sphere against it (SPEC).
+
+use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_mesh_output, write_output};
+use anyhow::{Context, Result, bail};
+use geometry::grid::marching_cubes;
+use geometry::io::{npy_f32_bytes, parse_trajectory, read_cloud, read_file, read_points};
+use geometry::sign::SignMethod;
+use geometry::{Bounds, GridSpec, Mesh, MeshDistance};
+use glam::Vec3;
+use neural::field::{Field, MeshField, NeuralField};
+use neural::model::{Header, Model};
+use neural::trajectory::{Mode, Test, compare, run, swept_bounds};
+use neural::{LossTerms, NormalizedCloud, Siren, SirenConfig, TrainOptions, Trainer};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// Fit a SIREN to an oriented cloud (`x y z nx ny nz`): the paper's network and SDF loss.
+    Train(TrainArgs),
+    /// φ at points given in the cloud's own coordinates: float32 (n,) .npy.
+    Query(QueryArgs),
+    /// The model's zero level set by marching cubes, in the cloud's coordinates.
+    Mesh(MeshArgs),
+    /// Collisions of a moving sphere with the shape: sampled, exact or swept.
+    Trajectory(TrajectoryArgs),
+}
+
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    /// The oriented cloud (.xyz, .pwn or PLY with normals).
+    cloud: PathBuf,
+    /// The model file to write (checkpoints go to the same file).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Steps to take (default 1000 unless --seconds is given; with both, whichever ends first).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Seconds of training at most.
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Units per sine layer.
+    #[arg(long, default_value_t = 256)]
+    width: usize,
+    /// Sine layers.
+    #[arg(long, default_value_t = 3)]
+    layers: usize,
+    /// ω0 of every sine layer.
+    #[arg(long, default_value_t = 30.0)]
+    omega0: f32,
+    /// Seed of the initialisation and of the batches.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Points per batch: half from the cloud, half uniform in the box.
+    #[arg(long, default_value_t = 10_000)]
+    batch: usize,
+    /// Adam's learning rate.
+    #[arg(long, default_value_t = 1e-4)]
+    lr: f32,
+    /// Go on from this model's parameters and optimiser state (its architecture and seed win).
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// Write the model every N steps as well as at the end.
+    #[arg(long)]
+    checkpoint_every: Option<u64>,
+    /// The loss log: CSV with step, seconds and each term.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// The loss plot: PNG, log scale (total white, sdf red, inter green, normal blue, eikonal yellow).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    common: crate::output::Common,
+}
+
+#[derive(clap::Args)]
+pub struct QueryArgs {
+    /// The model.
+    model: PathBuf,
+    /// Points: `x y z` a line (.xyz; normals after them are ignored) or float32 (n, 3) .npy.
+    points: PathBuf,
+    /// φ per point, float32 (n,) .npy, in the cloud's units.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write ∇φ per point, float32 (n, 3) .npy.
+    #[arg(long)]
+    gradient: Option<PathBuf>,
+    #[command(flatten)]
+    common: crate::output::Common,
+}
+
+#[derive(clap::Args)]
+pub struct MeshArgs {
+    /// The model.
+    model: PathBuf,
+    /// Samples along x of the grid over the model's box (padded by two cells).
+    #[arg(long, default_value_t = 128)]
+    samples_x: u32,
+    /// The mesh (.obj or .ply).
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    common: crate::output::Common,
+}
+
+#[derive(clap::Args)]
+pub struct TrajectoryArgs {
+    /// The model.
+    model: PathBuf,
+    /// The trajectory: the radius on the first line, then one centre `x y z` a line.
+    trajectory: PathBuf,
+    /// Points on the sphere per centre for `sampled`.
+    #[arg(long, default_value_t = 16)]
+    samples: usize,
+    /// sampled (the study's), exact (the field at the centre against L·r) or swept (also between centres).
+    #[arg(long, default_value = "exact")]
+    mode: Mode,
+    /// Compare every step with this mesh's exact SDF: `truth`, `missed`, `false_alarms`.
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// Seed of the sampled points.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[command(flatten)]
+    common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
+}
+
+pub fn run_command(c: Command) -> Result<()> {
+    match c {
+        Command::Train(a) => train(a),
+        Command::Query(a) => query(a),
+        Command::Mesh(a) => mesh(a),
+        Command::Trajectory(a) => trajectory(a),
+    }
+}
+
+/// Reads and checks a model file, naming it in any error.
+pub fn load_model(path: &Path) -> Result<Model> {
+    let bytes = read_file(path)?;
+    Model::from_bytes(&bytes).with_context(|| format!("{}: cannot read the model", path.display()))
+}
+
+fn train(a: TrainArgs) -> Result<()> {
+    if let Some(p) = &a.log {
+        check_extension(p, &["csv"], "--log")?;
+    }
+    if let Some(p) = &a.plot {
+        check_extension(p, &["png"], "--plot")?;
+    }
+    if a.batch < 2 {
+        bail!("--batch must be at least 2");
+    }
+    if !(a.lr.is_finite() && a.lr > 0.0) {
+        bail!("--lr must be a positive number");
+    }
+    if let Some(s) = a.seconds
+        && !(s.is_finite() && s > 0.0)
+    {
+        bail!("--seconds must be a positive number");
+    }
+    let raw = read_cloud(&a.cloud)?;
+    let cloud = NormalizedCloud::new(&raw).with_context(|| format!("{}", a.cloud.display()))?;
+    if cloud.dropped > 0 && !a.common.quiet {
+        eprintln!("warning: {}: {} points without a usable normal left out", a.cloud.display(), cloud.dropped);
+    }
+    let options = TrainOptions { batch: a.batch, lr: a.lr, seed: a.seed, ..TrainOptions::default() };
+    let mut trainer = match &a.resume {
+        Some(path) => {
+            let m = load_model(path)?;
+            let Some(adam) = m.adam else {
+                bail!("{}: the model holds no optimiser state to resume from", path.display());
+            };
+            let options = TrainOptions { lr: a.lr, ..m.header.training };
+            Trainer::resume(m.net, adam, cloud, options)
+        }
+        None => {
+            let config = SirenConfig { inputs: 3, width: a.width, layers: a.layers, omega0: a.omega0 };
+            config.validate().map_err(anyhow::Error::msg)?;
+            Trainer::new(Siren::new(config, a.seed), cloud, options)
+        }
+    };
+    let budget = match (a.steps, a.seconds) {
+        (None, None) => Some(1000),
+        (s, _) => s,
+    };
+    let first = trainer.steps();
+    let pb = progress(budget.unwrap_or(0), a.common.quiet, "siren");
+    let t0 = Instant::now();
+    let mut log = Vec::new();
+    let mut last = LossTerms::default();
+    loop {
+        let done = trainer.steps() - first;
+        if budget.is_some_and(|b| done >= b) || a.seconds.is_some_and(|s| t0.elapsed().as_secs_f64() >= s) {
+            break;
+        }
+        last = trainer.step();
+        if !last.total().is_finite() {
+            bail!("{}: the loss diverged at step {} (try a smaller --lr)", a.cloud.display(), trainer.steps());
+        }
+        log.push(neural::train::LogRow { step: trainer.steps(), seconds: t0.elapsed().as_secs_f64(), terms: last });
+        pb.set_position(done + 1);
+        if budget.is_none() {
+            pb.set_message("siren (timed)");
+        }
+        if let Some(n) = a.checkpoint_every
+            && n > 0
+            && (trainer.steps() - first).is_multiple_of(n)
+        {
+            write_output(&a.output, &model_of(&trainer, last.total()).to_bytes())?;
+        }
+    }
+    pb.finish_and_clear();
+    let total = ms_since(t0);
+    let steps = trainer.steps() - first;
+    write_output(&a.output, &model_of(&trainer, last.total()).to_bytes())?;
+    if let Some(p) = &a.log {
+        write_output(p, loss_csv(&log).as_bytes())?;
+    }
+    if let Some(p) = &a.plot {
+        let img = crate::plot::loss_plot(&log, 800, 400);
+        let mut bytes = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+        write_output(p, &bytes)?;
+    }
+    if !a.common.quiet && !a.common.json {
+        eprintln!(
+            "{steps} steps ({} in all) in {:.1} s ({:.1} steps/s), loss {:.4} [sdf {:.3}, inter {:.3}, normal {:.3}, eikonal {:.3}]",
+            trainer.steps(),
+            total / 1e3,
+            steps as f64 / (total / 1e3).max(1e-9),
+            last.total(),
+            last.sdf,
+            last.inter,
+            last.normal,
+            last.eikonal
+        );
+    }
+    emit_json(
+        a.common.json,
+        &json!({"steps": steps, "total_steps": trainer.steps(), "final_loss": last.total(),
+                "terms": {"sdf": last.sdf, "inter": last.inter, "normal": last.normal, "eikonal": last.eikonal},
+                "steps_per_second": steps as f64 / (total / 1e3).max(1e-9),
+                "config": trainer.net.config, "batch": trainer.options.batch, "backend": "cpu",
+                "ms": {"total": total, "per_step": total / steps.max(1) as f64}}),
+    );
+    Ok(())
+}
+
+fn model_of(t: &Trainer, loss: f64) -> Model {
+    let header = Header {
+        config: t.net.config,
+        normalization: t.cloud.normalization,
+        training: t.options,
+        steps: t.steps(),
+        final_loss: loss,
+        optimizer: true,
+    };
+    Model { header, net: t.net.clone(), adam: Some(t.adam.clone()) }
+}
+
+fn loss_csv(log: &[neural::train::LogRow]) -> String {
+    let mut s = String::from("step,seconds,sdf,inter,normal,eikonal,total\n");
+    for r in log {
+        let t = r.terms;
+        let _ =
+            writeln!(s, "{},{:.4},{},{},{},{},{}", r.step, r.seconds, t.sdf, t.inter, t.normal, t.eikonal, t.total());
+    }
+    s
+}
+
+fn field_of(m: Model) -> NeuralField {
+    NeuralField { net: m.net, normalization: m.header.normalization }
+}
+
+fn query(a: QueryArgs) -> Result<()> {
+    check_extension(&a.output, &["npy"], "the values")?;
+    if let Some(g) = &a.gradient {
+        check_extension(g, &["npy"], "--gradient")?;
+    }
+    let field = field_of(load_model(&a.model)?);
+    let pts = read_points(&a.points)?;
+    let t0 = Instant::now();
+    let (values, grads) = if a.gradient.is_some() {
+        let (v, g) = field.values_gradients(&pts);
+        (v, Some(g))
+    } else {
+        (field.values(&pts), None)
+    };
+    let total = ms_since(t0);
+    write_output(&a.output, &npy_f32_bytes(&values, &[values.len()]))?;
+    if let (Some(p), Some(g)) = (&a.gradient, &grads) {
+        let flat: Vec<f32> = g.iter().flat_map(|v| v.to_array()).collect();
+        write_output(p, &npy_f32_bytes(&flat, &[g.len(), 3]))?;
+    }
+    let inside = values.iter().filter(|v| **v < 0.0).count();
+    if !a.common.quiet && !a.common.json {
+        eprintln!("{} points, {inside} inside, {total:.1} ms on cpu", values.len());
+    }
+    emit_json(
+        a.common.json,
+        &json!({"points": values.len(), "inside": inside, "backend": "cpu", "ms": {"total": total}}),
+    );
+    Ok(())
+}
+
+/// The model's zero level set on a grid of `samples_x` along x over its box [−1, 1]³ (in its
+/// frame) padded by two cells, mapped back to the cloud's coordinates.
+pub fn reconstruct(field: &NeuralField, samples_x: u32) -> Result<(Mesh, GridSpec)> {
+    if samples_x < 4 {
+        bail!("--samples-x must be at least 4");
+    }
+    let nz = field.normalization;
+    let h = 2.0 / (samples_x - 1) as f32 / nz.scale;
+    let b = Bounds { min: nz.inverse(Vec3::splat(-1.0)), max: nz.inverse(Vec3::splat(1.0)) };
+    let spec = GridSpec::for_bounds(&b, samples_x, Some(2.0 * h)).map_err(anyhow::Error::msg)?;
+    let n = spec.len().unwrap_or(usize::MAX);
+    if n > 1 << 28 {
+        bail!("--samples-x {samples_x} makes {n} samples; at most 2^28");
+    }
+    let mut pts = Vec::with_capacity(n);
+    for i in 0..spec.dims.x {
+        for j in 0..spec.dims.y {
+            for k in 0..spec.dims.z {
+                pts.push(spec.point(i, j, k));
+            }
+        }
+    }
+    let values = field.values(&pts);
+    Ok((marching_cubes(&spec, &values, 0.0), spec))
+}
+
+fn mesh(a: MeshArgs) -> Result<()> {
+    check_extension(&a.output, &["obj", "ply"], "the mesh")?;
+    let field = field_of(load_model(&a.model)?);
+    let t0 = Instant::now();
+    let (m, spec) = reconstruct(&field, a.samples_x)?;
+    let total = ms_since(t0);
+    if m.triangles.is_empty() {
+        bail!("{}: the model's zero level set does not cross the grid: nothing to write", a.model.display());
+    }
+    write_mesh_output(&a.output, &m)?;
+    let topo = geometry::Topology::of(&m);
+    if !a.common.quiet && !a.common.json {
+        eprintln!(
+            "{} vertices, {} faces, {}, {} components, {:.1} ms on cpu",
+            m.positions.len(),
+            m.triangles.len(),
+            if topo.closed { "closed" } else { "open at the grid's edge" },
+            topo.components,
+            total
+        );
+    }
+    emit_json(
+        a.common.json,
+        &json!({"vertices": m.positions.len(), "faces": m.triangles.len(), "closed": topo.closed,
+                "components": topo.components, "genus": topo.genus, "dims": spec.dims.to_array(),
+                "backend": "cpu", "ms": {"total": total}}),
+    );
+    Ok(())
+}
+
+fn trajectory(a: TrajectoryArgs) -> Result<()> {
+    let model = load_model(&a.model)?;
+    let bytes = read_file(&a.trajectory)?;
+    let (radius, centres) = parse_trajectory(&bytes).map_err(|e| e.in_file(&a.trajectory))?;
+    if a.samples == 0 {
+        bail!("--samples must be at least 1");
+    }
+    let mesh = a.mesh.as_ref().map(|p| load_mesh(p, a.input, a.common.quiet)).transpose()?;
+    let field = field_of(model);
+    let t0 = Instant::now();
+    let region = swept_bounds(radius, &centres);
+    let lipschitz = match a.mode {
+        Mode::Sampled => None,
+        _ => Some(field.lipschitz_estimate(&region, &centres)),
+    };
+    let test = Test { mode: a.mode, samples: a.samples, seed: a.seed, lipschitz: lipschitz.unwrap_or(1.0) };
+    let steps = run(&field, radius, &centres, &test);
+    let t_test = ms_since(t0);
+    let colliding = steps.iter().filter(|s| s.colliding).count();
+    let mut out = json!({
+        "radius": radius, "mode": a.mode.to_string(), "samples": (a.mode == Mode::Sampled).then_some(a.samples),
+        "lipschitz": lipschitz, "margin": lipschitz.map(|l| (l - 1.0) * radius), "colliding_steps": colliding,
+    });
+    let mut rows: Vec<serde_json::Value> = steps.iter().map(|s| json!(s)).collect();
+    let mut ms = json!({"total": t_test});
+    if let Some(m) = &mesh {
+        let t1 = Instant::now();
+        let md = MeshDistance::new(m, SignMethod::Auto);
+        let truth_mode = if a.mode == Mode::Swept { Mode::Swept } else { Mode::Exact };
+        let truth =
+            run(&MeshField(&md), radius, &centres, &Test { mode: truth_mode, samples: 1, seed: 0, lipschitz: 1.0 });
+        let (missed, false_alarms) = compare(&steps, &truth);
+        for (r, t) in rows.iter_mut().zip(&truth) {
+            r["truth"] = json!(t.colliding);
+        }
+        out["missed"] = json!(missed);
+        out["false_alarms"] = json!(false_alarms);
+        out["truth_steps"] = json!(truth.iter().filter(|s| s.colliding).count());
+        ms["truth"] = json!(ms_since(t1));
+    }
+    out["steps"] = json!(rows);
+    out["ms"] = ms;
+    if !a.common.quiet && !a.common.json {
+        let mut line = format!("{} steps, radius {radius}, {}: {colliding} colliding", steps.len(), a.mode);
+        if let Some(l) = lipschitz {
+            let _ = write!(line, " (Lipschitz estimate {l:.3})");
+        }
+        if mesh.is_some() {
+            let _ = write!(
+                line,
+                "; against the mesh: {} contacts, {} missed, {} false alarms",
+                out["truth_steps"], out["missed"], out["false_alarms"]
+            );
+        }
+        eprintln!("{line}");
+    }
+    emit_json(a.common.json, &out);
+    Ok(())
+}

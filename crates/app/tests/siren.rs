@@ -1,0 +1,143 @@
+//! `levelsets siren` end to end: train (log, plot, checkpoints, resume), query against the
+//! library, mesh, and trajectory with `--mesh` on the shipped triceratops sweep.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn asset(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(name).display().to_string()
+}
+
+fn levelsets(args: &[&str]) -> Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_levelsets")).args(args).output().unwrap();
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// A cloud of the triceratops (20k points) and a small fit of it.
+fn small_fit(dir: &Path, steps: &str) -> (String, String) {
+    let cloud = s(&dir.join("tri.xyz"));
+    levelsets(&["sample-points", &asset("triceratops.off"), "-n", "20000", "-o", &cloud, "--seed", "1"]);
+    let model = s(&dir.join(format!("tri_{steps}.siren")));
+    levelsets(&[
+        "siren", "train", &cloud, "-o", &model, "--width", "32", "--steps", steps, "--batch", "2000", "--omega0", "15",
+        "--lr", "5e-4", "-q",
+    ]);
+    (cloud, model)
+}
+
+#[test]
+fn train_writes_model_log_plot_and_resume_continues_the_same_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let cloud = s(&dir.path().join("tri.xyz"));
+    levelsets(&["sample-points", &asset("triceratops.off"), "-n", "5000", "-o", &cloud]);
+    let (m20, m10) = (s(&dir.path().join("a.siren")), s(&dir.path().join("b.siren")));
+    let (log, plot) = (s(&dir.path().join("loss.csv")), s(&dir.path().join("loss.png")));
+    let common = ["--width", "16", "--layers", "2", "--batch", "500", "--seed", "3"];
+    let o = levelsets(
+        &[
+            &["siren", "train", &cloud, "-o", &m20, "--steps", "20", "--json", "--log", &log, "--plot", &plot][..],
+            &common,
+        ]
+        .concat(),
+    );
+    let j = json(&o);
+    assert_eq!(j["steps"], 20);
+    assert!(j["final_loss"].as_f64().unwrap() > 0.0 && j["ms"]["total"].as_f64().is_some());
+    let csv = std::fs::read_to_string(&log).unwrap();
+    assert!(csv.starts_with("step,seconds,sdf,inter,normal,eikonal,total\n"));
+    assert_eq!(csv.lines().count(), 21);
+    assert!(image::open(&plot).unwrap().width() > 100);
+    // 10 steps, then 10 more from the file: the same parameters bit for bit as 20 at once.
+    levelsets(&[&["siren", "train", &cloud, "-o", &m10, "--steps", "10", "-q"][..], &common].concat());
+    let o = levelsets(&["siren", "train", &cloud, "-o", &m10, "--resume", &m10, "--steps", "10", "--json"]);
+    assert_eq!(json(&o)["total_steps"], 20);
+    let (a, b) = (std::fs::read(&m20).unwrap(), std::fs::read(&m10).unwrap());
+    let (a, b) = (neural::model::Model::from_bytes(&a).unwrap(), neural::model::Model::from_bytes(&b).unwrap());
+    assert_eq!(a.net, b.net);
+    assert_eq!(a.adam, b.adam);
+    // --checkpoint-every writes the model on the way.
+    let ck = s(&dir.path().join("ck.siren"));
+    levelsets(
+        &[&["siren", "train", &cloud, "-o", &ck, "--steps", "4", "--checkpoint-every", "2", "-q"][..], &common]
+            .concat(),
+    );
+    assert!(Path::new(&ck).exists());
+}
+
+#[test]
+fn query_mesh_and_trajectory_agree_with_the_library_and_the_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cloud, model) = small_fit(dir.path(), "300");
+    // Query: the CLI's values are the library's, in the cloud's units.
+    let vals = s(&dir.path().join("v.npy"));
+    let grads = s(&dir.path().join("g.npy"));
+    let o = levelsets(&["siren", "query", &model, &cloud, "-o", &vals, "--gradient", &grads, "--json"]);
+    assert_eq!(json(&o)["points"], 20000);
+    let (shape, v) = geometry::io::parse_npy_f32(&std::fs::read(&vals).unwrap()).unwrap();
+    assert_eq!(shape, [20000]);
+    let (gshape, _) = geometry::io::parse_npy_f32(&std::fs::read(&grads).unwrap()).unwrap();
+    assert_eq!(gshape, [20000, 3]);
+    let m = neural::model::Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
+    let field = neural::field::NeuralField { net: m.net, normalization: m.header.normalization };
+    let pts = geometry::io::read_points(Path::new(&cloud)).unwrap();
+    let lib = neural::field::Field::values(&field, &pts[..100]);
+    assert_eq!(&v[..100], &lib[..]);
+    // The surface samples sit near the zero level set after even a short fit.
+    let mean = v.iter().map(|x| x.abs()).sum::<f32>() / v.len() as f32;
+    assert!(mean < 0.1, "mean |φ| on the surface {mean}");
+
+    // Mesh: a welded, consistently oriented reconstruction in the cloud's coordinates.
+    let obj = s(&dir.path().join("r.obj"));
+    let j = json(&levelsets(&["siren", "mesh", &model, "--samples-x", "48", "-o", &obj, "--json"]));
+    assert!(j["vertices"].as_u64().unwrap() > 500);
+    let rec = geometry::io::read_mesh(Path::new(&obj)).unwrap();
+    let topo = geometry::Topology::of(&rec);
+    assert_eq!(topo.inconsistent_edges, 0);
+    let tri = geometry::io::read_mesh(Path::new(&asset("triceratops.off"))).unwrap();
+    let (b, rb) = (tri.bounds(), rec.bounds());
+    assert!((b.centre() - rb.centre()).length() < 0.1 * b.diagonal(), "{b:?} vs {rb:?}");
+
+    // Trajectory: SPEC's JSON, and with --mesh the comparison counts.
+    for mode in ["sampled", "exact", "swept"] {
+        let o = levelsets(&[
+            "siren",
+            "trajectory",
+            &model,
+            &asset("trajectories/triceratops_horn.txt"),
+            "--mode",
+            mode,
+            "--mesh",
+            &asset("triceratops.off"),
+            "--json",
+        ]);
+        let j = json(&o);
+        assert_eq!(j["radius"], 0.5);
+        let steps = j["steps"].as_array().unwrap();
+        assert_eq!(steps.len(), 81);
+        let colliding = steps.iter().filter(|s| s["colliding"].as_bool().unwrap()).count();
+        assert_eq!(j["colliding_steps"], colliding);
+        let missed =
+            steps.iter().filter(|s| s["truth"].as_bool().unwrap() && !s["colliding"].as_bool().unwrap()).count();
+        let false_alarms =
+            steps.iter().filter(|s| !s["truth"].as_bool().unwrap() && s["colliding"].as_bool().unwrap()).count();
+        assert_eq!(
+            (j["missed"].as_u64().unwrap() as usize, j["false_alarms"].as_u64().unwrap() as usize),
+            (missed, false_alarms)
+        );
+        assert!(steps[0]["center"].as_array().unwrap().len() == 3 && steps[0]["min_sdf"].as_f64().is_some());
+        // The mesh's own answer: the steps within 0.5 of the horns.
+        assert!(steps.iter().filter(|s| s["truth"].as_bool().unwrap()).count() >= 20);
+        if mode != "sampled" {
+            assert!(j["lipschitz"].as_f64().unwrap() > 0.5);
+        }
+    }
+}
