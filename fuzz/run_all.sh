@@ -4,7 +4,7 @@
 set -u
 cd "$(dirname "$0")"
 secs=${1:-600}
-for t in read_obj read_off read_ply read_stl read_xyz read_npy; do
+for t in read_obj read_off read_ply read_stl read_xyz read_npy read_model read_trajectory; do
   mkdir -p "corpus/$t" "artifacts/$t"
   echo "== $t for ${secs}s"
   cargo +nightly fuzz run -O "$t" "corpus/$t" -- -max_total_time="$secs" -max_len=16384 \

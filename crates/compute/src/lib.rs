@@ -1,5 +1,5 @@
 //! levelsets' GPU compute on wgpu: the same operations as the `geometry` crate's CPU reference
-//! (SDF baking, per-vertex collision and forces, Taubin), written in WGSL (the top-level
+//! (SDF baking, per-vertex collision and forces, Taubin, SIREN queries and training), written in WGSL (the top-level
 //! `shaders/` folder) and tested against that reference.
 //!
 //! One [`GpuContext`] holds the device and queue; every pass is built once from it and then only
@@ -12,6 +12,7 @@ pub mod collide;
 pub mod context;
 pub mod render;
 pub mod shaders;
+pub mod siren;
 pub mod taubin;
 mod util;
 

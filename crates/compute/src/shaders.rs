@@ -16,6 +16,9 @@ pub const BAKE_BODY: &str = include_str!("../../../shaders/bake.wgsl");
 /// Per-vertex transform, φ / VFF lookup, penalty force and its reduction.
 pub const COLLIDE: &str = include_str!("../../../shaders/collide.wgsl");
 
+/// SIREN: matrix products, the element-wise passes, the loss and Adam.
+pub const SIREN: &str = include_str!("../../../shaders/siren.wgsl");
+
 /// The 3D view: lit meshes, lines, instanced arrows.
 pub const RENDER: &str = include_str!("../../../shaders/render.wgsl");
 
@@ -70,12 +73,13 @@ pub fn bake() -> String {
 }
 
 /// Every shader as it is compiled, with its file name in `shaders/`, for validation.
-pub fn all() -> [(&'static str, String); 4] {
+pub fn all() -> [(&'static str, String); 5] {
     [
         ("taubin.wgsl", TAUBIN.into()),
         ("bake.wgsl", bake()),
         ("collide.wgsl", COLLIDE.into()),
         ("render.wgsl", RENDER.into()),
+        ("siren.wgsl", SIREN.into()),
     ]
 }
 

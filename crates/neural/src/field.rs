@@ -18,6 +18,11 @@ pub trait Field: Sync {
 
     /// An upper bound on ‖∇φ‖ over `region` (1 for a true distance).
     fn lipschitz(&self, region: &Bounds) -> f32;
+
+    /// Whether φ is an exact distance (then min over a ball is φ(centre) − r).
+    fn is_exact_distance(&self) -> bool {
+        false
+    }
 }
 
 /// A fitted SIREN as a field in the cloud's coordinates: φ(x) = f(n(x)) / scale, so a network
@@ -114,10 +119,15 @@ impl Field for MeshField<'_> {
     fn lipschitz(&self, _: &Bounds) -> f32 {
         1.0
     }
+
+    fn is_exact_distance(&self) -> bool {
+        true
+    }
 }
 
-/// A field given by a function and its Lipschitz constant (analytic shapes in tests).
-pub struct FnField<F: Fn(Vec3) -> f32 + Sync>(pub F, pub f32);
+/// A field given by a function, its Lipschitz constant, and whether it is an exact distance
+/// (analytic shapes in tests).
+pub struct FnField<F: Fn(Vec3) -> f32 + Sync>(pub F, pub f32, pub bool);
 
 impl<F: Fn(Vec3) -> f32 + Sync> Field for FnField<F> {
     fn values(&self, points: &[Vec3]) -> Vec<f32> {
@@ -126,5 +136,9 @@ impl<F: Fn(Vec3) -> f32 + Sync> Field for FnField<F> {
 
     fn lipschitz(&self, _: &Bounds) -> f32 {
         self.1
+    }
+
+    fn is_exact_distance(&self) -> bool {
+        self.2
     }
 }

@@ -2,16 +2,23 @@
 //!
 //! - `sampled` (the study's method): K random points on the sphere's surface at each centre;
 //!   contact when one has φ < 0. Thin parts between the samples are missed.
-//! - `exact`: the field itself. For a distance, min over the ball of φ is φ(c) − r; a field with
-//!   ‖∇φ‖ ≤ L over the region has min ≥ φ(c) − L·r, so contact is declared when
-//!   φ(c) − L·r ≤ 0. With L a bound this never misses a contact of the field's zero set; it may
-//!   over-report by up to (L − 1)·r. L is 1 for an exact SDF and the measured bound for a SIREN.
-//! - `swept`: also between centres. Each segment is sphere-traced: at p, φ(p) − L·r > 0 proves
-//!   no contact within (φ(p) − L·r)/L further along, so a fast sphere cannot tunnel through a
-//!   thin part between two steps.
+//! - `exact`: the field itself, certified by a Lipschitz bound. With ‖∇φ‖ ≤ L, the points of a
+//!   cell within ρ of a point q have φ ≥ φ(q) − L·ρ. The ball is tested as one cell (q = c,
+//!   ρ = r), and a cell that this bound does not clear is split into 27 (ρ/3 each), up to
+//!   [`MAX_DEPTH`] times; a cell centre inside the ball with φ ≤ 0 proves contact, and a cell left
+//!   undecided at the last level counts as contact. So no contact of the field's zero set is
+//!   missed while L bounds the gradient, and a false alarm needs the field within L·r/3⁴·√3 of
+//!   zero in the ball. For an exact distance (the mesh's SDF, L = 1) min over the ball is
+//!   φ(c) − r and no splitting is needed. A SIREN is only approximately a distance: L is measured
+//!   on its gradient over the trajectory's region ([`crate::field::NeuralField::lipschitz_estimate`])
+//!   and reported with the result.
+//! - `swept`: also between centres, so a fast sphere cannot tunnel through a thin part. For an
+//!   exact distance each segment is sphere-traced; otherwise balls of radius √(r² + (r/8)²) every
+//!   r/4 along the segment (which cover the swept capsule) take the `exact` test.
 //!
-//! Each step's `min_sdf` is the smallest value the test saw: the sampled minimum, the lower bound
-//! φ(c) − L·r, or the smallest bound along the segment.
+//! Each step's `min_sdf` is a lower bound on φ over the ball (over the swept part for `swept`):
+//! the sampled minimum for `sampled`, a value at or below zero when contact is proved, else the
+//! smallest bound that cleared a cell.
 
 use crate::field::Field;
 use geometry::Bounds;
@@ -77,6 +84,9 @@ pub struct Test {
     pub lipschitz: f32,
 }
 
+/// Times a cell of the `exact` test is split into 27 before it counts as contact.
+pub const MAX_DEPTH: u32 = 4;
+
 /// Sphere-tracing steps before a segment is declared touching (it only happens when the field
 /// approaches L·r without crossing it, a graze within the tolerance).
 const MAX_TRACE: usize = 2048;
@@ -87,6 +97,54 @@ const TOLERANCE: f32 = 1e-4;
 /// The box a trajectory sweeps, grown by the radius.
 pub fn swept_bounds(radius: f32, centres: &[Vec3]) -> Bounds {
     Bounds::of_points(centres).padded(radius)
+}
+
+/// The certified test on many balls at once: (contact, lower bound on φ over the ball) each.
+fn balls_exact(field: &dyn Field, balls: &[(Vec3, f32)], l: f32) -> Vec<(bool, f32)> {
+    if field.is_exact_distance() {
+        let v = field.values(&balls.iter().map(|b| b.0).collect::<Vec<_>>());
+        return balls.iter().zip(v).map(|(b, v)| (v - b.1 <= 0.0, v - b.1)).collect();
+    }
+    // (ball, cell centre, half side of its cube (0: the ball itself), depth)
+    let mut cells: Vec<(usize, Vec3, f32, u32)> = balls.iter().enumerate().map(|(i, b)| (i, b.0, 0.0, 0)).collect();
+    let mut out: Vec<(bool, f32)> = vec![(false, f32::INFINITY); balls.len()];
+    while !cells.is_empty() {
+        let v = field.values(&cells.iter().map(|c| c.1).collect::<Vec<_>>());
+        let mut next = Vec::new();
+        for (&(i, q, h, depth), v) in cells.iter().zip(v) {
+            if out[i].0 {
+                continue;
+            }
+            let (c, r) = balls[i];
+            let rho = if depth == 0 { r } else { 3f32.sqrt() * h };
+            let bound = v - l * rho;
+            if v <= 0.0 && q.distance(c) <= r {
+                out[i] = (true, v.min(0.0));
+            } else if bound > 0.0 {
+                out[i].1 = out[i].1.min(bound);
+            } else if depth == MAX_DEPTH {
+                out[i] = (true, bound);
+            } else {
+                // The cube around this cell (the ball's own cube at the top) in 27 parts.
+                let half = if depth == 0 { r } else { h };
+                let child = half / 3.0;
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            let cq = q + 2.0 * child * Vec3::new(dx as f32, dy as f32, dz as f32);
+                            // Only cubes that meet the ball.
+                            let gap = ((cq - c).abs() - Vec3::splat(child)).max(Vec3::ZERO).length();
+                            if gap <= r {
+                                next.push((i, cq, child, depth + 1));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        cells = next;
+    }
+    out
 }
 
 /// Runs the test over the trajectory.
@@ -118,8 +176,28 @@ pub fn run(field: &dyn Field, radius: f32, centres: &[Vec3], test: &Test) -> Vec
                 .collect()
         }
         Mode::Exact => {
-            let v = field.values(centres);
-            centres.iter().zip(v).map(|(c, v)| step(*c, v - l * radius <= 0.0, v - l * radius)).collect()
+            let balls: Vec<(Vec3, f32)> = centres.iter().map(|c| (*c, radius)).collect();
+            centres.iter().zip(balls_exact(field, &balls, l)).map(|(c, (hit, m))| step(*c, hit, m)).collect()
+        }
+        Mode::Swept if !field.is_exact_distance() => {
+            // Balls every r/4 along each segment, grown to cover the capsule between them.
+            let spacing = 0.25 * radius;
+            let grown = (radius * radius + (0.5 * spacing) * (0.5 * spacing)).sqrt();
+            let mut balls: Vec<(Vec3, f32)> = centres.iter().map(|c| (*c, radius)).collect();
+            let mut owner: Vec<usize> = (0..centres.len()).collect();
+            for i in 1..centres.len() {
+                let n = (centres[i - 1].distance(centres[i]) / spacing).ceil() as usize;
+                for k in 1..n.min(1 << 16) {
+                    balls.push((centres[i - 1].lerp(centres[i], k as f32 / n as f32), grown));
+                    owner.push(i);
+                }
+            }
+            let mut out: Vec<Step> = centres.iter().map(|c| step(*c, false, f32::INFINITY)).collect();
+            for ((hit, m), o) in balls_exact(field, &balls, l).into_iter().zip(owner) {
+                out[o].colliding |= hit;
+                out[o].min_sdf = out[o].min_sdf.min(m);
+            }
+            out
         }
         Mode::Swept => {
             let lr = l * radius;

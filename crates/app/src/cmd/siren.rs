@@ -1,8 +1,10 @@
 //! `levelsets siren train|query|mesh|trajectory`: fit a SIREN neural SDF to an oriented cloud,
 //! query it, reconstruct its zero level set, and test a moving sphere against it (SPEC).
 
+use crate::backend::{Backend, Choice};
 use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_mesh_output, write_output};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
+use compute::siren::GpuSiren;
 use geometry::grid::marching_cubes;
 use geometry::io::{npy_f32_bytes, parse_trajectory, read_cloud, read_file, read_points};
 use geometry::sign::SignMethod;
@@ -10,6 +12,7 @@ use geometry::{Bounds, GridSpec, Mesh, MeshDistance};
 use glam::Vec3;
 use neural::field::{Field, MeshField, NeuralField};
 use neural::model::{Header, Model};
+use neural::train::Batch;
 use neural::trajectory::{Mode, Test, compare, run, swept_bounds};
 use neural::{LossTerms, NormalizedCloud, Siren, SirenConfig, TrainOptions, Trainer};
 use serde_json::json;
@@ -63,6 +66,9 @@ pub struct TrainArgs {
     /// Go on from this model's parameters and optimiser state (its architecture and seed win).
     #[arg(long)]
     resume: Option<PathBuf>,
+    /// Write the network without Adam's state (a third the size; such a model cannot be resumed).
+    #[arg(long)]
+    weights_only: bool,
     /// Write the model every N steps as well as at the end.
     #[arg(long)]
     checkpoint_every: Option<u64>,
@@ -72,6 +78,9 @@ pub struct TrainArgs {
     /// The loss plot: PNG, log scale (total white, sdf red, inter green, normal blue, eikonal yellow).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// cpu, gpu or auto: the same steps in WGSL on the GPU.
+    #[arg(long, default_value = "auto")]
+    backend: Backend,
     #[command(flatten)]
     common: crate::output::Common,
 }
@@ -85,9 +94,12 @@ pub struct QueryArgs {
     /// φ per point, float32 (n,) .npy, in the cloud's units.
     #[arg(short, long)]
     output: PathBuf,
-    /// Also write ∇φ per point, float32 (n, 3) .npy.
+    /// Also write ∇φ per point, float32 (n, 3) .npy (on the CPU).
     #[arg(long)]
     gradient: Option<PathBuf>,
+    /// cpu, gpu or auto: values by a batched WGSL forward pass on the GPU.
+    #[arg(long, default_value = "auto")]
+    backend: Backend,
     #[command(flatten)]
     common: crate::output::Common,
 }
@@ -102,6 +114,9 @@ pub struct MeshArgs {
     /// The mesh (.obj or .ply).
     #[arg(short, long)]
     output: PathBuf,
+    /// cpu, gpu or auto: where the grid's values are computed.
+    #[arg(long, default_value = "auto")]
+    backend: Backend,
     #[command(flatten)]
     common: crate::output::Common,
 }
@@ -188,6 +203,15 @@ fn train(a: TrainArgs) -> Result<()> {
         (None, None) => Some(1000),
         (s, _) => s,
     };
+    let choice = crate::backend::choose(a.backend, a.common.quiet)?;
+    let mut gpu = match &choice {
+        Choice::Gpu(ctx) => {
+            let mut g = GpuSiren::new(ctx, &trainer.net, trainer.options.batch, trainer.options.lr)?;
+            g.set_adam(&trainer.adam);
+            Some(g)
+        }
+        Choice::Cpu => None,
+    };
     let first = trainer.steps();
     let pb = progress(budget.unwrap_or(0), a.common.quiet, "siren");
     let t0 = Instant::now();
@@ -198,7 +222,16 @@ fn train(a: TrainArgs) -> Result<()> {
         if budget.is_some_and(|b| done >= b) || a.seconds.is_some_and(|s| t0.elapsed().as_secs_f64() >= s) {
             break;
         }
-        last = trainer.step();
+        last = match gpu.as_mut() {
+            Some(g) => {
+                let o = trainer.options;
+                let batch = Batch::draw(&trainer.cloud, o.batch, o.seed, trainer.adam.t);
+                let t = g.step(&batch)?;
+                trainer.adam.t = g.adam.t;
+                t
+            }
+            None => trainer.step(),
+        };
         if !last.total().is_finite() {
             bail!("{}: the loss diverged at step {} (try a smaller --lr)", a.cloud.display(), trainer.steps());
         }
@@ -211,13 +244,16 @@ fn train(a: TrainArgs) -> Result<()> {
             && n > 0
             && (trainer.steps() - first).is_multiple_of(n)
         {
-            write_output(&a.output, &model_of(&trainer, last.total()).to_bytes())?;
+            sync_from_gpu(&mut trainer, gpu.as_ref())?;
+            write_output(&a.output, &model_of(&trainer, last.total(), a.weights_only).to_bytes())?;
         }
     }
+    sync_from_gpu(&mut trainer, gpu.as_ref())?;
     pb.finish_and_clear();
     let total = ms_since(t0);
     let steps = trainer.steps() - first;
-    write_output(&a.output, &model_of(&trainer, last.total()).to_bytes())?;
+    let loss = if steps > 0 { last.total() } else { final_loss_of(&a) };
+    write_output(&a.output, &model_of(&trainer, loss, a.weights_only).to_bytes())?;
     if let Some(p) = &a.log {
         write_output(p, loss_csv(&log).as_bytes())?;
     }
@@ -229,8 +265,9 @@ fn train(a: TrainArgs) -> Result<()> {
     }
     if !a.common.quiet && !a.common.json {
         eprintln!(
-            "{steps} steps ({} in all) in {:.1} s ({:.1} steps/s), loss {:.4} [sdf {:.3}, inter {:.3}, normal {:.3}, eikonal {:.3}]",
+            "{steps} steps ({} in all) on {} in {:.1} s ({:.1} steps/s), loss {:.4} [sdf {:.3}, inter {:.3}, normal {:.3}, eikonal {:.3}]",
             trainer.steps(),
+            choice.name(),
             total / 1e3,
             steps as f64 / (total / 1e3).max(1e-9),
             last.total(),
@@ -242,25 +279,39 @@ fn train(a: TrainArgs) -> Result<()> {
     }
     emit_json(
         a.common.json,
-        &json!({"steps": steps, "total_steps": trainer.steps(), "final_loss": last.total(),
+        &json!({"steps": steps, "total_steps": trainer.steps(), "final_loss": loss,
                 "terms": {"sdf": last.sdf, "inter": last.inter, "normal": last.normal, "eikonal": last.eikonal},
                 "steps_per_second": steps as f64 / (total / 1e3).max(1e-9),
-                "config": trainer.net.config, "batch": trainer.options.batch, "backend": "cpu",
+                "config": trainer.net.config, "batch": trainer.options.batch, "backend": choice.name(),
                 "ms": {"total": total, "per_step": total / steps.max(1) as f64}}),
     );
     Ok(())
 }
 
-fn model_of(t: &Trainer, loss: f64) -> Model {
+/// Copies the GPU's parameters and Adam state into the trainer (for a checkpoint or the end).
+fn sync_from_gpu(t: &mut Trainer, gpu: Option<&GpuSiren>) -> Result<()> {
+    if let Some(g) = gpu {
+        t.net.params = g.params()?;
+        t.adam = g.adam_state()?;
+    }
+    Ok(())
+}
+
+/// The loss a resumed model was saved with (a run of zero steps keeps it).
+fn final_loss_of(a: &TrainArgs) -> f64 {
+    a.resume.as_ref().and_then(|p| load_model(p).ok()).map_or(f64::NAN, |m| m.header.final_loss)
+}
+
+fn model_of(t: &Trainer, loss: f64, weights_only: bool) -> Model {
     let header = Header {
         config: t.net.config,
         normalization: t.cloud.normalization,
         training: t.options,
         steps: t.steps(),
         final_loss: loss,
-        optimizer: true,
+        optimizer: !weights_only,
     };
-    Model { header, net: t.net.clone(), adam: Some(t.adam.clone()) }
+    Model { header, net: t.net.clone(), adam: (!weights_only).then(|| t.adam.clone()) }
 }
 
 fn loss_csv(log: &[neural::train::LogRow]) -> String {
@@ -284,12 +335,21 @@ fn query(a: QueryArgs) -> Result<()> {
     }
     let field = field_of(load_model(&a.model)?);
     let pts = read_points(&a.points)?;
+    let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let t0 = Instant::now();
-    let (values, grads) = if a.gradient.is_some() {
+    let (values, grads, ran_on) = if a.gradient.is_some() {
         let (v, g) = field.values_gradients(&pts);
-        (v, Some(g))
+        (v, Some(g), "cpu".to_string())
     } else {
-        (field.values(&pts), None)
+        let (v, ran_on) = crate::backend::run_with_fallback(
+            &choice,
+            a.backend,
+            a.common.quiet,
+            "the query",
+            |ctx| gpu_values(ctx, &field, &pts),
+            || field.values(&pts),
+        )?;
+        (v, None, ran_on)
     };
     let total = ms_since(t0);
     write_output(&a.output, &npy_f32_bytes(&values, &[values.len()]))?;
@@ -303,14 +363,29 @@ fn query(a: QueryArgs) -> Result<()> {
     }
     emit_json(
         a.common.json,
-        &json!({"points": values.len(), "inside": inside, "backend": "cpu", "ms": {"total": total}}),
+        &json!({"points": values.len(), "inside": inside, "backend": ran_on, "ms": {"total": total}}),
     );
     Ok(())
+}
+
+/// φ at points (cloud frame) by the GPU's batched forward pass.
+pub fn gpu_values(ctx: &compute::GpuContext, field: &NeuralField, pts: &[Vec3]) -> Result<Vec<f32>> {
+    let flat: Vec<f32> = pts.iter().flat_map(|p| field.normalization.forward(*p).to_array()).collect();
+    let mut g = GpuSiren::new(ctx, &field.net, pts.len().clamp(1, 1 << 20), 1e-4)?;
+    let s = field.normalization.scale;
+    Ok(g.query(&flat).map_err(|e| anyhow!("{e}"))?.into_iter().map(|v| v / s).collect())
 }
 
 /// The model's zero level set on a grid of `samples_x` along x over its box [−1, 1]³ (in its
 /// frame) padded by two cells, mapped back to the cloud's coordinates.
 pub fn reconstruct(field: &NeuralField, samples_x: u32) -> Result<(Mesh, GridSpec)> {
+    let (spec, pts) = reconstruction_grid(field, samples_x)?;
+    let values = field.values(&pts);
+    Ok((marching_cubes(&spec, &values, 0.0), spec))
+}
+
+/// The grid [`reconstruct`] samples, and its points in C order.
+pub fn reconstruction_grid(field: &NeuralField, samples_x: u32) -> Result<(GridSpec, Vec<Vec3>)> {
     if samples_x < 4 {
         bail!("--samples-x must be at least 4");
     }
@@ -330,15 +405,24 @@ pub fn reconstruct(field: &NeuralField, samples_x: u32) -> Result<(Mesh, GridSpe
             }
         }
     }
-    let values = field.values(&pts);
-    Ok((marching_cubes(&spec, &values, 0.0), spec))
+    Ok((spec, pts))
 }
 
 fn mesh(a: MeshArgs) -> Result<()> {
     check_extension(&a.output, &["obj", "ply"], "the mesh")?;
     let field = field_of(load_model(&a.model)?);
+    let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let t0 = Instant::now();
-    let (m, spec) = reconstruct(&field, a.samples_x)?;
+    let (spec, pts) = reconstruction_grid(&field, a.samples_x)?;
+    let (values, ran_on) = crate::backend::run_with_fallback(
+        &choice,
+        a.backend,
+        a.common.quiet,
+        "the grid",
+        |ctx| gpu_values(ctx, &field, &pts),
+        || field.values(&pts),
+    )?;
+    let m = marching_cubes(&spec, &values, 0.0);
     let total = ms_since(t0);
     if m.triangles.is_empty() {
         bail!("{}: the model's zero level set does not cross the grid: nothing to write", a.model.display());
@@ -347,7 +431,7 @@ fn mesh(a: MeshArgs) -> Result<()> {
     let topo = geometry::Topology::of(&m);
     if !a.common.quiet && !a.common.json {
         eprintln!(
-            "{} vertices, {} faces, {}, {} components, {:.1} ms on cpu",
+            "{} vertices, {} faces, {}, {} components, {:.1} ms on {ran_on}",
             m.positions.len(),
             m.triangles.len(),
             if topo.closed { "closed" } else { "open at the grid's edge" },
@@ -359,7 +443,7 @@ fn mesh(a: MeshArgs) -> Result<()> {
         a.common.json,
         &json!({"vertices": m.positions.len(), "faces": m.triangles.len(), "closed": topo.closed,
                 "components": topo.components, "genus": topo.genus, "dims": spec.dims.to_array(),
-                "backend": "cpu", "ms": {"total": total}}),
+                "backend": ran_on, "ms": {"total": total}}),
     );
     Ok(())
 }

@@ -8,6 +8,7 @@ pub mod camera;
 pub mod physics;
 pub mod scene;
 pub mod script;
+pub mod siren_panel;
 
 use anyhow::{Result, anyhow};
 use camera::Camera;
@@ -48,6 +49,20 @@ const ARMADILLO: &[u8] = include_bytes!("../../../../assets/armadillo.off");
 const SPHERE: &[u8] = include_bytes!("../../../../assets/sphere_642.obj");
 const CUBE: &[u8] = include_bytes!("../../../../assets/cube.off");
 const SUZANNE: &[u8] = include_bytes!("../../../../assets/suzanne.obj");
+
+/// The built-in sphere's box centre and the largest distance of a vertex from it (to scale it
+/// to a radius); `None` for other names.
+pub fn builtin_radius(name: &str) -> Option<(glam::Vec3, f32)> {
+    static RADIUS: std::sync::OnceLock<Option<(glam::Vec3, f32)>> = std::sync::OnceLock::new();
+    if name != "sphere" {
+        return None;
+    }
+    *RADIUS.get_or_init(|| {
+        let m = builtin("sphere")?;
+        let c = m.bounds().centre();
+        Some((c, m.positions.iter().map(|p| p.distance(c)).fold(0.0, f32::max)))
+    })
+}
 
 /// A built-in shape by name: armadillo, sphere, cube or suzanne.
 pub fn builtin(name: &str) -> Option<Mesh> {
@@ -156,6 +171,10 @@ pub struct ViewApp {
     load_path: String,
     message: Option<String>,
     frames: u64,
+    /// The neural-SDF panel.
+    pub neural: siren_panel::Neural,
+    recon_gpu: Option<(u64, GpuMesh)>,
+    sphere_gpu: Option<(bool, GpuMesh)>,
 }
 
 impl ViewApp {
@@ -208,6 +227,9 @@ impl ViewApp {
             load_path: String::new(),
             message: None,
             frames: 0,
+            neural: siren_panel::Neural::default(),
+            recon_gpu: None,
+            sphere_gpu: None,
         }
     }
 
@@ -349,6 +371,9 @@ impl ViewApp {
                 if ui.add_enabled(self.scene.physics.is_some(), egui::Button::new("throw B at A")).clicked() {
                     self.scene.throw_at_a();
                 }
+            });
+            egui::CollapsingHeader::new("Neural SDF").default_open(false).show(ui, |ui| {
+                self.neural.ui(ui, &self.scene.a);
             });
             egui::CollapsingHeader::new("Timing").default_open(true).show(ui, |ui| {
                 let t = self.scene.timings;
@@ -564,12 +589,50 @@ impl ViewApp {
             }
         }
         self.drawn = Some(key);
+        // The neural SDF: its reconstruction beside A, the trajectory's sphere green or red.
+        match self.neural.recon().filter(|_| self.neural.show_recon) {
+            Some((version, m)) if self.recon_gpu.as_ref().is_none_or(|(v, _)| *v != version) => {
+                let colours = vec![[0.70, 0.80, 0.88, 1.0]; m.positions.len()];
+                let model = Mat4::from_translation(siren_panel::recon_offset(&self.scene.a_original));
+                let style = MeshStyle { model, flat: self.flat, ..Default::default() };
+                self.recon_gpu = Some((version, renderer.upload(&mesh_vertices(&m, &colours), &m.triangles, style)));
+            }
+            None => self.recon_gpu = None,
+            _ => {}
+        }
+        match self.neural.sphere() {
+            Some((c, r, hit)) => {
+                if self.sphere_gpu.as_ref().is_none_or(|(h, _)| *h != hit)
+                    && let Some(unit) = builtin("sphere")
+                {
+                    let colour = if hit { [0.90, 0.15, 0.12, 1.0] } else { [0.15, 0.75, 0.25, 1.0] };
+                    let colours = vec![colour; unit.positions.len()];
+                    self.sphere_gpu = Some((
+                        hit,
+                        renderer.upload(&mesh_vertices(&unit, &colours), &unit.triangles, MeshStyle::default()),
+                    ));
+                }
+                if let (Some((_, g)), Some(unit)) = (&mut self.sphere_gpu, builtin_radius("sphere")) {
+                    let (uc, ur) = unit;
+                    let model = Mat4::from_translation(c)
+                        * Mat4::from_scale(glam::Vec3::splat(r / ur))
+                        * Mat4::from_translation(-uc);
+                    renderer.update(g, None, MeshStyle { model, ..Default::default() });
+                }
+            }
+            None => self.sphere_gpu = None,
+        }
         let aspect = w.max(1) as f32 / h.max(1) as f32;
-        let meshes: Vec<&GpuMesh> =
-            [self.a_gpu.as_ref(), self.b_gpu.as_ref().map(|b| &b.0), self.slice_gpu.as_ref().map(|s| &s.1)]
-                .into_iter()
-                .flatten()
-                .collect();
+        let meshes: Vec<&GpuMesh> = [
+            self.a_gpu.as_ref(),
+            self.b_gpu.as_ref().map(|b| &b.0),
+            self.slice_gpu.as_ref().map(|s| &s.1),
+            self.recon_gpu.as_ref().map(|r| &r.1),
+            self.sphere_gpu.as_ref().map(|s| &s.1),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
         renderer.draw((w.max(1), h.max(1)), self.camera.view_proj(aspect), self.camera.eye(), &meshes, &overlay);
         let Some(view) = renderer.color_view() else { return };
         let mut egui_renderer = rs.renderer.write();
@@ -676,6 +739,17 @@ impl ViewApp {
                     );
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close)
                 }
+                script::Step::Model(p) => self.neural.load(&p),
+                script::Step::Train(secs) => {
+                    self.neural.seconds = secs;
+                    self.neural.train(&self.scene.a);
+                }
+                script::Step::Trajectory(Some(p)) => self.neural.load_trajectory(&p),
+                script::Step::Trajectory(None) => self.neural.default_trajectory(&self.scene.a),
+                script::Step::Mode(m) => self.neural.mode = m,
+                script::Step::Samples(k) => self.neural.samples = k,
+                script::Step::Show(i) => self.neural.at = i as f32,
+                script::Step::Play(on) => self.neural.playing = on,
                 other => script::apply(&other, &mut self.scene),
             }
         }
@@ -701,6 +775,7 @@ impl eframe::App for ViewApp {
             self.load_b(p);
         }
         self.scene.update(dt);
+        self.neural.update(dt);
         egui::Panel::left("controls").default_size(340.0).show(ui, |ui| self.side_panel(ui));
         egui::CentralPanel::default().show(ui, |ui| self.view(ui, frame));
         self.frames += 1;

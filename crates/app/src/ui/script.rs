@@ -15,6 +15,13 @@
 //! wait N            let N frames pass
 //! screenshot OUT.png
 //! record N OUT.gif  an animated GIF of the 3D view over the next N frames
+//! model PATH        load a SIREN model (its reconstruction is drawn beside A)
+//! train SECONDS     fit a SIREN to A's surface in the background
+//! trajectory PATH|sweep   a sphere trajectory from a file, or one sweeping across A
+//! mode sampled|exact|swept   the trajectory's contact test
+//! samples K         K for sampled
+//! show I            show the trajectory's step I
+//! play on|off       animate the trajectory
 //! exit
 //! ```
 
@@ -51,6 +58,20 @@ pub enum Step {
     Screenshot(PathBuf),
     /// An animated GIF of the 3D view over the next frames.
     Record(u32, PathBuf),
+    /// Load a SIREN model.
+    Model(PathBuf),
+    /// Fit a SIREN to A for this many seconds.
+    Train(f32),
+    /// A trajectory file (`None`: a sweep across A).
+    Trajectory(Option<PathBuf>),
+    /// The trajectory's contact test.
+    Mode(neural::trajectory::Mode),
+    /// K for sampled.
+    Samples(usize),
+    /// Show this step.
+    Show(usize),
+    /// Animate the trajectory.
+    Play(bool),
     /// Close the window.
     Exit,
 }
@@ -118,6 +139,21 @@ impl Script {
                         .ok_or_else(|| bad("record takes 1 to 1000 frames"))?;
                     Step::Record(n, PathBuf::from(path.trim()))
                 }
+                "model" if !arg.is_empty() => Step::Model(PathBuf::from(arg)),
+                "train" => Step::Train(
+                    arg.parse()
+                        .ok()
+                        .filter(|s: &f32| *s > 0.0 && s.is_finite())
+                        .ok_or_else(|| bad("train takes seconds"))?,
+                ),
+                "trajectory" if arg == "sweep" => Step::Trajectory(None),
+                "trajectory" if !arg.is_empty() => Step::Trajectory(Some(PathBuf::from(arg))),
+                "mode" => Step::Mode(arg.parse().map_err(|e: String| bad(&e))?),
+                "samples" => Step::Samples(
+                    arg.parse().ok().filter(|k| *k > 0).ok_or_else(|| bad("samples takes a positive count"))?,
+                ),
+                "show" => Step::Show(arg.parse().map_err(|_| bad("show takes a step number"))?),
+                "play" => Step::Play(onoff()?),
                 "exit" => Step::Exit,
                 other => return Err(bad(&format!("unknown command '{other}'"))),
             });
@@ -146,8 +182,8 @@ impl Script {
     }
 }
 
-/// Carries out a command on the scene (not `wait`, `screenshot` or `exit`, which the window
-/// runs).
+/// Carries out a command on the scene (not `wait`, `screenshot`, `exit` or the neural-SDF
+/// commands, which the window runs).
 pub fn apply(step: &Step, scene: &mut Scene) {
     match step {
         Step::Move(t) => scene.placement.translation = *t,
@@ -167,7 +203,17 @@ pub fn apply(step: &Step, scene: &mut Scene) {
             scene.show_vff = at.is_some();
         }
         Step::Delta(q) => scene.delta_quantile = *q,
-        Step::Wait(_) | Step::Screenshot(_) | Step::Record(..) | Step::Exit => {}
+        Step::Wait(_)
+        | Step::Screenshot(_)
+        | Step::Record(..)
+        | Step::Exit
+        | Step::Model(_)
+        | Step::Train(_)
+        | Step::Trajectory(_)
+        | Step::Mode(_)
+        | Step::Samples(_)
+        | Step::Show(_)
+        | Step::Play(_) => {}
     }
 }
 
@@ -181,6 +227,15 @@ mod tests {
         assert_eq!(s.steps.len(), 11);
         assert_eq!(s.steps[0], Step::Move(glam::Vec3::new(1.0, -2.0, 3.0)));
         assert_eq!(s.steps[8], Step::Wait(10));
+        let n = Script::parse(
+            "model m.siren\ntrain 5\ntrajectory sweep\ntrajectory t.txt\nmode swept\nsamples 8\nshow 3\nplay on\n",
+        )
+        .unwrap();
+        assert_eq!(n.steps.len(), 8);
+        assert_eq!(n.steps[2], Step::Trajectory(None));
+        assert_eq!(n.steps[4], Step::Mode(neural::trajectory::Mode::Swept));
+        assert!(Script::parse("mode fast\n").unwrap_err().starts_with("line 1"));
+        assert!(Script::parse("train -1\n").unwrap_err().starts_with("line 1"));
         assert!(Script::parse("move 1,2\n").unwrap_err().starts_with("line 1"));
         assert!(Script::parse("wait\n\nfly\n").unwrap_err().starts_with("line 1"));
         assert!(Script::parse("wait 1\n\nfly\n").unwrap_err().contains("line 3: unknown command 'fly'"));
