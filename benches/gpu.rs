@@ -1,9 +1,10 @@
-//! GPU against CPU for the three operations, labelled with the adapter's name. On lavapipe the
+//! GPU against CPU for the three operations and SIREN training, labelled with the adapter's name. On lavapipe the
 //! figures only show that it runs and how it scales; on a real GPU they are the targets' figures.
 
 use compute::GpuContext;
 use compute::bake::GpuBaker;
 use compute::collide::{GpuCollider, GridStorage};
+use compute::siren::GpuSiren;
 use compute::taubin::GpuSmoother;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
@@ -14,6 +15,8 @@ use geometry::smooth::taubin::{Mode, Smoother};
 use geometry::{Adjacency, GridSpec, MeshDistance, Placement};
 use glam::Vec3;
 use levelsets_bench::{asset, torus};
+use neural::train::Batch;
+use neural::{NormalizedCloud, Siren, SirenConfig, TrainOptions, Trainer};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -76,6 +79,34 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("cpu", |bch| bch.iter(|| (0..20).for_each(|_| cs.step(Mode::Taubin, 0.5, 0.53))));
     g.finish();
+
+    // SIREN training steps (5k surface + 5k uniform points) at the peer's widths. On a software
+    // adapter only width 64 runs (a step takes seconds there).
+    let cloud = siren_cloud();
+    let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
+    let widths: &[usize] = if software { &[64] } else { &[64, 128, 256] };
+    let mut g = c.benchmark_group(format!("gpu/{adapter}/siren_train_step"));
+    g.throughput(Throughput::Elements(10_000));
+    for &width in widths {
+        let net = Siren::new(SirenConfig { width, ..SirenConfig::default() }, 0);
+        let mut gpu = GpuSiren::new(&ctx, &net, 10_000, 1e-4).unwrap();
+        let mut step = 0;
+        g.bench_function(format!("gpu/width_{width}"), |bch| {
+            bch.iter(|| {
+                let batch = Batch::draw(&cloud, 10_000, 0, step);
+                step += 1;
+                black_box(gpu.step(&batch).unwrap())
+            })
+        });
+        let mut t = Trainer::new(net, cloud.clone(), TrainOptions::default());
+        g.bench_function(format!("cpu/width_{width}"), |bch| bch.iter(|| black_box(t.step())));
+    }
+    g.finish();
+}
+
+fn siren_cloud() -> NormalizedCloud {
+    let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/pointclouds/armadillo_100k.xyz");
+    NormalizedCloud::new(&geometry::io::read_cloud(&p).unwrap()).unwrap()
 }
 
 criterion_group! {

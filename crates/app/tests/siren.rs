@@ -141,3 +141,37 @@ fn query_mesh_and_trajectory_agree_with_the_library_and_the_mesh() {
         }
     }
 }
+
+#[test]
+fn sdf_mesh_out_writes_the_grids_closed_zero_level_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let (g, obj) = (s(&dir.path().join("g.npy")), s(&dir.path().join("z.obj")));
+    let o = levelsets(&[
+        "sdf",
+        &asset("bunny.off"),
+        "-o",
+        &g,
+        "--samples-x",
+        "40",
+        "--mesh-out",
+        &obj,
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let j = json(&o);
+    let z = &j["zero_level_set"];
+    let m = geometry::io::read_mesh(Path::new(&obj)).unwrap();
+    assert_eq!(z["vertices"].as_u64().unwrap() as usize, m.positions.len());
+    let topo = geometry::Topology::of(&m);
+    assert!(topo.closed && topo.inconsistent_edges == 0, "{topo:?}");
+    let bunny = geometry::io::read_mesh(Path::new(&asset("bunny.off"))).unwrap();
+    assert!((m.signed_volume() - bunny.signed_volume()).abs() < 0.05 * bunny.signed_volume());
+    // Refused for --points, and an unknown extension is refused before any work.
+    let bad = Command::new(env!("CARGO_BIN_EXE_levelsets"))
+        .args(["sdf", &asset("bunny.off"), "-o", &g, "--mesh-out", &s(&dir.path().join("z.stl"))])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--mesh-out"));
+}

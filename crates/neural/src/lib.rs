@@ -18,6 +18,9 @@
 //! | [`field`] | a fitted model as a field in the cloud's coordinates: values, gradients, a Lipschitz bound |
 //! | [`trajectory`] | a moving sphere against a field: sampled, exact and swept tests |
 //! | [`oracle`] | an independent f64 evaluation by forward tangents, for tests |
+//!
+//! Design notes and the measured choices (GEMM crate, threads, block size) are in the crate's
+//! `README.md`.
 
 #![warn(missing_docs)]
 

@@ -160,13 +160,13 @@ pub fn run(a: Args) -> Result<()> {
             samples as f64 / (total - t_build).max(1e-9) / 1e3
         );
     }
-    emit_json(
-        a.common.json,
-        &json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
+    let mut summary = json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
                 "sign": sign_name, "method": a.method.to_string(), "min": min, "max": max,
-                "inside_samples": inside, "samples": samples, "backend": backend_name, "ms": ms,
-                "zero_level_set": surface}),
-    );
+                "inside_samples": inside, "samples": samples, "backend": backend_name, "ms": ms});
+    if let Some(z) = surface {
+        summary["zero_level_set"] = z;
+    }
+    emit_json(a.common.json, &summary);
     Ok(())
 }
 
