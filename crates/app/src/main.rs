@@ -36,6 +36,8 @@ enum Command {
     Collide(cmd::collide::Args),
     /// Oriented point cloud sampled on the surface, area-weighted.
     SamplePoints(cmd::sample_points::Args),
+    /// DeepSDF-style training samples with exact signed distances (.npz: pos, neg, scale, offset).
+    SampleSdf(cmd::sample_sdf::Args),
     /// SIREN neural SDF: train on an oriented cloud, query, reconstruct, test a moving sphere.
     #[command(subcommand)]
     Siren(cmd::siren::Command),
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::SamplePoints(a) => cmd::sample_points::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::Siren(c) => cmd::siren::run_command(c),
+        Command::SampleSdf(a) => cmd::sample_sdf::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

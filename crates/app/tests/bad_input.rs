@@ -31,6 +31,7 @@ const MESH_COMMANDS: &[&str] = &[
     "collide {in} {cube} --samples-x 8 --backend cpu --json",
     "collide {cube} {in} --samples-x 8 --backend cpu --json",
     "sample-points {in} -n 10 -o {out}/c.xyz",
+    "sample-sdf {in} -n 50 -o {out}/s.npz",
     "render {in} -o {out}/r.png --size 32x32",
 ];
 

@@ -175,3 +175,41 @@ fn sdf_mesh_out_writes_the_grids_closed_zero_level_set() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--mesh-out"));
 }
+
+#[test]
+fn sample_sdf_writes_deepsdf_arrays_whose_distances_are_the_meshs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = s(&dir.path().join("bunny.npz"));
+    let j = json(&levelsets(&[
+        "sample-sdf",
+        &asset("bunny.off"),
+        "-o",
+        &out,
+        "-n",
+        "3000",
+        "--closest",
+        "--seed",
+        "2",
+        "--json",
+    ]));
+    let arrays = geometry::io::parse_npz_f32(&std::fs::read(&out).unwrap()).unwrap();
+    let get = |n: &str| arrays.iter().find(|a| a.0 == n).unwrap_or_else(|| panic!("no {n}")).clone();
+    let (pos, neg) = (get("pos"), get("neg"));
+    assert_eq!(pos.1[0] + neg.1[0], 3000);
+    assert_eq!((pos.1[1], neg.1[1]), (4, 4));
+    assert_eq!((j["pos"].as_u64().unwrap() as usize, j["neg"].as_u64().unwrap() as usize), (pos.1[0], neg.1[0]));
+    assert!(pos.2.chunks(4).all(|r| r[3] >= 0.0) && neg.2.chunks(4).all(|r| r[3] < 0.0));
+    assert_eq!(get("pos_closest").1, [pos.1[0], 3]);
+    let (scale, o) = (get("scale").2[0], get("offset").2);
+    let offset = [o[0], o[1], o[2]];
+    // Mapped back to the mesh's frame, `sdf --points` gives the same distances (times the scale).
+    let back: Vec<f32> = neg.2.chunks(4).flat_map(|r| (0..3).map(move |k| r[k] / scale - offset[k])).collect();
+    let pts = s(&dir.path().join("p.npy"));
+    std::fs::write(&pts, geometry::io::npy_f32_bytes(&back, &[back.len() / 3, 3])).unwrap();
+    let vals = s(&dir.path().join("v.npy"));
+    levelsets(&["sdf", &asset("bunny.off"), "--points", &pts, "-o", &vals, "-q"]);
+    let (_, v) = geometry::io::parse_npy_f32(&std::fs::read(&vals).unwrap()).unwrap();
+    for (r, d) in neg.2.chunks(4).zip(&v) {
+        assert!((r[3] - d * scale).abs() < 1e-4, "{} vs {}", r[3], d * scale);
+    }
+}

@@ -5,6 +5,7 @@ pub mod diffcoords;
 pub mod info;
 pub mod render;
 pub mod sample_points;
+pub mod sample_sdf;
 pub mod sdf;
 pub mod siren;
 pub mod smooth;

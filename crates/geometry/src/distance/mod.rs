@@ -2,6 +2,7 @@
 //! sign method), reusable across many single queries and by the grid bake.
 
 mod many;
+pub mod samples;
 
 use crate::bvh::MeshBvh;
 use crate::mesh::topology::Topology;
