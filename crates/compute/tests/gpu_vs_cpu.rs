@@ -1,7 +1,8 @@
 //! The GPU passes against the CPU reference on the shared meshes. Each test needs an adapter: it
 //! skips with a message when none exists, and fails instead when LEVELSETS_REQUIRE_GPU=1 (CI).
 
-use compute::GpuContext;
+mod common;
+use common::gpu;
 use compute::bake::GpuBaker;
 use compute::collide::{GpuCollider, GridStorage};
 use compute::taubin::GpuSmoother;
@@ -17,23 +18,6 @@ use std::path::PathBuf;
 
 fn load(name: &str) -> Mesh {
     read_mesh(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(name)).unwrap()
-}
-
-/// The adapter, or `None` after saying why (a panic when the GPU is required).
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(c) => {
-            eprintln!("GPU test on {}", c.describe());
-            Some(c)
-        }
-        Err(e) if std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-            panic!("LEVELSETS_REQUIRE_GPU=1 but {e}")
-        }
-        Err(e) => {
-            eprintln!("SKIPPED: {e}");
-            None
-        }
-    }
 }
 
 #[test]

@@ -2,22 +2,10 @@
 //! should be, nearer surfaces hide farther ones whatever the order they are drawn in, and arrows
 //! and lines show.
 
-use compute::GpuContext;
+mod common;
+use common::gpu;
 use compute::render::{Arrow, LineVertex, MeshStyle, MeshVertex, Overlay, Renderer};
 use glam::{Mat4, Vec3, Vec4};
-
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(c) => Some(c),
-        Err(e) if std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-            panic!("LEVELSETS_REQUIRE_GPU=1 but {e}")
-        }
-        Err(e) => {
-            eprintln!("SKIPPED: {e}");
-            None
-        }
-    }
-}
 
 /// A square of side 2 in the plane z = `z`, one colour, unlit.
 fn square(z: f32, color: [f32; 4]) -> (Vec<MeshVertex>, Vec<[u32; 3]>) {

@@ -2,28 +2,13 @@
 //! gradient of a batch (through ∇ₓf: second order), and a few training steps. Skips without an
 //! adapter, fails instead when LEVELSETS_REQUIRE_GPU=1 (CI, on lavapipe).
 
-use compute::GpuContext;
+mod common;
+use common::gpu;
 use compute::siren::GpuSiren;
 use glam::Vec3;
 use neural::pass::Workspace;
 use neural::train::Batch;
 use neural::{NormalizedCloud, Siren, SirenConfig, TrainOptions, Trainer};
-
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(c) => {
-            eprintln!("GPU test on {}", c.describe());
-            Some(c)
-        }
-        Err(e) if std::env::var("LEVELSETS_REQUIRE_GPU").is_ok_and(|v| v == "1") => {
-            panic!("LEVELSETS_REQUIRE_GPU=1 but {e}")
-        }
-        Err(e) => {
-            eprintln!("SKIPPED: {e}");
-            None
-        }
-    }
-}
 
 /// An oriented cloud on a torus-like blob, for batches.
 fn cloud() -> NormalizedCloud {
