@@ -20,7 +20,7 @@ pub fn check_grid(spec: &GridSpec, need: u128, max_memory: Option<&str>) -> Resu
 pub fn check_bytes(what: &str, need: u128, max_memory: Option<&str>) -> Result<()> {
     let limit = match max_memory {
         Some(s) => parse_bytes(s).map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?,
-        None => physical_memory() / 4,
+        None => geometry::grid::spec::physical_memory() / 4,
     };
     if need > limit as u128 {
         bail!(
@@ -58,18 +58,6 @@ pub fn parse_bytes(s: &str) -> Result<u64, String> {
         return Err(format!("'{s}' is not a positive size"));
     }
     Ok((v * mul as f64) as u64)
-}
-
-/// MemTotal from /proc/meminfo, or 8 GiB when it cannot be read.
-fn physical_memory() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("MemTotal:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
-        })
-        .map_or(8 << 30, |kb| kb * 1024)
 }
 
 fn human(b: u128) -> String {

@@ -5,7 +5,7 @@ use crate::backend::Backend;
 use crate::cache;
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::{Result, bail};
-use geometry::collide::force::{penalty, total_and_torque};
+use geometry::collide::force::exact_penalty;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
@@ -229,22 +229,8 @@ fn exact_force(
     mesh_b: &geometry::Mesh,
     placement: &Placement,
 ) -> Value {
-    let forces: Vec<Vec3> = c
-        .b_in_a
-        .iter()
-        .map(|&i| {
-            let p = b_world[i as usize];
-            let hit = a.closest(p);
-            let dir = if hit.distance > 0.0 { (hit.point - p) / hit.distance } else { Vec3::ZERO };
-            penalty(-hit.distance, dir, k)
-        })
-        .collect();
-    let xf = placement.transform(mesh_b.bounds().centre());
-    let point = geometry::Bounds::of_points(b_world).centre();
-    let centroid = xf.apply(mesh_b.volume_centroid());
-    let pts = || c.b_in_a.iter().map(|&i| b_world[i as usize]);
-    let (total, torque) = total_and_torque(pts(), &forces, point);
-    let (_, torque_c) = total_and_torque(pts(), &forces, centroid);
-    json!({"total": total.to_array(), "point": point.to_array(), "torque": torque.to_array(), "k": k,
-           "centroid": centroid.to_array(), "torque_about_centroid": torque_c.to_array(), "source": "exact"})
+    let f = exact_penalty(a, b_world, &c.b_in_a, k, mesh_b, placement);
+    json!({"total": f.total.to_array(), "point": f.point.to_array(), "torque": f.torque.to_array(), "k": k,
+           "centroid": f.centroid.to_array(), "torque_about_centroid": f.torque_about_centroid.to_array(),
+           "source": "exact"})
 }

@@ -47,25 +47,15 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     check_extension(&a.output, &["npz"], "the samples")?;
-    if a.n == 0 {
-        bail!("-n must be at least 1");
-    }
-    if !(0.0..=1.0).contains(&a.near) {
-        bail!("--near must be a fraction in [0, 1], got {}", a.near);
-    }
     let s: Vec<f32> = a
         .sigma
         .split(',')
         .map(|t| t.trim().parse::<f32>())
         .collect::<Result<_, _>>()
         .map_err(|_| anyhow::anyhow!("--sigma takes two standard deviations S1,S2, got '{}'", a.sigma))?;
-    if s.len() != 2 || s.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+    if s.len() != 2 {
         bail!("--sigma takes two non-negative standard deviations S1,S2, got '{}'", a.sigma);
     }
-    let per = if a.closest { 16 + 24 + 8 } else { 16 + 8 };
-    crate::memory::check_bytes(&format!("{} samples", a.n), a.n as u128 * per, a.max_memory.as_deref())?;
-    let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
-    let t0 = Instant::now();
     let o = SampleOptions {
         n: a.n,
         near: a.near,
@@ -74,29 +64,32 @@ pub fn run(a: Args) -> Result<()> {
         seed: a.seed,
         closest: a.closest,
     };
+    // The options as the CLI spells them: -n, --near, --sigma.
+    o.check().map_err(|e| anyhow::anyhow!("{}{e}", if e.starts_with("n ") { "-" } else { "--" }))?;
+    let per = if a.closest { 16 + 24 + 8 } else { 16 + 8 };
+    crate::memory::check_bytes(&format!("{} samples", a.n), a.n as u128 * per, a.max_memory.as_deref())?;
+    let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
+    let t0 = Instant::now();
     let r = sample_sdf(&mesh, &o);
     let total = ms_since(t0);
-    let (mut pos, mut neg) = (Vec::new(), Vec::new());
-    let (mut pc, mut nc, mut pn, mut nn) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for (i, (p, d)) in r.points.iter().zip(&r.sdf).enumerate() {
-        let (rows, cl, nr) = if *d >= 0.0 { (&mut pos, &mut pc, &mut pn) } else { (&mut neg, &mut nc, &mut nn) };
-        rows.extend([p.x, p.y, p.z, *d]);
-        if let (Some(c), Some(n)) = (&r.closest, &r.normals) {
-            cl.extend(c[i].to_array());
-            nr.extend(n[i].to_array());
-        }
-    }
-    let (kp, kn) = (pos.len() / 4, neg.len() / 4);
+    let d = r.split();
+    let (kp, kn) = (d.pos.len() / 4, d.neg.len() / 4);
     let offset = r.offset.to_array();
     let mut arrays: Vec<(&str, &[f32], Vec<usize>)> = vec![
-        ("pos", &pos, vec![kp, 4]),
-        ("neg", &neg, vec![kn, 4]),
+        ("pos", &d.pos, vec![kp, 4]),
+        ("neg", &d.neg, vec![kn, 4]),
         ("scale", std::slice::from_ref(&r.scale), vec![]),
         ("offset", &offset, vec![3]),
     ];
     if a.closest {
-        arrays.extend([("pos_closest", &pc[..], vec![kp, 3]), ("pos_normals", &pn[..], vec![kp, 3])]);
-        arrays.extend([("neg_closest", &nc[..], vec![kn, 3]), ("neg_normals", &nn[..], vec![kn, 3])]);
+        arrays.extend([
+            ("pos_closest", &d.pos_closest[..], vec![kp, 3]),
+            ("pos_normals", &d.pos_normals[..], vec![kp, 3]),
+        ]);
+        arrays.extend([
+            ("neg_closest", &d.neg_closest[..], vec![kn, 3]),
+            ("neg_normals", &d.neg_normals[..], vec![kn, 3]),
+        ]);
     }
     let list: Vec<(&str, &[f32], &[usize])> = arrays.iter().map(|(n, d, s)| (*n, *d, &s[..])).collect();
     write_output(&a.output, &npz_f32_bytes(&list)?)?;

@@ -49,15 +49,10 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     check_extension(&a.output, &["obj", "ply", "stl"], "the output mesh")?;
-    let (dl, dm) = match a.mode {
-        Mode::Shrink => (0.5, 0.0),
-        Mode::Inflate => (0.25, 0.30),
-        Mode::Taubin => (0.6307, 0.6732),
-    };
-    let mu = a.mu.unwrap_or(dm);
+    let mu = a.mu.unwrap_or(a.mode.default_mu());
     let schedule = match (&a.schedule, a.lambda) {
         (Some(s), _) => s.clone(),
-        (None, l) => Schedule::constant(l.unwrap_or(dl)),
+        (None, l) => Schedule::constant(l.unwrap_or(a.mode.default_lambda())),
     };
     if a.iterations > a.max_iterations {
         bail!(

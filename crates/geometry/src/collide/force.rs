@@ -1,6 +1,9 @@
 //! Penalty forces (SPEC): on a vertex p of B inside A, F(p) = −k·φ_A(p)·VFF_A(p), pushing it toward
 //! A's nearest surface point; the total is their sum, applied at a point, with its torque.
 
+use crate::collide::placement::Placement;
+use crate::distance::MeshDistance;
+use crate::mesh::{Bounds, Mesh};
 use glam::{DVec3, Vec3, Vec3A};
 
 /// −k·φ·v for φ < 0 (inside), zero otherwise. Units: k times mesh units.
@@ -62,6 +65,51 @@ impl ForceSum {
     pub fn about(&self, c: Vec3) -> (Vec3, Vec3) {
         (self.force.as_vec3(), (self.moment - c.as_dvec3().cross(self.force)).as_vec3())
     }
+}
+
+/// The penalty force on B with exact φ and directions from A's BVH (what `collide --method
+/// mesh` reports): the sum over B's vertices inside A, applied at the centre of B's placed box,
+/// with its torque there and about B's placed volume centroid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PenaltySummary {
+    /// ΣF, k times mesh units.
+    pub total: Vec3,
+    /// Where it is applied: the centre of B's placed vertices' box.
+    pub point: Vec3,
+    /// Σ (p − point) × F.
+    pub torque: Vec3,
+    /// B's volume centroid, placed.
+    pub centroid: Vec3,
+    /// Σ (p − centroid) × F.
+    pub torque_about_centroid: Vec3,
+}
+
+/// [`PenaltySummary`] of the vertices `inside` (indices into `b_world`, B's placed vertices):
+/// F(p) = −k·φ_A(p)·(unit vector to A's closest point), φ exact.
+pub fn exact_penalty(
+    a: &MeshDistance,
+    b_world: &[Vec3],
+    inside: &[u32],
+    k: f32,
+    mesh_b: &Mesh,
+    placement: &Placement,
+) -> PenaltySummary {
+    let forces: Vec<Vec3> = inside
+        .iter()
+        .map(|&i| {
+            let p = b_world[i as usize];
+            let hit = a.closest(p);
+            let dir = if hit.distance > 0.0 { (hit.point - p) / hit.distance } else { Vec3::ZERO };
+            penalty(-hit.distance, dir, k)
+        })
+        .collect();
+    let xf = placement.transform(mesh_b.bounds().centre());
+    let point = Bounds::of_points(b_world).centre();
+    let centroid = xf.apply(mesh_b.volume_centroid());
+    let pts = || inside.iter().map(|&i| b_world[i as usize]);
+    let (total, torque) = total_and_torque(pts(), &forces, point);
+    let (_, torque_about_centroid) = total_and_torque(pts(), &forces, centroid);
+    PenaltySummary { total, point, torque, centroid, torque_about_centroid }
 }
 
 #[cfg(test)]

@@ -62,6 +62,23 @@ impl Default for SampleOptions {
     }
 }
 
+impl SampleOptions {
+    /// Checks the options: at least one point, `near` a fraction in [0, 1], two finite
+    /// non-negative standard deviations. The message names the option as the CLI spells it.
+    pub fn check(&self) -> Result<(), String> {
+        if self.n == 0 {
+            return Err("n must be at least 1".into());
+        }
+        if !(0.0..=1.0).contains(&self.near) {
+            return Err(format!("near must be a fraction in [0, 1], got {}", self.near));
+        }
+        if self.sigmas.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(format!("sigma takes two non-negative standard deviations, got {:?}", self.sigmas));
+        }
+        Ok(())
+    }
+}
+
 /// Samples with exact signed distances, in the normalised frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SdfSamples {
@@ -77,6 +94,45 @@ pub struct SdfSamples {
     pub offset: Vec3,
     /// See `offset`.
     pub scale: f32,
+}
+
+/// The samples split by sign as DeepSDF's `.npz` files hold them: `pos` (φ ≥ 0) and `neg`
+/// (φ < 0) rows of x, y, z, φ, in sample order, flattened; with `closest`, each side's closest
+/// points and normals (rows of 3).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DeepSdfArrays {
+    /// Rows (x, y, z, φ) with φ ≥ 0.
+    pub pos: Vec<f32>,
+    /// Rows (x, y, z, φ) with φ < 0.
+    pub neg: Vec<f32>,
+    /// Closest surface points of the `pos` rows (empty without `closest`).
+    pub pos_closest: Vec<f32>,
+    /// Triangle normals at those points.
+    pub pos_normals: Vec<f32>,
+    /// Closest surface points of the `neg` rows.
+    pub neg_closest: Vec<f32>,
+    /// Triangle normals at those points.
+    pub neg_normals: Vec<f32>,
+}
+
+impl SdfSamples {
+    /// The samples split by sign ([`DeepSdfArrays`]).
+    pub fn split(&self) -> DeepSdfArrays {
+        let mut a = DeepSdfArrays::default();
+        for (i, (p, d)) in self.points.iter().zip(&self.sdf).enumerate() {
+            let (rows, cl, nr) = if *d >= 0.0 {
+                (&mut a.pos, &mut a.pos_closest, &mut a.pos_normals)
+            } else {
+                (&mut a.neg, &mut a.neg_closest, &mut a.neg_normals)
+            };
+            rows.extend([p.x, p.y, p.z, *d]);
+            if let (Some(c), Some(n)) = (&self.closest, &self.normals) {
+                cl.extend(c[i].to_array());
+                nr.extend(n[i].to_array());
+            }
+        }
+        a
+    }
 }
 
 /// (offset, scale) of `normalize` for `mesh`.

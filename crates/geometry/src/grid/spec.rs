@@ -134,3 +134,17 @@ mod tests {
         assert!(GridSpec::for_bounds(&b, 1, None).is_err());
     }
 }
+
+/// MemTotal from /proc/meminfo in bytes, or 8 GiB when it cannot be read: the base of the
+/// default memory limit (a quarter of it) that the grid commands and bindings check a grid's
+/// [`GridSpec::bytes_needed`] against before allocating.
+pub fn physical_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemTotal:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
+        .map_or(8 << 30, |kb| kb * 1024)
+}

@@ -26,6 +26,25 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// λ when none is given: 0.5 for shrink, 0.25 for inflate, 0.6307 for taubin.
+    pub fn default_lambda(self) -> f32 {
+        match self {
+            Mode::Shrink => 0.5,
+            Mode::Inflate => 0.25,
+            Mode::Taubin => 0.6307,
+        }
+    }
+
+    /// μ when none is given: unused by shrink, 0.30 for inflate, 0.6732 for taubin (Taubin's
+    /// pass-band k_PB = 1/λ − 1/μ = 0.1 with the default λ).
+    pub fn default_mu(self) -> f32 {
+        match self {
+            Mode::Shrink => 0.0,
+            Mode::Inflate => 0.30,
+            Mode::Taubin => 0.6732,
+        }
+    }
+
     /// Checks λ and μ against the mode's range (shrink 0<λ<1; inflate 0<λ,μ<1; taubin μ>λ>0).
     pub fn check(self, lambda: f32, mu: f32) -> Result<(), String> {
         let unit = |x: f32| x > 0.0 && x < 1.0;
