@@ -1,0 +1,159 @@
+"""Type stubs of the extension module (see each function's docstring for units and conventions)."""
+
+from os import PathLike
+from typing import Any, Dict, Iterator, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+F32 = npt.NDArray[np.float32]
+Path = Union[str, "PathLike[str]"]
+
+class Mesh:
+    """A triangle mesh: float32 vertices (n, 3) and counter-clockwise triangles (m, 3)."""
+
+    def __init__(self, vertices: ArrayLike, faces: ArrayLike) -> None:
+        """From float32/float64 (n, 3) vertices and integer (m, 3) faces; ValueError names the
+        argument that is wrong (shape, dtype, a NaN, an index out of range)."""
+    @staticmethod
+    def load(path: Path, merge: bool = False, orient: bool = False) -> "Mesh":
+        """Reads .obj, .off, .ply or .stl; ``merge`` joins bit-identical vertices, ``orient``
+        makes the orientation consistent and outward (the CLI's --merge, --orient)."""
+    def save(self, path: Path) -> None:
+        """Writes .obj, .ply or .stl (by the extension)."""
+    @property
+    def vertices(self) -> F32:
+        """float32 (n, 3), a copy."""
+    @property
+    def faces(self) -> npt.NDArray[np.uint32]:
+        """uint32 (m, 3), a copy."""
+    @property
+    def vertex_count(self) -> int: ...
+    @property
+    def face_count(self) -> int: ...
+    def info(self) -> Dict[str, Any]:
+        """The keys of ``levelsets info --json`` (without ``mesh`` and ``ms``)."""
+
+class MeshDistance:
+    """A mesh prepared for exact queries (BVH; sign by ray parity or winding number)."""
+
+    def __init__(self, mesh: Mesh, sign: str = "auto") -> None:
+        """``sign``: "auto" (parity on a closed, consistently oriented, non-self-intersecting
+        mesh, else winding), "parity" or "winding"."""
+    @property
+    def sign(self) -> str:
+        """The method in use: "parity" or "winding"."""
+    @property
+    def reason(self) -> str:
+        """Why "auto" chose it."""
+    def signed_distance(self, points: ArrayLike) -> F32:
+        """float32 (n,): exact signed distance, mesh units, negative inside."""
+    def closest_points(self, points: ArrayLike) -> Tuple[F32, npt.NDArray[np.int64], npt.NDArray[np.uint8]]:
+        """(closest (n, 3), triangle (n,), feature (n,): 0 face, 1-3 edges ab/bc/ca, 4-6 corners a/b/c)."""
+    def contains(self, points: ArrayLike) -> npt.NDArray[np.bool_]:
+        """bool (n,): inside the mesh."""
+
+class SdfGrid:
+    """φ on a regular grid: sample (i, j, k) at origin + spacing·(i, j, k). Unpacks as
+    ``values, origin, spacing``."""
+
+    @property
+    def values(self) -> F32:
+        """float32 (nx, ny, nz), negative inside."""
+    @property
+    def vff(self) -> Optional[F32]:
+        """float32 (nx, ny, nz, 3): unit vector to the nearest surface point, or None."""
+    @property
+    def origin(self) -> F32:
+        """float32 (3,)."""
+    @property
+    def spacing(self) -> float: ...
+    @property
+    def dims(self) -> Tuple[int, int, int]: ...
+    @property
+    def sign(self) -> str: ...
+    def sample(self, points: ArrayLike, interp: str = "trilinear") -> F32:
+        """float32 (n,): interpolated φ ("trilinear" or "idw"), NaN outside the grid."""
+    def __iter__(self) -> Iterator[Any]: ...
+
+def sdf_grid(
+    mesh: Mesh,
+    samples_x: int = 64,
+    padding: Optional[float] = None,
+    vff: bool = False,
+    sign: str = "auto",
+    max_memory: Optional[int] = None,
+) -> SdfGrid:
+    """The exact grid of ``levelsets sdf --samples-x N`` on the box padded by ``padding`` mesh
+    units (default 5 % of the largest side); MemoryError above ``max_memory`` bytes (default a
+    quarter of physical memory)."""
+
+def diffcoords(mesh: Mesh) -> F32:
+    """float32 (n, 3): δ_i = v_i − the mean of its one-ring."""
+
+def smooth(
+    mesh: Mesh,
+    mode: str = "taubin",
+    lam: Optional[float] = None,
+    mu: Optional[float] = None,
+    iterations: int = 10,
+    schedule: Optional[str] = None,
+) -> Mesh:
+    """"shrink" (v − λδ), "inflate" (v + μδ, − λδ) or "taubin" (− λδ, + μδ), ``iterations``
+    times; defaults as the CLI's; ``schedule`` such as "10x0.1,0.5" sets λ per iteration."""
+
+class MeshCollider:
+    """Contact of B with A by the meshes (containment both ways, surface crossings)."""
+
+    def __init__(self, a: Mesh, b: Mesh, sign: str = "auto") -> None: ...
+    def query(
+        self,
+        scale: float = 1.0,
+        rotate: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+        translate: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+        k: float = 1.0,
+        indices: bool = False,
+    ) -> Dict[str, Any]:
+        """The dict of ``collide --method mesh --json``: ``mesh``, ``aabb_overlap``, ``force``, ``ms``."""
+
+class SdfCollider:
+    """Contact of B with A by A's baked grid and force field."""
+
+    def __init__(
+        self,
+        a: Mesh,
+        b: Mesh,
+        samples_x: int = 64,
+        padding: Optional[float] = None,
+        sign: str = "auto",
+        max_memory: Optional[int] = None,
+    ) -> None: ...
+    def query(
+        self,
+        scale: float = 1.0,
+        rotate: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+        translate: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+        interp: str = "trilinear",
+        k: float = 1.0,
+        indices: bool = False,
+    ) -> Dict[str, Any]:
+        """The dict of ``collide --method sdf --json --backend cpu``: ``sdf``, ``aabb_overlap``, ``force``, ``ms``."""
+
+def sample_points(mesh: Mesh, n: int, seed: int = 0) -> Tuple[F32, F32]:
+    """(points, normals), float32 (n, 3): uniform on the surface, as ``sample-points``."""
+
+def sample_sdf(
+    mesh: Mesh,
+    n: int = 250000,
+    near: float = 0.95,
+    sigma: Tuple[float, float] = (0.05, 0.0158),
+    normalize: str = "sphere",
+    seed: int = 0,
+    closest: bool = False,
+) -> Dict[str, F32]:
+    """DeepSDF samples with exact signed distances, the arrays of ``sample-sdf``'s .npz:
+    ``pos``/``neg`` (k, 4) = x, y, z, sdf in the normalised frame x_n = (x + offset)·scale,
+    ``scale``, ``offset``; with ``closest``, ``{pos,neg}_{closest,normals}`` (k, 3)."""

@@ -1,0 +1,176 @@
+//! `levelsets.MeshCollider` and `levelsets.SdfCollider`: contact of a moving mesh B with a central
+//! mesh A, by the meshes and by A's grid; each query returns the dict `collide --json` prints.
+
+use crate::arrays::json_to_py;
+use crate::distance::{check_memory, sign_method};
+use crate::mesh::PyMesh;
+use geometry::collide::force::exact_penalty;
+use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::grid::Interp;
+use geometry::grid::bake::bake;
+use geometry::grid::corner_table::CornerTable;
+use geometry::{GridSpec, Mesh, MeshDistance, Placement, Topology};
+use glam::Vec3;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use serde_json::json;
+use std::sync::Arc;
+use std::time::Instant;
+
+fn placement(scale: f32, rotate: [f32; 3], translate: [f32; 3]) -> PyResult<Placement> {
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(PyValueError::new_err(format!("scale: must be a positive number, got {scale}")));
+    }
+    let (r, t) = (Vec3::from(rotate), Vec3::from(translate));
+    if !r.is_finite() {
+        return Err(PyValueError::new_err("rotate: not finite"));
+    }
+    if !t.is_finite() {
+        return Err(PyValueError::new_err("translate: not finite"));
+    }
+    Ok(Placement { scale, rotation_deg: r, translation: t })
+}
+
+fn check_k(k: f32) -> PyResult<()> {
+    if k.is_finite() { Ok(()) } else { Err(PyValueError::new_err("k: must be a finite number")) }
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Contact of B with A by the meshes themselves: B's vertices inside A, A's inside B, and
+/// whether the surfaces cross; the penalty force from A's exact distances.
+#[pyclass(name = "MeshCollider", module = "levelsets")]
+pub struct PyMeshCollider {
+    inner: MeshCollider,
+    b: Arc<Mesh>,
+    build_ms: f64,
+}
+
+#[pymethods]
+impl PyMeshCollider {
+    #[new]
+    #[pyo3(signature = (a, b, sign = "auto"))]
+    fn new(py: Python<'_>, a: &PyMesh, b: &PyMesh, sign: &str) -> PyResult<Self> {
+        let sign = sign_method(sign)?;
+        let t = Instant::now();
+        let inner = py.detach(|| MeshCollider::new(a.mesh(), b.mesh(), sign));
+        Ok(PyMeshCollider { inner, b: b.inner.clone(), build_ms: ms_since(t) })
+    }
+
+    /// B scaled about its box centre, rotated (degrees about X, then Y, then Z, about that
+    /// centre) and translated: the dict of ``collide A B --method mesh --json`` (keys ``mesh``,
+    /// ``aabb_overlap``, ``force``, ``ms``); ``indices`` adds the inside vertices' indices.
+    #[pyo3(signature = (scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], k = 1.0, indices = false))]
+    fn query<'py>(
+        &mut self,
+        py: Python<'py>,
+        scale: f32,
+        rotate: [f32; 3],
+        translate: [f32; 3],
+        k: f32,
+        indices: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let p = placement(scale, rotate, translate)?;
+        check_k(k)?;
+        let (mc, b, build) = (&mut self.inner, &self.b, self.build_ms);
+        let v = py.detach(|| {
+            let t0 = Instant::now();
+            let mut c = MeshContact::default();
+            mc.query(&p, &mut c);
+            let ms = ms_since(t0);
+            let mut m = json!({"colliding": c.colliding, "b_in_a": c.b_in_a.len(), "a_in_b": c.a_in_b.len(),
+                               "touching": c.touching, "sign": mc.a().sign.to_string(), "ms": ms, "build_ms": build});
+            if indices {
+                m["b_in_a_indices"] = json!(c.b_in_a);
+                m["a_in_b_indices"] = json!(c.a_in_b);
+            }
+            let b_world: Vec<Vec3> = mc.b_world().collect();
+            let f = exact_penalty(mc.a(), &b_world, &c.b_in_a, k, b, &p);
+            json!({"mesh": m, "aabb_overlap": c.aabb_overlap,
+                   "force": {"total": f.total.to_array(), "point": f.point.to_array(), "torque": f.torque.to_array(),
+                             "k": k, "centroid": f.centroid.to_array(),
+                             "torque_about_centroid": f.torque_about_centroid.to_array(), "source": "exact"},
+                   "ms": {"total": ms_since(t0)}})
+        });
+        json_to_py(py, &v)
+    }
+}
+
+/// Contact of B with A by A's signed distance grid (baked once, with its force field): B's
+/// vertices where the interpolated φ is negative, and the penalty force F = −k·φ·VFF.
+#[pyclass(name = "SdfCollider", module = "levelsets")]
+pub struct PySdfCollider {
+    inner: SdfCollider,
+    bake_ms: f64,
+    dims: [u32; 3],
+}
+
+#[pymethods]
+impl PySdfCollider {
+    /// Bakes A's grid as ``collide --method sdf`` does (``samples_x``, ``padding`` in mesh units,
+    /// default 5 % of the largest side; ``sign``), on the CPU.
+    #[new]
+    #[pyo3(signature = (a, b, samples_x = 64, padding = None, sign = "auto", max_memory = None))]
+    fn new(
+        py: Python<'_>,
+        a: &PyMesh,
+        b: &PyMesh,
+        samples_x: u32,
+        padding: Option<f32>,
+        sign: &str,
+        max_memory: Option<u64>,
+    ) -> PyResult<Self> {
+        let sign = sign_method(sign)?;
+        let ma = a.mesh();
+        let spec = GridSpec::for_bounds(&ma.bounds(), samples_x, padding)
+            .map_err(|e| PyValueError::new_err(format!("samples_x/padding: {e}")))?;
+        check_memory(spec.bytes_needed(true) + CornerTable::bytes_for(&spec), max_memory, "A's grid")?;
+        let t = Instant::now();
+        let inner = py.detach(|| {
+            let md = MeshDistance::with_topology(ma, sign, &Topology::of(ma));
+            SdfCollider::new(bake(&md, spec, true, &|_| {}), ma.bounds(), b.mesh())
+        });
+        Ok(PySdfCollider { inner, bake_ms: ms_since(t), dims: spec.dims.to_array() })
+    }
+
+    /// The dict of ``collide A B --method sdf --json --backend cpu`` (keys ``sdf``,
+    /// ``aabb_overlap``, ``force``, ``ms``); ``interp`` is ``"trilinear"`` or ``"idw"``.
+    #[pyo3(signature = (scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], interp = "trilinear", k = 1.0, indices = false))]
+    #[allow(clippy::too_many_arguments)]
+    fn query<'py>(
+        &mut self,
+        py: Python<'py>,
+        scale: f32,
+        rotate: [f32; 3],
+        translate: [f32; 3],
+        interp: &str,
+        k: f32,
+        indices: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let p = placement(scale, rotate, translate)?;
+        check_k(k)?;
+        let interp: Interp = interp.parse().map_err(|e| PyValueError::new_err(format!("interp: {e}")))?;
+        let (sc, bake_ms, dims) = (&mut self.inner, self.bake_ms, self.dims);
+        let v = py.detach(|| {
+            let t0 = Instant::now();
+            let mut c = SdfContact::default();
+            sc.query(&p, interp, k, &mut c);
+            let ms = ms_since(t0);
+            let mut s = json!({"colliding": !c.b_in_a.is_empty(), "b_in_a": c.b_in_a.len(), "ms": ms,
+                               "bake_ms": bake_ms, "cached": false, "gpu_setup_ms": 0.0,
+                               "interp": format!("{interp:?}").to_lowercase(), "backend": "cpu", "dims": dims});
+            if indices {
+                s["b_in_a_indices"] = json!(c.b_in_a);
+            }
+            json!({"sdf": s, "aabb_overlap": c.aabb_overlap,
+                   "force": {"total": c.total.to_array(), "point": c.point.to_array(), "torque": c.torque.to_array(),
+                             "k": k, "centroid": c.centroid.to_array(),
+                             "torque_about_centroid": c.torque_about_centroid.to_array(), "source": "sdf"},
+                   "ms": {"total": ms_since(t0)}})
+        });
+        json_to_py(py, &v)
+    }
+}

@@ -1,0 +1,28 @@
+//! The `levelsets._levelsets` extension module: levelsets' geometry crate for Python, numpy in
+//! and out. It wraps; the computing is the geometry crate's, so every value equals the CLI's.
+//! Long calls release the GIL and run on all cores (rayon; `RAYON_NUM_THREADS` caps them).
+
+mod arrays;
+mod collide;
+mod distance;
+mod mesh;
+mod samples;
+mod smooth;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _levelsets(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<mesh::PyMesh>()?;
+    m.add_class::<distance::PyMeshDistance>()?;
+    m.add_class::<distance::PySdfGrid>()?;
+    m.add_class::<collide::PyMeshCollider>()?;
+    m.add_class::<collide::PySdfCollider>()?;
+    m.add_function(wrap_pyfunction!(distance::sdf_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(smooth::diffcoords, m)?)?;
+    m.add_function(wrap_pyfunction!(smooth::smooth, m)?)?;
+    m.add_function(wrap_pyfunction!(samples::sample_points, m)?)?;
+    m.add_function(wrap_pyfunction!(samples::sample_sdf, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,123 @@
+//! `levelsets.Mesh`: a triangle mesh, from a file or from numpy arrays.
+
+use crate::arrays::{json_to_py, rows3, triangles};
+use geometry::io::{read_mesh, write_mesh};
+use geometry::{Mesh, Topology};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+use pyo3::prelude::*;
+use serde_json::json;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// A triangle mesh: float32 vertex positions and counter-clockwise (seen from outside) triangles.
+///
+/// ``Mesh(vertices, faces)`` takes a float32 or float64 array of shape (n, 3) and an integer
+/// array of shape (m, 3); ``Mesh.load(path)`` reads OBJ, OFF, PLY or STL as the CLI does.
+#[pyclass(name = "Mesh", module = "levelsets", frozen)]
+pub struct PyMesh {
+    pub inner: Arc<Mesh>,
+}
+
+impl PyMesh {
+    pub fn mesh(&self) -> &Mesh {
+        &self.inner
+    }
+}
+
+/// A geometry error as a Python `ValueError`.
+pub fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+#[pymethods]
+impl PyMesh {
+    #[new]
+    fn new(vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let positions = crate::arrays::points(vertices, "vertices")?.as_slice().to_vec();
+        let tris = triangles(faces, "faces", positions.len())?;
+        let mesh = Mesh::new(positions, tris).map_err(|e| PyValueError::new_err(format!("Mesh: {e}")))?;
+        Ok(PyMesh { inner: Arc::new(mesh) })
+    }
+
+    /// Reads a mesh file (.obj, .off, .ply, .stl). ``merge`` joins vertices with bit-identical
+    /// positions (STL files need it to be closed); ``orient`` turns triangles to a consistent,
+    /// outward orientation: the CLI's ``--merge`` and ``--orient``.
+    #[staticmethod]
+    #[pyo3(signature = (path, merge = false, orient = false))]
+    fn load(py: Python<'_>, path: PathBuf, merge: bool, orient: bool) -> PyResult<Self> {
+        if !path.exists() {
+            return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
+        }
+        let mesh = py.detach(|| -> Result<Mesh, String> {
+            let mut m = read_mesh(&path).map_err(|e| e.to_string())?;
+            if merge {
+                m = m.merged_duplicates().0;
+            }
+            if orient {
+                m = geometry::mesh::orient::orient_consistently(&m).0;
+            }
+            Ok(m)
+        });
+        Ok(PyMesh { inner: Arc::new(mesh.map_err(PyValueError::new_err)?) })
+    }
+
+    /// Writes the mesh (.obj, .ply or .stl by the extension).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| write_mesh(&path, &self.inner, None)).map_err(value_error)
+    }
+
+    /// float32 (n, 3): the vertex positions (a copy).
+    #[getter]
+    fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        rows3(py, &self.inner.positions)
+    }
+
+    /// uint32 (m, 3): the triangles' vertex indices (a copy).
+    #[getter]
+    fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u32>>> {
+        let flat: Vec<u32> = self.inner.triangles.iter().flatten().copied().collect();
+        PyArray1::from_vec(py, flat).reshape([self.inner.triangles.len(), 3])
+    }
+
+    /// Number of vertices.
+    #[getter]
+    fn vertex_count(&self) -> usize {
+        self.inner.vertex_count()
+    }
+
+    /// Number of triangles.
+    #[getter]
+    fn face_count(&self) -> usize {
+        self.inner.triangle_count()
+    }
+
+    /// What ``levelsets info --json`` reports, as a dict: counts, closedness, boundary and
+    /// non-manifold edges, components, degenerate and duplicate faces, self-intersecting pairs,
+    /// volume, area, Euler characteristic, genus (None when open), bbox.
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let mesh = &self.inner;
+        let v = py.detach(|| {
+            let topo = Topology::of(mesh);
+            let bvh = geometry::bvh::MeshBvh::new(mesh);
+            let self_intersections = geometry::query::self_intersection::count_self_intersections(&bvh, usize::MAX);
+            let b = mesh.bounds();
+            json!({
+                "vertices": mesh.vertex_count(), "faces": mesh.triangle_count(), "edges": topo.edges,
+                "closed": topo.closed, "boundary_edges": topo.boundary_edges,
+                "nonmanifold_edges": topo.nonmanifold_edges, "nonmanifold_vertices": topo.nonmanifold_vertices,
+                "inconsistent_edges": topo.inconsistent_edges, "isolated_vertices": topo.isolated_vertices,
+                "components": topo.components, "degenerate_faces": topo.degenerate_faces,
+                "duplicate_faces": topo.duplicate_faces, "self_intersections": self_intersections,
+                "consistently_oriented": topo.inconsistent_edges == 0, "volume": mesh.signed_volume(),
+                "area": mesh.area(), "euler": topo.euler, "genus": topo.genus,
+                "bbox": {"min": b.min.to_array(), "max": b.max.to_array()},
+            })
+        });
+        json_to_py(py, &v)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Mesh({} vertices, {} faces)", self.inner.vertex_count(), self.inner.triangle_count())
+    }
+}
