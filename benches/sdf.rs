@@ -38,6 +38,16 @@ fn bench(c: &mut Criterion) {
             g.bench_function(format!("exact_winding/{n}"), |b| {
                 b.iter(|| black_box(bake(&winding, spec, false, &|_| {})))
             });
+            // What `levelsets sdf` and the Python `sdf_grid` do from a loaded mesh: topology,
+            // the BVH with `auto` signs, the bake (the Python call's overhead is measured
+            // against this).
+            g.bench_function(format!("grid_from_mesh/{n}"), |b| {
+                b.iter(|| {
+                    let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
+                    let md = MeshDistance::with_topology(&m, SignMethod::Auto, &geometry::Topology::of(&m));
+                    black_box(bake(&md, spec, false, &|_| {}))
+                })
+            });
             g.bench_function(format!("nearest_vertex/{n}"), |b| {
                 b.iter(|| black_box(bake_nearest_vertex(&nv, spec, false, &|_| {})))
             });

@@ -1,7 +1,7 @@
 //! `levelsets.Mesh`: a triangle mesh, from a file or from numpy arrays.
 
 use crate::arrays::{json_to_py, rows3, triangles};
-use geometry::io::{read_mesh, write_mesh};
+use geometry::io::{Format, parse_mesh, read_mesh, write_mesh};
 use geometry::{Mesh, Topology};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
@@ -23,6 +23,17 @@ impl PyMesh {
     pub fn mesh(&self) -> &Mesh {
         &self.inner
     }
+}
+
+/// `m` with bit-identical vertices merged and the orientation mended, as asked.
+fn mended(mut m: Mesh, merge: bool, orient: bool) -> Mesh {
+    if merge {
+        m = m.merged_duplicates().0;
+    }
+    if orient {
+        m = geometry::mesh::orient::orient_consistently(&m).0;
+    }
+    m
 }
 
 /// A geometry error as a Python `ValueError`.
@@ -49,17 +60,21 @@ impl PyMesh {
         if !path.exists() {
             return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
         }
-        let mesh = py.detach(|| -> Result<Mesh, String> {
-            let mut m = read_mesh(&path).map_err(|e| e.to_string())?;
-            if merge {
-                m = m.merged_duplicates().0;
-            }
-            if orient {
-                m = geometry::mesh::orient::orient_consistently(&m).0;
-            }
-            Ok(m)
+        let mesh = py.detach(|| read_mesh(&path).map(|m| mended(m, merge, orient)));
+        Ok(PyMesh { inner: Arc::new(mesh.map_err(value_error)?) })
+    }
+
+    /// Parses the bytes of a mesh file; ``name`` (a file name such as ``"bunny.obj"``) gives the
+    /// format by its extension and names the file in errors. ``merge`` and ``orient`` as in
+    /// :meth:`load`.
+    #[staticmethod]
+    #[pyo3(signature = (data, name, merge = false, orient = false))]
+    fn from_bytes(py: Python<'_>, data: &[u8], name: PathBuf, merge: bool, orient: bool) -> PyResult<Self> {
+        let mesh = py.detach(|| {
+            let format = Format::from_path(&name)?;
+            parse_mesh(data, format).map_err(|e| e.in_file(&name)).map(|m| mended(m, merge, orient))
         });
-        Ok(PyMesh { inner: Arc::new(mesh.map_err(PyValueError::new_err)?) })
+        Ok(PyMesh { inner: Arc::new(mesh.map_err(value_error)?) })
     }
 
     /// Writes the mesh (.obj, .ply or .stl by the extension).

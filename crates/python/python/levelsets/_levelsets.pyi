@@ -22,6 +22,9 @@ class Mesh:
     def load(path: Path, merge: bool = False, orient: bool = False) -> "Mesh":
         """Reads .obj, .off, .ply or .stl; ``merge`` joins bit-identical vertices, ``orient``
         makes the orientation consistent and outward (the CLI's --merge, --orient)."""
+    @staticmethod
+    def from_bytes(data: bytes, name: str, merge: bool = False, orient: bool = False) -> "Mesh":
+        """Parses a mesh file's bytes; ``name``'s extension gives the format."""
     def save(self, path: Path) -> None:
         """Writes .obj, .ply or .stl (by the extension)."""
     @property
