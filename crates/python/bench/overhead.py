@@ -61,19 +61,23 @@ def bench_points(mesh):
     return (lo + size * r).astype(np.float32)
 
 
-def criterion_median_s(name):
+def criterion_s(name):
+    """(median, fastest) seconds per iteration of criterion's last run of `name`."""
     est = json.loads((CRITERION / name / "new" / "estimates.json").read_text())
-    return est["median"]["point_estimate"] / 1e9
+    sample = json.loads((CRITERION / name / "new" / "sample.json").read_text())
+    fastest = min(t / i for t, i in zip(sample["times"], sample["iters"]))
+    return est["median"]["point_estimate"] / 1e9, fastest / 1e9
 
 
-def time_median(f, samples):
-    f()  # warm-up
+def time_s(f, samples):
+    """(median, fastest) seconds of `samples` calls after a warm-up."""
+    f()
     ts = []
     for _ in range(samples):
         t = time.perf_counter()
         f()
         ts.append(time.perf_counter() - t)
-    return statistics.median(ts)
+    return statistics.median(ts), min(ts)
 
 
 def main():
@@ -91,7 +95,7 @@ def main():
         "signed_distance_1e5": lambda: md.signed_distance(pts),
         "sdf_grid_128": lambda: ls.sdf_grid(mesh, 128),
     }
-    rows = {k: {"rust_s": [], "python_s": []} for k in calls}
+    rows = {k: {"rust_s": [], "python_s": [], "rust_fastest_s": [], "python_fastest_s": []} for k in calls}
     for r in range(a.rounds):
         if not a.no_cargo:
             flt = "sdf/armadillo.off/(points_1e5_random|grid_from_mesh/128)$"
@@ -100,16 +104,26 @@ def main():
                 cwd=REPO, check=True, stdout=subprocess.DEVNULL,
             )
         for k, f in calls.items():
-            rows[k]["rust_s"].append(criterion_median_s(BENCHES[k]))
-            rows[k]["python_s"].append(time_median(f, a.samples))
+            for side, (med, fast) in (("rust", criterion_s(BENCHES[k])), ("python", time_s(f, a.samples))):
+                rows[k][f"{side}_s"].append(med)
+                rows[k][f"{side}_fastest_s"].append(fast)
         print(f"round {r + 1}: " + ", ".join(
             f"{k} rust {rows[k]['rust_s'][-1] * 1e3:.2f} ms python {rows[k]['python_s'][-1] * 1e3:.2f} ms" for k in calls
         ), file=sys.stderr)
     out = {}
     for k, v in rows.items():
         ratios = [p / q for p, q in zip(v["python_s"], v["rust_s"])]
-        out[k] = {**v, "ratio": ratios, "median_ratio": statistics.median(ratios)}
-        print(f"{k}: Python / Rust = {statistics.median(ratios):.3f} (rounds {', '.join(f'{x:.3f}' for x in ratios)})")
+        fastest = min(v["python_fastest_s"]) / min(v["rust_fastest_s"])
+        out[k] = {**v, "ratio": ratios, "median_ratio": statistics.median(ratios), "fastest_ratio": fastest}
+        print(
+            f"{k}: Python / Rust: medians {statistics.median(ratios):.3f} (rounds {', '.join(f'{x:.3f}' for x in ratios)}), "
+            f"fastest calls {fastest:.3f} ({min(v['python_fastest_s']) * 1e3:.2f} / {min(v['rust_fastest_s']) * 1e3:.2f} ms)"
+        )
+    # The fixed cost of a call: one point (argument checks, the GIL released and taken back, the result array).
+    one = pts[:1]
+    fixed = time_s(lambda: md.signed_distance(one), 2000)[1]
+    out["one_point_call_s"] = fixed
+    print(f"a one-point signed_distance call: {fixed * 1e6:.1f} us")
     if a.json:
         a.json.write_text(json.dumps(out, indent=2))
 

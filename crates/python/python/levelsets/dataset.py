@@ -119,8 +119,11 @@ def compute(data: bytes, name: str, s: Settings) -> Tuple[bytes, Dict[str, Any]]
     return buf.getvalue(), facts
 
 
-def _task(data: bytes, name: str, settings: Dict[str, Any]) -> Dict[str, Any]:
-    """A worker's whole job: never raises, so one bad mesh cannot stop the run."""
+def _task(data: bytes, name: str, settings: Dict[str, Any], threads: Optional[int] = None) -> Dict[str, Any]:
+    """A worker's whole job: never raises, so one bad mesh cannot stop the run. ``threads`` sizes
+    a fresh worker's thread pool (it is built at the worker's first parallel call)."""
+    if threads is not None:
+        _init_worker(threads)
     t0 = time.perf_counter()
     try:
         npz, facts = compute(data, name, Settings(**settings))
@@ -209,11 +212,9 @@ def _ray(
     import ray
 
     if not ray.is_initialized():
-        kwargs: Dict[str, Any] = dict(
-            include_dashboard=False,
-            logging_level="warning",
-            runtime_env={"env_vars": {"RAYON_NUM_THREADS": str(threads)}},
-        )
+        # The thread count travels with each task rather than as a runtime_env, so Ray's
+        # prestarted workers take the tasks (a runtime_env would start workers of its own).
+        kwargs: Dict[str, Any] = dict(include_dashboard=False, logging_level="warning")
         if address:
             ray.init(address=address, **kwargs)
         else:
@@ -230,7 +231,7 @@ def _ray(
             except StopIteration:
                 exhausted = True
                 break
-            pending[remote.remote(data, rel, settings)] = rel
+            pending[remote.remote(data, rel, settings, threads)] = rel
         if not pending:
             break
         done, _ = ray.wait(list(pending), num_returns=1)
