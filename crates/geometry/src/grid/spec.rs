@@ -118,6 +118,20 @@ impl GridSpec {
     }
 }
 
+/// MemTotal from /proc/meminfo in bytes, or 8 GiB when it cannot be read: the base of the
+/// default memory limit (a quarter of it) that the grid commands and bindings check a grid's
+/// [`GridSpec::bytes_needed`] against before allocating.
+pub fn physical_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemTotal:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
+        .map_or(8 << 30, |kb| kb * 1024)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,18 +147,4 @@ mod tests {
         assert!((g.origin - Vec3::splat(-0.1)).length() < 1e-7);
         assert!(GridSpec::for_bounds(&b, 1, None).is_err());
     }
-}
-
-/// MemTotal from /proc/meminfo in bytes, or 8 GiB when it cannot be read: the base of the
-/// default memory limit (a quarter of it) that the grid commands and bindings check a grid's
-/// [`GridSpec::bytes_needed`] against before allocating.
-pub fn physical_memory() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("MemTotal:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
-        })
-        .map_or(8 << 30, |kb| kb * 1024)
 }
