@@ -28,13 +28,22 @@ fn bench(c: &mut Criterion) {
         }
     };
     let adapter = ctx.info.name.replace(' ', "_");
+    // benches/gpu.sh names the card and driver from this line.
+    eprintln!(
+        "ADAPTER\t{}\t{:?}\t{:?}\t{}\t{}",
+        ctx.info.name, ctx.info.backend, ctx.info.device_type, ctx.info.driver, ctx.info.driver_info
+    );
     let big: u32 = std::env::var("LEVELSETS_BENCH_GPU_SAMPLES").ok().and_then(|s| s.parse().ok()).unwrap_or(128);
 
     let a = asset("armadillo.off");
     let md = MeshDistance::new(&a, SignMethod::Parity);
     let baker = GpuBaker::new(&ctx, &md).unwrap();
     let mut g = c.benchmark_group(format!("gpu/{adapter}/bake_armadillo"));
-    for n in [64, big] {
+    let mut sizes = vec![64, 128];
+    if big > 128 {
+        sizes.push(big);
+    }
+    for n in sizes {
         let spec = GridSpec::for_bounds(&a.bounds(), n, None).unwrap();
         g.throughput(Throughput::Elements(spec.len().unwrap() as u64));
         g.bench_function(format!("gpu/{n}"), |b| b.iter(|| black_box(baker.bake(spec, false).unwrap())));
