@@ -121,6 +121,12 @@ def peer_sdf(v, f, pts, which):
         p = pts.astype(np.float64)
         t, d = timed(lambda: igl.signed_distance(p, v, f, sign_type=igl.SIGNED_DISTANCE_TYPE_PSEUDONORMAL)[0], 1)
         return t, d
+    if which == "libigl_winding":
+        import igl
+
+        p = pts.astype(np.float64)
+        t, d = timed(lambda: igl.signed_distance(p, v, f, sign_type=igl.SIGNED_DISTANCE_TYPE_WINDING_NUMBER)[0], 1)
+        return t, d
     raise ValueError(which)
 
 
@@ -142,39 +148,51 @@ def references(v, f, pts, idx):
 
     p = pts[idx].astype(np.float64)
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    dist = np.concatenate([np.min(point_triangle_distance(p[k : k + 8], a, b, c), axis=1) for k in range(0, len(p), 8)])
+    step = max(1, 600_000 // len(f))  # points a chunk: the temporaries stay near 100 MB
+    dist = np.concatenate([np.min(point_triangle_distance(p[k : k + step], a, b, c), axis=1) for k in range(0, len(p), step)])
     w = igl.winding_number(v, f, p)
     return dist, w > 0.5
 
 
-def part_sdf(b, rounds, quick, out):
+def part_sdf(b, rounds, quick, out, dragon):
+    """Whole grids, ours (criterion) then each peer on our exact sample points; exactness of
+    every answer on a subset against brute force and the winding number."""
     import levelsets as ls
 
-    meshes = ["bunny.off"] if quick else ["armadillo.off", "bunny.off"]
+    cases = [("bunny.off", ASSETS / "bunny.off", "sdf", "sdf/bunny.off", "exact_parity", {})]
+    if not quick:
+        cases.insert(0, ("armadillo.off", ASSETS / "armadillo.off", "sdf", "sdf/armadillo.off", "exact_parity", {}))
+        if dragon:
+            env = {"LEVELSETS_DRAGON_DIR": str(Path(dragon).resolve())}
+            cases.append(("dragon (871k)", Path(dragon) / "dragon_vrip.ply", "scaling", "scaling/mesh", "dragon_res1_871414", env))
     sizes = [64] if quick else [64, 128]
-    peers = ["pysdf", "open3d", "libigl_pseudonormal"]
     rows = {}
-    for name in meshes:
-        v, f = load(name)
+    for name, path, bench, group, fn, env in cases:
+        m = ls.Mesh.load(path)
+        v, f = m.vertices.astype(np.float64), m.faces.astype(np.int64)
         diag = float(np.linalg.norm(v.max(0) - v.min(0)))
         for n in sizes:
-            pts, dims = grid_points(v, n)
+            pts, _ = grid_points(v, n)
+            # libigl's exact winding-number SDF takes minutes beyond the small grids: 64 only.
+            peers = ["pysdf", "open3d", "libigl_pseudonormal"] + (["libigl_winding"] if n == 64 and len(f) < 100_000 else [])
             key = f"{name}/{n}"
             r = rows.setdefault(key, {"samples": len(pts), "ours_s": [], **{p + "_s": [] for p in peers}})
             vals = {}
             for _ in range(rounds):
-                b.run("sdf", f"sdf/{name}/exact_parity/{n}$")
-                r["ours_s"].append(Bench.median_s(f"sdf/{name}", f"exact_parity/{n}"))
+                b.run(bench, f"{group}/{fn}/{n}$", env)
+                r["ours_s"].append(Bench.median_s(group, f"{fn}/{n}"))
                 for p in peers:
                     t, vals[p] = peer_sdf(v, f, pts, p)
                     r[p + "_s"].append(t)
-            ours = ls.sdf_grid(ls.Mesh(v, f), n).values.reshape(-1).astype(np.float64)
-            assert ours.size == len(pts), (ours.size, len(pts), dims)
-            # Exactness on 400 random samples and the 400 nearest the surface.
+            g = ls.sdf_grid(m, n)
+            ours = g.values.reshape(-1).astype(np.float64)
+            r["sign"] = g.sign
+            # Exactness on k random samples and the k nearest the surface.
+            k = 100 if (quick or len(f) > 100_000) else 400
             rng = np.random.default_rng(0)
-            near = np.argsort(np.abs(ours))[:400]
-            idx = np.concatenate([rng.choice(len(pts), 400, replace=False), near])
+            idx = np.concatenate([rng.choice(len(pts), k, replace=False), np.argsort(np.abs(ours))[:k]])
             ref, inside = references(v, f, pts, idx)
+            r["checked"] = len(idx)
             r["exactness"] = {"ours": exactness(ours[idx], ref, inside, diag)}
             for p in peers:
                 r["exactness"][p] = exactness(vals[p][idx], ref, inside, diag)
@@ -203,7 +221,7 @@ def part_taubin(b, rounds, quick, out):
     rows = {}
     for name in ["bunny.off"] if quick else ["armadillo.off", "bunny.off"]:
         v, f = load(name)
-        r = rows.setdefault(name, {k: [] for k in ["ours_iter_s", "trimesh_iter_s", "open3d_iter_s",
+        r = rows.setdefault(name, {k: [] for k in ["ours_iter_s", "trimesh_iter_s", "open3d_iter_s", "pymeshlab_iter_s",
                                                     "ours_adj_s", "trimesh_adj_s", "open3d_adj_s"]})
         for _ in range(rounds):
             b.run("taubin", f"taubin/{name}/(lambda_mu_iteration|adjacency)$")
@@ -218,6 +236,14 @@ def part_taubin(b, rounds, quick, out):
             om = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(f.astype(np.int32)))
             r["open3d_iter_s"].append(
                 timed(lambda: om.filter_smooth_taubin(number_of_iterations=10, lambda_filter=0.5, mu=-0.53), 3)[0] / 10
+            )
+            import pymeshlab
+
+            ms = pymeshlab.MeshSet()
+            ms.add_mesh(pymeshlab.Mesh(v, f))
+            # stepsmoothnum = 10 λ|μ steps (MeshLab's Taubin step is one λ pass and one μ pass).
+            r["pymeshlab_iter_s"].append(
+                timed(lambda: ms.apply_coord_taubin_smoothing(lambda_=0.5, mu=-0.53, stepsmoothnum=10), 3)[0] / 10
             )
             r["trimesh_adj_s"].append(timed(lambda: trimesh.Trimesh(v, f, process=False).vertex_neighbors, 3)[0])
 
@@ -309,7 +335,7 @@ def part_scaling(b, rounds, quick, out, dragon):
         fid = f"{name}_{m.face_count}"
         s = SDF(m.vertices, m.faces)
         pts, _ = grid_points(m.vertices.astype(np.float64), n)
-        meshes[name] = {"faces": m.face_count, "ours_s": Bench.median_s("scaling/mesh_128", fid),
+        meshes[name] = {"faces": m.face_count, "ours_s": Bench.median_s("scaling/mesh", f"{fid}/{n}"),
                         "pysdf_s": timed(lambda: s(pts), 3)[0], "sign": ls.MeshDistance(m).sign}
     out["scaling"] = {"grid": grid, "mesh": meshes, "mesh_samples_x": n}
 
@@ -324,8 +350,8 @@ PEAK_SNIPPETS = {
 
 
 def part_memory(quick, out, exe):
-    """Peak RSS of one 256 grid of armadillo (128 in quick mode), each in a fresh process."""
-    n = 128 if quick else 256
+    """Peak RSS of one 256 grid of armadillo (64 in quick mode), each in a fresh process."""
+    n = 64 if quick else 256
     rows = {}
     r = subprocess.run([sys.executable, "-c", (
         "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL); "
@@ -425,19 +451,22 @@ def markdown(res, meta, made):
          + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()) + ".", ""]
     if "sdf" in res:
         L += ["## Exact SDF grids", "",
-              "Time of one whole grid (build of each side's search structure excluded, libigl's included in its call);"
-              " exactness on 800 samples a grid (400 random, the 400 nearest the surface): the largest distance error"
-              " against brute force over every triangle, over the box diagonal, and sign disagreements against libigl's"
-              " exact winding number.", "",
-              "| mesh / samples-x | samples | levelsets s | pysdf | Open3D (nsamples=3) | libigl pseudonormal | max error / diag (ours, pysdf, Open3D, libigl) | sign errors (same order) |",
+              "Time of one whole grid at our sample points (each side's search structure built outside the timing; libigl builds its"
+              " tree inside its call); exactness on a subset of every grid (random samples and as many nearest the surface): the"
+              " largest distance error against brute force over every triangle (numpy, float64), over the box diagonal, and sign"
+              " disagreements against libigl's exact winding number (> ½ inside). pysdf answers + inside; it is negated here.", "",
+              "| mesh / samples-x | samples | our signs | levelsets s | pysdf | Open3D (nsamples=3) | libigl pseudonormal | libigl winding number |",
               "|---|---|---|---|---|---|---|---|"]
         for k, r in res["sdf"].items():
+            w = ratio(r["libigl_winding_s"], r["ours_s"]) if "libigl_winding_s" in r else "—"
+            L.append(f"| {k} | {r['samples']:,} | {r['sign']} | {spread(r['ours_s'])} | {ratio(r['pysdf_s'], r['ours_s'])} | "
+                     f"{ratio(r['open3d_s'], r['ours_s'])} | {ratio(r['libigl_pseudonormal_s'], r['ours_s'])} | {w} |")
+        L += ["", "| mesh / samples-x | checked | levelsets: max error / diag, sign errors | pysdf | Open3D | libigl pseudonormal | libigl winding number |",
+              "|---|---|---|---|---|---|---|"]
+        for k, r in res["sdf"].items():
             e = r["exactness"]
-            order = ["ours", "pysdf", "open3d", "libigl_pseudonormal"]
-            L.append(f"| {k} | {r['samples']:,} | {spread(r['ours_s'])} | {ratio(r['pysdf_s'], r['ours_s'])} | "
-                     f"{ratio(r['open3d_s'], r['ours_s'])} | {ratio(r['libigl_pseudonormal_s'], r['ours_s'])} | "
-                     + ", ".join(f"{e[p]['max_err_over_diag']:.1e}" for p in order) + " | "
-                     + ", ".join(str(e[p]["sign_errors"]) for p in order) + " |")
+            cell = lambda p: f"{e[p]['max_err_over_diag']:.1e}, {e[p]['sign_errors']}" if p in e else "—"
+            L.append(f"| {k} | {r['checked']} | {cell('ours')} | {cell('pysdf')} | {cell('open3d')} | {cell('libigl_pseudonormal')} | {cell('libigl_winding')} |")
         L += [""]
         if "sdf_ratios.png" in made:
             L += ["![peer time over ours](img/sdf_ratios.png)", ""]
@@ -448,10 +477,10 @@ def markdown(res, meta, made):
                      f"{ratio(r['libigl_pseudonormal_s'], r['ours_s'])} |")
         L += [""]
     if "taubin" in res:
-        L += ["## Taubin and adjacency", "", "One λ|μ iteration (two passes) and the one-ring adjacency build. pymeshlab is not in the venv (no wheel for this Python pinned yet).", "",
-              "| mesh | levelsets iteration s | trimesh | Open3D | levelsets adjacency s | trimesh | Open3D |", "|---|---|---|---|---|---|---|"]
+        L += ["## Taubin and adjacency", "", "One λ|μ iteration (two passes) and the one-ring adjacency build (trimesh: `vertex_neighbors`, Open3D: `compute_adjacency_list`).", "",
+              "| mesh | levelsets iteration s | trimesh | Open3D | pymeshlab | levelsets adjacency s | trimesh | Open3D |", "|---|---|---|---|---|---|---|---|"]
         for k, r in res["taubin"].items():
-            L.append(f"| {k} | {spread(r['ours_iter_s'])} | {ratio(r['trimesh_iter_s'], r['ours_iter_s'])} | {ratio(r['open3d_iter_s'], r['ours_iter_s'])} | "
+            L.append(f"| {k} | {spread(r['ours_iter_s'])} | {ratio(r['trimesh_iter_s'], r['ours_iter_s'])} | {ratio(r['open3d_iter_s'], r['ours_iter_s'])} | {ratio(r['pymeshlab_iter_s'], r['ours_iter_s'])} | "
                      f"{spread(r['ours_adj_s'])} | {ratio(r['trimesh_adj_s'], r['ours_adj_s'])} | {ratio(r['open3d_adj_s'], r['ours_adj_s'])} |")
         L += [""]
     if "contains" in res:
@@ -498,7 +527,7 @@ def markdown(res, meta, made):
     L += ["## Not in this report", "",
           "- The GPU: `benches/gpu.sh` writes `benches/RESULTS-gpu.md` on a machine with a real GPU; none has run here yet (lavapipe figures are a software driver's).",
           "- Rust peers (`mesh_to_sdf` crate, parry3d): their figures on this machine class are in `../shared/PEERS.md` (6a, 2); they are not built here.",
-          "- pymeshlab: not installed in the report's venv.", "", END]
+          "", END]
     return "\n".join(L) + "\n"
 
 
@@ -518,7 +547,7 @@ def main():
     res = {"notes": {}}
     t0 = time.time()
     for name, fn in [
-        ("sdf", lambda: part_sdf(b, rounds, a.quick, res)),
+        ("sdf", lambda: part_sdf(b, rounds, a.quick, res, a.dragon)),
         ("points", lambda: part_points(b, rounds, a.quick, res)),
         ("taubin", lambda: part_taubin(b, rounds, a.quick, res)),
         ("contains", lambda: part_contains(b, rounds, a.quick, res)),
@@ -533,7 +562,8 @@ def main():
             print(f"report: {name} done in {time.time() - t:.0f} s", file=sys.stderr)
     if "python" in parts:
         o = REPO / "target" / "python_overhead.json"
-        subprocess.run([sys.executable, str(REPO / "crates/python/bench/overhead.py"), "--rounds", str(rounds), "--json", str(o)], check=True)
+        subprocess.run([sys.executable, str(REPO / "crates/python/bench/overhead.py"), "--rounds", str(rounds),
+                        "--samples", "5" if a.quick else "30", "--json", str(o)], check=True, stdout=subprocess.DEVNULL)
         ov = json.loads(o.read_text())
         res["notes"]["Python call overhead"] = (
             "`crates/python/bench/overhead.py` (criterion and the Python call alternating): fastest Python / fastest Rust "
@@ -553,6 +583,7 @@ def main():
     meta = {"quick": a.quick, "rounds": rounds, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(), "flags": " ".join(simd) or "no AVX2",
             "versions": {p: version(p) for p in ("numpy", "scipy", "trimesh", "open3d-cpu", "libigl", "pysdf")}}
+    meta["versions"]["pymeshlab"] = version("pymeshlab")
     meta["versions"]["rustc"] = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.split()[1]
     text = markdown(res, meta, made)
     old = RESULTS.read_text() if RESULTS.exists() else ""
