@@ -4,7 +4,7 @@
 use crate::arrays::json_to_py;
 use crate::distance::{check_memory, sign_method};
 use crate::mesh::PyMesh;
-use geometry::collide::force::exact_penalty;
+use geometry::collide::force::{PenaltySummary, exact_penalty};
 use geometry::collide::mesh::{MeshCollider, MeshContact};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
@@ -34,6 +34,13 @@ fn placement(scale: f32, rotate: [f32; 3], translate: [f32; 3]) -> PyResult<Plac
 
 fn check_k(k: f32) -> PyResult<()> {
     if k.is_finite() { Ok(()) } else { Err(PyValueError::new_err("k: must be a finite number")) }
+}
+
+/// The `force` object of `collide --json`.
+fn force_json(f: &PenaltySummary, k: f32, source: &str) -> serde_json::Value {
+    json!({"total": f.total.to_array(), "point": f.point.to_array(), "torque": f.torque.to_array(), "k": k,
+           "centroid": f.centroid.to_array(), "torque_about_centroid": f.torque_about_centroid.to_array(),
+           "source": source})
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -89,10 +96,7 @@ impl PyMeshCollider {
             }
             let b_world: Vec<Vec3> = mc.b_world().collect();
             let f = exact_penalty(mc.a(), &b_world, &c.b_in_a, k, b, &p);
-            json!({"mesh": m, "aabb_overlap": c.aabb_overlap,
-                   "force": {"total": f.total.to_array(), "point": f.point.to_array(), "torque": f.torque.to_array(),
-                             "k": k, "centroid": f.centroid.to_array(),
-                             "torque_about_centroid": f.torque_about_centroid.to_array(), "source": "exact"},
+            json!({"mesh": m, "aabb_overlap": c.aabb_overlap, "force": force_json(&f, k, "exact"),
                    "ms": {"total": ms_since(t0)}})
         });
         json_to_py(py, &v)
@@ -165,10 +169,14 @@ impl PySdfCollider {
             if indices {
                 s["b_in_a_indices"] = json!(c.b_in_a);
             }
-            json!({"sdf": s, "aabb_overlap": c.aabb_overlap,
-                   "force": {"total": c.total.to_array(), "point": c.point.to_array(), "torque": c.torque.to_array(),
-                             "k": k, "centroid": c.centroid.to_array(),
-                             "torque_about_centroid": c.torque_about_centroid.to_array(), "source": "sdf"},
+            let f = PenaltySummary {
+                total: c.total,
+                point: c.point,
+                torque: c.torque,
+                centroid: c.centroid,
+                torque_about_centroid: c.torque_about_centroid,
+            };
+            json!({"sdf": s, "aabb_overlap": c.aabb_overlap, "force": force_json(&f, k, "sdf"),
                    "ms": {"total": ms_since(t0)}})
         });
         json_to_py(py, &v)

@@ -171,39 +171,55 @@ Job = Tuple[str, bytes]
 Outcome = Tuple[str, Dict[str, Any]]
 
 
-def _serial(jobs: Iterator[Job], settings: Dict[str, Any], threads: int) -> Iterator[Outcome]:
+def _serial(jobs: Iterator[Job], settings: Dict[str, Any]) -> Iterator[Outcome]:
     for rel, data in jobs:
         yield rel, _task(data, rel, settings)
+
+
+def _bounded(jobs: Iterator[Job], limit: int, submit: Any, wait_any: Any) -> Iterator[Outcome]:
+    """Keeps at most ``limit`` tasks in flight (the driver holds only their bytes) and yields each
+    mesh's result as it finishes. ``submit(rel, data)`` returns a handle; ``wait_any(handles)``
+    blocks until some finish and returns their (handle, result) pairs."""
+    pending: Dict[Any, str] = {}
+    jobs = iter(jobs)
+    exhausted = False
+    while True:
+        while not exhausted and len(pending) < limit:
+            try:
+                rel, data = next(jobs)
+            except StopIteration:
+                exhausted = True
+                break
+            pending[submit(rel, data)] = rel
+        if not pending:
+            return
+        for handle, result in wait_any(list(pending)):
+            yield pending.pop(handle), result
+
+
+def _died(e: BaseException) -> Dict[str, Any]:
+    """The record of a task whose worker died (killed for memory, a crash)."""
+    return {"ok": False, "error": f"worker died: {type(e).__name__}: {e}", "seconds": 0.0}
 
 
 def _process(jobs: Iterator[Job], settings: Dict[str, Any], workers: int, threads: int) -> Iterator[Outcome]:
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+    def wait_any(futures: List[Any]) -> List[Tuple[Any, Dict[str, Any]]]:
+        done, _ = wait(futures, return_when=FIRST_COMPLETED)
+        out = []
+        for f in done:
+            try:
+                out.append((f, f.result()))
+            except Exception as e:  # noqa: BLE001
+                out.append((f, _died(e)))
+        return out
+
     # spawn: a fresh interpreter per worker, so each builds its own thread pool at its size.
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(threads,)) as pool:
-        pending: Dict[Any, str] = {}
-        jobs = iter(jobs)
-        exhausted = False
-        while pending or not exhausted:
-            # At most two tasks a worker in flight: the driver holds only their bytes.
-            while not exhausted and len(pending) < 2 * workers:
-                try:
-                    rel, data = next(jobs)
-                except StopIteration:
-                    exhausted = True
-                    break
-                pending[pool.submit(_task, data, rel, settings)] = rel
-            if not pending:
-                break
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for f in done:
-                rel = pending.pop(f)
-                try:
-                    yield rel, f.result()
-                except Exception as e:  # noqa: BLE001 - a worker that died (e.g. killed for memory)
-                    yield rel, {"ok": False, "error": f"worker died: {type(e).__name__}: {e}", "seconds": 0.0}
+        yield from _bounded(jobs, 2 * workers, lambda rel, data: pool.submit(_task, data, rel, settings), wait_any)
 
 
 def _ray(
@@ -219,28 +235,20 @@ def _ray(
             ray.init(address=address, **kwargs)
         else:
             ray.init(num_cpus=workers or os.cpu_count(), **kwargs)
-    slots = _ray_slots(threads)
     remote = ray.remote(num_cpus=threads, max_retries=0)(_task)
-    pending: Dict[Any, str] = {}
-    jobs = iter(jobs)
-    exhausted = False
-    while pending or not exhausted:
-        while not exhausted and len(pending) < 2 * slots:
-            try:
-                rel, data = next(jobs)
-            except StopIteration:
-                exhausted = True
-                break
-            pending[remote.remote(data, rel, settings, threads)] = rel
-        if not pending:
-            break
-        done, _ = ray.wait(list(pending), num_returns=1)
+
+    def wait_any(refs: List[Any]) -> List[Tuple[Any, Dict[str, Any]]]:
+        done, _ = ray.wait(refs, num_returns=1)
+        out = []
         for ref in done:
-            rel = pending.pop(ref)
             try:
-                yield rel, ray.get(ref)
-            except Exception as e:  # noqa: BLE001 - a worker crash is this mesh's failure
-                yield rel, {"ok": False, "error": f"worker died: {type(e).__name__}: {e}", "seconds": 0.0}
+                out.append((ref, ray.get(ref)))
+            except Exception as e:  # noqa: BLE001
+                out.append((ref, _died(e)))
+        return out
+
+    submit = lambda rel, data: remote.remote(data, rel, settings, threads)  # noqa: E731
+    yield from _bounded(jobs, 2 * _ray_slots(threads), submit, wait_any)
 
 
 def _ray_slots(threads: int) -> int:
@@ -347,7 +355,7 @@ def build(
     cfg = asdict(s)
     if executor == "serial":
         _init_worker(threads_per_task)
-        stream = _serial(jobs(), cfg, threads_per_task)
+        stream = _serial(jobs(), cfg)
     elif executor == "process":
         stream = _process(jobs(), cfg, local_workers, threads_per_task)
     else:
