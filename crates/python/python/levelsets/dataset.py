@@ -476,7 +476,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             merge=a.merge,
             orient=a.orient,
         )
-    except (ValueError, FileNotFoundError, RuntimeError) as e:
+    except (ValueError, FileNotFoundError, RuntimeError, ConnectionError) as e:
+        # ConnectionError: a Ray address that does not answer (or refuses the credentials).
         print(f"error: {e}", file=sys.stderr)
         return 1
     print(json.dumps(summary, indent=2))
