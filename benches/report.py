@@ -428,13 +428,15 @@ def charts(res):
         keys = list(res["sdf"])
         peers = ["pysdf", "open3d", "libigl_pseudonormal"]
         w = 0.8 / (len(peers))
+        labels = {"pysdf": "pysdf (approximate)", "open3d": "Open3D", "libigl_pseudonormal": "libigl pseudonormal"}
         for k, p in enumerate(peers):
             rs = [statistics.median([a / b for a, b in zip(r[p + "_s"], r["ours_s"])]) for r in res["sdf"].values()]
-            ax.bar(np.arange(len(keys)) + k * w, rs, w, label=p)
-        ax.set_xticks(np.arange(len(keys)) + w, keys)
+            ax.bar(np.arange(len(keys)) + k * w, rs, w, label=labels[p])
+        ax.axhline(1.0, color="black", linewidth=0.8)
+        ax.set_xticks(np.arange(len(keys)) + w, [k.replace(".off", "").replace("/", "\n") for k in keys], fontsize=8)
         ax.set_yscale("log")
         ax.set_ylabel("peer time / levelsets time")
-        ax.set_title("exact SDF grids: how much slower each peer is")
+        ax.set_title("SDF grids: peer time over ours (above 1: levelsets is faster)")
         ax.legend()
         fig.tight_layout()
         fig.savefig(IMG / "sdf_ratios.png", dpi=110)
@@ -467,6 +469,11 @@ def markdown(res, meta, made):
             e = r["exactness"]
             cell = lambda p: f"{e[p]['max_err_over_diag']:.1e}, {e[p]['sign_errors']}" if p in e else "—"
             L.append(f"| {k} | {r['checked']} | {cell('ours')} | {cell('pysdf')} | {cell('open3d')} | {cell('libigl_pseudonormal')} | {cell('libigl_winding')} |")
+        if any(k.startswith("dragon") for k in res["sdf"]):
+            L += ["", "The dragon is an open scan, so its signs are winding numbers, and before its first sample the bake builds an"
+                  " occupancy grid over all 871k triangles to decide them cell by cell: a fixed cost of about a second and a half"
+                  " (compare its 64 and 128 rows: eight times the samples for 40 % more time). At samples-x 64 that makes pysdf"
+                  " faster, whose signs on an open mesh are those of rays cast as if it were closed."]
         L += [""]
         if "sdf_ratios.png" in made:
             L += ["![peer time over ours](img/sdf_ratios.png)", ""]
@@ -539,7 +546,12 @@ def main():
     ap.add_argument("--torch-venv", type=Path, help="a venv with torch for the SIREN pair (benches/siren_compare.sh)")
     ap.add_argument("--only", default="sdf,points,taubin,contains,interp,collide,scaling,memory,python,siren")
     ap.add_argument("--json", type=Path, default=REPO / "target" / "report.json")
+    ap.add_argument("--replot", action="store_true", help="rewrite RESULTS.md and the charts from --json, measuring nothing")
     a = ap.parse_args()
+    if a.replot:
+        saved = json.loads(a.json.read_text())
+        write(saved["results"], saved["meta"])
+        return
     rounds = a.rounds or (1 if a.quick else 3)
     parts = set(a.only.split(","))
     b = Bench(a.quick)
@@ -577,7 +589,6 @@ def main():
             res["notes"]["Neural SDF training"] = (
                 "Not rerun here (PyTorch's CPU wheel is a 4 GB venv): `benches/report.sh --torch-venv DIR` or "
                 "`benches/siren_compare.sh` runs it; the last figures (≥ 1.78× PyTorch at every width) are in `crates/neural/README.md`.")
-    made = charts(res)
     flags = open("/proc/cpuinfo").read().split("flags")[1].split("\n")[0] if Path("/proc/cpuinfo").exists() else ""
     simd = [f for f in ("avx2", "fma", "avx512f", "avx512vl") if f" {f}" in flags]
     meta = {"quick": a.quick, "rounds": rounds, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
@@ -585,6 +596,15 @@ def main():
             "versions": {p: version(p) for p in ("numpy", "scipy", "trimesh", "open3d-cpu", "libigl", "pysdf")}}
     meta["versions"]["pymeshlab"] = version("pymeshlab")
     meta["versions"]["rustc"] = subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.split()[1]
+    a.json.parent.mkdir(parents=True, exist_ok=True)
+    a.json.write_text(json.dumps({"meta": meta, "results": res}, indent=2, default=str))
+    write(res, meta)
+    print(f"report: {RESULTS} written in {time.time() - t0:.0f} s", file=sys.stderr)
+
+
+def write(res, meta):
+    """The charts, and the generated part of RESULTS.md between its markers."""
+    made = charts(res)
     text = markdown(res, meta, made)
     old = RESULTS.read_text() if RESULTS.exists() else ""
     if BEGIN in old and END in old:
@@ -592,9 +612,6 @@ def main():
     else:
         new = text + "\n" + old
     RESULTS.write_text(new)
-    a.json.parent.mkdir(parents=True, exist_ok=True)
-    a.json.write_text(json.dumps({"meta": meta, "results": res}, indent=2, default=str))
-    print(f"report: {RESULTS} written in {time.time() - t0:.0f} s", file=sys.stderr)
 
 
 if __name__ == "__main__":

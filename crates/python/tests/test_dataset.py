@@ -70,8 +70,10 @@ def test_process_pool_sdf_grid(folder, assets):
 
 
 def test_ray_sample_sdf(folder, assets):
-    if os.environ.get("LEVELSETS_REQUIRE_RAY") != "1":
-        pytest.importorskip("ray")
+    if not dataset._have_ray():
+        if os.environ.get("LEVELSETS_REQUIRE_RAY") == "1":
+            pytest.fail("Ray is not installed and LEVELSETS_REQUIRE_RAY=1")
+        pytest.skip("Ray is not installed (pip install './crates/python[ray]')")
     import ray
 
     src, out = folder

@@ -260,10 +260,11 @@ def _ray_slots(threads: int) -> int:
 
 def _have_ray() -> bool:
     try:
-        import ray  # noqa: F401
+        import ray
     except ImportError:
         return False
-    return True
+    # A folder named ray on the path (Ray's own /tmp/ray, say) imports as an empty namespace.
+    return hasattr(ray, "init")
 
 
 class _Progress:
