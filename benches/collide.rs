@@ -51,13 +51,7 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("sdf/{b_name}"), |bch| bch.iter(|| sc.query(&pl, Interp::Trilinear, 1.0, &mut scon)));
     }
     // Point containment per point, as Open3D's compute_occupancy is measured: B's vertices in A.
-    let probe = asset("sphere_642.obj");
-    let pts: Vec<Vec3> = (0..10242)
-        .map(|i| {
-            let p = probe.positions[i % probe.vertex_count()];
-            a.bounds().centre() + p * (0.3 + 0.1 * (i as f32 / 10242.0)) * a.bounds().size()
-        })
-        .collect();
+    let pts = levelsets_bench::containment_points(&a);
     g.throughput(Throughput::Elements(pts.len() as u64));
     g.bench_function("contains/10242_points_all_threads", |bch| {
         bch.iter(|| black_box(pts.par_iter().filter(|p| md.inside(**p)).count()))

@@ -32,6 +32,19 @@ pub fn torus(n: u32) -> Mesh {
     Mesh::new(p, t).expect("the torus is a valid mesh")
 }
 
+/// 10,242 points in and around `a` (sphere_642's vertices at 0.3–0.4 of its box about its
+/// centre): the containment benches' points, ours and the peers' (`benches/report.py` makes the
+/// same ones).
+pub fn containment_points(a: &Mesh) -> Vec<Vec3> {
+    let probe = asset("sphere_642.obj");
+    (0..10242)
+        .map(|i| {
+            let p = probe.positions[i % probe.vertex_count()];
+            a.bounds().centre() + p * (0.3 + 0.1 * (i as f32 / 10242.0)) * a.bounds().size()
+        })
+        .collect()
+}
+
 /// The criterion settings every bench uses: `samples` samples, a short warm-up, `seconds` of
 /// measurement (the 2-core CI class machine cannot afford criterion's defaults on the big grids).
 pub fn config(samples: usize, seconds: u64) -> criterion::Criterion {
