@@ -46,7 +46,7 @@ L = ["# GPU benchmark results", "",
 if dtype == "Cpu":
     L += ["**A software driver**: these figures show that the passes run, not a GPU's speed.", ""]
 L += ["| operation | GPU | CPU (same machine) | CPU / GPU |", "|---|---|---|---|"]
-fmt = lambda t: "—" if t is None else (f"{t * 1e3:.3g} ms" if t >= 1e-3 else f"{t * 1e6:.3g} µs")
+fmt = lambda t: "—" if t is None else (f"{t:.3g} s" if t >= 1 else f"{t * 1e3:.3g} ms" if t >= 1e-3 else f"{t * 1e6:.3g} µs")
 for what, g, c in rows:
     L.append(f"| {what} | {fmt(g)} | {fmt(c)} | {'—' if not (g and c) else f'{c / g:.1f}×'} |")
 pathlib.Path("benches/RESULTS-gpu.md").write_text("\n".join(L) + "\n")
