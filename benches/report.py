@@ -74,11 +74,11 @@ def load(name):
 def grid_points(v, n):
     """The sample points of `levelsets sdf --samples-x n` on the mesh with vertices `v`, from the
     levelsets grid's own origin, spacing and dims (so the peers answer at exactly our samples),
-    and those values."""
+    and the dims. The grid is baked on one triangle of the same box: only its spec is wanted."""
     import levelsets as ls
 
     tri = np.array([[0, 1, 2]])
-    g = ls.sdf_grid(ls.Mesh(v, tri), n)  # one triangle, the same box: the spec alone is wanted
+    g = ls.sdf_grid(ls.Mesh(v, tri), n)
     o, h, d = g.origin.astype(np.float64), float(g.spacing), g.dims
     i, j, k = np.meshgrid(*[np.arange(x) for x in d], indexing="ij")
     return (o + h * np.stack([i, j, k], -1).reshape(-1, 3)).astype(np.float32), d
@@ -287,7 +287,7 @@ def part_contains(b, rounds, quick, out):
     out["contains"] = r
 
 
-def part_interp(b, rounds, quick, out, tmp):
+def part_interp(b, rounds, quick, out):
     import levelsets as ls
     from scipy.ndimage import map_coordinates
 
@@ -633,7 +633,7 @@ def main():
         ("points", lambda: part_points(b, rounds, a.quick, res)),
         ("taubin", lambda: part_taubin(b, rounds, a.quick, res)),
         ("contains", lambda: part_contains(b, rounds, a.quick, res)),
-        ("interp", lambda: part_interp(b, rounds, a.quick, res, None)),
+        ("interp", lambda: part_interp(b, rounds, a.quick, res)),
         ("collide", lambda: part_collide(b, rounds, a.quick, res)),
         ("scaling", lambda: part_scaling(b, rounds, a.quick, res, a.dragon)),
         ("memory", lambda: part_memory(a.quick, res, exe)),
