@@ -6,7 +6,7 @@
 //! names the line of every parse error.
 
 use super::error::{IoResult, MeshIoError};
-use super::text::{bounded_capacity, clip, lines, parse_f32, tokens};
+use super::text::{Item, bounded_capacity, clip, lines, parse_f32, tokens};
 use crate::mesh::{Mesh, triangulate_fan};
 use glam::Vec3;
 use std::fmt::Write as _;
@@ -25,7 +25,7 @@ pub fn parse_obj(bytes: &[u8]) -> IoResult<Mesh> {
                     let t = tok.next().ok_or_else(|| {
                         MeshIoError::line(ln, format!("vertex {}: {k} coordinates, 3 needed", positions.len()))
                     })?;
-                    *slot = parse_f32(t, ln, &format!("vertex {}", positions.len()))?;
+                    *slot = parse_f32(t, ln, Item("vertex", positions.len()))?;
                 }
                 positions.push(Vec3::from_array(c));
             }

@@ -2,7 +2,7 @@
 //! `x y z [extras]`, F lines of `n i_1 … i_n [colour]`. Polygons are fan-triangulated.
 
 use super::error::{IoResult, MeshIoError};
-use super::text::{Tokens, bounded_capacity, parse_f32, parse_usize};
+use super::text::{Item, Tokens, bounded_capacity, parse_f32, parse_usize};
 use crate::mesh::{Mesh, triangulate_fan};
 use glam::Vec3;
 
@@ -25,11 +25,11 @@ pub fn parse_off(bytes: &[u8]) -> IoResult<Mesh> {
     let cap = |n| bounded_capacity(n, bytes.len(), 6);
     let mut positions = Vec::with_capacity(cap(nv));
     for i in 0..nv {
-        let what = format!("vertex {i}");
-        let x = parse_f32(t.next_tok(&what)?, t.line, &what)?;
+        let what = Item("vertex", i);
+        let x = parse_f32(t.next_tok(what)?, t.line, what)?;
         let line = t.line;
-        let y = parse_f32(t.next_tok(&what)?, t.line, &what)?;
-        let z = parse_f32(t.next_tok(&what)?, t.line, &what)?;
+        let y = parse_f32(t.next_tok(what)?, t.line, what)?;
+        let z = parse_f32(t.next_tok(what)?, t.line, what)?;
         if t.line != line {
             return Err(MeshIoError::line(line, format!("{what}: fewer than 3 coordinates")));
         }
@@ -39,19 +39,19 @@ pub fn parse_off(bytes: &[u8]) -> IoResult<Mesh> {
     let mut triangles = Vec::with_capacity(cap(nf));
     let mut poly = Vec::new();
     for f in 0..nf {
-        let what = format!("face {f}");
-        let n = parse_usize(t.next_tok(&what)?, t.line, &what)?;
+        let what = Item("face", f);
+        let n = parse_usize(t.next_tok(what)?, t.line, what)?;
         let line = t.line;
         if n < 3 {
             return Err(MeshIoError::line(line, format!("{what} has {n} corners; a face needs at least 3")));
         }
         poly.clear();
         for _ in 0..n {
-            let tok = t.next_tok(&what)?;
+            let tok = t.next_tok(what)?;
             if t.line != line {
                 return Err(MeshIoError::line(line, format!("{what}: fewer than the {n} indices it announces")));
             }
-            let i = parse_usize(tok, line, &what)?;
+            let i = parse_usize(tok, line, what)?;
             if i >= nv {
                 return Err(MeshIoError::line(line, format!("{what}: index {i} out of range (only {nv} vertices)")));
             }

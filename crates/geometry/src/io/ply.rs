@@ -3,7 +3,7 @@
 //! element or property is skipped. Writes binary little-endian, optionally with per-vertex RGB.
 
 use super::error::{IoResult, MeshIoError};
-use super::text::{Tokens, bounded_capacity, clip, parse_usize};
+use super::text::{Item, Tokens, bounded_capacity, clip, parse_usize};
 use crate::mesh::{Mesh, triangulate_fan};
 use glam::Vec3;
 
@@ -243,18 +243,18 @@ fn read_ascii(data: &[u8], header_lines: usize, elements: &[Element], out: &mut 
         for r in 0..el.count {
             vals.clear();
             for (pi, p) in el.props.iter().enumerate() {
-                let what = format!("{} {r}", el.name);
+                let what = Item(&el.name, r);
                 match p {
-                    Property::Scalar(..) => vals.push(ascii_number(t.next_tok(&what)?, t.line, &what)?),
+                    Property::Scalar(..) => vals.push(ascii_number(t.next_tok(what)?, t.line, what)?),
                     Property::List(..) => {
-                        let n = parse_usize(t.next_tok(&what)?, t.line, &what)?;
+                        let n = parse_usize(t.next_tok(what)?, t.line, what)?;
                         let line = t.line;
                         let keep = flist == Some(pi);
                         if keep {
                             list.clear();
                         }
                         for _ in 0..n {
-                            let v = ascii_number(t.next_tok(&what)?, t.line, &what)?;
+                            let v = ascii_number(t.next_tok(what)?, t.line, what)?;
                             if t.line != line {
                                 return Err(MeshIoError::line(
                                     line,
@@ -281,7 +281,7 @@ fn read_ascii(data: &[u8], header_lines: usize, elements: &[Element], out: &mut 
     Ok(())
 }
 
-fn ascii_number(tok: &[u8], line: usize, what: &str) -> IoResult<f64> {
+fn ascii_number(tok: &[u8], line: usize, what: Item) -> IoResult<f64> {
     let s = std::str::from_utf8(tok).map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
     s.parse::<f64>().map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a number", clip(s))))
 }

@@ -2,6 +2,17 @@
 //! readers so that every parse error names its line.
 
 use super::error::{IoResult, MeshIoError};
+use std::fmt::Display;
+
+/// What a token is, as the errors name it ("vertex 12"), formatted only when one is reported.
+#[derive(Clone, Copy)]
+pub(crate) struct Item<'a>(pub &'a str, pub usize);
+
+impl Display for Item<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {}", self.0, self.1)
+    }
+}
 
 /// Splits `bytes` into lines (1-based numbers), dropping `#` comments and a leading UTF-8 byte
 /// order mark. A line ends at `\n`, `\r\n` or a lone `\r` (old Mac files), so line numbers are
@@ -36,7 +47,10 @@ pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
 /// A stream of tokens across lines, remembering the line of the last token.
 pub(crate) struct Tokens<'a> {
     lines: Box<dyn Iterator<Item = (usize, &'a [u8])> + 'a>,
-    current: std::vec::IntoIter<&'a [u8]>,
+    /// The current line's tokens (the buffer is reused from line to line) and the next one's
+    /// place in it.
+    current: Vec<&'a [u8]>,
+    next: usize,
     /// Line of the token last returned (or the last line read at the end).
     pub line: usize,
     offset: usize,
@@ -49,20 +63,18 @@ impl<'a> Tokens<'a> {
 
     /// Tokens of `bytes` whose first line is line `offset + 1` of the file.
     pub(crate) fn with_offset(bytes: &'a [u8], offset: usize) -> Self {
-        Self { lines: Box::new(lines(bytes)), current: Vec::new().into_iter(), line: offset, offset }
+        Self { lines: Box::new(lines(bytes)), current: Vec::new(), next: 0, line: offset, offset }
     }
 
     /// The next token, or an error saying what was expected when the file ends.
-    pub(crate) fn next_tok(&mut self, what: &str) -> IoResult<&'a [u8]> {
+    pub(crate) fn next_tok(&mut self, what: impl Display) -> IoResult<&'a [u8]> {
         loop {
-            if let Some(t) = self.current.next() {
+            if let Some(&t) = self.current.get(self.next) {
+                self.next += 1;
                 return Ok(t);
             }
             match self.lines.next() {
-                Some((n, l)) => {
-                    self.line = n + self.offset;
-                    self.current = tokens(l).collect::<Vec<_>>().into_iter();
-                }
+                Some((n, l)) => self.start_line(n, l),
                 None => {
                     return Err(MeshIoError::line(self.line, format!("file ends where {what} was expected")));
                 }
@@ -70,22 +82,28 @@ impl<'a> Tokens<'a> {
         }
     }
 
+    fn start_line(&mut self, n: usize, l: &'a [u8]) {
+        self.line = n + self.offset;
+        self.current.clear();
+        self.current.extend(tokens(l));
+        self.next = 0;
+    }
+
     /// The rest of the current line's tokens, consumed.
-    pub(crate) fn rest_of_line(&mut self) -> Vec<&'a [u8]> {
-        self.current.by_ref().collect()
+    pub(crate) fn rest_of_line(&mut self) -> &[&'a [u8]] {
+        let rest = &self.current[self.next.min(self.current.len())..];
+        self.next = self.current.len();
+        rest
     }
 
     /// Whether any token remains.
     pub(crate) fn at_end(&mut self) -> bool {
         loop {
-            if self.current.len() > 0 {
+            if self.next < self.current.len() {
                 return false;
             }
             match self.lines.next() {
-                Some((n, l)) => {
-                    self.line = n + self.offset;
-                    self.current = tokens(l).collect::<Vec<_>>().into_iter();
-                }
+                Some((n, l)) => self.start_line(n, l),
                 None => return true,
             }
         }
@@ -93,7 +111,7 @@ impl<'a> Tokens<'a> {
 }
 
 /// Parses a finite f32, naming the line and the token when it is not one.
-pub(crate) fn parse_f32(tok: &[u8], line: usize, what: &str) -> IoResult<f32> {
+pub(crate) fn parse_f32(tok: &[u8], line: usize, what: impl Display) -> IoResult<f32> {
     let s = std::str::from_utf8(tok).map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
     let v: f32 = s.parse().map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a number", clip(s))))?;
     if !v.is_finite() {
@@ -103,7 +121,7 @@ pub(crate) fn parse_f32(tok: &[u8], line: usize, what: &str) -> IoResult<f32> {
 }
 
 /// Parses an unsigned integer, naming the line and the token when it is not one.
-pub(crate) fn parse_usize(tok: &[u8], line: usize, what: &str) -> IoResult<usize> {
+pub(crate) fn parse_usize(tok: &[u8], line: usize, what: impl Display) -> IoResult<usize> {
     let s = std::str::from_utf8(tok).map_err(|_| MeshIoError::line(line, format!("{what}: not text")))?;
     s.parse().map_err(|_| MeshIoError::line(line, format!("{what}: '{}' is not a non-negative integer", clip(s))))
 }
