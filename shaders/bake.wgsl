@@ -3,9 +3,10 @@
 // against the best squared distance plus the rounding slack, Ericson's point-triangle test),
 // then the sign by watertight parity rays along the shortest ways out of the box with a
 // majority vote (closed meshes) or by the winding number w > 1/2, summed exactly where the
-// hierarchical value is ambiguous (open meshes).
+// hierarchical value's certified error bound does not exclude 1/2 (open meshes).
 //
-// The constants shared with the CPU (SLACK_*, RAY_DIRECTIONS, AMBIGUOUS, STACK, F32_*) are not
+// The constants shared with the CPU (SLACK_*, RAY_DIRECTIONS, SOLID_ANGLE_ROUNDING, ATAN_ERROR,
+// STACK, F32_*) are not
 // written here: compute::shaders::bake prepends them, generated from the Rust definitions.
 //
 // Where the GPU can differ from the CPU, and why (tests hold the signs equal on the shared
@@ -19,8 +20,10 @@
 // - WGSL's division and sqrt are not correctly rounded (2.5 ulp in Vulkan), so distances can
 //   differ in the last bits and two exit distances that tie within that can order the rays
 //   differently; on a closed mesh every ray has the same parity.
-// - The exact winding sum is taken in f32 (the CPU's in f64), and the near field uses WGSL's
-//   atan2 (the CPU's a polynomial); both stay far inside AMBIGUOUS.
+// - The exact winding sum is taken in f32 (the CPU's refinement in f64), and the near field uses
+//   WGSL's atan2 (the CPU's a polynomial), budgeted ATAN_ERROR in the bound; where the bound
+//   excludes 1/2 both sides have the exact sum's sign. The CPU carries w from sample to sample
+//   (geometry::sign::walk) where the GPU evaluates each: the same certified rule.
 
 struct Node {
     min: vec3<f32>,
@@ -300,7 +303,9 @@ fn inside_parity(p: vec3<f32>) -> bool {
     return odd >= 2u;
 }
 
-fn solid_angle(q: vec3<f32>, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> f32 {
+// Omega/4pi of one triangle and the bound on its error (geometry::sign::winding::
+// solid_angle_fast_bounded, with this GPU's arctangent budget).
+fn solid_angle(q: vec3<f32>, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> vec2<f32> {
     let a = a0 - q;
     let b = b0 - q;
     let c = c0 - q;
@@ -309,38 +314,57 @@ fn solid_angle(q: vec3<f32>, a0: vec3<f32>, b0: vec3<f32>, c0: vec3<f32>) -> f32
     let lc = length(c);
     let det = dot(a, cross(b, c));
     let den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
-    return 2.0 * atan2(det, den) / (4.0 * PI);
+    let h = sqrt(det * det + den * den);
+    // No bound where (det, den) vanishes or q lies within rounding of the triangle itself.
+    let round = SOLID_ANGLE_ROUNDING * F32_EPSILON * la * lb * lc;
+    var err = F32_MAX;
+    if (h > F32_MIN_POSITIVE * 1e8 && !(den < 0.0 && abs(det) <= round)) {
+        err = (round / h + ATAN_ERROR) / (2.0 * PI);
+    }
+    return vec2<f32>(atan2(det, den) / (2.0 * PI), err);
 }
 
-// w(q): hierarchical (far clusters by their expansion) when `approximate`, else the plain sum
-// over every triangle (geometry::sign::winding::WindingTree::evaluate).
-fn winding_number(q: vec3<f32>, approximate: bool) -> f32 {
+// w(q) and its error bound: hierarchical (far clusters by their expansion, with the truncation
+// and rounding bound of geometry::sign::winding::far_field) when `approximate`, else the plain
+// sum over every triangle (geometry::sign::winding::WindingTree::evaluate).
+fn winding_number(q: vec3<f32>, approximate: bool) -> vec2<f32> {
     var stack: array<u32, STACK>;
     var sp = 1u;
     stack[0] = 0u;
     var sum = 0.0;
+    var err = 0.0;
+    let rounding = max(params.extent, max(abs(q.x), max(abs(q.y), abs(q.z))));
     loop {
         if (sp == 0u) { break; }
         sp = sp - 1u;
         let i = stack[sp];
         let nf = wind[5u * i];
-        let d = wind[5u * i + 1u].xyz - q;
+        let cr = wind[5u * i + 1u];
+        let d = cr.xyz - q;
         let d2 = dot(d, d);
         if (approximate && d2 > nf.w) {
             // Dipole plus second order, as geometry::sign::winding::far_field.
-            let m0 = wind[5u * i + 2u].xyz;
+            let m0 = wind[5u * i + 2u];
             let m1 = wind[5u * i + 3u].xyz;
-            let m2 = wind[5u * i + 4u].xyz;
-            let inv3 = 1.0 / (d2 * sqrt(d2));
-            let md = m0 * d.x + m1 * d.y + m2 * d.z;
+            let m2i = wind[5u * i + 4u];
+            let m2 = m2i.xyz;
+            let r = sqrt(d2);
+            let inv3 = 1.0 / (d2 * r);
+            let md = m0.xyz * d.x + m1 * d.y + m2 * d.z;
             let second = (m0.x + m1.y + m2.z) * inv3 - 3.0 * dot(d, md) * inv3 / d2;
             sum = sum + (dot(d, nf.xyz) * inv3 + second) / (4.0 * PI);
+            let gap = r - cr.w;
+            let truncation = 3.0 * m2i.w / max(m0.w, F32_MIN_POSITIVE) * d2 / (gap * gap * gap * gap);
+            let round = F32_EPSILON * (64.0 + 8.0 * rounding / r);
+            err = err + m0.w / (4.0 * PI * d2) * (truncation + round) * 1.001;
             continue;
         }
         let node = nodes[i];
         if (node.prim_count > 0u) {
             for (var k = node.first_index; k < node.first_index + node.prim_count; k = k + 1u) {
-                sum = sum + solid_angle(q, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz);
+                let s = solid_angle(q, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz);
+                sum = sum + s.x;
+                err = err + s.y;
             }
         } else if (sp + 2u <= STACK) {
             stack[sp] = node.first_index;
@@ -348,15 +372,16 @@ fn winding_number(q: vec3<f32>, approximate: bool) -> f32 {
             sp = sp + 2u;
         }
     }
-    return sum;
+    // The f32 sums of many terms round too: a relative margin.
+    return vec2<f32>(sum, err * 1.001 + abs(sum) * 64.0 * F32_EPSILON);
 }
 
-// w > 1/2, exactly: the hierarchical value decides unless it lies within AMBIGUOUS of 1/2,
-// where the exact sum is taken (geometry::sign::winding::WindingTree::inside).
+// w > 1/2: the hierarchical value decides where its certified bound excludes 1/2, else the
+// exact sum (geometry::sign::winding::WindingTree::certified; f32 here, the CPU refines in f64).
 fn inside_winding(q: vec3<f32>) -> bool {
     let w = winding_number(q, true);
-    if (abs(w - 0.5) > AMBIGUOUS) { return w > 0.5; }
-    return winding_number(q, false) > 0.5;
+    if (abs(w.x - 0.5) > w.y) { return w.x > 0.5; }
+    return winding_number(q, false).x > 0.5;
 }
 
 @compute @workgroup_size(64)

@@ -77,13 +77,13 @@ impl GpuBaker {
         let wind: Vec<Vec4> = match md.winding_tree() {
             Some(w) => w
                 .node_data()
-                .flat_map(|(n, far2, c, m)| {
+                .flat_map(|e| {
                     [
-                        Vec3::from(n).extend(far2),
-                        Vec3::from(c).extend(0.0),
-                        Vec3::from(m.x_axis).extend(0.0),
-                        Vec3::from(m.y_axis).extend(0.0),
-                        Vec3::from(m.z_axis).extend(0.0),
+                        e.normal.extend(e.far2),
+                        e.center.extend(e.radius),
+                        e.moment[0].extend(e.area),
+                        e.moment[1].extend(0.0),
+                        e.moment[2].extend(e.inertia),
                     ]
                 })
                 .collect(),

@@ -1,12 +1,12 @@
 //! The WGSL sources, compiled into the crate from the top-level `shaders/` folder. The bake shader
 //! mirrors CPU code whose constants (the pruning's rounding slack, the parity rays, the winding
-//! number's ambiguity band, the traversal stack) are not copied into it: [`bake`] prepends a
+//! number's error bounds, the traversal stack) are not copied into it: [`bake`] prepends a
 //! header that declares them from the Rust definitions, written as exact hexadecimal literals,
 //! so the two cannot drift apart.
 
 use geometry::query::slack::Slack;
 use geometry::sign::parity::RAY_DIRECTIONS;
-use geometry::sign::winding::AMBIGUOUS;
+use geometry::sign::winding::{GPU_ATAN_ERROR, SOLID_ANGLE_ROUNDING};
 use std::fmt::Write;
 
 /// One Laplacian pass on the CSR one-ring (Taubin).
@@ -51,8 +51,10 @@ pub fn bake_constants() -> String {
     line("SLACK_REL", Slack::REL);
     line("SLACK_GROW", Slack::GROW);
     line("SLACK_FLOOR_FACTOR", 1.0 + 1.0 / Slack::T);
-    // geometry::sign::winding::AMBIGUOUS: hierarchical w this close to ½ is summed exactly.
-    line("AMBIGUOUS", AMBIGUOUS);
+    // geometry::sign::winding: the near triangles' rounding multiple and the arctangent's error
+    // budget on a GPU, in the certified bound that decides when the exact sum is taken.
+    line("SOLID_ANGLE_ROUNDING", SOLID_ANGLE_ROUNDING);
+    line("ATAN_ERROR", GPU_ATAN_ERROR);
     line("F32_MIN_POSITIVE", f32::MIN_POSITIVE);
     line("F32_EPSILON", f32::EPSILON);
     line("F32_MAX", f32::MAX);

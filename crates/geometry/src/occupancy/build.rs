@@ -3,15 +3,13 @@
 //! surface cells' local data, and the clearances.
 
 use super::cells::{Cells, INSIDE, OUTSIDE, STATE, SURFACE, UNKNOWN, cell_ijk, cell_index};
-use super::{
-    BLOCK, CELLS_PER_TRIANGLE, MAX_CELLS, MAX_WINDING_CELLS, MAX_WINDING_WORK, MIN_CELLS, Occupancy, clearance, local,
-};
+use super::{BLOCK, CELLS_PER_TRIANGLE, MAX_CELLS, MAX_WINDING_CELLS, MIN_CELLS, Occupancy, clearance, local};
 use crate::bvh::MeshBvh;
 use crate::mesh::Bounds;
 use crate::query::triangle_box::triangle_overlaps_box;
-use crate::sign::boundary::{boundary_edges, clears_half, winding_slope};
+use crate::sign::boundary::BoundaryTree;
 use crate::sign::parity::inside_by_parity;
-use crate::sign::winding::{AMBIGUOUS, WindingTree};
+use crate::sign::winding::{Goal, Winding, WindingTree};
 use glam::{IVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
@@ -34,12 +32,10 @@ impl Occupancy {
     }
 
     /// The grid for a mesh whose inside is w > ½ (any mesh: open, non-manifold, self-crossing),
-    /// with `tree` built on `bvh`: about 512 cells per triangle, at most [`MAX_WINDING_CELLS`]
-    /// (fine cells leave fewer points near the boundary undecided: on suzanne 4× the cells
-    /// halved them). `None` when the mesh's boundary is so long that bounding the cells would
-    /// cost more than it saves.
-    pub fn for_winding(bvh: &MeshBvh, tree: &WindingTree, bounds: &Bounds) -> Option<Occupancy> {
-        Self::for_winding_with_cells(bvh, tree, bounds, MAX_WINDING_CELLS)
+    /// with `tree` and `boundary` built on `bvh`: about 512 cells per triangle, at most
+    /// [`MAX_WINDING_CELLS`] (fine cells leave fewer points near the boundary undecided).
+    pub fn for_winding(bvh: &MeshBvh, tree: &WindingTree, boundary: &BoundaryTree, bounds: &Bounds) -> Occupancy {
+        Self::for_winding_with_cells(bvh, tree, boundary, bounds, MAX_WINDING_CELLS)
     }
 
     /// As [`Occupancy::for_winding`] with at most `max_cells` cells (each costs about one
@@ -47,21 +43,16 @@ impl Occupancy {
     pub fn for_winding_with_cells(
         bvh: &MeshBvh,
         tree: &WindingTree,
+        boundary: &BoundaryTree,
         bounds: &Bounds,
         max_cells: usize,
-    ) -> Option<Occupancy> {
-        let edges = boundary_edges(bvh);
-        let target = (bvh.triangles.len() * 4 * CELLS_PER_TRIANGLE)
-            .clamp(MIN_CELLS, max_cells.max(MIN_CELLS))
-            .min(MAX_WINDING_WORK / edges.len().max(1));
-        if target < MIN_CELLS / 8 {
-            return None;
-        }
+    ) -> Occupancy {
+        let target = (bvh.triangles.len() * 4 * CELLS_PER_TRIANGLE).clamp(MIN_CELLS, max_cells.max(MIN_CELLS));
         let (mut occ, pairs) = Self::marked(bvh, bounds, target);
         let radius = occ.grid.radius();
         let dims = occ.grid.dims;
         let (origin, cell) = (occ.grid.origin, occ.grid.cell);
-        let blocks = occ.surface_free_blocks(bvh, tree, &edges);
+        let blocks = occ.surface_free_blocks(bvh, tree, boundary);
         let [bx, by, _] = occ.grid.dims.map(|n| n.div_ceil(BLOCK));
         occ.grid.cells.par_iter_mut().enumerate().with_min_len(64).for_each(|(idx, c)| {
             if *c == SURFACE {
@@ -74,27 +65,23 @@ impl Occupancy {
             }
             let centre = origin + (Vec3A::new(i as f32, j as f32, k as f32) + 0.5) * cell;
             *c = SURFACE;
-            let slope = winding_slope(&edges, centre, radius);
-            let spread = radius * slope + AMBIGUOUS;
-            if spread >= 0.5 {
-                return;
-            }
-            if let Some(inside) = clears_half(tree.winding_number(bvh, centre.into()), spread) {
+            if let Some(inside) = decide_ball(bvh, tree, boundary, centre, radius) {
                 *c = if inside { INSIDE } else { OUTSIDE };
             }
         });
-        occ.local = local::Local::for_winding(&occ.grid, bvh, tree, &edges, pairs);
+        occ.local = local::Local::for_winding(&occ.grid, bvh, tree, boundary, pairs);
         occ.add_clearance();
-        Some(occ)
+        occ
     }
 
     /// Per block of [`BLOCK`]³ cells (x fastest), the state every cell in it has when one
     /// evaluation at its centre decides the whole block: it holds no surface cell (so w is
     /// smooth across it, its cells' padded boxes being clear of every triangle) and w there is
     /// farther from ½ than the slope bound from the boundary edges times the block's radius, plus
-    /// the evaluation's error. On a closed mesh the bound is 0 (w is constant off the surface),
-    /// so every surface-free block is decided; on an open one, those far from the boundary.
-    fn surface_free_blocks(&self, bvh: &MeshBvh, tree: &WindingTree, edges: &[(Vec3A, Vec3A, f32)]) -> Vec<Option<u8>> {
+    /// the evaluation's certified error. On a closed mesh the bound is 0 (w is constant off the
+    /// surface), so every surface-free block is decided; on an open one, those far from the
+    /// boundary.
+    fn surface_free_blocks(&self, bvh: &MeshBvh, tree: &WindingTree, boundary: &BoundaryTree) -> Vec<Option<u8>> {
         let [nx, ny, nz] = self.grid.dims;
         let [bx, by, bz] = self.grid.dims.map(|n| n.div_ceil(BLOCK));
         (0..bx * by * bz)
@@ -112,14 +99,9 @@ impl Occupancy {
                 }
                 let corner = |v: [usize; 3]| Vec3A::new(v[0] as f32, v[1] as f32, v[2] as f32) * self.grid.cell;
                 let (a, z) = (self.grid.origin + corner(lo), self.grid.origin + corner(hi));
-                let centre = (a + z) * 0.5;
                 // The block's half diagonal with the cells' padding factor (see `radius`).
                 let radius = ((z - a) * 0.5025).length();
-                let spread = radius * winding_slope(edges, centre, radius) + AMBIGUOUS;
-                if spread >= 0.5 {
-                    return None;
-                }
-                clears_half(tree.winding_number(bvh, centre.into()), spread)
+                decide_ball(bvh, tree, boundary, (a + z) * 0.5, radius)
                     .map(|inside| if inside { INSIDE } else { OUTSIDE })
             })
             .collect()
@@ -236,4 +218,19 @@ impl Occupancy {
             }
         }
     }
+}
+
+/// `Some(w > ½)` for every point within `radius` of `centre`, a ball the surface does not reach,
+/// when w's certified value at the centre, widened by the slope bound times the radius, misses ½.
+fn decide_ball(bvh: &MeshBvh, tree: &WindingTree, boundary: &BoundaryTree, centre: Vec3A, radius: f32) -> Option<bool> {
+    // A slope of 0.5 / radius or more leaves nothing to decide with (and the bound stops short
+    // of its whole sum there: only a smaller value is a bound).
+    let limit = 0.5 / radius;
+    let slope = boundary.slope(centre, radius, limit, usize::MAX);
+    if slope >= limit {
+        return None;
+    }
+    let spread = radius * slope;
+    let w = tree.certified_at(bvh, centre.into(), Goal::decide(0.5).with_margin(spread as f64));
+    Winding { w: w.w, err: w.err + spread as f64 }.decides()
 }

@@ -7,8 +7,8 @@
 //!   equals a ray's parity from p.
 //! - Winding numbers: w(p) = w(centre) + (crossings from the back of a triangle to its front −
 //!   those the other way) + the smooth change along the segment, at most |p − centre| times the
-//!   Biot–Savart bound on |∇w| from the boundary edges. Decided when that interval misses ½ by
-//!   more than the hierarchical evaluation's error.
+//!   Biot–Savart bound on |∇w| from the boundary edges. Decided when that interval, widened by
+//!   the centre's certified error, misses ½.
 //!
 //! A cell whose centre lies (nearly) on one of its triangles has no reference: its points go to
 //! the whole mesh.
@@ -18,9 +18,9 @@ use super::clip::clip_to_box;
 use crate::bvh::MeshBvh;
 use crate::query::point_triangle::closest_on_triangle;
 use crate::query::ray_triangle::WatertightRay;
-use crate::sign::boundary::{clears_half, winding_slope};
+use crate::sign::boundary::BoundaryTree;
 use crate::sign::parity::inside_by_parity;
-use crate::sign::winding::{AMBIGUOUS, WindingTree};
+use crate::sign::winding::{Goal, Winding, WindingTree};
 use glam::Vec3A;
 use rayon::prelude::*;
 
@@ -36,6 +36,9 @@ pub(super) struct Local {
     tris: Vec<u32>,
     /// Parity: 1.0 inside, 0.0 outside; winding numbers: w at the centre; NaN: no reference.
     reference: Vec<f32>,
+    /// Winding numbers only: the certified bound on the reference's error (with its rounding
+    /// to f32).
+    error: Vec<f32>,
     /// Winding numbers only: the bound on |∇w| over the cell (+∞: none).
     slope: Vec<f32>,
     /// Parity only: each surface cell's slab and the answers on either side of it.
@@ -156,32 +159,36 @@ impl Local {
         Some(inside != (crossings & 1 == 1))
     }
 
-    /// Lists, centre winding numbers and slope bounds.
+    /// Lists, centre winding numbers (with their certified errors) and slope bounds.
     pub(super) fn for_winding(
         occ: &Cells,
         bvh: &MeshBvh,
         tree: &WindingTree,
-        edges: &[(Vec3A, Vec3A, f32)],
+        boundary: &BoundaryTree,
         pairs: Vec<(u32, u32)>,
     ) -> Local {
         let mut local = Self::lists(occ, pairs);
         let cells = local.cell_ids();
         let (clear, radius) = (occ.radius() * 2e-4, occ.radius());
-        let both: Vec<(f32, f32)> = cells
+        let all: Vec<(f32, f32, f32)> = cells
             .par_iter()
             .enumerate()
             .map(|(s, &c)| {
                 let centre = occ.centre(c);
-                let slope = winding_slope(edges, centre, radius);
+                let slope = boundary.slope(centre, radius, f32::INFINITY, usize::MAX);
                 // Nothing to decide with: skip the evaluation.
-                if !slope.is_finite() || radius * slope + AMBIGUOUS >= 0.5 || local.touches(bvh, s, centre, clear) {
-                    (f32::NAN, slope)
-                } else {
-                    (tree.winding_number(bvh, centre.into()), slope)
+                if !slope.is_finite() || radius * slope >= 0.5 || local.touches(bvh, s, centre, clear) {
+                    return (f32::NAN, f32::INFINITY, slope);
                 }
+                let w = tree.certified_at(bvh, centre.into(), Goal::decide(0.5).with_margin((radius * slope) as f64));
+                // Rounding the value to f32 moves it by at most half an ulp of |w| + 1.
+                let err = w.err as f32 + (w.w.abs() as f32 + 1.0) * f32::EPSILON;
+                (w.w as f32, err, slope)
             })
             .collect();
-        (local.reference, local.slope) = both.into_iter().unzip();
+        local.reference = all.iter().map(|a| a.0).collect();
+        local.error = all.iter().map(|a| a.1).collect();
+        local.slope = all.iter().map(|a| a.2).collect();
         local
     }
 
@@ -323,8 +330,8 @@ impl Local {
                 }
             })
             .sum();
-        let w = reference + jumps as f32;
-        clears_half(w, d.length() * self.slope[s] + AMBIGUOUS)
+        let w = reference as f64 + jumps as f64;
+        Winding { w, err: self.error[s] as f64 + (d.length() * self.slope[s]) as f64 * (1.0 + 1e-5) }.decides()
     }
 }
 

@@ -11,7 +11,7 @@
 //! Open meshes (inside where the winding number w > ½) get the grid too, though w varies off the
 //! surface: a surface-free cell whose centre's w, minus the bound on w's slope
 //! ([`crate::sign::boundary`]) times the cell's radius, stays clear of ½ by more than the
-//! hierarchical evaluation's error is decided whole.
+//! evaluation's certified error is decided whole.
 //!
 //! Cells are indexed x fastest: cell (i, j, k) is `(k·ny + j)·nx + i` (`cell_index`), unlike
 //! the SDF grids' samples (C order, z fastest, as NumPy holds them).
@@ -29,8 +29,6 @@ use glam::Vec3A;
 
 /// Most cells of a winding-number grid (each costs one hierarchical evaluation to build).
 pub const MAX_WINDING_CELLS: usize = 1 << 18;
-/// Most (cell, boundary edge) pairs the winding-number grid's bounds may cost to build.
-const MAX_WINDING_WORK: usize = 200_000_000;
 
 /// Cells per triangle the automatic resolution aims at (bounded by [`MIN_CELLS`], [`MAX_CELLS`]).
 /// Points near the surface cost a local test, so their number falls with the cell size; the
