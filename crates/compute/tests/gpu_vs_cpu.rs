@@ -30,6 +30,7 @@ fn bake_matches_the_cpu() {
         ("knot.off", 32),
         ("teapot_open.obj", 32),
         ("bunny_scan_res4_open.ply", 24),
+        ("suzanne.obj", 32),
     ] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Auto);

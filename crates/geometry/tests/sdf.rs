@@ -218,6 +218,37 @@ fn batched_signed_distances_equal_single_queries() {
     }
 }
 
+#[test]
+fn batched_closest_points_equal_single_queries() {
+    // The records the packet search leaves: the same distance bits as one query, a point on the
+    // named triangle at that distance, and the feature it lies on.
+    use geometry::query::point_mesh::ClosestHit;
+    use geometry::query::point_triangle::closest_on_triangle;
+    let mut rng = Rng::new(45);
+    for name in ["armadillo.off", "teapot_open.obj", "cube.off"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Auto);
+        let b = m.bounds().padded(0.3 * m.bounds().diagonal());
+        let mut pts: Vec<Vec3> = (0..3001).map(|_| rng.in_box(b.min, b.max)).collect();
+        pts.extend(m.positions.iter().step_by(97).copied());
+        pts.push(Vec3::new(0.0, f32::INFINITY, 0.0));
+        let mut out = vec![ClosestHit::NONE; pts.len()];
+        md.closest_points(&pts, &mut out);
+        for (p, got) in pts.iter().zip(&out) {
+            if !p.is_finite() {
+                assert!(got.distance.is_nan() && got.point.is_nan(), "{name}: a non-finite point gets NaN");
+                continue;
+            }
+            let one = md.closest(*p);
+            assert_eq!(got.distance.to_bits(), one.distance.to_bits(), "{name} at {p}");
+            let [a, bb, c] = m.corners(got.triangle as usize).map(glam::Vec3A::from);
+            let (q, f) = closest_on_triangle((*p).into(), a, bb, c);
+            assert_eq!((Vec3::from(q), f), (got.point, got.feature), "{name} at {p}: the named triangle's point");
+            assert!((got.point.distance(*p) - got.distance).abs() <= 1e-6 * m.bounds().diagonal(), "{name} at {p}");
+        }
+    }
+}
+
 /// Points marching along a row of the box (as a bake's samples do), restarting every 100.
 fn p_row(b: &geometry::Bounds, i: usize) -> Vec3 {
     let t = (i % 100) as f32 / 100.0;
@@ -348,41 +379,89 @@ fn winding_puts_deep_points_of_open_meshes_inside() {
 }
 
 #[test]
-fn fast_winding_number_tracks_the_exact_sum() {
+fn the_winding_numbers_bound_holds_and_decides_most_points() {
     let mut rng = Rng::new(3);
     for name in ["spot.ply", "teapot_open.obj", "bunny_scan_res4_open.ply", "suzanne.obj"] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);
+        let tree = md.winding_tree().unwrap();
         let b = m.bounds().padded(0.1 * m.bounds().diagonal());
-        let mut worst = 0.0f64;
-        for _ in 0..300 {
-            let p = rng.in_box(b.min, b.max);
+        let (mut worst, mut undecided) = (0.0f64, 0);
+        for i in 0..600 {
+            // Random points in the box, and points just off the surface near random vertices.
+            let p = if i % 2 == 0 {
+                rng.in_box(b.min, b.max)
+            } else {
+                let v = m.positions[(rng.next_u64() % m.vertex_count() as u64) as usize];
+                v + (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 1e-3 * b.diagonal()
+            };
             let exact = winding_number_brute(&m, p);
-            let fast = md.winding_number(p).unwrap() as f64;
-            worst = worst.max((fast - exact).abs());
+            let w = tree.bounded(&md.bvh, p);
+            assert!((w.w - exact).abs() <= w.err, "{name} {p}: {} ± {} vs exact {exact}", w.w, w.err);
+            worst = worst.max((w.w - exact).abs());
+            undecided += w.decides().is_none() as usize;
+            let c = tree.certified(&md.bvh, p);
+            assert!((c.w - exact).abs() <= c.err, "{name} {p}: certified {} ± {} vs {exact}", c.w, c.err);
+            if (exact - 0.5).abs() > 1e-9 {
+                assert_eq!(c.inside(), exact > 0.5, "{name} {p}: certified {} ± {} vs {exact}", c.w, c.err);
+            }
         }
-        println!("{name}: largest |fast - exact| winding error {worst:.2e}");
-        assert!(worst < 0.012, "{name}: {worst}");
+        println!("{name}: largest |fast - exact| {worst:.2e}, {undecided} of 600 undecided at the first β");
+        assert!(undecided < 120, "{name}: the first evaluation decides most points ({undecided} of 600 do not)");
     }
 }
 
 #[test]
-fn winding_bakes_with_an_occupancy_grid_keep_every_sign() {
-    // Grids above 8 · 2^15 samples build an occupancy grid for winding signs; every sample's sign
-    // must be the per-sample hierarchical answer.
+fn winding_signs_of_many_points_equal_the_exact_sum() {
+    // Uniform points in the padded box and points a hair off the surface, through the batched
+    // queries that carry w from point to point: every sign is the exact sum's.
+    use rayon::prelude::*;
+    let mut rng = Rng::new(17);
+    for name in ["teapot_open.obj", "bunny_scan_res4_open.ply", "suzanne.obj", "spot.ply"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Winding);
+        let b = m.bounds().padded(0.05 * m.bounds().size().max_element());
+        let pts: Vec<Vec3> = (0..20_000)
+            .map(|i| {
+                if i % 4 == 0 {
+                    let v = m.positions[(rng.next_u64() % m.vertex_count() as u64) as usize];
+                    v + (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 2e-3 * b.diagonal()
+                } else {
+                    rng.in_box(b.min, b.max)
+                }
+            })
+            .collect();
+        let mut phi = vec![0.0f32; pts.len()];
+        md.signed_distances(&pts, &mut phi);
+        let wrong: Vec<_> = (0..pts.len())
+            .into_par_iter()
+            .filter(|&i| {
+                let w = winding_number_brute(&m, pts[i]);
+                phi[i] != 0.0 && (w - 0.5).abs() > 1e-9 && (phi[i] < 0.0) != (w > 0.5)
+            })
+            .collect();
+        assert!(wrong.is_empty(), "{name}: {} wrong signs, e.g. point {}", wrong.len(), wrong[0]);
+    }
+}
+
+#[test]
+fn winding_bakes_keep_every_sign() {
+    // The bake carries w along rows and from row to row: every sample's sign must be the
+    // per-sample certified answer.
     use rayon::prelude::*;
     for name in ["teapot_open.obj", "bunny_scan_res4_open.ply", "spot.ply"] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);
-        let spec = GridSpec::for_bounds(&m.bounds(), 128, None).unwrap();
-        assert!(spec.len().unwrap() > 8 << 16, "{name}: the grid must be big enough to use the occupancy grid");
-        let g = bake(&md, spec, false, &no_progress);
-        let wrong = (0..spec.len().unwrap()).into_par_iter().step_by(5).filter(|&n| {
-            let (nz, ny) = (spec.dims.z as usize, spec.dims.y as usize);
-            let (i, j, k) = (n / (ny * nz), (n / nz) % ny, n % nz);
-            let p = spec.point(i as u32, j as u32, k as u32);
-            g.values[n] != 0.0 && (g.values[n] < 0.0) != md.inside(p)
-        });
-        assert_eq!(wrong.count(), 0, "{name}");
+        let spec = GridSpec::for_bounds(&m.bounds(), 96, None).unwrap();
+        for search in [Search::best(), Search::OneByOne] {
+            let g = bake_with(&md, spec, false, &no_progress, search);
+            let wrong = (0..spec.len().unwrap()).into_par_iter().step_by(5).filter(|&n| {
+                let (nz, ny) = (spec.dims.z as usize, spec.dims.y as usize);
+                let (i, j, k) = (n / (ny * nz), (n / nz) % ny, n % nz);
+                let p = spec.point(i as u32, j as u32, k as u32);
+                g.values[n] != 0.0 && (g.values[n] < 0.0) != md.inside(p)
+            });
+            assert_eq!(wrong.count(), 0, "{name} {search:?}");
+        }
     }
 }

@@ -10,7 +10,10 @@ use crate::mesh::{Bounds, Mesh};
 use crate::occupancy::{Occupancy, SurfaceCell};
 use crate::query::point_mesh::{ClosestHit, closest_point};
 use crate::query::self_intersection::count_self_intersections;
+use crate::sign::boundary::{BoundaryTree, boundary_edges};
+use crate::sign::cap::Cap;
 use crate::sign::parity::{inside_by_one_ray, inside_by_parity};
+use crate::sign::walk::WalkMesh;
 use crate::sign::winding::{DEFAULT_BETA, WindingTree};
 use crate::sign::{SignFacts, SignMethod};
 use glam::{Vec3, Vec3A};
@@ -37,6 +40,10 @@ pub struct MeshDistance {
     /// What the sign method was chosen by.
     pub facts: SignFacts,
     winding: Option<WindingTree>,
+    /// The boundary edges (the winding method only): see [`boundary_edges`].
+    boundary: Vec<(Vec3A, Vec3A, f32)>,
+    /// The cap closing an open mesh (the winding method on a mesh with a boundary only).
+    cap: Option<Cap>,
     occupancy: Option<Occupancy>,
 }
 
@@ -59,7 +66,9 @@ impl MeshDistance {
         }
         let sign = sign.resolve(&facts);
         let winding = (sign == SignMethod::Winding).then(|| WindingTree::new(&bvh, DEFAULT_BETA));
-        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, facts, winding, occupancy: None }
+        let boundary = if sign == SignMethod::Winding { boundary_edges(mesh) } else { Vec::new() };
+        let cap = Cap::from_edges(boundary.clone());
+        MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, facts, winding, boundary, cap, occupancy: None }
     }
 
     /// Adds an [`Occupancy`] grid for fast containment queries: [`MeshDistance::inside`] then
@@ -70,7 +79,10 @@ impl MeshDistance {
     pub fn with_occupancy(mut self) -> MeshDistance {
         if self.occupancy.is_none() {
             self.occupancy = match (&self.winding, self.closed) {
-                (Some(tree), _) => Occupancy::for_winding(&self.bvh, tree, &self.bounds),
+                (Some(tree), _) => {
+                    let boundary = BoundaryTree::from_edges(self.boundary.clone());
+                    Some(Occupancy::for_winding(&self.bvh, tree, &boundary, &self.bounds))
+                }
                 (None, true) => Some(Occupancy::new(&self.bvh, &self.bounds)),
                 (None, false) => None,
             };
@@ -86,6 +98,16 @@ impl MeshDistance {
     /// The winding number's dipole tree (the winding method only).
     pub fn winding_tree(&self) -> Option<&WindingTree> {
         self.winding.as_ref()
+    }
+
+    /// The cap closing an open mesh (the winding method on a mesh with a boundary only).
+    pub fn cap(&self) -> Option<&Cap> {
+        self.cap.as_ref()
+    }
+
+    /// What a [`crate::sign::walk::Walk`] needs (the winding method only).
+    pub fn walk_mesh(&self) -> Option<WalkMesh<'_>> {
+        Some(WalkMesh { bvh: &self.bvh, tree: self.winding.as_ref()?, cap: self.cap.as_ref() })
     }
 
     /// The nearest surface point (unsigned).

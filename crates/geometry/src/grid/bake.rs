@@ -10,16 +10,18 @@
 //! Signs, row by row: with the parity method a sample's sign is copied from its row neighbour
 //! whenever either of the two is farther than the spacing from the surface (the ball of that
 //! radius around it holds the segment between them and no surface, so the surface cannot
-//! separate them); only samples near the surface cast rays. With winding-number signs, a large
-//! grid first builds an [`Occupancy`] grid (unless the `MeshDistance` has one), so only samples
-//! near the surface or the boundary evaluate w. The values stay exact.
+//! separate them); only samples near the surface cast rays. With winding-number signs, w is
+//! carried from sample to sample along the rows and from row to row ([`Walk`]): across a step
+//! no surface can cross it changes by at most the step times the slope bound near the boundary,
+//! elsewhere also by the crossings counted on the segment, so w is evaluated (with its
+//! certified bound) only where that interval reaches ½. The values stay exact.
 
 use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid};
-use crate::occupancy::{MIN_CELLS, Occupancy};
 use crate::query::point_mesh::closest_point_from;
 use crate::sign::SignMethod;
 use crate::sign::parity::inside_by_parity;
+use crate::sign::walk::Walk;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -86,41 +88,35 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
     // Rounding margin for the sign copy (distances are f32).
     let h = spec.spacing;
     let slack = 1e-5 * (h + md.bounds.diagonal());
-    // Worth its build (about one evaluation per cell) once the grid has twice the fewest cells
-    // an occupancy grid has in samples; a cell per eight samples, MIN_CELLS at least.
-    let samples = spec.len().unwrap_or(0);
-    let occupancy = match md.winding_tree() {
-        Some(tree) if md.occupancy().is_none() && samples > 2 * MIN_CELLS => {
-            Occupancy::for_winding_with_cells(&md.bvh, tree, &md.bounds, samples / 8)
-        }
-        _ => None,
-    };
-    let inside = |p: Vec3| match &occupancy {
-        Some(o) => o.decide(&md.bvh, p).unwrap_or_else(|| md.inside(p)),
-        None => md.inside(p),
-    };
+    let walk_mesh = md.walk_mesh();
     // The signs of row (i, j), whose `vals` hold the unsigned distances and `dirs` the vectors to
-    // the closest points: the VFF becomes their unit vectors at inside samples.
-    let signs = |i: u32, j: u32, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
+    // the closest points, visited from its far end when `backward`: the VFF becomes their unit
+    // vectors at inside samples. `walk` carries winding numbers from sample to sample (and from
+    // row to row: the caller visits rows so that each starts next to where the last ended).
+    let signs = |i: u32, j: u32, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>, walk: &mut Walk, backward: bool| {
         let mut prev: Option<(f32, bool)> = None;
-        for (k, v) in vals.iter_mut().enumerate() {
-            let (d, p) = (*v, spec.point(i, j, k as u32));
+        let n = vals.len();
+        for s in 0..n {
+            let k = if backward { n - 1 - s } else { s };
+            let (d, p) = (vals[k], spec.point(i, j, k as u32));
             let inside = if d == 0.0 {
                 false
             } else {
-                match (md.sign, prev) {
-                    (SignMethod::Parity, Some((pd, pin))) if pd.max(d) > h + slack => pin,
-                    (SignMethod::Parity, _) => md.bounds.contains(p) && inside_by_parity(&md.bvh, p),
-                    _ => inside(p),
+                match (md.sign, prev, walk_mesh) {
+                    (SignMethod::Parity, Some((pd, pin)), _) if pd.max(d) > h + slack => pin,
+                    (SignMethod::Parity, _, _) => md.bounds.contains(p) && inside_by_parity(&md.bvh, p),
+                    (_, _, Some(wm)) => walk.inside(wm, p.into(), d),
+                    _ => md.inside(p),
                 }
             };
-            *v = if inside { -d } else { d };
+            vals[k] = if inside { -d } else { d };
             if let Some(dv) = dirs.as_deref_mut() {
                 dv[k] = if inside && d > 0.0 { dv[k] / d } else { Vec3::ZERO };
             }
             prev = Some((d, inside));
         }
     };
+    let new_walk = || Walk::new(2.0 * h, md.bounds.diagonal());
     let lanes = match search {
         Search::Packets(n) if crate::query::point_mesh_packet::width().is_some_and(|w| n == 8 || n == w) => n,
         _ => 0,
@@ -129,11 +125,19 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
         return for_each_slab(spec, with_vff, |i0, vals, mut dirs| {
             slab_distances(md, spec, lanes, i0, vals, dirs.as_deref_mut());
             let (ny, nz) = (spec.dims.y as usize, spec.dims.z as usize);
-            for (r, v) in vals.chunks_mut(nz).enumerate() {
+            let rows = vals.len() / nz;
+            // Rows in a snake (up the first plane, down the second), each from the end the last
+            // one finished at, so consecutive samples are always neighbours.
+            let mut walk = new_walk();
+            let mut at_end = false;
+            for s in 0..rows {
+                let r = if s < ny { s } else { ny + (rows - 1 - s) };
+                let v = &mut vals[r * nz..(r + 1) * nz];
                 let d = dirs.as_deref_mut().map(|d| &mut d[r * nz..(r + 1) * nz]);
-                signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d);
+                signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d, &mut walk, at_end);
+                at_end = !at_end;
             }
-            progress(done.fetch_add(vals.len() / nz, Ordering::Relaxed) + vals.len() / nz);
+            progress(done.fetch_add(rows, Ordering::Relaxed) + rows);
         });
     }
     let row = |r: usize, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>| {
@@ -151,7 +155,7 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
                 dv[k] = hit.point - p;
             }
         }
-        signs(i, j, vals, dirs);
+        signs(i, j, vals, dirs, &mut new_walk(), false);
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
     for_each_row(spec, with_vff, row)

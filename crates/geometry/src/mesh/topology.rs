@@ -4,6 +4,7 @@
 use super::components::Components;
 use super::union_find::UnionFind;
 use crate::mesh::Mesh;
+use rayon::prelude::*;
 
 /// Counts that describe a mesh's topology (see [`Topology::of`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -65,7 +66,7 @@ impl Topology {
                 half.push((key, f as u32, u < v));
             }
         }
-        half.sort_unstable();
+        half.par_sort_unstable();
         let duplicate_faces = {
             let mut keys: Vec<[u32; 3]> = tris
                 .iter()
@@ -75,7 +76,7 @@ impl Topology {
                     k
                 })
                 .collect();
-            keys.sort_unstable();
+            keys.par_sort_unstable();
             keys.windows(2).filter(|w| w[0] == w[1]).count()
         };
 

@@ -5,6 +5,7 @@ pub mod point_mesh;
 pub mod point_mesh_packet;
 pub mod point_triangle;
 pub mod ray_triangle;
+pub mod segment_mesh;
 pub mod self_intersection;
 pub mod slack;
 pub mod triangle_box;

@@ -161,6 +161,16 @@ impl WatertightRay {
         tmin <= tmax * (1.0 + 4.0 * f32::EPSILON)
     }
 
+    /// Slab test: whether the segment `0 ≤ t ≤ 1` meets the box (with the same margin).
+    #[inline(always)]
+    pub fn segment_hits_box(&self, min: Vec3A, max: Vec3A) -> bool {
+        let t1 = (min - self.origin) * self.inv_dir;
+        let t2 = (max - self.origin) * self.inv_dir;
+        let tmin = t1.min(t2).max_element().max(0.0);
+        let tmax = t1.max(t2).min_element().min(1.0 + 4.0 * f32::EPSILON);
+        tmin <= tmax * (1.0 + 4.0 * f32::EPSILON)
+    }
+
     #[inline(always)]
     fn crossing_within<const SEGMENT: bool>(&self, a: Vec3A, b: Vec3A, c: Vec3A) -> i32 {
         let [kx, ky, kz] = self.k;

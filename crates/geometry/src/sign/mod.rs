@@ -1,7 +1,12 @@
-//! Inside or outside: ray parity (closed meshes) and the generalized winding number (any mesh).
+//! Inside or outside: ray parity (closed meshes) and the generalized winding number (any mesh),
+//! its certified hierarchical evaluation, the bound on its slope near an open mesh's boundary,
+//! the cap that closes an open mesh, and the walk that carries the closed winding number from
+//! point to point.
 
 pub mod boundary;
+pub mod cap;
 pub mod parity;
+pub mod walk;
 pub mod winding;
 
 use std::fmt;

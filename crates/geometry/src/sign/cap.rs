@@ -1,0 +1,345 @@
+//! Closing an open mesh: a cap C whose boundary is the mesh's boundary reversed, so that S + C is
+//! closed and its winding number n = w_S + w_C is an integer that changes only where a path
+//! crosses S or C (by ±1 a triangle). Then w_S = n − w_C: n is carried from point to point by
+//! counting crossings, as parity is on a closed mesh, and only the cap's winding number w_C is
+//! evaluated, which is small and quick to bound away from the holes.
+//!
+//! The mesh's boundary ([`boundary_edges`]) is a cycle of directed edges with integer weights,
+//! so it splits into closed walks (each edge taken weight times, followed from vertex to vertex
+//! until the walk returns). Each walk is triangulated by clipping ears, the one with the
+//! shortest new diagonal first: a crack or seam zips shut with thin triangles along it, a round
+//! hole fills from the rim inward, so the cap stays close to the boundary and small, and w_C is
+//! near 0 away from it. Each triangle (v_{i+1}, v_i, v_{i−1}) runs the cap's boundary against
+//! the walk (the edge u → v appears as v → u); the cap's corners are the mesh's exact boundary
+//! vertices, so crossings through any edge are counted once, by the tie rules.
+
+use crate::bvh::MeshBvh;
+use crate::mesh::Mesh;
+use crate::query::segment_mesh::winding_jump;
+use crate::sign::boundary::{BoundaryTree, boundary_edges};
+use crate::sign::winding::{DEFAULT_BETA, Goal, Winding, WindingTree, solid_angle_lane};
+use glam::{Vec3, Vec3A};
+use std::collections::HashMap;
+
+/// The cap of an open mesh: its triangles' tree and winding-number expansion, and the
+/// boundary's tree for the bound on how fast w_C (and w_S) change off the surfaces.
+pub struct Cap {
+    bvh: MeshBvh,
+    tree: WindingTree,
+    boundary: BoundaryTree,
+    /// The triangles lane by lane, for caps small enough to sum whole ([`SUM_WHOLE`]).
+    lanes: Option<Lanes>,
+    /// The cap's unsigned area (rounded up).
+    area: f64,
+}
+
+/// Caps of at most this many triangles are summed whole, sixteen at a time, rather than through
+/// their tree (the sum then costs less than one bound on w_C's slope near the boundary).
+pub const SUM_WHOLE: usize = 1024;
+
+/// Lanes summed at a time.
+const WIDTH: usize = 16;
+
+/// Cap triangles in blocks of [`WIDTH`], by coordinate (a.x, a.y, a.z, b.x, … c.z of each block's
+/// triangles), the last block padded with triangles shrunk to the origin (each adds 0 and about
+/// the arctangent's error bound).
+struct Lanes {
+    blocks: Vec<[[f32; WIDTH]; 9]>,
+}
+
+impl Cap {
+    /// The cap over `mesh`'s boundary; `None` for a mesh without boundary (w_S is then the
+    /// integer itself) or whose boundary spans no area.
+    pub fn new(mesh: &Mesh) -> Option<Cap> {
+        Self::from_edges(boundary_edges(mesh))
+    }
+
+    /// The cap over the boundary `edges` (from, to, weight), as [`boundary_edges`] gives them.
+    pub fn from_edges(edges: Vec<(Vec3A, Vec3A, f32)>) -> Option<Cap> {
+        if edges.is_empty() {
+            return None;
+        }
+        let boundary = BoundaryTree::from_edges(edges.clone());
+        let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+        let mut positions: Vec<Vec3> = Vec::new();
+        let mut id = |p: Vec3| {
+            *ids.entry(p.to_array().map(f32::to_bits)).or_insert_with(|| {
+                positions.push(p);
+                positions.len() as u32 - 1
+            })
+        };
+        // Out-edges by vertex, each edge weight times.
+        let mut out: HashMap<u32, Vec<u32>> = HashMap::new();
+        for &(a, b, w) in &edges {
+            let (ia, ib) = (id(a.into()), id(b.into()));
+            out.entry(ia).or_default().extend(std::iter::repeat_n(ib, w as usize));
+        }
+        let mut starts: Vec<u32> = out.keys().copied().collect();
+        starts.sort_unstable();
+        let mut triangles: Vec<[u32; 3]> = Vec::new();
+        for start in starts {
+            while let Some(next) = out.get_mut(&start).and_then(|v| v.pop()) {
+                // Every vertex has as many edges in as out: the walk comes back to `start`.
+                let mut walk = vec![start];
+                let mut at = next;
+                while at != start {
+                    walk.push(at);
+                    at = out.get_mut(&at).and_then(|v| v.pop()).expect("the boundary is a cycle");
+                }
+                ear_cap(&walk, &positions, &mut triangles);
+            }
+        }
+        let mesh = Mesh::new(positions, triangles).ok()?;
+        let bvh = MeshBvh::new(&mesh);
+        let tree = WindingTree::new(&bvh, DEFAULT_BETA);
+        let lanes = (bvh.triangles.len() <= SUM_WHOLE).then(|| {
+            let mut blocks = vec![[[0.0f32; WIDTH]; 9]; bvh.triangles.len().div_ceil(WIDTH)];
+            for (i, t) in bvh.triangles.iter().enumerate() {
+                for (k, v) in [t.a, t.b, t.c].iter().enumerate() {
+                    for a in 0..3 {
+                        blocks[i / WIDTH][3 * k + a][i % WIDTH] = v[a];
+                    }
+                }
+            }
+            Lanes { blocks }
+        });
+        let area = bvh.triangles.iter().map(|t| 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64).sum::<f64>()
+            * (1.0 + 1e-5);
+        Some(Cap { bvh, tree, boundary, lanes, area })
+    }
+
+    /// The cap's area.
+    pub fn area(&self) -> f64 {
+        self.area
+    }
+
+    /// Number of cap triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.bvh.triangles.len()
+    }
+
+    /// The jump of the cap's winding number along the open segment `from` → `to` (see
+    /// [`winding_jump`]).
+    pub fn jump(&self, from: Vec3A, to: Vec3A) -> i32 {
+        // Most segments are nowhere near the cap: one box test.
+        let Some(root) = self.bvh.bvh.nodes.first() else { return 0 };
+        let (lo, hi) = (root.aabb.min, root.aabb.max);
+        if (from.max(to).cmplt(lo) | from.min(to).cmpgt(hi)).any() {
+            return 0;
+        }
+        winding_jump(&self.bvh, from.into(), to.into())
+    }
+
+    /// A bound on how fast w_C changes within `radius` of `centre` off its jumps: the smaller
+    /// of the cap's own area bound ([`WindingTree::gradient_bound`], small away from a cap of
+    /// little area, +∞ where the ball reaches the cap) and the Biot–Savart bound of the
+    /// boundary ([`BoundaryTree::slope`]: the smooth part of w_C changes as w_S's does, across
+    /// the cap too). Stops early once both reach `limit`.
+    pub fn slope(&self, centre: Vec3A, radius: f32, limit: f32) -> f32 {
+        let area = self.tree.gradient_bound(centre, radius, limit, usize::MAX);
+        area.min(self.boundary.slope(centre, radius, limit.min(area), usize::MAX))
+    }
+
+    /// w_C(p) refined until `goal` is reached (where it can be): a small cap's whole sum
+    /// ([`Cap::sum`]) when that reaches it, else [`WindingTree::certified_at`] on the cap.
+    pub fn winding(&self, p: Vec3A, goal: Goal) -> Winding {
+        if let Some(w) = self.sum(p)
+            && goal.reached(w)
+        {
+            return w;
+        }
+        self.tree.certified_at(&self.bvh, p.into(), goal)
+    }
+
+    /// w_C(p) as 0 ± A_C / (4π g²), g the distance from p to the cap's box (each cap
+    /// triangle's |Ω| ≤ a / g²): decides most points far from the holes in O(1). +∞ inside the
+    /// box.
+    #[inline]
+    pub fn far_bound(&self, p: Vec3A) -> Winding {
+        let Some(root) = self.bvh.bvh.nodes.first() else { return Winding { w: 0.0, err: 0.0 } };
+        let (lo, hi) = (root.aabb.min, root.aabb.max);
+        let g2 = Vec3A::ZERO.max(lo - p).max(p - hi).length_squared() as f64;
+        let err = if g2 > 0.0 { self.area / (4.0 * std::f64::consts::PI * g2) * (1.0 + 1e-5) } else { f64::INFINITY };
+        Winding { w: 0.0, err }
+    }
+
+    /// Whether the cap is summed whole ([`Cap::sum`]).
+    pub fn summed_whole(&self) -> bool {
+        self.lanes.is_some()
+    }
+
+    /// w_C(p) summed over every cap triangle in f32, sixteen lanes at a time, with the bound on
+    /// its error (each term's, as [`solid_angle_fast_bounded`] gives it, plus the f32 sums');
+    /// `None` for a cap too large to sum whole.
+    pub fn sum(&self, p: Vec3A) -> Option<Winding> {
+        let lanes = self.lanes.as_ref()?;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: AVX-512F was detected.
+                return Some(unsafe { sum_avx512(lanes, p) });
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: AVX2 was detected.
+                return Some(unsafe { sum_avx2(lanes, p) });
+            }
+        }
+        Some(sum_lanes(lanes, p))
+    }
+}
+
+/// [`sum_lanes`] compiled for AVX-512F (sixteen lanes a register).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn sum_avx512(lanes: &Lanes, p: Vec3A) -> Winding {
+    sum_lanes(lanes, p)
+}
+
+/// [`sum_lanes`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn sum_avx2(lanes: &Lanes, p: Vec3A) -> Winding {
+    sum_lanes(lanes, p)
+}
+
+/// See [`Cap::sum`]. The same operations in every lane and no branch, so however it is compiled
+/// each term and its bound are [`solid_angle_lane`]'s.
+#[inline(always)]
+fn sum_lanes(lanes: &Lanes, p: Vec3A) -> Winding {
+    let (mut sum, mut err, mut size) = ([0.0f32; WIDTH], [0.0f32; WIDTH], [0.0f32; WIDTH]);
+    let (px, py, pz) = (p.x, p.y, p.z);
+    for c in &lanes.blocks {
+        for l in 0..WIDTH {
+            let a = [c[0][l] - px, c[1][l] - py, c[2][l] - pz];
+            let b = [c[3][l] - px, c[4][l] - py, c[5][l] - pz];
+            let cc = [c[6][l] - px, c[7][l] - py, c[8][l] - pz];
+            let (v, e) = solid_angle_lane(a, b, cc);
+            sum[l] += v;
+            err[l] += e;
+            size[l] += v.abs();
+        }
+    }
+    let w: f64 = sum.iter().map(|&v| v as f64).sum();
+    let terms = lanes.blocks.len() as f32;
+    // Each lane's f32 sum of `terms` values rounds by at most terms·ε times their sizes.
+    let round: f32 = size.iter().map(|s| s * terms * f32::EPSILON).sum();
+    let e: f64 = err.iter().map(|&e| e as f64).sum::<f64>() + round as f64;
+    Winding { w, err: if e.is_nan() { f64::INFINITY } else { e * (1.0 + 1e-6) } }
+}
+
+/// Caps the closed walk `walk` (vertex ids into `positions`, edges walk[i] → walk[i + 1]) by
+/// clipping ears, shortest diagonal first, into triangles whose boundary is the walk reversed.
+fn ear_cap(walk: &[u32], positions: &[Vec3], out: &mut Vec<[u32; 3]>) {
+    let m = walk.len();
+    if m < 3 {
+        // Two vertices: u → v → u cancels itself; one: nothing.
+        return;
+    }
+    let (mut prev, mut next): (Vec<usize>, Vec<usize>) =
+        ((0..m).map(|i| (i + m - 1) % m).collect(), (0..m).map(|i| (i + 1) % m).collect());
+    let pos = |i: usize| positions[walk[i] as usize];
+    let diagonal = |prev: &[usize], next: &[usize], i: usize| (pos(next[i]) - pos(prev[i])).length_squared();
+    // Min-heap of (diagonal², vertex, version); a vertex's version changes when a neighbour goes.
+    let mut version = vec![0u32; m];
+    let mut heap: std::collections::BinaryHeap<std::cmp::Reverse<(u32, usize, u32)>> =
+        (0..m).map(|i| std::cmp::Reverse((diagonal(&prev, &next, i).to_bits(), i, 0))).collect();
+    let mut left = m;
+    while left > 3 {
+        let Some(std::cmp::Reverse((_, i, v))) = heap.pop() else { break };
+        if v != version[i] {
+            continue;
+        }
+        let (a, c) = (prev[i], next[i]);
+        if walk[a] != walk[c] {
+            out.push([walk[c], walk[i], walk[a]]);
+        }
+        // Clip i: a and c become neighbours (when a and c are one vertex, the walk goes there and
+        // back, which cancels, and the triangle is left out).
+        next[a] = c;
+        prev[c] = a;
+        version[i] = u32::MAX;
+        left -= 1;
+        for j in [a, c] {
+            version[j] += 1;
+            heap.push(std::cmp::Reverse((diagonal(&prev, &next, j).to_bits(), j, version[j])));
+        }
+    }
+    if left == 3 {
+        let i = (0..m).find(|&i| version[i] != u32::MAX).expect("three vertices are left");
+        let (a, c) = (prev[i], next[i]);
+        out.push([walk[c], walk[i], walk[a]]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cap_closes_the_mesh() {
+        // A hemisphere-like open bowl: a grid patch bent up, with its rim as boundary; S + C
+        // must have no boundary edge left, and w_S + w_C must be an integer off both.
+        let n = 24;
+        let mut positions = Vec::new();
+        for i in 0..=n {
+            for j in 0..=n {
+                let (x, y) = (i as f32 / n as f32 * 2.0 - 1.0, j as f32 / n as f32 * 2.0 - 1.0);
+                positions.push(Vec3::new(x, y, 0.5 * (x * x + y * y) + 0.1 * (3.0 * x).sin()));
+            }
+        }
+        let mut triangles = Vec::new();
+        let v = |i: usize, j: usize| (i * (n + 1) + j) as u32;
+        for i in 0..n {
+            for j in 0..n {
+                triangles.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
+                triangles.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
+            }
+        }
+        let mesh = Mesh::new(positions, triangles).unwrap();
+        let bvh = MeshBvh::new(&mesh);
+        let cap = Cap::new(&mesh).unwrap();
+        let mut positions = mesh.positions.clone();
+        let mut triangles = mesh.triangles.clone();
+        for t in &cap.bvh.triangles {
+            let base = positions.len() as u32;
+            positions.extend([t.a, t.b, t.c].map(Vec3::from));
+            triangles.push([base, base + 1, base + 2]);
+        }
+        let union = Mesh::new(positions, triangles).unwrap();
+        assert!(boundary_edges(&union).is_empty(), "S + C has no boundary");
+        let mut rng = crate::mesh::sample::SplitMix64(9);
+        let mut r = || rng.next_f64() as f32 * 3.0 - 1.5;
+        let ws = WindingTree::new(&bvh, DEFAULT_BETA);
+        for _ in 0..300 {
+            let p = Vec3::new(r(), r(), r());
+            let total = ws.certified_at(&bvh, p, Goal::within(1e-3)).w + cap.winding(p.into(), Goal::within(1e-3)).w;
+            assert!((total - total.round()).abs() < 1e-2, "{p}: w_S + w_C = {total}");
+        }
+        assert_eq!(cap.triangle_count(), 4 * n - 2, "a simple loop of 4n edges: 4n - 2 ears");
+        // Walks of every length close too.
+        for m in 3..40 {
+            let ring: Vec<u32> = (0..m).collect();
+            let positions: Vec<Vec3> = (0..m)
+                .map(|i| {
+                    let a = i as f32 / m as f32 * std::f32::consts::TAU;
+                    Vec3::new(a.cos(), a.sin(), 0.3 * (2.0 * a).sin())
+                })
+                .collect();
+            let mut tris = Vec::new();
+            ear_cap(&ring, &positions, &mut tris);
+            let mut net: HashMap<(u32, u32), i32> = HashMap::new();
+            for t in &tris {
+                for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                    *net.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
+                }
+            }
+            for i in 0..m {
+                let (a, b) = (i, (i + 1) % m);
+                // The walk's edge a → b must be left once, reversed.
+                let want = if a < b { -1 } else { 1 };
+                assert_eq!(net.remove(&(a.min(b), a.max(b))), Some(want), "m = {m}, edge {a} -> {b}");
+            }
+            assert!(net.values().all(|&v| v == 0), "m = {m}: the cap's own edges cancel");
+        }
+    }
+}

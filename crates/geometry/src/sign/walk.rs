@@ -1,0 +1,230 @@
+//! Winding-number signs for a sequence of nearby points (a grid row, Morton-sorted queries)
+//! without evaluating w at each: the mesh S is closed by its [`Cap`] C, and the integer
+//! n = w_S + w_C is carried from one point to the next, with an interval for w_C.
+//!
+//! Between two points p and p′, n(p′) = n(p) + the jumps where the segment crosses S and C
+//! ([`winding_jump`]: ±1 a crossed triangle). When either point is farther from S than the
+//! other is from it (its open ball of that radius, empty of S, holds the segment) S cannot be
+//! crossed and is not looked at. w_C jumps with C's crossings and otherwise changes by at most
+//! the step times the bound on its gradient from the boundary edges ([`Cap::slope`]). Then
+//! w_S(p′) = n(p′) − w_C(p′), and p′ is decided where w_C's interval misses n(p′) − ½; where it
+//! does not, w_C alone is evaluated (the cap is small, and away from the holes its few subtrees
+//! decide at once), and only where that cannot decide either is w_S evaluated (with its
+//! certified bound). A fresh evaluation of w_S starts the walk, and starts it again after a
+//! long step, next to the surface, or where w_C cannot be bounded (a point within rounding of
+//! the cap). On a mesh without boundary (closed but self-intersecting, or forced to winding
+//! numbers) there is no cap and one evaluation serves a whole sequence.
+
+use crate::bvh::MeshBvh;
+use crate::query::segment_mesh::winding_jump;
+use crate::sign::cap::Cap;
+use crate::sign::winding::{Goal, Winding, WindingTree};
+use glam::Vec3A;
+
+/// What a [`Walk`] needs of the mesh.
+#[derive(Clone, Copy)]
+pub struct WalkMesh<'a> {
+    /// The triangles' tree.
+    pub bvh: &'a MeshBvh,
+    /// Its winding-number expansion.
+    pub tree: &'a WindingTree,
+    /// The cap over its boundary (`None` when it has none).
+    pub cap: Option<&'a Cap>,
+}
+
+/// A point the next step can start from: its distance to S, the integer n and w_C there.
+#[derive(Debug, Clone, Copy)]
+struct Reference {
+    p: Vec3A,
+    d: f32,
+    n: i32,
+    wc: Winding,
+}
+
+/// Slots of the table of earlier references, by cell of side `max_step` (a power of two).
+const SLOTS: usize = 256;
+
+/// The most steps one slope bound's ball spans.
+const SPAN: u32 = 16;
+
+/// One reference in this many is written to the table.
+const KEEP_EVERY: usize = 8;
+
+/// The bound a fresh evaluation is refined to: w_S and w_C each within it, so that their sum
+/// rounds to the integer n.
+const FRESH_ERR: f64 = 0.2;
+
+/// w_C's interval is refined to this when w_C is evaluated during the walk (room for the
+/// steps that follow).
+const CAP_ERR: f64 = 0.05;
+
+/// The walk's state: the last reference and earlier ones by cell, the last slope bound, and
+/// counts of how each point was decided.
+#[derive(Debug, Clone)]
+pub struct Walk {
+    last: Option<Reference>,
+    /// How many references were made (see [`Walk::keep`]).
+    kept: usize,
+    /// Earlier references, the latest in each cell (hashed; a slot may hold another cell's).
+    table: Box<[Option<Reference>; SLOTS]>,
+    /// The last slope bound and the ball it holds in.
+    slope: Option<(Vec3A, f32, f32)>,
+    /// The steps the next slope bound's ball spans (see [`Walk::slope`]).
+    span: u32,
+    /// Points closer to the surface than this, and steps longer than `max_step`, are evaluated
+    /// afresh (a crossing at the very end of a segment is a tie the test may not count).
+    near: f32,
+    max_step: f32,
+    /// How many points were decided by carrying n and w_C.
+    pub carried: usize,
+    /// How many needed w_C evaluated.
+    pub cap_evaluated: usize,
+    /// How many needed w_S evaluated.
+    pub evaluated: usize,
+}
+
+impl Walk {
+    /// A walk whose steps are at most `max_step` long, in a mesh whose box has diagonal `diag`
+    /// (points within a millionth of it of the surface are always evaluated afresh).
+    pub fn new(max_step: f32, diag: f32) -> Walk {
+        Walk {
+            last: None,
+            kept: 0,
+            table: Box::new([None; SLOTS]),
+            slope: None,
+            span: SPAN,
+            near: 1e-6 * diag,
+            max_step,
+            carried: 0,
+            cap_evaluated: 0,
+            evaluated: 0,
+        }
+    }
+
+    /// Whether `p`, at unsigned distance `d` from the surface (exact, as the closest-point
+    /// search gives it), has w(p) > ½. A point on the surface (`d == 0`) is not inside and
+    /// leaves the references as they were.
+    pub fn inside(&mut self, mesh: WalkMesh, p: Vec3A, d: f32) -> bool {
+        if d == 0.0 {
+            return false;
+        }
+        if d > self.near
+            && let Some(r) = self.nearest(p)
+            && let Some(next) = self.carry(mesh, &r, p, d)
+        {
+            self.keep(next);
+            return next.n as f64 - next.wc.w > 0.5;
+        }
+        self.evaluated += 1;
+        let ws = mesh.tree.certified_at(mesh.bvh, p.into(), Goal::decide(0.5).and_within(FRESH_ERR));
+        let wc = match mesh.cap {
+            Some(cap) => cap.winding(p, Goal::within(FRESH_ERR)),
+            None => Winding { w: 0.0, err: 0.0 },
+        };
+        if d > self.near && ws.err + wc.err < 0.5 {
+            self.kept = KEEP_EVERY - 1;
+            self.keep(Reference { p, d, n: (ws.w + wc.w).round() as i32, wc });
+        }
+        ws.inside()
+    }
+
+    /// The hashed slot of the cell holding `p`.
+    fn slot(&self, p: Vec3A) -> usize {
+        let c = (p / self.max_step).floor().as_ivec3();
+        let h = (c.x as u32).wrapping_mul(0x9E37_79B1)
+            ^ (c.y as u32).wrapping_mul(0x85EB_CA77)
+            ^ (c.z as u32).wrapping_mul(0xC2B2_AE3D);
+        (h >> 24) as usize % SLOTS
+    }
+
+    /// The last reference when it is within a step of `p`, else the one kept for `p`'s cell.
+    fn nearest(&self, p: Vec3A) -> Option<Reference> {
+        let within = |r: &Reference| (p - r.p).length_squared() <= self.max_step * self.max_step;
+        self.last.filter(within).or_else(|| self.table[self.slot(p)].filter(within))
+    }
+
+    /// Makes `r` the last reference, and (every few points, which is enough to find one
+    /// after a long step) the one kept for its cell.
+    fn keep(&mut self, r: Reference) {
+        self.last = Some(r);
+        self.kept += 1;
+        if self.kept.is_multiple_of(KEEP_EVERY) {
+            let s = self.slot(r.p);
+            self.table[s] = Some(r);
+        }
+    }
+
+    /// A bound on |∇w_C| over the segment from `a` to `b` that lets a step of length `step`
+    /// through with room `room` (the interval's distance from the threshold): the last bound,
+    /// where its ball holds the segment; else one over a ball `span` steps wide around it, so
+    /// that the steps that follow along a row or a curve usually stay inside (the span doubles,
+    /// up to [`SPAN`], after a bound that lets its steps through, and halves after one that
+    /// does not). `None` when none is small enough.
+    fn slope(&mut self, cap: &Cap, a: Vec3A, b: Vec3A, step: f32, room: f64) -> Option<f32> {
+        let fits = |s: f32, steps: f64| (s as f64) * step as f64 * steps < room;
+        if let Some((c, r, s)) = self.slope
+            && (a - c).length() <= r
+            && (b - c).length() <= r
+        {
+            return fits(s, 1.0).then_some(s);
+        }
+        let c = (a + b) * 0.5;
+        let span = self.span as f32;
+        let radius = 0.5 * span * step.max(f32::MIN_POSITIVE) * (1.0 + 1e-5);
+        let limit = (room / (span as f64 * step as f64)) as f32;
+        let s = cap.slope(c, radius, limit);
+        if s >= limit {
+            // The bound stopped short of its whole sum: it bounds nothing.
+            self.span = (self.span / 2).max(1);
+            self.slope = None;
+            return None;
+        }
+        self.slope = Some((c, radius, s));
+        if fits(s, span as f64) {
+            self.span = (self.span * 2).min(SPAN);
+            Some(s)
+        } else {
+            self.span = (self.span / 2).max(1);
+            fits(s, 1.0).then_some(s)
+        }
+    }
+
+    /// n and w_C at `p` from reference `r`, when they decide p.
+    fn carry(&mut self, mesh: WalkMesh, r: &Reference, p: Vec3A, d: f32) -> Option<Reference> {
+        let step = (p - r.p).length();
+        // The margin covers the rounding of the step's length and of the distances.
+        let free = step * (1.0 + 1e-5) < r.d.max(d) * (1.0 - 1e-5);
+        let mut n = r.n;
+        if !free {
+            n += winding_jump(mesh.bvh, r.p.into(), p.into());
+        }
+        let Some(cap) = mesh.cap else {
+            self.carried += 1;
+            return Some(Reference { p, d, n, wc: Winding { w: 0.0, err: 0.0 } });
+        };
+        let jump = cap.jump(r.p, p);
+        n += jump;
+        // Inside: w_S = n − w_C > ½, i.e. w_C < n − ½.
+        let t = n as f64 - 0.5;
+        // Far from the cap, its area alone bounds w_C.
+        let far = cap.far_bound(p);
+        if far.misses(t) {
+            self.carried += 1;
+            return Some(Reference { p, d, n, wc: far });
+        }
+        let w = r.wc.w + jump as f64;
+        let room = (w - t).abs() - r.wc.err;
+        // A cap small enough to sum whole is summed afresh sooner than its slope is bounded.
+        if room > 0.0
+            && !cap.summed_whole()
+            && let Some(s) = self.slope(cap, r.p, p, step, room)
+        {
+            self.carried += 1;
+            let wc = Winding { w, err: r.wc.err + (s as f64 * step as f64) * (1.0 + 1e-6) };
+            return Some(Reference { p, d, n, wc });
+        }
+        self.cap_evaluated += 1;
+        let wc = cap.winding(p, Goal::decide(t).and_within(CAP_ERR));
+        wc.misses(t).then_some(Reference { p, d, n, wc })
+    }
+}
