@@ -5,6 +5,7 @@ use crate::arrays::{rows3, shaped, vector};
 use crate::mesh::PyMesh;
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
+use geometry::query::point_mesh::ClosestHit;
 use geometry::query::point_triangle::Feature;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, SdfGrid, Topology};
@@ -86,7 +87,11 @@ impl PyMeshDistance {
         let pts = crate::arrays::points(points, "points")?;
         let p = pts.as_slice();
         let md = &self.inner;
-        let hits: Vec<_> = py.detach(|| p.par_iter().map(|q| md.closest(*q)).collect());
+        let hits = py.detach(|| {
+            let mut out = vec![ClosestHit::NONE; p.len()];
+            md.closest_points(p, &mut out);
+            out
+        });
         let closest: Vec<_> = hits.iter().map(|h| h.point).collect();
         let tri: Vec<i64> = hits.iter().map(|h| h.triangle as i64).collect();
         let feat: Vec<u8> = hits.iter().map(|h| feature_code(h.feature)).collect();

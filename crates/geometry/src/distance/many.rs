@@ -1,19 +1,41 @@
-//! Signed distances at many arbitrary points at once, on all threads: the points are ordered
-//! along a Morton curve so that consecutive ones are near each other, then answered a packet at
-//! a time ([`crate::query::point_mesh_packet`]) where the CPU has AVX2 or AVX-512F, each packet starting from its
-//! predecessor's triangles; with parity signs a point near an already signed one (nearer than
-//! either's distance to the surface) copies its sign. The values are [`MeshDistance::signed`]'s,
-//! bit for bit.
+//! Signed distances and closest points at many arbitrary points at once, on all threads: the
+//! points are ordered along a Morton curve so that consecutive ones are near each other, then
+//! answered a packet at a time ([`crate::query::point_mesh_packet`]) where the CPU has AVX2 or
+//! AVX-512F, each packet starting from its predecessor's triangles. Signs: with parity a point
+//! near an already signed one (nearer than either's distance to the surface) copies its sign;
+//! winding numbers are carried from point to point ([`Walk`]). The distances are
+//! [`MeshDistance::signed`]'s bit for bit, and so are the signs wherever w is not ½ within
+//! rounding (both are certified).
 
 use crate::distance::MeshDistance;
 use crate::mesh::morton::morton_order;
+use crate::query::point_mesh::ClosestHit;
 use crate::query::point_mesh_packet::{LANES, Packet, closest, width};
+use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
+use crate::sign::walk::Walk;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
-/// Packets per parallel task (each task keeps its own seeds).
+/// Packets per parallel task (each task keeps its own seeds and its own walk).
 const PACKETS_PER_TASK: usize = 256;
+
+/// The longest step, over the box diagonal, that a winding number is carried (longer ones
+/// evaluate it afresh: a long segment costs more to check for crossings than it saves).
+const MAX_STEP: f32 = 0.05;
+
+/// One lane's answer as the packet search leaves it.
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    /// The query point.
+    p: Vec3A,
+    /// Its unsigned distance.
+    d: f32,
+    /// The closest point.
+    q: Vec3A,
+    /// Its triangle in leaf order.
+    leaf: u32,
+}
 
 impl MeshDistance {
     /// φ at every point of `points` into `out` (the same length): the exact signed distance,
@@ -23,26 +45,70 @@ impl MeshDistance {
     /// When `out` and `points` differ in length.
     pub fn signed_distances(&self, points: &[Vec3], out: &mut [f32]) {
         assert_eq!(points.len(), out.len(), "one output per point");
+        self.for_each_point(
+            points,
+            out,
+            true,
+            |f, inside| if inside { -f.d } else { f.d },
+            |p| self.signed(p).distance,
+        );
+        for (o, p) in out.iter_mut().zip(points) {
+            if !p.is_finite() {
+                *o = f32::NAN;
+            }
+        }
+    }
+
+    /// The nearest surface point to every point of `points` into `out` (the same length), as
+    /// [`MeshDistance::closest`] gives it (the distance bit for bit; of two equally near
+    /// triangles either may be named). Costs what the distances alone cost: the same packets.
+    /// Non-finite points get a NaN distance and point.
+    ///
+    /// # Panics
+    /// When `out` and `points` differ in length.
+    pub fn closest_points(&self, points: &[Vec3], out: &mut [ClosestHit]) {
+        assert_eq!(points.len(), out.len(), "one output per point");
+        let hit = |f: Found, _| {
+            let t = &self.bvh.triangles[f.leaf as usize];
+            // The packet's point is the scalar test's (the same operations): this recovers the
+            // feature it lies on.
+            let (q, feature) = closest_on_triangle(f.p, t.a, t.b, t.c);
+            debug_assert!(q == f.q || (q - f.p).length_squared() == f.d * f.d);
+            ClosestHit { distance: f.d, point: q.into(), triangle: self.bvh.triangle_ids[f.leaf as usize], feature }
+        };
+        self.for_each_point(points, out, false, hit, |p| self.closest(p));
+        for (o, p) in out.iter_mut().zip(points) {
+            if !p.is_finite() {
+                *o = ClosestHit::NONE;
+            }
+        }
+    }
+
+    /// The Morton-sorted packet loop: `answer(found, inside)` makes each finite point's output
+    /// (`inside` decided only when `signed`), `one(p)` a point's output where the CPU has no
+    /// packet width. Non-finite points' outputs are left as they were.
+    fn for_each_point<T: Copy + Send + Sync>(
+        &self,
+        points: &[Vec3],
+        out: &mut [T],
+        signed: bool,
+        answer: impl Fn(Found, bool) -> T + Sync,
+        one: impl Fn(Vec3) -> T + Sync,
+    ) {
         let lanes = width().unwrap_or(1);
         let order = morton_order(points);
         let task = lanes * PACKETS_PER_TASK;
-        let mut sorted = vec![0.0f32; order.len()];
+        let Some(&first) = order.first() else { return };
+        let mut sorted = vec![out[first as usize]; order.len()];
         sorted.par_chunks_mut(task).zip(order.par_chunks(task)).for_each(|(vals, ids)| {
             if lanes == 1 {
                 for (v, &i) in vals.iter_mut().zip(ids) {
-                    *v = self.signed(points[i as usize]).distance;
+                    *v = one(points[i as usize]);
                 }
                 return;
             }
+            let mut signs = Signs::new(self);
             let mut seeds = [0u32; LANES];
-            // Points whose sign is known (this packet's and the last one's): a point nearer to
-            // one of them than the larger of their distances shares its sign, the surface
-            // being farther from one of the two than the other is (as the grid bake copies
-            // signs along rows). Only closed meshes' parity allows it: w can pass ½ off the
-            // surface of an open one.
-            let copy = self.sign == SignMethod::Parity;
-            let slack = 1e-5 * self.bounds.diagonal();
-            let mut known: Vec<(Vec3A, f32, bool)> = Vec::with_capacity(2 * LANES);
             for (k, (vals, ids)) in vals.chunks_mut(lanes).zip(ids.chunks(lanes)).enumerate() {
                 // A short last packet repeats its last point.
                 let pts: [Vec3A; LANES] = std::array::from_fn(|l| points[ids[l.min(ids.len() - 1)] as usize].into());
@@ -50,31 +116,65 @@ impl MeshDistance {
                 let ran = closest(&self.bvh, &mut pk, lanes, if k == 0 { &[] } else { &seeds[..lanes] });
                 debug_assert!(ran, "`width` said this CPU runs {lanes} lanes");
                 seeds = pk.tri;
-                let keep = known.len().saturating_sub(lanes);
-                known.drain(..keep);
+                signs.next_packet(lanes);
                 for (l, v) in vals.iter_mut().enumerate() {
-                    let (p, d) = (pts[l], pk.d2.0[l].sqrt());
-                    if d == 0.0 {
-                        *v = d;
-                        continue;
-                    }
-                    let near = |&&(q, dq, _): &&(Vec3A, f32, bool)| (q - p).length() + slack < d.max(dq);
-                    let inside = match known.iter().find(near) {
-                        Some(&(_, _, inside)) if copy => inside,
-                        _ => self.inside(p),
-                    };
-                    *v = if inside { -d } else { d };
-                    known.push((p, d, inside));
+                    let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
+                    let f = Found { p: pts[l], d: pk.d2.0[l].sqrt(), q, leaf: pk.tri[l] };
+                    let inside = signed && signs.inside(self, f.p, f.d);
+                    *v = answer(f, inside);
                 }
             }
         });
         for (v, &i) in sorted.iter().zip(&order) {
             out[i as usize] = *v;
         }
-        for (o, p) in out.iter_mut().zip(points) {
-            if !p.is_finite() {
-                *o = f32::NAN;
-            }
+    }
+}
+
+/// The signs of a task's points, in order: parity copied between near points, winding numbers
+/// carried by a [`Walk`].
+struct Signs<'a> {
+    /// Points whose sign is known (this packet's and the last one's): a point nearer to one of
+    /// them than the larger of their distances shares its sign, the surface being farther from
+    /// one of the two than the other is (as the grid bake copies signs along rows). Only closed
+    /// meshes' parity allows it: w can pass ½ off the surface of an open one.
+    known: Vec<(Vec3A, f32, bool)>,
+    copy: bool,
+    slack: f32,
+    walk: Option<(crate::sign::walk::WalkMesh<'a>, Walk)>,
+}
+
+impl<'a> Signs<'a> {
+    fn new(md: &'a MeshDistance) -> Signs<'a> {
+        let diag = md.bounds.diagonal();
+        Signs {
+            known: Vec::with_capacity(2 * LANES),
+            copy: md.sign == SignMethod::Parity,
+            slack: 1e-5 * diag,
+            walk: md.walk_mesh().map(|wm| (wm, Walk::new(MAX_STEP * diag, diag))),
         }
+    }
+
+    /// Keeps the last packet's points only.
+    fn next_packet(&mut self, lanes: usize) {
+        let keep = self.known.len().saturating_sub(lanes);
+        self.known.drain(..keep);
+    }
+
+    fn inside(&mut self, md: &MeshDistance, p: Vec3A, d: f32) -> bool {
+        if d == 0.0 {
+            return false;
+        }
+        let slack = self.slack;
+        let near = |&&(q, dq, _): &&(Vec3A, f32, bool)| (q - p).length() + slack < d.max(dq);
+        let inside = match (self.known.iter().find(near), &mut self.walk) {
+            (Some(&(_, _, inside)), _) if self.copy => inside,
+            (_, Some((wm, walk))) => walk.inside(*wm, p, d),
+            _ => md.inside(p),
+        };
+        if self.copy {
+            self.known.push((p, d, inside));
+        }
+        inside
     }
 }

@@ -22,6 +22,12 @@ pub struct ClosestHit {
     pub feature: Feature,
 }
 
+impl ClosestHit {
+    /// No answer: NaN distance and point, triangle `u32::MAX` (what a non-finite query gets).
+    pub const NONE: ClosestHit =
+        ClosestHit { distance: f32::NAN, point: Vec3::NAN, triangle: u32::MAX, feature: Feature::Face };
+}
+
 /// The closest point on the mesh to `p`, searching only within `bound` (pass `f32::INFINITY` for
 /// no bound). With a finite bound that the true distance exceeds, returns `None`.
 ///
