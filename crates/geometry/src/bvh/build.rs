@@ -1,5 +1,6 @@
 //! Building the tree: obvhs' PLOC builder (parallel) with small leaves, the triangles copied
-//! into leaf order, oriented boxes around small subtrees, and the four- and sixteen-wide views.
+//! into depth-first leaf order (every subtree one range), oriented boxes around small subtrees
+//! (in parallel over those ranges), and the four- and sixteen-wide views.
 
 use super::wide4::Bvh4;
 use super::wide16::Bvh16;
@@ -9,6 +10,7 @@ use glam::Vec3A;
 use obvhs::bvh2::Bvh2;
 use obvhs::triangle::Triangle;
 use obvhs::{BvhBuildParams, bvh2::builder::build_bvh2};
+use rayon::prelude::*;
 
 /// Most triangles in one leaf: small leaves prune closest-point searches well.
 const MAX_LEAF: u32 = 4;
@@ -18,6 +20,7 @@ impl MeshBvh {
     /// or a segment and queries handle them.
     pub fn new(mesh: &Mesh) -> MeshBvh {
         let tris: Vec<Triangle> = (0..mesh.triangle_count())
+            .into_par_iter()
             .map(|t| {
                 let [a, b, c] = mesh.corners(t);
                 Triangle { v0: a.into(), v1: b.into(), v2: c.into() }
@@ -25,73 +28,78 @@ impl MeshBvh {
             .collect();
         let params = BvhBuildParams { max_prims_per_leaf: MAX_LEAF, ..BvhBuildParams::fast_build() };
         let mut build_time = std::time::Duration::ZERO;
-        let bvh = build_bvh2(&tris, params, &mut build_time);
-        let triangle_ids = bvh.primitive_indices.clone();
+        let mut bvh = build_bvh2(&tris, params, &mut build_time);
+        let (triangle_ids, spans, max_depth) = depth_first_leaves(&mut bvh);
         let triangles: Vec<LeafTriangle> = triangle_ids
-            .iter()
+            .par_iter()
             .map(|&i| {
                 let t = &tris[i as usize];
                 LeafTriangle { a: t.v0, b: t.v1, c: t.v2 }
             })
             .collect();
-        let max_depth = tree_depth(&bvh) + 1;
-        let wide = Bvh4::from_bvh2(&bvh, &oriented_boxes(&bvh, &triangles));
+        let wide = Bvh4::from_bvh2(&bvh, &oriented_boxes(&spans, &triangles));
         let wide16 = Bvh16::from_bvh4(&wide);
-        let extent = triangles.iter().fold(0.0f32, |m, t| m.max(t.a.abs().max(t.b.abs()).max(t.c.abs()).max_element()));
+        let extent = triangles
+            .par_iter()
+            .map(|t| t.a.abs().max(t.b.abs()).max(t.c.abs()).max_element())
+            .reduce(|| 0.0, f32::max);
         MeshBvh { bvh, triangles, triangle_ids, max_depth, wide, wide16, extent }
     }
 }
 
-/// Subtrees of at most this many triangles get an oriented box.
-const ORIENTED_MAX: usize = 1024;
-
-/// The oriented box of every node whose subtree holds at most [`ORIENTED_MAX`] triangles
-/// ([`OrientedBox::NONE`] for the others).
-fn oriented_boxes(bvh: &Bvh2, triangles: &[LeafTriangle]) -> Vec<OrientedBox> {
-    let mut boxes = vec![OrientedBox::NONE; bvh.nodes.len()];
-    if !bvh.nodes.is_empty() {
-        gather(bvh, triangles, 0, &mut boxes);
+/// Renumbers the leaves' triangles in depth-first order, so that every subtree's triangles are
+/// one contiguous range of the leaf order: returns the mesh index of each leaf-order triangle,
+/// each node's range `(first, count)` and the tree's depth (root = 1) plus one.
+fn depth_first_leaves(bvh: &mut Bvh2) -> (Vec<u32>, Vec<(u32, u32)>, usize) {
+    let n = bvh.nodes.len();
+    let mut ids = Vec::with_capacity(bvh.primitive_indices.len());
+    let mut spans = vec![(0u32, 0u32); n];
+    if n == 0 {
+        return (ids, spans, 1);
     }
-    boxes
-}
-
-/// The leaf-order triangles under `n` when there are at most [`ORIENTED_MAX`] of them, filling
-/// `boxes` for every such subtree on the way.
-fn gather(bvh: &Bvh2, triangles: &[LeafTriangle], n: u32, boxes: &mut [OrientedBox]) -> Option<Vec<u32>> {
-    let node = &bvh.nodes[n as usize];
-    let ids: Vec<u32> = if node.prim_count > 0 {
-        (node.first_index..node.first_index + node.prim_count).collect()
-    } else {
-        let l = gather(bvh, triangles, node.first_index, boxes);
-        let r = gather(bvh, triangles, node.first_index + 1, boxes);
-        let (mut l, r) = (l?, r?);
-        if l.len() + r.len() > ORIENTED_MAX {
-            return None;
-        }
-        l.extend(r);
-        l
-    };
-    let tris = ids.iter().map(|&i| &triangles[i as usize]);
-    let normal = tris.clone().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>();
-    let pts: Vec<Vec3A> = tris.flat_map(|t| [t.a, t.b, t.c]).collect();
-    boxes[n as usize] = OrientedBox::around(&pts, normal);
-    Some(ids)
-}
-
-/// The deepest level of the tree (root = 1), found by walking it.
-fn tree_depth(bvh: &Bvh2) -> usize {
-    if bvh.nodes.is_empty() {
-        return 0;
-    }
-    let mut stack = vec![(0u32, 1usize)];
+    // Depth-first, left child first; a node's range closes when its subtree is done.
+    let mut stack = vec![(0u32, 1usize, false)];
     let mut deepest = 1;
-    while let Some((n, d)) = stack.pop() {
-        deepest = deepest.max(d);
-        let node = &bvh.nodes[n as usize];
-        if node.prim_count == 0 {
-            stack.push((node.first_index, d + 1));
-            stack.push((node.first_index + 1, d + 1));
+    while let Some((i, depth, done)) = stack.pop() {
+        deepest = deepest.max(depth);
+        let node = bvh.nodes[i as usize];
+        if done {
+            let (l, r) = (spans[node.first_index as usize], spans[node.first_index as usize + 1]);
+            spans[i as usize] = (l.0, l.1 + r.1);
+            continue;
+        }
+        if node.prim_count > 0 {
+            let first = ids.len() as u32;
+            let s = node.first_index as usize;
+            ids.extend_from_slice(&bvh.primitive_indices[s..s + node.prim_count as usize]);
+            bvh.nodes[i as usize].first_index = first;
+            spans[i as usize] = (first, node.prim_count);
+        } else {
+            stack.push((i, depth, true));
+            stack.push((node.first_index + 1, depth + 1, false));
+            stack.push((node.first_index, depth + 1, false));
         }
     }
-    deepest
+    bvh.primitive_indices.clone_from(&ids);
+    (ids, spans, deepest + 1)
+}
+
+/// Subtrees of at most this many triangles get an oriented box.
+const ORIENTED_MAX: u32 = 1024;
+
+/// The oriented box of every node whose subtree (the leaf-order triangles `spans[node]`) holds
+/// at most [`ORIENTED_MAX`] triangles ([`OrientedBox::NONE`] for the others), on all threads.
+fn oriented_boxes(spans: &[(u32, u32)], triangles: &[LeafTriangle]) -> Vec<OrientedBox> {
+    spans
+        .par_iter()
+        .with_min_len(256)
+        .map(|&(first, count)| {
+            if count == 0 || count > ORIENTED_MAX {
+                return OrientedBox::NONE;
+            }
+            let tris = &triangles[first as usize..(first + count) as usize];
+            let normal = tris.iter().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>();
+            OrientedBox::around_triangles(tris, normal)
+        })
+        .collect()
 }

@@ -21,19 +21,43 @@ impl OrientedBox {
     /// The box around `points` with `normal` as its first axis (any unit vector; zero gives the
     /// world axes).
     pub fn around(points: &[Vec3A], normal: Vec3A) -> OrientedBox {
-        let axes = match normal.try_normalize() {
-            Some(n) => {
-                let (t, b) = n.any_orthonormal_pair();
-                Mat3A::from_cols(n, t, b).transpose()
-            }
-            None => Mat3A::IDENTITY,
-        };
+        let axes = Self::frame(normal);
         let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
         for p in points {
             let q = axes * *p;
             lo = lo.min(q);
             hi = hi.max(q);
         }
+        Self::from_extent(axes, lo, hi)
+    }
+
+    /// [`OrientedBox::around`] the corners of `triangles`, without gathering them.
+    pub fn around_triangles(triangles: &[super::LeafTriangle], normal: Vec3A) -> OrientedBox {
+        let axes = Self::frame(normal);
+        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for t in triangles {
+            for p in [t.a, t.b, t.c] {
+                let q = axes * p;
+                lo = lo.min(q);
+                hi = hi.max(q);
+            }
+        }
+        Self::from_extent(axes, lo, hi)
+    }
+
+    /// The axes with `normal` (normalised) first; the world axes for a zero normal.
+    fn frame(normal: Vec3A) -> Mat3A {
+        match normal.try_normalize() {
+            Some(n) => {
+                let (t, b) = n.any_orthonormal_pair();
+                Mat3A::from_cols(n, t, b).transpose()
+            }
+            None => Mat3A::IDENTITY,
+        }
+    }
+
+    /// The box spanning `lo..hi` in the frame `axes`.
+    fn from_extent(axes: Mat3A, lo: Vec3A, hi: Vec3A) -> OrientedBox {
         let mid = (lo + hi) * 0.5;
         // A relative pad so rounding in the distance never cuts into a triangle.
         let half = (hi - lo) * 0.5 + Vec3A::splat(1e-6 * (hi - lo).max_element().max(1e-30));

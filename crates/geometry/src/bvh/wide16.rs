@@ -50,7 +50,8 @@ impl Bvh16 {
         if !detected || wide.root & LEAF_BIT != 0 || wide.nodes.is_empty() {
             return None;
         }
-        let mut out = Bvh16 { nodes: Vec::new() };
+        // No more nodes than the four-wide tree has: reserve once (the nodes are large).
+        let mut out = Bvh16 { nodes: Vec::with_capacity(wide.nodes.len()) };
         out.collapse(wide, wide.root);
         Some(out)
     }
@@ -70,19 +71,24 @@ impl Bvh16 {
         });
         // The lanes: (four-wide node, lane) of each leaf child and of each grandchild.
         let node = &wide.nodes[n4 as usize];
-        let mut lanes = Vec::with_capacity(16);
+        let mut lanes = [(0u32, 0usize); 16];
+        let mut used = 0;
         for (l, &c) in node.child.iter().enumerate() {
             if c == u32::MAX {
                 continue;
             }
             if c & LEAF_BIT != 0 {
-                lanes.push((n4, l));
+                lanes[used] = (n4, l);
+                used += 1;
             } else {
                 let g = &wide.nodes[c as usize];
-                lanes.extend((0..4).filter(|&gl| g.child[gl] != u32::MAX).map(|gl| (c, gl)));
+                for gl in (0..4).filter(|&gl| g.child[gl] != u32::MAX) {
+                    lanes[used] = (c, gl);
+                    used += 1;
+                }
             }
         }
-        for (k, &(src, l)) in lanes.iter().enumerate() {
+        for (k, &(src, l)) in lanes[..used].iter().enumerate() {
             let s = &wide.nodes[src as usize];
             let child = if s.child[l] & LEAF_BIT != 0 { s.child[l] } else { self.collapse(wide, s.child[l]) };
             let n = &mut self.nodes[slot];

@@ -61,7 +61,7 @@ impl Bvh4 {
     /// largest box (by surface area) until four or all leaves. `boxes[n]` is binary node n's
     /// oriented box ([`OrientedBox::NONE`] for none).
     pub fn from_bvh2(bvh: &Bvh2, boxes: &[OrientedBox]) -> Bvh4 {
-        let mut out = Bvh4::default();
+        let mut out = Bvh4 { nodes: Vec::with_capacity(bvh.nodes.len() / 2 + 1), ..Bvh4::default() };
         let Some(root) = bvh.nodes.first() else {
             out.root = u32::MAX;
             return out;
