@@ -102,6 +102,12 @@ fn per_frame_queries_allocate_nothing_once_warm() {
             smoother.step(mode, 0.5, -0.53);
         }
     };
-    steps();
-    assert_eq!(allocations(&mut steps), 0, "Taubin steps");
+    // On a pool thread: from outside, rayon hands every job to the pool through a shared queue
+    // that allocates a block every few dozen jobs (amortised, and rayon's); inside, the splits
+    // go to the thread's own deque, which the first steps size.
+    let got = rayon::scope(|_| {
+        steps();
+        allocations(&mut steps)
+    });
+    assert_eq!(got, 0, "Taubin steps");
 }
