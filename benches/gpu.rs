@@ -92,6 +92,7 @@ fn bench(c: &mut Criterion) {
     // SIREN training steps (5k surface + 5k uniform points) at the peer's widths. On a software
     // adapter only width 64 runs (a step takes seconds there).
     let cloud = siren_cloud();
+    let prior = neural::prior::SignPrior::new(&cloud, TrainOptions::ROBUST_DOMAIN);
     let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
     let widths: &[usize] = if software { &[64] } else { &[64, 128, 256] };
     let mut g = c.benchmark_group(format!("gpu/{adapter}/siren_train_step"));
@@ -102,7 +103,7 @@ fn bench(c: &mut Criterion) {
         let mut step = 0;
         g.bench_function(format!("gpu/width_{width}"), |bch| {
             bch.iter(|| {
-                let batch = Batch::draw(&cloud, 10_000, 0, step);
+                let batch = Batch::draw(&cloud, Some(&prior), TrainOptions::ROBUST_DOMAIN, 10_000, 0, step);
                 step += 1;
                 black_box(gpu.step(&batch).unwrap())
             })

@@ -38,7 +38,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.throughput(Throughput::Elements(100_000));
     let net = Siren::new(SirenConfig::default(), 0);
-    let pts = Batch::draw(&cloud, 100_000, 1, 0).points;
+    let pts = Batch::draw(&cloud, None, 1.0, 100_000, 1, 0).points;
     g.bench_function("width_256_100k", |b| {
         b.iter(|| {
             use rayon::prelude::*;

@@ -2,7 +2,8 @@
 # SIREN training steps per second, ours (criterion, `siren` bench) against PyTorch
 # (peers/siren_torch.py: same network, batch and loss), back to back for ROUNDS rounds (default 2)
 # on this machine's CPU, and the quality run: width 128 for SECONDS (default 300) on
-# armadillo_100k.xyz, inside IoU on 100k points and Chamfer distance against the mesh.
+# armadillo_100k.xyz with each loss, its `siren eval --mesh` figures (inside IoU on 100k points,
+# ghosts, Chamfer distance against the mesh).
 #   benches/siren_compare.sh [ROUNDS] [SECONDS]      VENV=... to reuse a venv with torch
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,7 +39,11 @@ for w in (64, 128, 256):
           f"{st.median(ratios):.2f}× ({min(ratios):.2f}–{max(ratios):.2f}) |")
 PY
 if [ "$secs" != 0 ]; then
-  target/release/levelsets siren train "$cloud" -o "$out/arm128.siren" --width 128 --seconds "$secs" --backend cpu --json -q > "$out/train.json"
-  "$py" benches/peers/siren_quality.py --levelsets target/release/levelsets --mesh assets/armadillo.off --model "$out/arm128.siren" --work "$out/q" > "$out/quality.json"
-  "$py" -c "import json; t=json.load(open('$out/train.json')); q=json.load(open('$out/quality.json')); print(f\"width 128, {t['steps']} steps in $secs s: inside IoU {q['inside_iou']:.4f}, sign agreement {q['sign_agreement']:.4f} (all-outside {q['all_outside_agreement']:.4f}), Chamfer {100*q['chamfer_over_diagonal']:.3f} % of the diagonal\")"
+  # The quality figures come from `levelsets siren eval` (the same as `siren train --eval-mesh`).
+  for loss in robust paper; do
+    target/release/levelsets siren train "$cloud" -o "$out/arm128_$loss.siren" --width 128 --seconds "$secs" --loss "$loss" \
+      --backend cpu --json -q > "$out/train_$loss.json"
+    target/release/levelsets siren eval "$out/arm128_$loss.siren" --mesh assets/armadillo.off --json -q > "$out/quality_$loss.json"
+    "$py" -c "import json; t=json.load(open('$out/train_$loss.json')); q=json.load(open('$out/quality_$loss.json')); print(f\"width 128, $loss loss, {t['steps']} steps in $secs s: inside IoU {q['inside_iou']:.4f}, ghosts {100*q['ghost_fraction']:.3f} %, Chamfer {100*q['chamfer_over_diagonal']:.3f} % of the diagonal\")"
+  done
 fi

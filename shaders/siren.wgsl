@@ -1,5 +1,5 @@
 // SIREN on the GPU: the passes of `neural::pass` (forward, ∇ₓf, the second-order adjoint), the
-// paper's loss and Adam, as small kernels over one storage arena. Each dispatch reads its operand
+// loss (the paper's terms and the robust sign term) and Adam, as small kernels over one storage arena. Each dispatch reads its operand
 // offsets from an `Op` record bound at a dynamic offset; `compute::siren` records the sequence.
 // The element-wise kernels and sin/cos follow `neural::kernels` operation for operation.
 
@@ -171,8 +171,9 @@ fn sgn(x: f32) -> f32 {
 }
 
 // The loss per row (`neural::loss::point_loss`): f at a, ∇f at c (rows × 3, replaced by ∂/∂∇f),
-// normals at b, surface flags at d (1 on the surface), f̄ out at e, terms out at k (rows × 4);
-// weights f0..f4 = sdf, inter, α, normal, eikonal, f5 = 1 / batch.
+// normals at b, flags at d (2 on the surface; off it the known sign: +1 outside, −1 inside,
+// 0 unknown), f̄ out at e, terms out at k (rows × 5); weights f0..f4 = sdf, inter, α, normal,
+// eikonal, f5 = 1 / batch, f6 = sign.
 @compute @workgroup_size(256)
 fn loss(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let r = linear(gid, nwg);
@@ -182,11 +183,13 @@ fn loss(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     let g = vec3<f32>(arena[op.c + 3u * r], arena[op.c + 3u * r + 1u], arena[op.c + 3u * r + 2u]);
     let gn = sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
     var t = vec4<f32>(0.0, 0.0, 0.0, op.f4 * abs(gn - 1.0) * inv);
+    var ts = 0.0;
     var ke = 0.0;
     if (gn > 0.0) { ke = op.f4 * sgn(gn - 1.0) * inv / gn; }
     var gbar = ke * g;
     var fbar = 0.0;
-    if (arena[op.d + r] != 0.0) {
+    let flag = arena[op.d + r];
+    if (flag == 2.0) {
         t.x = op.f0 * abs(f) * inv;
         fbar = op.f0 * sgn(f) * inv;
         let n = vec3<f32>(arena[op.b + 3u * r], arena[op.b + 3u * r + 1u], arena[op.b + 3u * r + 2u]);
@@ -202,15 +205,20 @@ fn loss(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         let ex = exp(-op.f2 * abs(f));
         t.y = op.f1 * ex * inv;
         fbar = -op.f1 * op.f2 * sgn(f) * ex * inv;
+        if (flag * f < 0.0) {
+            ts = -op.f6 * flag * f * inv;
+            fbar = fbar - op.f6 * flag * inv;
+        }
     }
     arena[op.e + r] = fbar;
     arena[op.c + 3u * r] = gbar.x;
     arena[op.c + 3u * r + 1u] = gbar.y;
     arena[op.c + 3u * r + 2u] = gbar.z;
-    arena[op.k + 4u * r] = t.x;
-    arena[op.k + 4u * r + 1u] = t.y;
-    arena[op.k + 4u * r + 2u] = t.z;
-    arena[op.k + 4u * r + 3u] = t.w;
+    arena[op.k + 5u * r] = t.x;
+    arena[op.k + 5u * r + 1u] = t.y;
+    arena[op.k + 5u * r + 2u] = t.z;
+    arena[op.k + 5u * r + 3u] = t.w;
+    arena[op.k + 5u * r + 4u] = ts;
 }
 
 // Adam on `count` parameters at a (gradient at b, moments at c and d): f0 = lr / (1 − β1^t),

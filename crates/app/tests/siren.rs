@@ -22,14 +22,15 @@ fn s(p: &Path) -> String {
     p.display().to_string()
 }
 
-/// A cloud of the triceratops (20k points) and a small fit of it.
+/// A cloud of the triceratops (20k points) and a small, fast fit of it: the paper's loss with the
+/// settings that make it converge in a few hundred steps (the robust default is tested by `eval`).
 fn small_fit(dir: &Path, steps: &str) -> (String, String) {
     let cloud = s(&dir.join("tri.xyz"));
     levelsets(&["sample-points", &asset("triceratops.off"), "-n", "20000", "-o", &cloud, "--seed", "1"]);
     let model = s(&dir.join(format!("tri_{steps}.siren")));
     levelsets(&[
         "siren", "train", &cloud, "-o", &model, "--width", "32", "--steps", steps, "--batch", "2000", "--omega0", "15",
-        "--lr", "5e-4", "-q",
+        "--lr", "5e-4", "--loss", "paper", "-q",
     ]);
     (cloud, model)
 }
@@ -53,7 +54,7 @@ fn train_writes_model_log_plot_and_resume_continues_the_same_run() {
     assert_eq!(j["steps"], 20);
     assert!(j["final_loss"].as_f64().unwrap() > 0.0 && j["ms"]["total"].as_f64().is_some());
     let csv = std::fs::read_to_string(&log).unwrap();
-    assert!(csv.starts_with("step,seconds,sdf,inter,normal,eikonal,total\n"));
+    assert!(csv.starts_with("step,seconds,sdf,inter,normal,eikonal,sign,total\n"));
     assert_eq!(csv.lines().count(), 21);
     assert!(image::open(&plot).unwrap().width() > 100);
     // 10 steps, then 10 more from the file: the same parameters bit for bit as 20 at once.
@@ -140,6 +141,56 @@ fn query_mesh_and_trajectory_agree_with_the_library_and_the_mesh() {
             assert!(j["lipschitz"].as_f64().unwrap() > 0.5);
         }
     }
+}
+
+#[test]
+fn eval_measures_a_fit_against_its_mesh_and_against_its_own_cloud_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let cloud = s(&dir.path().join("spot.xyz"));
+    levelsets(&["sample-points", &asset("spot.ply"), "-n", "20000", "-o", &cloud, "--seed", "1"]);
+    let model = s(&dir.path().join("spot.siren"));
+    // The defaults but a small network; --eval-mesh reports the figures, and the ghost check
+    // runs on every fit.
+    let t = json(&levelsets(&[
+        "siren",
+        "train",
+        &cloud,
+        "-o",
+        &model,
+        "--width",
+        "64",
+        "--steps",
+        "300",
+        "--eval-mesh",
+        &asset("spot.ply"),
+        "--json",
+    ]));
+    assert_eq!(t["loss"], "robust");
+    assert!(t["terms"]["sign"].as_f64().is_some());
+    assert!(t["ghosts"]["points"].as_u64().unwrap() > 10_000);
+    let by_mesh = json(&levelsets(&["siren", "eval", &model, "--mesh", &asset("spot.ply"), "--json"]));
+    let by_cloud = json(&levelsets(&["siren", "eval", &model, "--cloud", &cloud, "--json"]));
+    // --eval-mesh is `eval --mesh`.
+    assert_eq!(t["eval"]["inside_iou"], by_mesh["inside_iou"]);
+    let f = |j: &serde_json::Value, k: &str| j[k].as_f64().unwrap_or_else(|| panic!("{k}: {j}"));
+    for j in [&by_mesh, &by_cloud] {
+        assert!((0.0..=1.0).contains(&f(j, "inside_iou")) && (0.0..=1.0).contains(&f(j, "ghost_fraction")));
+        assert!(f(j, "chamfer_over_diagonal") < 0.05 && f(j, "mean_abs_phi_surface") < 0.05, "{j}");
+    }
+    // Two independent references (the mesh's exact signs; the cloud's own winding number) agree
+    // on the fit.
+    assert!(f(&by_mesh, "inside_iou") > 0.9, "{by_mesh}");
+    assert!((f(&by_mesh, "inside_iou") - f(&by_cloud, "inside_iou")).abs() < 0.03, "{by_mesh} vs {by_cloud}");
+    assert!((f(&by_mesh, "inside_fraction") - f(&by_cloud, "inside_fraction")).abs() < 0.01);
+    // Without a reference, a clear error.
+    let bad = Command::new(env!("CARGO_BIN_EXE_levelsets")).args(["siren", "eval", &model]).output().unwrap();
+    assert!(!bad.status.success());
+    let bad = Command::new(env!("CARGO_BIN_EXE_levelsets"))
+        .args(["siren", "eval", &s(&dir.path().join("none.siren")), "--cloud", &cloud])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("none.siren"));
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! SIREN on the GPU: batched queries and training steps, the same algorithm as `neural::pass`
-//! and `neural::train` (forward, ∇ₓf, the hand-derived second-order adjoint, the paper's loss,
-//! Adam) as a sequence of small WGSL kernels (`shaders/siren.wgsl`) over one storage arena.
+//! and `neural::train` (forward, ∇ₓf, the hand-derived second-order adjoint, the loss with the
+//! robust sign term, Adam) as a sequence of small WGSL kernels (`shaders/siren.wgsl`) over one storage arena.
 //! Tests hold it to the CPU: values, gradients and a step.
 //!
 //! The arena holds the parameters, their gradient, Adam's moments, a whole batch's inputs and
@@ -106,7 +106,7 @@ impl Layout {
         let p = c.parameters();
         let (params, grads, m, v) = (take(p), take(p), take(p), take(p));
         let (x, normals, flags, f, terms) =
-            (take(3 * capacity), take(3 * capacity), take(capacity), take(capacity), take(4 * capacity));
+            (take(3 * capacity), take(3 * capacity), take(capacity), take(capacity), take(5 * capacity));
         let (fbar, g0, t) = (take(BLOCK_ROWS), take(3 * BLOCK_ROWS), take(BLOCK_ROWS * c.width));
         let (mut h, mut s, mut g, mut a) = (vec![0], vec![0], vec![g0], vec![0]);
         for _ in 0..c.layers {
@@ -391,8 +391,8 @@ impl GpuSiren {
             b: lay.normals + 3 * start as u32,
             d: lay.flags + start as u32,
             e: lay.fbar,
-            k: lay.terms + 4 * start as u32,
-            f: [wt.sdf, wt.inter, wt.inter_alpha, wt.normal, wt.eikonal, 1.0 / batch as f32, 0.0, 0.0],
+            k: lay.terms + 5 * start as u32,
+            f: [wt.sdf, wt.inter, wt.inter_alpha, wt.normal, wt.eikonal, 1.0 / batch as f32, wt.sign, 0.0],
             ..Op::default()
         };
         self.push(Kernel::Loss, op);
@@ -495,7 +495,9 @@ impl GpuSiren {
         if n > self.capacity {
             return Err(GpuError::TooLarge(format!("a batch of {n} points, capacity {}", self.capacity)));
         }
-        let flags: Vec<f32> = batch.surface.iter().map(|&s| if s { 1.0 } else { 0.0 }).collect();
+        // The loss kernel's flags: 2 on the surface, else the known sign.
+        let flags: Vec<f32> =
+            batch.surface.iter().zip(&batch.signs).map(|(&on, &s)| if on { 2.0 } else { s }).collect();
         self.write(self.lay.x, &batch.points);
         self.write(self.lay.normals, &batch.normals);
         self.write(self.lay.flags, &flags);
@@ -508,13 +510,14 @@ impl GpuSiren {
     }
 
     fn terms(&self, n: usize) -> Result<LossTerms, GpuError> {
-        let t: Vec<f32> = read_back(&self.ctx, &self.arena, self.lay.terms as u64 * 4, 4 * n)?;
+        let t: Vec<f32> = read_back(&self.ctx, &self.arena, self.lay.terms as u64 * 4, 5 * n)?;
         let mut s = LossTerms::default();
-        for r in t.chunks_exact(4) {
+        for r in t.chunks_exact(5) {
             s.sdf += r[0] as f64;
             s.inter += r[1] as f64;
             s.normal += r[2] as f64;
             s.eikonal += r[3] as f64;
+            s.sign += r[4] as f64;
         }
         Ok(s)
     }

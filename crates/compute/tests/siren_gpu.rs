@@ -7,7 +7,6 @@ use common::gpu;
 use compute::siren::GpuSiren;
 use glam::Vec3;
 use neural::pass::Workspace;
-use neural::train::Batch;
 use neural::{NormalizedCloud, Siren, SirenConfig, TrainOptions, Trainer};
 
 /// An oriented cloud on a torus-like blob, for batches.
@@ -43,10 +42,13 @@ fn loss_gradient_and_steps_match_the_cpu() {
     let cloud = cloud();
     for width in [32, 128] {
         let net = Siren::new(SirenConfig { width, ..SirenConfig::default() }, 7);
-        let batch = Batch::draw(&cloud, 5000, 2, 0);
+        // The default (robust) loss: the sign term is on, and the batch carries known signs.
         let mut cpu =
             Trainer::new(net.clone(), cloud.clone(), TrainOptions { batch: 5000, seed: 2, ..TrainOptions::default() });
+        let batch = cpu.batch();
+        assert!(batch.signs.contains(&1.0) && batch.signs.contains(&-1.0), "the prior knows signs both ways");
         let ct = cpu.loss_gradient(&batch);
+        assert!(ct.sign > 0.0, "the untrained field contradicts some known signs");
         let mut g = GpuSiren::new(&ctx, &net, 5000, 1e-4).unwrap();
         let gt = g.loss_gradient(&batch).unwrap();
         assert!((ct.total() - gt.total()).abs() < 1e-4 * ct.total(), "{ct:?} vs {gt:?}");
@@ -59,7 +61,7 @@ fn loss_gradient_and_steps_match_the_cpu() {
         // Five steps each: the losses track each other and the parameters stay close.
         let mut g = GpuSiren::new(&ctx, &net, 5000, 1e-4).unwrap();
         for step in 0..5 {
-            let b = Batch::draw(&cloud, 5000, 2, step);
+            let b = cpu.batch();
             let c = cpu.step().total();
             let gl = g.step(&b).unwrap().total();
             assert!((c - gl).abs() < 1e-3 * c, "step {step}: {c} vs {gl}");

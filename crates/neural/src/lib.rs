@@ -10,10 +10,12 @@
 //! | [`siren`] | the architecture, its parameters in one vector, the paper's initialisation |
 //! | [`linalg`] | row-major matrix products on the `gemm` crate |
 //! | [`kernels`] | fused element-wise passes and a vectorising sin/cos, dispatched per CPU |
-//! | [`loss`] | the paper's four terms and their derivatives in f and ∇f |
+//! | [`prior`] | the cloud's own winding number: signs away from it, the ghost check |
+//! | [`loss`] | the paper's four terms, the robust sign term, their derivatives in f and ∇f |
 //! | [`pass`] | forward, ∇ₓf, and the second-order adjoint, by hand |
 //! | [`adam`] | the optimiser |
 //! | [`train`] | batches, blocks of rows over all cores, deterministic steps |
+//! | [`quality`] | a fit against a mesh or its own cloud: inside IoU, ghosts, Chamfer, the reconstruction |
 //! | [`model`] | the MODEL file: network, hyper-parameters, normalisation, optimiser, checksum |
 //! | [`field`] | a fitted model as a field in the cloud's coordinates: values, gradients, a Lipschitz bound |
 //! | [`trajectory`] | a moving sphere against a field: sampled, exact and swept tests |
@@ -33,6 +35,8 @@ pub mod loss;
 pub mod model;
 pub mod oracle;
 pub mod pass;
+pub mod prior;
+pub mod quality;
 pub mod siren;
 pub mod train;
 pub mod trajectory;

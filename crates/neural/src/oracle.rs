@@ -42,11 +42,19 @@ pub fn value_gradient(net: &Siren, params: &[f64], x: [f64; 3]) -> (f64, [f64; 3
     (f, g)
 }
 
-/// The batch loss in f64 (the same formula as [`crate::loss::point_loss`], summed).
-pub fn loss(net: &Siren, params: &[f64], w: &LossWeights, points: &[[f64; 3]], normals: &[Option<[f64; 3]>]) -> f64 {
+/// The batch loss in f64 (the same formula as [`crate::loss::point_loss`], summed); `signs` are
+/// the off-surface rows' known signs (0 unknown).
+pub fn loss(
+    net: &Siren,
+    params: &[f64],
+    w: &LossWeights,
+    points: &[[f64; 3]],
+    normals: &[Option<[f64; 3]>],
+    signs: &[f32],
+) -> f64 {
     let b = points.len() as f64;
     let mut total = 0.0;
-    for (p, n) in points.iter().zip(normals) {
+    for ((p, n), &s) in points.iter().zip(normals).zip(signs) {
         let (f, g) = value_gradient(net, params, *p);
         let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
         total += w.eikonal as f64 * (gn - 1.0).abs();
@@ -56,7 +64,10 @@ pub fn loss(net: &Siren, params: &[f64], w: &LossWeights, points: &[[f64; 3]], n
                 let cos = (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / (gn.max(1e-8) * nn);
                 total += w.sdf as f64 * f.abs() + w.normal as f64 * (1.0 - cos);
             }
-            None => total += w.inter as f64 * (-(w.inter_alpha as f64) * f.abs()).exp(),
+            None => {
+                total += w.inter as f64 * (-(w.inter_alpha as f64) * f.abs()).exp();
+                total += w.sign as f64 * (-(s as f64) * f).max(0.0);
+            }
         }
     }
     total / b

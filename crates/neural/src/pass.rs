@@ -17,8 +17,8 @@ use crate::linalg::{Mat, matmul};
 use crate::loss::{LossTerms, LossWeights, point_loss};
 use crate::siren::{Siren, SirenConfig, layers_mut};
 
-/// Training rows: positions and normals (rows × 3 each, flat), and which rows lie on the surface
-/// (the others are uniform samples, their normals unused).
+/// Training rows: positions and normals (rows × 3 each, flat), which rows lie on the surface (the
+/// others are uniform samples, their normals unused), and the uniform rows' known signs.
 #[derive(Clone, Copy)]
 pub struct Rows<'a> {
     /// Positions in the network's frame.
@@ -27,12 +27,19 @@ pub struct Rows<'a> {
     pub normals: &'a [f32],
     /// On-surface rows.
     pub surface: &'a [bool],
+    /// Per row: the sign the cloud knows there (+1 outside, −1 inside, 0 unknown or on-surface).
+    pub signs: &'a [f32],
 }
 
 impl<'a> Rows<'a> {
     /// Rows `a..b`.
     pub fn slice(&self, a: usize, b: usize) -> Rows<'a> {
-        Rows { points: &self.points[3 * a..3 * b], normals: &self.normals[3 * a..3 * b], surface: &self.surface[a..b] }
+        Rows {
+            points: &self.points[3 * a..3 * b],
+            normals: &self.normals[3 * a..3 * b],
+            surface: &self.surface[a..b],
+            signs: &self.signs[a..b],
+        }
     }
 }
 
@@ -147,11 +154,12 @@ impl Workspace {
         rows: Rows,
         grad: &mut [f32],
     ) -> LossTerms {
-        let Rows { points, normals, surface } = rows;
+        let Rows { points, normals, surface, signs } = rows;
         let c = net.config;
         assert_eq!(c.inputs, 3, "the SDF loss is for 3-D points");
         let rows = surface.len();
-        assert!(points.len() == rows * 3 && normals.len() == rows * 3 && grad.len() == c.parameters());
+        assert!(points.len() == rows * 3 && normals.len() == rows * 3 && signs.len() == rows);
+        assert_eq!(grad.len(), c.parameters());
         self.forward(net, points);
         self.gradient(net, rows);
 
@@ -159,7 +167,7 @@ impl Workspace {
         for r in 0..rows {
             let g = [self.g[0][3 * r], self.g[0][3 * r + 1], self.g[0][3 * r + 2]];
             let n = surface[r].then(|| [normals[3 * r], normals[3 * r + 1], normals[3 * r + 2]]);
-            let (t, fbar, gbar) = point_loss(weights, batch as f32, self.f[r], g, n);
+            let (t, fbar, gbar) = point_loss(weights, batch as f32, self.f[r], g, n, signs[r]);
             terms.add(&t);
             self.fbar[r] = fbar;
             self.g[0][3 * r..3 * r + 3].copy_from_slice(&gbar);

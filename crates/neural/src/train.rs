@@ -1,5 +1,6 @@
-//! Training: batches of on-surface samples and as many uniform ones in [−1, 1]³, the loss and its
-//! gradient computed in blocks of rows across all cores, and an Adam step.
+//! Training: batches of on-surface samples and as many uniform ones in [−1, 1]³ (with the sign
+//! the cloud knows there, for the robust loss), the loss and its gradient computed in blocks of
+//! rows across all cores, and an Adam step.
 //!
 //! Deterministic: a batch depends only on the seed and the step number, each block's gradient
 //! goes to its own buffer, and the buffers are summed in block order, so a run gives the same
@@ -9,6 +10,7 @@ use crate::adam::Adam;
 use crate::cloud::NormalizedCloud;
 use crate::loss::{LossTerms, LossWeights};
 use crate::pass::{Rows, Workspace};
+use crate::prior::SignPrior;
 use crate::siren::Siren;
 use geometry::mesh::sample::SplitMix64;
 use rayon::prelude::*;
@@ -28,11 +30,38 @@ pub struct TrainOptions {
     pub weights: LossWeights,
     /// Rows per block: one thread's unit of work, sized so a block's buffers stay near L2.
     pub block_rows: usize,
+    /// The uniform samples are drawn in [−d, d]³ of the network's frame (the paper: 1, the
+    /// cloud's cube; the robust loss: [`TrainOptions::ROBUST_DOMAIN`], so the field is also held
+    /// in the 5 % margin around the cloud's box where `sdf` grids and evaluations sample).
+    #[serde(default = "paper_domain")]
+    pub domain: f32,
+}
+
+fn paper_domain() -> f32 {
+    1.0
+}
+
+impl TrainOptions {
+    /// The robust loss's sampling half-side.
+    pub const ROBUST_DOMAIN: f32 = 1.1;
+
+    /// The paper's settings: its four loss terms, uniform samples in [−1, 1]³.
+    pub fn paper() -> TrainOptions {
+        TrainOptions { weights: LossWeights::paper(), domain: 1.0, ..TrainOptions::default() }
+    }
 }
 
 impl Default for TrainOptions {
+    /// The robust defaults: the paper's terms and the sign term, samples in [−1.1, 1.1]³.
     fn default() -> Self {
-        TrainOptions { batch: 10_000, lr: 1e-4, seed: 0, weights: LossWeights::default(), block_rows: 512 }
+        TrainOptions {
+            batch: 10_000,
+            lr: 1e-4,
+            seed: 0,
+            weights: LossWeights::default(),
+            block_rows: 512,
+            domain: Self::ROBUST_DOMAIN,
+        }
     }
 }
 
@@ -47,7 +76,8 @@ pub struct LogRow {
     pub terms: LossTerms,
 }
 
-/// A batch: points, normals (zero for uniform points), which rows are on the surface.
+/// A batch: points, normals (zero for uniform points), which rows are on the surface, and the
+/// uniform rows' known signs.
 #[derive(Debug, Clone, Default)]
 pub struct Batch {
     /// Flat positions.
@@ -56,22 +86,33 @@ pub struct Batch {
     pub normals: Vec<f32>,
     /// On-surface rows.
     pub surface: Vec<bool>,
+    /// Per row: +1 known outside, −1 known inside, 0 unknown (and on the surface).
+    pub signs: Vec<f32>,
 }
 
 impl Batch {
     /// The batch as rows for [`Workspace::loss_gradient`].
     pub fn rows(&self) -> Rows<'_> {
-        Rows { points: &self.points, normals: &self.normals, surface: &self.surface }
+        Rows { points: &self.points, normals: &self.normals, surface: &self.surface, signs: &self.signs }
     }
 
-    /// Step `step`'s batch: ⌈batch/2⌉ cloud points drawn with replacement, then uniform points.
-    pub fn draw(cloud: &NormalizedCloud, batch: usize, seed: u64, step: u64) -> Batch {
+    /// Step `step`'s batch: ⌈batch/2⌉ cloud points drawn with replacement, then uniform points in
+    /// [−domain, domain]³, signed by `prior` where it knows (all unknown without one).
+    pub fn draw(
+        cloud: &NormalizedCloud,
+        prior: Option<&SignPrior>,
+        domain: f32,
+        batch: usize,
+        seed: u64,
+        step: u64,
+    ) -> Batch {
         let mut rng = SplitMix64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ step.wrapping_mul(0xD1B5_4A32_D192_ED03));
         let on = batch.div_ceil(2);
         let mut b = Batch {
             points: Vec::with_capacity(batch * 3),
             normals: Vec::with_capacity(batch * 3),
             surface: Vec::with_capacity(batch),
+            signs: Vec::with_capacity(batch),
         };
         let n = cloud.len() as u64;
         for _ in 0..on {
@@ -79,13 +120,14 @@ impl Batch {
             b.points.extend_from_slice(&cloud.points[3 * i..3 * i + 3]);
             b.normals.extend_from_slice(&cloud.normals[3 * i..3 * i + 3]);
             b.surface.push(true);
+            b.signs.push(0.0);
         }
         for _ in on..batch {
-            for _ in 0..3 {
-                b.points.push((rng.next_f64() * 2.0 - 1.0) as f32);
-            }
+            let p: [f32; 3] = std::array::from_fn(|_| ((rng.next_f64() * 2.0 - 1.0) * domain as f64) as f32);
+            b.points.extend(p);
             b.normals.extend([0.0; 3]);
             b.surface.push(false);
+            b.signs.push(prior.map_or(0.0, |s| s.sign(p)));
         }
         b
     }
@@ -101,6 +143,8 @@ pub struct Trainer {
     pub options: TrainOptions,
     /// The data.
     pub cloud: NormalizedCloud,
+    /// The cloud's own signs away from it, when the loss has a sign term.
+    pub prior: Option<SignPrior>,
     pool: Mutex<Vec<Workspace>>,
     blocks: Vec<Vec<f32>>,
     grad: Vec<f32>,
@@ -113,17 +157,20 @@ impl Trainer {
         Trainer::resume(net, adam, cloud, options)
     }
 
-    /// A fit that goes on from `adam`'s state.
+    /// A fit that goes on from `adam`'s state. Builds the cloud's sign prior when the loss has a
+    /// sign term.
     pub fn resume(net: Siren, adam: Adam, cloud: NormalizedCloud, options: TrainOptions) -> Trainer {
         assert_eq!(adam.m.len(), net.params.len());
         let options = TrainOptions { block_rows: options.block_rows.max(1), batch: options.batch.max(2), ..options };
         let n_blocks = options.batch.div_ceil(options.block_rows);
         let p = net.params.len();
+        let prior = options.weights.uses_sign().then(|| SignPrior::new(&cloud, options.domain));
         Trainer {
             net,
             adam,
             options,
             cloud,
+            prior,
             pool: Mutex::new(Vec::new()),
             blocks: vec![vec![0.0; p]; n_blocks],
             grad: vec![0.0; p],
@@ -177,9 +224,15 @@ impl Trainer {
         &self.grad
     }
 
+    /// The next step's batch.
+    pub fn batch(&self) -> Batch {
+        let o = &self.options;
+        Batch::draw(&self.cloud, self.prior.as_ref(), o.domain, o.batch, o.seed, self.adam.t)
+    }
+
     /// One Adam step on the next batch; returns that batch's loss terms before the step.
     pub fn step(&mut self) -> LossTerms {
-        let batch = Batch::draw(&self.cloud, self.options.batch, self.options.seed, self.adam.t);
+        let batch = self.batch();
         let terms = self.loss_gradient(&batch);
         self.adam.step(&mut self.net.params, &self.grad);
         terms

@@ -45,16 +45,19 @@ fn training_gradient_matches_finite_differences_of_the_f64_loss() {
             })
             .collect();
         let surface: Vec<bool> = (0..rows).map(|r| r % 2 == 0).collect();
+        // Off-surface rows: known outside, known inside, unknown in turn (the sign term's hinge
+        // is active on the rows whose f disagrees).
+        let signs: Vec<f32> = (0..rows).map(|r| if r % 2 == 0 { 0.0 } else { [1.0, -1.0, 0.0][r / 2 % 3] }).collect();
         let mut grad = vec![0.0; net.params.len()];
         let mut ws = Workspace::new(net.config, rows);
-        let terms =
-            ws.loss_gradient(&net, &w, rows, Rows { points: &pts, normals: &normals, surface: &surface }, &mut grad);
+        let all = Rows { points: &pts, normals: &normals, surface: &surface, signs: &signs };
+        let terms = ws.loss_gradient(&net, &w, rows, all, &mut grad);
 
         let p64: Vec<[f64; 3]> = (0..rows).map(|r| std::array::from_fn(|t| pts[3 * r + t] as f64)).collect();
         let n64: Vec<Option<[f64; 3]>> =
             (0..rows).map(|r| surface[r].then(|| std::array::from_fn(|t| normals[3 * r + t] as f64))).collect();
         let params: Vec<f64> = net.params.iter().map(|&p| p as f64).collect();
-        let l0 = oracle::loss(&net, &params, &w, &p64, &n64);
+        let l0 = oracle::loss(&net, &params, &w, &p64, &n64, &signs);
         assert!((terms.total() - l0).abs() < 1e-4 * l0.abs().max(1.0), "{} vs {l0}", terms.total());
         let max_g = grad.iter().fold(0.0f32, |m, g| m.max(g.abs())) as f64;
         let h = 1e-6;
@@ -62,9 +65,9 @@ fn training_gradient_matches_finite_differences_of_the_f64_loss() {
         for i in 0..params.len() {
             let mut p = params.clone();
             p[i] += h;
-            let up = oracle::loss(&net, &p, &w, &p64, &n64);
+            let up = oracle::loss(&net, &p, &w, &p64, &n64, &signs);
             p[i] -= 2.0 * h;
-            let down = oracle::loss(&net, &p, &w, &p64, &n64);
+            let down = oracle::loss(&net, &p, &w, &p64, &n64, &signs);
             let fd = (up - down) / (2.0 * h);
             worst = worst.max((grad[i] as f64 - fd).abs());
         }
@@ -81,7 +84,8 @@ fn blocks_and_batches_add_up() {
     let normals: Vec<f32> = (0..12).flat_map(|_| [0.0, 0.0, 1.0]).collect();
     let surface: Vec<bool> = (0..12).map(|r| r < 6).collect();
     let mut whole = vec![0.0; net.params.len()];
-    let all = Rows { points: &pts, normals: &normals, surface: &surface };
+    let signs: Vec<f32> = (0..12).map(|r| if r < 6 { 0.0 } else { [1.0, -1.0][r % 2] }).collect();
+    let all = Rows { points: &pts, normals: &normals, surface: &surface, signs: &signs };
     let t1 = Workspace::new(net.config, 12).loss_gradient(&net, &w, 12, all, &mut whole);
     let mut parts = vec![0.0; net.params.len()];
     let mut ws = Workspace::new(net.config, 4);

@@ -1,5 +1,6 @@
-//! `levelsets siren train|query|mesh|trajectory`: fit a SIREN neural SDF to an oriented cloud,
-//! query it, reconstruct its zero level set, and test a moving sphere against it (SPEC).
+//! `levelsets siren train|query|mesh|eval|trajectory`: fit a SIREN neural SDF to an oriented
+//! cloud, query it, reconstruct its zero level set, measure the fit, and test a moving sphere
+//! against it (SPEC).
 
 use crate::backend::{Backend, Choice};
 use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_mesh_output, write_output};
@@ -8,11 +9,12 @@ use compute::siren::GpuSiren;
 use geometry::grid::marching_cubes;
 use geometry::io::{npy_f32_bytes, parse_trajectory, read_cloud, read_file, read_points};
 use geometry::sign::SignMethod;
-use geometry::{Bounds, GridSpec, Mesh, MeshDistance};
+use geometry::{GridSpec, Mesh, MeshDistance};
 use glam::Vec3;
 use neural::field::{Field, MeshField, NeuralField};
 use neural::model::{Header, Model};
-use neural::train::Batch;
+use neural::prior::{GhostCheck, SignPrior};
+use neural::quality::Quality;
 use neural::trajectory::{Mode, Test, compare, run, swept_bounds};
 use neural::{LossTerms, NormalizedCloud, Siren, SirenConfig, TrainOptions, Trainer};
 use serde_json::json;
@@ -28,6 +30,8 @@ pub enum Command {
     Query(QueryArgs),
     /// The model's zero level set by marching cubes, in the cloud's coordinates.
     Mesh(MeshArgs),
+    /// The fit's quality against a mesh (exact signs) or its own cloud: inside IoU, ghosts, Chamfer.
+    Eval(EvalArgs),
     /// Collisions of a moving sphere with the shape: sampled, exact or swept.
     Trajectory(TrajectoryArgs),
 }
@@ -81,8 +85,44 @@ pub struct TrainArgs {
     /// cpu, gpu or auto: the same steps in WGSL on the GPU.
     #[arg(long, default_value = "auto")]
     backend: Backend,
+    /// robust (the paper's terms, plus the sign the cloud's own winding number gives away from
+    /// it, samples 10 % past the cloud's cube) or paper (the paper's four terms, samples in the cube).
+    #[arg(long, default_value = "robust")]
+    loss: LossChoice,
+    /// At the end, the fit's quality against this mesh (as `siren eval --mesh`).
+    #[arg(long)]
+    eval_mesh: Option<PathBuf>,
     #[command(flatten)]
     common: crate::output::Common,
+}
+
+/// The loss a fit minimises.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LossChoice {
+    /// The paper's terms and the cloud's own sign away from it.
+    Robust,
+    /// Sitzmann et al.'s four terms.
+    Paper,
+}
+
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// The model.
+    model: PathBuf,
+    /// The mesh the cloud came from: exact signs and distances (signs `auto`).
+    #[arg(long, required_unless_present = "cloud")]
+    mesh: Option<PathBuf>,
+    /// The oriented cloud: the reference when no mesh is given (its winding number for the
+    /// sign, its points for the surface); with a mesh, where mean |φ| is taken.
+    #[arg(long)]
+    cloud: Option<PathBuf>,
+    /// Samples along x of the reconstruction the Chamfer distance is measured on.
+    #[arg(long, default_value_t = 128)]
+    samples_x: u32,
+    #[command(flatten)]
+    common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
 }
 
 #[derive(clap::Args)]
@@ -150,6 +190,7 @@ pub fn run_command(c: Command) -> Result<()> {
         Command::Train(a) => train(a),
         Command::Query(a) => query(a),
         Command::Mesh(a) => mesh(a),
+        Command::Eval(a) => eval(a),
         Command::Trajectory(a) => trajectory(a),
     }
 }
@@ -183,7 +224,13 @@ fn train(a: TrainArgs) -> Result<()> {
     if cloud.dropped > 0 && !a.common.quiet {
         eprintln!("warning: {}: {} points without a usable normal left out", a.cloud.display(), cloud.dropped);
     }
-    let options = TrainOptions { batch: a.batch, lr: a.lr, seed: a.seed, ..TrainOptions::default() };
+    let base = match a.loss {
+        LossChoice::Robust => TrainOptions::default(),
+        LossChoice::Paper => TrainOptions::paper(),
+    };
+    let options = TrainOptions { batch: a.batch, lr: a.lr, seed: a.seed, ..base };
+    let eval_mesh =
+        a.eval_mesh.as_ref().map(|p| load_mesh(p, crate::output::Input::default(), a.common.quiet)).transpose()?;
     let mut trainer = match &a.resume {
         Some(path) => {
             let m = load_model(path)?;
@@ -207,6 +254,7 @@ fn train(a: TrainArgs) -> Result<()> {
     let mut gpu = match &choice {
         Choice::Gpu(ctx) => {
             let mut g = GpuSiren::new(ctx, &trainer.net, trainer.options.batch, trainer.options.lr)?;
+            g.weights = trainer.options.weights;
             g.set_adam(&trainer.adam);
             Some(g)
         }
@@ -224,8 +272,7 @@ fn train(a: TrainArgs) -> Result<()> {
         }
         last = match gpu.as_mut() {
             Some(g) => {
-                let o = trainer.options;
-                let batch = Batch::draw(&trainer.cloud, o.batch, o.seed, trainer.adam.t);
+                let batch = trainer.batch();
                 let t = g.step(&batch)?;
                 trainer.adam.t = g.adam.t;
                 t
@@ -263,9 +310,18 @@ fn train(a: TrainArgs) -> Result<()> {
         img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
         write_output(p, &bytes)?;
     }
+    let field = NeuralField { net: trainer.net.clone(), normalization: trainer.cloud.normalization };
+    let t1 = Instant::now();
+    let ghosts = ghost_check(&field, &trainer);
+    let quality = eval_mesh
+        .as_ref()
+        .map(|m| neural::quality::against_mesh(&field, m, None, 128).map_err(anyhow::Error::msg))
+        .transpose()?;
+    let t_check = ms_since(t1);
+    let loss_name = if trainer.options.weights.uses_sign() { "robust" } else { "paper" };
     if !a.common.quiet && !a.common.json {
         eprintln!(
-            "{steps} steps ({} in all) on {} in {:.1} s ({:.1} steps/s), loss {:.4} [sdf {:.3}, inter {:.3}, normal {:.3}, eikonal {:.3}]",
+            "{steps} steps ({} in all) on {} in {:.1} s ({:.1} steps/s), {loss_name} loss {:.4} [sdf {:.3}, inter {:.3}, normal {:.3}, eikonal {:.3}, sign {:.3}]",
             trainer.steps(),
             choice.name(),
             total / 1e3,
@@ -274,17 +330,96 @@ fn train(a: TrainArgs) -> Result<()> {
             last.sdf,
             last.inter,
             last.normal,
-            last.eikonal
+            last.eikonal,
+            last.sign
         );
+        if let Some(q) = &quality {
+            eprintln!("{}", quality_line(q));
+        }
+    }
+    if !a.common.quiet && ghosts.haunted() {
+        eprintln!("warning: {}", ghost_line(&ghosts, trainer.options.weights.uses_sign()));
     }
     emit_json(
         a.common.json,
-        &json!({"steps": steps, "total_steps": trainer.steps(), "final_loss": loss,
-                "terms": {"sdf": last.sdf, "inter": last.inter, "normal": last.normal, "eikonal": last.eikonal},
+        &json!({"steps": steps, "total_steps": trainer.steps(), "final_loss": loss, "loss": loss_name,
+                "terms": {"sdf": last.sdf, "inter": last.inter, "normal": last.normal, "eikonal": last.eikonal, "sign": last.sign},
                 "steps_per_second": steps as f64 / (total / 1e3).max(1e-9),
                 "config": trainer.net.config, "batch": trainer.options.batch, "backend": choice.name(),
-                "ms": {"total": total, "per_step": total / steps.max(1) as f64}}),
+                "ghosts": ghosts, "eval": quality,
+                "ms": {"total": total, "per_step": total / steps.max(1) as f64, "checks": t_check}}),
     );
+    Ok(())
+}
+
+/// The ghost check against the cloud's own winding number (the trainer's prior, or one built
+/// for it when the loss had no sign term).
+fn ghost_check(field: &NeuralField, trainer: &Trainer) -> GhostCheck {
+    let built;
+    let prior = match &trainer.prior {
+        Some(p) => p,
+        None => {
+            built = SignPrior::new(&trainer.cloud, TrainOptions::ROBUST_DOMAIN);
+            &built
+        }
+    };
+    let nz = trainer.cloud.normalization;
+    let corners: Vec<Vec3> = prior.corners().iter().map(|c| nz.inverse(Vec3::from(*c))).collect();
+    prior.ghosts(&field.values(&corners))
+}
+
+fn ghost_line(g: &GhostCheck, robust: bool) -> String {
+    format!(
+        "ghosts: {:.2} % of the box, away from every cloud point, is inside where the cloud's own winding number says outside (or the reverse); \
+         largest blob {} lattice points, {:.2} across (the cloud's largest side is 2); {} zero crossings where there is no data. {}",
+        100.0 * g.ghost_fraction,
+        g.largest_blob_points,
+        g.largest_blob_extent,
+        g.far_crossings,
+        if robust { "Train longer" } else { "Train with --loss robust, or longer" }
+    )
+}
+
+fn quality_line(q: &Quality) -> String {
+    format!(
+        "against the {}: inside IoU {:.4}, signs agree at {:.2} %, ghosts {:.3} % of {} uniform points, Chamfer {:.3e} ({:.2e} of the diagonal), mean |φ| on the surface {:.3e}",
+        q.reference,
+        q.inside_iou,
+        100.0 * q.sign_agreement,
+        100.0 * q.ghost_fraction,
+        q.points,
+        q.chamfer,
+        q.chamfer_over_diagonal,
+        q.mean_abs_phi_surface
+    )
+}
+
+fn eval(a: EvalArgs) -> Result<()> {
+    let model = load_model(&a.model)?;
+    let field = field_of(model);
+    if a.samples_x < 4 {
+        bail!("--samples-x must be at least 4");
+    }
+    let t0 = Instant::now();
+    let cloud = a.cloud.as_ref().map(|p| read_cloud(p)).transpose()?;
+    let q = match (&a.mesh, &cloud) {
+        (Some(m), c) => {
+            let mesh = load_mesh(m, a.input, a.common.quiet)?;
+            let on: Option<Vec<Vec3>> = c.as_ref().map(|c| c.iter().map(|(p, _)| *p).collect());
+            neural::quality::against_mesh(&field, &mesh, on.as_deref(), a.samples_x)
+        }
+        (None, Some(c)) => neural::quality::against_cloud(&field, c, a.samples_x),
+        (None, None) => bail!("give --mesh or --cloud"),
+    }
+    .map_err(anyhow::Error::msg)
+    .with_context(|| format!("{}", a.model.display()))?;
+    let total = ms_since(t0);
+    if !a.common.quiet && !a.common.json {
+        eprintln!("{} ({total:.0} ms)", quality_line(&q));
+    }
+    let mut out = serde_json::to_value(q)?;
+    out["ms"] = json!({"total": total});
+    emit_json(a.common.json, &out);
     Ok(())
 }
 
@@ -315,11 +450,21 @@ fn model_of(t: &Trainer, loss: f64, weights_only: bool) -> Model {
 }
 
 fn loss_csv(log: &[neural::train::LogRow]) -> String {
-    let mut s = String::from("step,seconds,sdf,inter,normal,eikonal,total\n");
+    let mut s = String::from("step,seconds,sdf,inter,normal,eikonal,sign,total\n");
     for r in log {
         let t = r.terms;
-        let _ =
-            writeln!(s, "{},{:.4},{},{},{},{},{}", r.step, r.seconds, t.sdf, t.inter, t.normal, t.eikonal, t.total());
+        let _ = writeln!(
+            s,
+            "{},{:.4},{},{},{},{},{},{}",
+            r.step,
+            r.seconds,
+            t.sdf,
+            t.inter,
+            t.normal,
+            t.eikonal,
+            t.sign,
+            t.total()
+        );
     }
     s
 }
@@ -379,33 +524,12 @@ pub fn gpu_values(ctx: &compute::GpuContext, field: &NeuralField, pts: &[Vec3]) 
 /// The model's zero level set on a grid of `samples_x` along x over its box [−1, 1]³ (in its
 /// frame) padded by two cells, mapped back to the cloud's coordinates.
 pub fn reconstruct(field: &NeuralField, samples_x: u32) -> Result<(Mesh, GridSpec)> {
-    let (spec, pts) = reconstruction_grid(field, samples_x)?;
-    let values = field.values(&pts);
-    Ok((marching_cubes(&spec, &values, 0.0), spec))
+    neural::quality::reconstruct(field, samples_x).map_err(anyhow::Error::msg)
 }
 
 /// The grid [`reconstruct`] samples, and its points in C order.
 pub fn reconstruction_grid(field: &NeuralField, samples_x: u32) -> Result<(GridSpec, Vec<Vec3>)> {
-    if samples_x < 4 {
-        bail!("--samples-x must be at least 4");
-    }
-    let nz = field.normalization;
-    let h = 2.0 / (samples_x - 1) as f32 / nz.scale;
-    let b = Bounds { min: nz.inverse(Vec3::splat(-1.0)), max: nz.inverse(Vec3::splat(1.0)) };
-    let spec = GridSpec::for_bounds(&b, samples_x, Some(2.0 * h)).map_err(anyhow::Error::msg)?;
-    let n = spec.len().unwrap_or(usize::MAX);
-    if n > 1 << 28 {
-        bail!("--samples-x {samples_x} makes {n} samples; at most 2^28");
-    }
-    let mut pts = Vec::with_capacity(n);
-    for i in 0..spec.dims.x {
-        for j in 0..spec.dims.y {
-            for k in 0..spec.dims.z {
-                pts.push(spec.point(i, j, k));
-            }
-        }
-    }
-    Ok((spec, pts))
+    neural::quality::reconstruction_grid(field, samples_x).map_err(anyhow::Error::msg)
 }
 
 fn mesh(a: MeshArgs) -> Result<()> {
