@@ -157,6 +157,12 @@ impl SignPrior {
         }
     }
 
+    /// The share of the lattice's corners whose sign the prior knows.
+    pub fn known_fraction(&self) -> f64 {
+        let n = self.winding.len();
+        (0..n).filter(|&c| self.corner_sign(c) != 0.0).count() as f64 / n.max(1) as f64
+    }
+
     /// Whether lattice corner `c` touches only cells away from the cloud.
     fn corner_far(&self, c: usize) -> bool {
         let (i, j, k) = (c / (N1 * N1), c / N1 % N1, c % N1);

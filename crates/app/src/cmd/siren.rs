@@ -260,6 +260,15 @@ fn train(a: TrainArgs) -> Result<()> {
         }
         Choice::Cpu => None,
     };
+    if !a.common.quiet && !a.common.json {
+        match &trainer.prior {
+            Some(p) => eprintln!(
+                "robust loss: the cloud's own winding number gives the sign of {:.0} % of the sampling box (the rest is near the cloud or undecided)",
+                100.0 * p.known_fraction()
+            ),
+            None => eprintln!("paper loss: no sign term (ghost \"inside\" blobs away from the cloud are possible)"),
+        }
+    }
     let first = trainer.steps();
     let pb = progress(budget.unwrap_or(0), a.common.quiet, "siren");
     let t0 = Instant::now();
