@@ -9,7 +9,7 @@ use compute::siren::GpuSiren;
 use geometry::grid::marching_cubes;
 use geometry::io::{npy_f32_bytes, parse_trajectory, read_cloud, read_file, read_points};
 use geometry::sign::SignMethod;
-use geometry::{GridSpec, Mesh, MeshDistance};
+use geometry::{GridSpec, MeshDistance};
 use glam::Vec3;
 use neural::field::{Field, MeshField, NeuralField};
 use neural::model::{Header, Model};
@@ -530,13 +530,7 @@ pub fn gpu_values(ctx: &compute::GpuContext, field: &NeuralField, pts: &[Vec3]) 
     Ok(g.query(&flat).map_err(|e| anyhow!("{e}"))?.into_iter().map(|v| v / s).collect())
 }
 
-/// The model's zero level set on a grid of `samples_x` along x over its box [−1, 1]³ (in its
-/// frame) padded by two cells, mapped back to the cloud's coordinates.
-pub fn reconstruct(field: &NeuralField, samples_x: u32) -> Result<(Mesh, GridSpec)> {
-    neural::quality::reconstruct(field, samples_x).map_err(anyhow::Error::msg)
-}
-
-/// The grid [`reconstruct`] samples, and its points in C order.
+/// The grid `neural::quality::reconstruct` samples, and its points in C order.
 pub fn reconstruction_grid(field: &NeuralField, samples_x: u32) -> Result<(GridSpec, Vec<Vec3>)> {
     neural::quality::reconstruction_grid(field, samples_x).map_err(anyhow::Error::msg)
 }

@@ -87,7 +87,7 @@ fn publish(shared: &Mutex<Shared>, f: impl FnOnce(&mut Shared)) {
 }
 
 fn reconstruct(field: &NeuralField) -> Option<Arc<Mesh>> {
-    crate::cmd::siren::reconstruct(field, RECON_SAMPLES)
+    neural::quality::reconstruct(field, RECON_SAMPLES)
         .ok()
         .map(|(m, _)| Arc::new(m))
         .filter(|m| !m.triangles.is_empty())
