@@ -144,32 +144,13 @@ pub fn against_mesh(
     let dist: Vec<f32> = truth.iter().map(|d| d.abs()).collect();
     let s = signs(&phi, &inside, &dist, GHOST_DISTANCE * diag);
     let surface: Vec<Vec3> = sample_surface(mesh, SURFACE_POINTS, 1).into_iter().map(|(p, _)| p).collect();
-    let on = cloud.unwrap_or(&surface);
-    let mean_abs = mean(&field.values(on).iter().map(|v| v.abs()).collect::<Vec<_>>());
-    let (recon, _) = reconstruct(field, samples_x)?;
-    let chamfer = if recon.triangles.is_empty() {
-        f64::INFINITY
-    } else {
-        let mut d1 = vec![0.0f32; recon.positions.len()];
-        md.signed_distances(&recon.positions, &mut d1);
-        let rd = MeshDistance::new(&recon, SignMethod::Parity);
-        let mut d2 = vec![0.0f32; surface.len()];
-        rd.signed_distances(&surface, &mut d2);
-        0.5 * (mean_abs_of(&d1) + mean_abs_of(&d2))
+    let to_mesh = |p: &[Vec3]| {
+        let mut d = vec![0.0f32; p.len()];
+        md.signed_distances(p, &mut d);
+        d
     };
-    Ok(Quality {
-        reference: "mesh",
-        points: pts.len(),
-        inside_iou: s.iou,
-        sign_agreement: s.agreement,
-        ghost_fraction: s.ghosts,
-        inside_fraction: s.inside,
-        chamfer,
-        chamfer_over_diagonal: chamfer / diag as f64,
-        mean_abs_phi_surface: mean_abs,
-        reconstruction_vertices: recon.positions.len(),
-        samples_x,
-    })
+    let on = cloud.unwrap_or(&surface);
+    figures("mesh", field, pts.len(), s, diag, on, &surface, to_mesh, samples_x)
 }
 
 /// The field held to the oriented cloud alone: the sign of the cloud's generalized winding
@@ -192,20 +173,39 @@ pub fn against_cloud(field: &NeuralField, cloud: &[(Vec3, Vec3)], samples_x: u32
     let phi = field.values(&pts);
     let s = signs(&phi, &inside, &dist, GHOST_DISTANCE * diag);
     let on: Vec<Vec3> = cloud.iter().map(|(p, _)| *p).collect();
-    let mean_abs = mean(&field.values(&on).iter().map(|v| v.abs()).collect::<Vec<_>>());
+    let to_cloud = |p: &[Vec3]| p.par_iter().map(nearest).collect();
+    figures("cloud", field, pts.len(), s, diag, &on, &on, to_cloud, samples_x)
+}
+
+/// The figures once the reference has answered the uniform points (`s`): mean |φ| at `on`, and
+/// the Chamfer distance between the reconstruction and the points `surface` of the reference,
+/// `to_reference` giving the distance from points to the reference's surface.
+#[allow(clippy::too_many_arguments)]
+fn figures(
+    reference: &'static str,
+    field: &NeuralField,
+    points: usize,
+    s: Signs,
+    diag: f32,
+    on: &[Vec3],
+    surface: &[Vec3],
+    to_reference: impl Fn(&[Vec3]) -> Vec<f32>,
+    samples_x: u32,
+) -> Result<Quality, String> {
+    let mean_abs = mean_abs_of(&field.values(on));
     let (recon, _) = reconstruct(field, samples_x)?;
     let chamfer = if recon.triangles.is_empty() {
         f64::INFINITY
     } else {
-        let d1: Vec<f32> = recon.positions.par_iter().map(nearest).collect();
+        let d1 = to_reference(&recon.positions);
         let rd = MeshDistance::new(&recon, SignMethod::Parity);
-        let mut d2 = vec![0.0f32; on.len()];
-        rd.signed_distances(&on, &mut d2);
+        let mut d2 = vec![0.0f32; surface.len()];
+        rd.signed_distances(surface, &mut d2);
         0.5 * (mean_abs_of(&d1) + mean_abs_of(&d2))
     };
     Ok(Quality {
-        reference: "cloud",
-        points: pts.len(),
+        reference,
+        points,
         inside_iou: s.iou,
         sign_agreement: s.agreement,
         ghost_fraction: s.ghosts,
@@ -244,10 +244,6 @@ pub fn cloud_winding(cloud: &[(Vec3, Vec3)], tree: &rstar::RTree<[f32; 3]>, at: 
                 .sum()
         })
         .collect()
-}
-
-fn mean(v: &[f32]) -> f64 {
-    v.iter().map(|x| *x as f64).sum::<f64>() / v.len().max(1) as f64
 }
 
 fn mean_abs_of(v: &[f32]) -> f64 {
