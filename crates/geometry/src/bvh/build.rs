@@ -1,12 +1,14 @@
-//! Building the tree: obvhs' PLOC builder (parallel) with small leaves, the triangles copied
-//! into depth-first leaf order (every subtree one range), oriented boxes around small subtrees
-//! (in parallel over those ranges), and the four- and sixteen-wide views.
+//! Building the tree: obvhs' PLOC builder (parallel) with small leaves, or for large meshes the
+//! Morton-code builder of [`super::morton_build`]; the triangles copied into leaf order (every
+//! subtree one range), the four- and sixteen-wide views, and oriented boxes around the small
+//! subtrees the wide view keeps (in parallel over those ranges).
 
 use super::wide4::Bvh4;
 use super::wide16::Bvh16;
 use super::{LeafTriangle, MeshBvh, OrientedBox};
 use crate::mesh::Mesh;
 use glam::Vec3A;
+use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
 use obvhs::triangle::Triangle;
 use obvhs::{BvhBuildParams, bvh2::builder::build_bvh2};
@@ -15,10 +17,22 @@ use rayon::prelude::*;
 /// Most triangles in one leaf: small leaves prune closest-point searches well.
 const MAX_LEAF: u32 = 4;
 
+/// From this many triangles on the tree is built from Morton codes: a looser tree, but one
+/// built in a fraction of PLOC's time, which on such meshes is most of a bake's or a query
+/// batch's cost (`benches/open.rs`).
+pub const MORTON_FROM: usize = 200_000;
+
 impl MeshBvh {
-    /// Builds the tree (O(F log F), all threads). Degenerate triangles are kept: they bound a point
-    /// or a segment and queries handle them.
+    /// Builds the tree (O(F log F), all threads): PLOC below [`MORTON_FROM`] triangles, Morton
+    /// codes from there on. Degenerate triangles are kept: they bound a point or a segment and
+    /// queries handle them.
     pub fn new(mesh: &Mesh) -> MeshBvh {
+        if mesh.triangle_count() >= MORTON_FROM { Self::morton(mesh) } else { Self::ploc(mesh) }
+    }
+
+    /// Builds the tree with obvhs' PLOC (its `fast_build` preset, leaves of at most
+    /// [`MAX_LEAF`]): the tighter tree.
+    pub fn ploc(mesh: &Mesh) -> MeshBvh {
         let tris: Vec<Triangle> = (0..mesh.triangle_count())
             .into_par_iter()
             .map(|t| {
@@ -30,14 +44,34 @@ impl MeshBvh {
         let mut build_time = std::time::Duration::ZERO;
         let mut bvh = build_bvh2(&tris, params, &mut build_time);
         let (triangle_ids, spans, max_depth) = depth_first_leaves(&mut bvh);
+        Self::finish(mesh, bvh, triangle_ids, &spans, max_depth)
+    }
+
+    /// Builds the tree from the triangles' Morton codes ([`super::morton_build`], leaves of at
+    /// most [`MAX_LEAF`]): the faster build.
+    pub fn morton(mesh: &Mesh) -> MeshBvh {
+        let boxes: Vec<Aabb> = (0..mesh.triangle_count())
+            .into_par_iter()
+            .map(|t| {
+                let [a, b, c] = mesh.corners(t).map(Vec3A::from);
+                Aabb::new(a.min(b).min(c), a.max(b).max(c))
+            })
+            .collect();
+        let (bvh, spans, depth) = super::morton_build::build(&boxes, MAX_LEAF);
+        let triangle_ids = bvh.primitive_indices.clone();
+        Self::finish(mesh, bvh, triangle_ids, &spans, depth + 1)
+    }
+
+    /// The leaf-order triangles, the wide views and the extent of a built binary tree.
+    fn finish(mesh: &Mesh, bvh: Bvh2, triangle_ids: Vec<u32>, spans: &[(u32, u32)], max_depth: usize) -> MeshBvh {
         let triangles: Vec<LeafTriangle> = triangle_ids
             .par_iter()
             .map(|&i| {
-                let t = &tris[i as usize];
-                LeafTriangle { a: t.v0, b: t.v1, c: t.v2 }
+                let [a, b, c] = mesh.corners(i as usize).map(Vec3A::from);
+                LeafTriangle { a, b, c }
             })
             .collect();
-        let wide = Bvh4::from_bvh2(&bvh, &oriented_boxes(&spans, &triangles));
+        let wide = Bvh4::from_bvh2(&bvh, |k| oriented_box(spans[k as usize], &triangles));
         let wide16 = Bvh16::from_bvh4(&wide);
         let extent = triangles
             .par_iter()
@@ -87,19 +121,13 @@ fn depth_first_leaves(bvh: &mut Bvh2) -> (Vec<u32>, Vec<(u32, u32)>, usize) {
 /// Subtrees of at most this many triangles get an oriented box.
 const ORIENTED_MAX: u32 = 1024;
 
-/// The oriented box of every node whose subtree (the leaf-order triangles `spans[node]`) holds
-/// at most [`ORIENTED_MAX`] triangles ([`OrientedBox::NONE`] for the others), on all threads.
-fn oriented_boxes(spans: &[(u32, u32)], triangles: &[LeafTriangle]) -> Vec<OrientedBox> {
-    spans
-        .par_iter()
-        .with_min_len(256)
-        .map(|&(first, count)| {
-            if count == 0 || count > ORIENTED_MAX {
-                return OrientedBox::NONE;
-            }
-            let tris = &triangles[first as usize..(first + count) as usize];
-            let normal = tris.iter().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>();
-            OrientedBox::around_triangles(tris, normal)
-        })
-        .collect()
+/// The oriented box of a subtree (the leaf-order triangles `first .. first + count`) of at most
+/// [`ORIENTED_MAX`] triangles, [`OrientedBox::NONE`] for a larger one.
+fn oriented_box((first, count): (u32, u32), triangles: &[LeafTriangle]) -> OrientedBox {
+    if count == 0 || count > ORIENTED_MAX {
+        return OrientedBox::NONE;
+    }
+    let tris = &triangles[first as usize..(first + count) as usize];
+    let normal = tris.iter().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>();
+    OrientedBox::around_triangles(tris, normal)
 }

@@ -8,6 +8,7 @@
 //! [`MeshBvh::triangles`].
 
 pub mod build;
+pub mod morton_build;
 pub mod oriented_box;
 pub mod point_tree;
 pub(crate) mod stack;

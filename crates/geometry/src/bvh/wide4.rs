@@ -11,6 +11,7 @@ use super::oriented_box::OrientedBox;
 use crate::query::point_box::box_distance_squared;
 use glam::{Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;
+use rayon::prelude::*;
 
 /// A child reference: an inner node of [`Bvh4::nodes`], or (with this bit) a leaf whose
 /// triangles start at the low bits (leaf-order index) and number [`Node4::count`].
@@ -58,19 +59,39 @@ pub struct Bvh4 {
 
 impl Bvh4 {
     /// Collapses `bvh`: every inner node takes up to four descendants, opening the child with the
-    /// largest box (by surface area) until four or all leaves. `boxes[n]` is binary node n's
-    /// oriented box ([`OrientedBox::NONE`] for none).
-    pub fn from_bvh2(bvh: &Bvh2, boxes: &[OrientedBox]) -> Bvh4 {
+    /// largest box (by surface area) until four or all leaves. `oriented(n)` is binary node n's
+    /// oriented box ([`OrientedBox::NONE`] for none), asked for only of the nodes the wide tree
+    /// keeps, on all threads.
+    pub fn from_bvh2(bvh: &Bvh2, oriented: impl Fn(u32) -> OrientedBox + Sync) -> Bvh4 {
         let mut out = Bvh4 { nodes: Vec::with_capacity(bvh.nodes.len() / 2 + 1), ..Bvh4::default() };
         let Some(root) = bvh.nodes.first() else {
             out.root = u32::MAX;
             return out;
         };
-        (out.root, out.root_count) = (out.collapse(bvh, boxes, 0), root.prim_count);
+        let mut kept = Vec::with_capacity(bvh.nodes.len() / 2 + 1);
+        (out.root, out.root_count) = (out.collapse(bvh, &mut kept, 0), root.prim_count);
+        out.nodes.par_iter_mut().zip(&kept).with_min_len(64).for_each(|(node, kids)| {
+            for (lane, &k) in kids.iter().enumerate() {
+                if k == u32::MAX {
+                    continue;
+                }
+                let o = oriented(k);
+                for axis in 0..3 {
+                    node.centre[axis][lane] = o.centre[axis];
+                    node.half[axis][lane] = o.half[axis];
+                    let row = o.axes.row(axis);
+                    for c in 0..3 {
+                        node.axes[axis][c][lane] = row[c];
+                    }
+                }
+            }
+        });
         out
     }
 
-    fn collapse(&mut self, bvh: &Bvh2, boxes: &[OrientedBox], n: u32) -> u32 {
+    /// The wide node over binary node `n` and its descendants (its binary children in `kept`,
+    /// slot for slot); returns its child reference.
+    fn collapse(&mut self, bvh: &Bvh2, kept: &mut Vec<[u32; 4]>, n: u32) -> u32 {
         let node = &bvh.nodes[n as usize];
         if node.prim_count > 0 {
             return LEAF_BIT | node.first_index;
@@ -80,9 +101,10 @@ impl Bvh4 {
             let s = b.max - b.min;
             s.x * s.y + s.y * s.z + s.z * s.x
         };
-        let mut kids = vec![node.first_index, node.first_index + 1];
-        while kids.len() < 4 {
-            let open = kids
+        let mut kids = [node.first_index, node.first_index + 1, u32::MAX, u32::MAX];
+        let mut len = 2;
+        while len < 4 {
+            let open = kids[..len]
                 .iter()
                 .enumerate()
                 .filter(|(_, k)| bvh.nodes[**k as usize].prim_count == 0)
@@ -90,7 +112,8 @@ impl Bvh4 {
             let Some((at, &k)) = open else { break };
             let first = bvh.nodes[k as usize].first_index;
             kids[at] = first;
-            kids.push(first + 1);
+            kids[len] = first + 1;
+            len += 1;
         }
         let slot = self.nodes.len();
         self.nodes.push(Node4 {
@@ -102,20 +125,14 @@ impl Bvh4 {
             child: [u32::MAX; 4],
             count: [0; 4],
         });
-        for (lane, &k) in kids.iter().enumerate() {
+        kept.push(kids);
+        for (lane, &k) in kids[..len].iter().enumerate() {
             let b = &bvh.nodes[k as usize].aabb;
-            let child = self.collapse(bvh, boxes, k);
-            let o = &boxes[k as usize];
+            let child = self.collapse(bvh, kept, k);
             let node = &mut self.nodes[slot];
             for axis in 0..3 {
                 node.min[axis][lane] = b.min[axis];
                 node.max[axis][lane] = b.max[axis];
-                node.centre[axis][lane] = o.centre[axis];
-                node.half[axis][lane] = o.half[axis];
-                let row = o.axes.row(axis);
-                for c in 0..3 {
-                    node.axes[axis][c][lane] = row[c];
-                }
             }
             node.child[lane] = child;
             node.count[lane] = bvh.nodes[k as usize].prim_count;
