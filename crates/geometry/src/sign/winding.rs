@@ -32,6 +32,7 @@
 use crate::bvh::{MeshBvh, NodeStack, Stack};
 use crate::mesh::Mesh;
 use glam::{DMat3, DVec3, Vec3, Vec3A};
+use rayon::prelude::*;
 
 /// Accuracy β of [`WindingTree::bounded`]: a subtree is expanded when the query is farther than
 /// β times its radius. The bound's relative size per subtree is 3/β² · (1 − 1/β)⁻⁴ (0.59 at
@@ -150,6 +151,18 @@ struct NodeData {
     inertia: f32,
 }
 
+/// A node's expansion data while it is built, in f64: area vector N, area A, centroid p̃ (the
+/// stored f32 one), radius r, polar moment I and M.
+#[derive(Default, Clone, Copy)]
+struct Work {
+    n: DVec3,
+    a: f64,
+    c: DVec3,
+    r: f64,
+    i: f64,
+    m: DMat3,
+}
+
 /// Per-node expansion data for the hierarchical evaluation.
 pub struct WindingTree {
     nodes: Vec<NodeData>,
@@ -186,30 +199,19 @@ impl WindingTree {
         if n == 0 {
             return WindingTree { nodes: Vec::new(), beta, extent };
         }
-        // f64 working values per node: N, area, centroid (the stored f32 one), r, M.
-        let mut wn = vec![DVec3::ZERO; n];
-        let mut wa = vec![0.0f64; n];
-        let mut wc = vec![DVec3::ZERO; n];
-        let mut wr = vec![0.0f64; n];
-        let mut wi = vec![0.0f64; n];
-        let mut wm = vec![DMat3::ZERO; n];
-        // Post-order: children before parents.
-        let mut order = Vec::with_capacity(n);
-        let mut stack = vec![0u32];
-        while let Some(i) = stack.pop() {
-            order.push(i);
-            let node = &bvh.bvh.nodes[i as usize];
-            if node.prim_count == 0 {
-                stack.push(node.first_index);
-                stack.push(node.first_index + 1);
-            }
-        }
         // A centroid rounded to f32, the point every stored quantity refers to.
         let rounded = |c: DVec3| Vec3::new(c.x as f32, c.y as f32, c.z as f32).as_dvec3();
-        for &i in order.iter().rev() {
-            let node = &bvh.bvh.nodes[i as usize];
-            let i = i as usize;
-            if node.prim_count > 0 {
+        // f64 working values per node, leaves first (independent: all threads), then the inner
+        // nodes children before parents.
+        let mut work: Vec<Work> = bvh
+            .bvh
+            .nodes
+            .par_iter()
+            .with_min_len(1024)
+            .map(|node| {
+                if node.prim_count == 0 {
+                    return Work::default();
+                }
                 let s = node.first_index as usize;
                 let tris = &bvh.triangles[s..s + node.prim_count as usize];
                 let corners = |t: &crate::bvh::LeafTriangle| [t.a, t.b, t.c].map(|v| Vec3::from(v).as_dvec3());
@@ -237,44 +239,58 @@ impl WindingTree {
                     let spread = (a - ct).length_squared() + (b - ct).length_squared() + (cc - ct).length_squared();
                     inertia += nt.length() * ((ct - c).length_squared() + spread / 12.0);
                 }
-                (wn[i], wa[i], wc[i], wr[i], wm[i], wi[i]) = (nsum, asum, c, r2.sqrt(), m, inertia);
-            } else {
-                let (l, r) = (node.first_index as usize, node.first_index as usize + 1);
-                let asum = wa[l] + wa[r];
-                let c = rounded(if asum > 0.0 { (wc[l] * wa[l] + wc[r] * wa[r]) / asum } else { wc[l] });
-                wn[i] = wn[l] + wn[r];
-                wm[i] = wm[l] + outer(wn[l], wc[l] - c) + wm[r] + outer(wn[r], wc[r] - c);
-                wc[i] = c;
-                wa[i] = asum;
-                // The parallel-axis theorem moves each child's polar moment to c.
-                wi[i] = wi[l] + wa[l] * (wc[l] - c).length_squared() + wi[r] + wa[r] * (wc[r] - c).length_squared();
-                // A ball around c holding both children's balls.
-                wr[i] = ((wc[l] - c).length() + wr[l]).max((wc[r] - c).length() + wr[r]);
+                Work { n: nsum, a: asum, c, r: r2.sqrt(), m, i: inertia }
+            })
+            .collect();
+        let mut order = Vec::with_capacity(n);
+        let mut stack = vec![0u32];
+        while let Some(i) = stack.pop() {
+            let node = &bvh.bvh.nodes[i as usize];
+            if node.prim_count == 0 {
+                order.push(i);
+                stack.push(node.first_index);
+                stack.push(node.first_index + 1);
             }
+        }
+        for &i in order.iter().rev() {
+            let first = bvh.bvh.nodes[i as usize].first_index as usize;
+            let (l, r) = (&work[first], &work[first + 1]);
+            let asum = l.a + r.a;
+            let c = rounded(if asum > 0.0 { (l.c * l.a + r.c * r.a) / asum } else { l.c });
+            work[i as usize] = Work {
+                n: l.n + r.n,
+                m: l.m + outer(l.n, l.c - c) + r.m + outer(r.n, r.c - c),
+                c,
+                a: asum,
+                // The parallel-axis theorem moves each child's polar moment to c.
+                i: l.i + l.a * (l.c - c).length_squared() + r.i + r.a * (r.c - c).length_squared(),
+                // A ball around c holding both children's balls.
+                r: ((l.c - c).length() + l.r).max((r.c - c).length() + r.r),
+            };
         }
         let up = |x: f64| {
             let f = x as f32;
             if (f as f64) < x { f.next_up() } else { f }
         };
         let f3 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-        let nodes = (0..n)
-            .map(|i| {
-                let radius = up(wr[i]);
-                let (m, node) = (wm[i], &bvh.bvh.nodes[i]);
+        let nodes = (work.par_iter().zip(&bvh.bvh.nodes))
+            .map(|(w, node)| {
+                let radius = up(w.r);
+                let m = w.m;
                 // Column j of M holds the (c − p̃)_j weights: M[a][b] is column b's a.
                 let sym = |a: usize, b: usize| ((m.col(b)[a] + m.col(a)[b]) * 0.5) as f32;
                 NodeData {
-                    normal: f3(wn[i]),
+                    normal: f3(w.n),
                     far2: (beta * radius).powi(2),
-                    center: f3(wc[i]),
+                    center: f3(w.c),
                     radius,
                     moment: [sym(0, 0), sym(1, 1), sym(2, 2), sym(0, 1), sym(0, 2), sym(1, 2)],
-                    area: up(wa[i]),
+                    area: up(w.a),
                     first: node.first_index,
                     count: node.prim_count,
                     min: node.aabb.min.to_array(),
                     max: node.aabb.max.to_array(),
-                    inertia: up(wi[i] * (1.0 + 1e-9)).min(up(wa[i]) * radius * radius),
+                    inertia: up(w.i * (1.0 + 1e-9)).min(up(w.a) * radius * radius),
                 }
             })
             .collect();
