@@ -58,7 +58,7 @@ pub fn load_mesh(path: &Path, input: Input, quiet: bool) -> Result<Mesh> {
 /// and duplicate triangles, unreferenced vertices, inconsistently oriented edges. The commands
 /// still answer (degenerate triangles bound nothing; unreferenced vertices do not move; an
 /// inconsistent orientation takes winding-number signs unless `--orient` mends it).
-pub fn warn_degenerate(path: &Path, topo: &geometry::Topology, quiet: bool) {
+pub fn warn_degenerate(path: &Path, topo: &geometry::EdgeCounts, quiet: bool) {
     if quiet {
         return;
     }

@@ -39,5 +39,5 @@ pub use collide::placement::Placement;
 pub use distance::MeshDistance;
 pub use grid::{GridSpec, SdfGrid};
 pub use mesh::adjacency::Adjacency;
-pub use mesh::topology::Topology;
+pub use mesh::topology::{EdgeCounts, Topology};
 pub use mesh::{Bounds, Mesh, MeshError};

@@ -95,25 +95,27 @@ fn closest_points_equal_brute_force_on_every_shared_mesh() {
         "icosahedron.off",
     ]) {
         let m = load(name);
-        let bvh = MeshBvh::new(&m);
-        let b = m.bounds().padded(0.2 * m.bounds().diagonal());
-        let diag = m.bounds().diagonal();
-        let n = if m.triangle_count() > 20000 { 60 } else { 200 };
-        // On armadillo, a point where a box's rounded distance once exceeded the slack-free
-        // bound and hid the nearest triangle (30.233946 found as 30.233948).
-        let fixed = (*name == "armadillo.off").then_some(Vec3::new(24.394554, 95.285324, 51.76021));
-        for p in fixed.into_iter().chain((0..n).map(|_| rng.in_box(b.min, b.max))) {
-            let fast = closest_point(&bvh, p, f32::INFINITY).unwrap();
-            let slow = closest_point_brute(&m, p);
-            // The same bits: the search prunes with a rounding slack, so it finds the smallest
-            // computed distance, as the brute force does.
-            assert_eq!(fast.distance.to_bits(), slow.distance.to_bits(), "{name} at {p}");
-            assert!(((fast.point - p).length() - fast.distance).abs() <= 1e-5 * diag);
-            // A bound below the true distance finds nothing; one above finds the same distance.
-            let below = slow.distance * 0.99 - 1e-6 * diag;
-            assert!(below < 0.0 || closest_point(&bvh, p, below).is_none());
-            let bounded = closest_point(&bvh, p, slow.distance * 1.01 + 1e-6 * diag).unwrap();
-            assert!((bounded.distance - slow.distance).abs() <= 1e-6 * diag);
+        // Both builders: the searches must not depend on how the tree was made.
+        for bvh in [MeshBvh::ploc(&m), MeshBvh::morton(&m)] {
+            let b = m.bounds().padded(0.2 * m.bounds().diagonal());
+            let diag = m.bounds().diagonal();
+            let n = if m.triangle_count() > 20000 { 60 } else { 200 };
+            // On armadillo, a point where a box's rounded distance once exceeded the slack-free
+            // bound and hid the nearest triangle (30.233946 found as 30.233948).
+            let fixed = (*name == "armadillo.off").then_some(Vec3::new(24.394554, 95.285324, 51.76021));
+            for p in fixed.into_iter().chain((0..n).map(|_| rng.in_box(b.min, b.max))) {
+                let fast = closest_point(&bvh, p, f32::INFINITY).unwrap();
+                let slow = closest_point_brute(&m, p);
+                // The same bits: the search prunes with a rounding slack, so it finds the smallest
+                // computed distance, as the brute force does.
+                assert_eq!(fast.distance.to_bits(), slow.distance.to_bits(), "{name} at {p}");
+                assert!(((fast.point - p).length() - fast.distance).abs() <= 1e-5 * diag);
+                // A bound below the true distance finds nothing; one above finds the same distance.
+                let below = slow.distance * 0.99 - 1e-6 * diag;
+                assert!(below < 0.0 || closest_point(&bvh, p, below).is_none());
+                let bounded = closest_point(&bvh, p, slow.distance * 1.01 + 1e-6 * diag).unwrap();
+                assert!((bounded.distance - slow.distance).abs() <= 1e-6 * diag);
+            }
         }
     }
 }
@@ -417,9 +419,18 @@ fn winding_signs_of_many_points_equal_the_exact_sum() {
     // queries that carry w from point to point: every sign is the exact sum's.
     use rayon::prelude::*;
     let mut rng = Rng::new(17);
-    for name in ["teapot_open.obj", "bunny_scan_res4_open.ply", "suzanne.obj", "spot.ply"] {
+    for (name, morton) in [
+        ("teapot_open.obj", false),
+        ("bunny_scan_res4_open.ply", false),
+        ("suzanne.obj", false),
+        ("spot.ply", false),
+        ("teapot_open.obj", true),
+        ("bunny_scan_res4_open.ply", true),
+    ] {
         let m = load(name);
-        let md = MeshDistance::new(&m, SignMethod::Winding);
+        // The dipole tree and the walk over the Morton builder's tree too (the large meshes').
+        let bvh = if morton { MeshBvh::morton(&m) } else { MeshBvh::ploc(&m) };
+        let md = MeshDistance::with_bvh(&m, SignMethod::Winding, &geometry::EdgeCounts::of(&m), bvh);
         let b = m.bounds().padded(0.05 * m.bounds().size().max_element());
         let pts: Vec<Vec3> = (0..20_000)
             .map(|i| {

@@ -10,7 +10,7 @@ use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
 use geometry::grid::corner_table::CornerTable;
-use geometry::{GridSpec, Mesh, MeshDistance, Placement, Topology};
+use geometry::{GridSpec, Mesh, MeshDistance, Placement};
 use glam::Vec3;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -134,7 +134,7 @@ impl PySdfCollider {
         check_memory(spec.bytes_needed(true) + CornerTable::bytes_for(&spec), max_memory, "A's grid")?;
         let t = Instant::now();
         let inner = py.detach(|| {
-            let md = MeshDistance::with_topology(ma, sign, &Topology::of(ma));
+            let md = MeshDistance::new(ma, sign);
             SdfCollider::new(bake(&md, spec, true, &|_| {}), ma.bounds(), b.mesh())
         });
         Ok(PySdfCollider { inner, bake_ms: ms_since(t), dims: spec.dims.to_array() })

@@ -8,7 +8,7 @@ use geometry::grid::bake::bake;
 use geometry::query::point_mesh::ClosestHit;
 use geometry::query::point_triangle::Feature;
 use geometry::sign::SignMethod;
-use geometry::{GridSpec, MeshDistance, SdfGrid, Topology};
+use geometry::{GridSpec, MeshDistance, SdfGrid};
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -45,7 +45,7 @@ impl PyMeshDistance {
     fn new(py: Python<'_>, mesh: &PyMesh, sign: &str) -> PyResult<Self> {
         let sign = sign_method(sign)?;
         let m = mesh.mesh();
-        let inner = py.detach(|| MeshDistance::with_topology(m, sign, &Topology::of(m)));
+        let inner = py.detach(|| MeshDistance::new(m, sign));
         Ok(PyMeshDistance { inner })
     }
 
@@ -244,7 +244,7 @@ pub fn sdf_grid(
     })?;
     check_memory(spec.bytes_needed(vff), max_memory, "the grid")?;
     let (grid, sign) = py.detach(|| {
-        let md = MeshDistance::with_topology(m, sign, &Topology::of(m));
+        let md = MeshDistance::new(m, sign);
         (bake(&md, spec, vff, &|_| {}), md.sign.to_string())
     });
     PySdfGrid::new(py, grid, sign)

@@ -86,8 +86,8 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mesh_a = load_mesh(&a.mesh_a, a.input, a.common.quiet)?;
     let mesh_b = load_mesh(&a.mesh_b, a.input, a.common.quiet)?;
-    crate::output::warn_degenerate(&a.mesh_a, &geometry::Topology::of(&mesh_a), a.common.quiet);
-    crate::output::warn_degenerate(&a.mesh_b, &geometry::Topology::of(&mesh_b), a.common.quiet);
+    crate::output::warn_degenerate(&a.mesh_a, &geometry::EdgeCounts::of(&mesh_a), a.common.quiet);
+    crate::output::warn_degenerate(&a.mesh_b, &geometry::EdgeCounts::of(&mesh_b), a.common.quiet);
     let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
     if a.method != Method::Mesh {
         // Checked before any work: the bake (φ, VFF, the cache file) and the collider's table.
@@ -124,7 +124,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.method != Method::Mesh {
         let tb = Instant::now();
         let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
-        let topo = geometry::Topology::of(&mesh_a);
+        let topo = geometry::EdgeCounts::of(&mesh_a);
         // The requested method: with the mesh in the key, what `auto` resolves to is fixed.
         let settings = format!("{:?}|{:?}|{}", spec, a.padding.map(f32::to_bits), a.sign);
         let key = cache::key(&mesh_a, &settings);
@@ -139,7 +139,7 @@ pub fn run(a: Args) -> Result<()> {
         let grid: SdfGrid = match cached {
             Some(g) => g,
             None => {
-                let md = MeshDistance::with_topology(&mesh_a, a.sign, &topo);
+                let md = MeshDistance::with_edge_counts(&mesh_a, a.sign, &topo);
                 let cpu_bake = || {
                     let pb = crate::output::progress(spec.dims.x as u64 * spec.dims.y as u64, a.common.quiet, "bake A");
                     let g = bake(&md, spec, true, &|n| {

@@ -12,7 +12,7 @@ use geometry::grid::bake::{DistanceMethod, bake};
 use geometry::grid::marching_cubes;
 use geometry::io::{npy_f32_bytes, parse_npy_f32};
 use geometry::sign::SignMethod;
-use geometry::{GridSpec, MeshDistance, SdfGrid, Topology};
+use geometry::{EdgeCounts, GridSpec, MeshDistance, SdfGrid};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -86,7 +86,7 @@ pub fn run(a: Args) -> Result<()> {
     let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
     crate::memory::check_grid(&spec, spec.bytes_needed(a.vff.is_some()), a.max_memory.as_deref())?;
     let t0 = Instant::now();
-    let topo = Topology::of(&mesh);
+    let topo = EdgeCounts::of(&mesh);
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
     let rows = spec.dims.x as u64 * spec.dims.y as u64;
     let pb = progress(rows, a.common.quiet, "sdf");
@@ -103,7 +103,7 @@ pub fn run(a: Args) -> Result<()> {
             (bake_nearest_vertex(&nv, spec, with_vff, &tick), tb, "cpu".to_string(), None)
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_topology(&mesh, a.sign, &topo);
+            let md = MeshDistance::with_edge_counts(&mesh, a.sign, &topo);
             say_sign(&md, a.sign, a.common.quiet);
             let tb = ms_since(t0);
             let choice = crate::backend::choose(a.backend, a.common.quiet)?;
@@ -191,7 +191,7 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
     }
     let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let t0 = Instant::now();
-    let topo = Topology::of(&mesh);
+    let topo = EdgeCounts::of(&mesh);
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
     let mut values = vec![0.0f32; pts.len()];
     let t_build;
@@ -205,7 +205,7 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
             "vertex-normals".to_string()
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_topology(&mesh, a.sign, &topo);
+            let md = MeshDistance::with_edge_counts(&mesh, a.sign, &topo);
             say_sign(&md, a.sign, a.common.quiet);
             t_build = ms_since(t0);
             md.signed_distances(&pts, &mut values);

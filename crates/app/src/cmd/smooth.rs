@@ -67,7 +67,7 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
-    crate::output::warn_degenerate(&a.mesh, &geometry::Topology::of(&mesh), a.common.quiet);
+    crate::output::warn_degenerate(&a.mesh, &geometry::EdgeCounts::of(&mesh), a.common.quiet);
     let volume_before = mesh.signed_volume();
     let t0 = Instant::now();
     let adj = Adjacency::from_mesh(&mesh);

@@ -11,7 +11,7 @@ use geometry::grid::bake::bake;
 use geometry::sign::SignMethod;
 use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
 use geometry::smooth::taubin::{Mode, Smoother};
-use geometry::{Adjacency, GridSpec, Mesh, MeshDistance, Placement, SdfGrid, Topology};
+use geometry::{Adjacency, GridSpec, Mesh, MeshDistance, Placement, SdfGrid};
 use glam::Vec3;
 use std::sync::mpsc::{Receiver, channel};
 use std::time::Instant;
@@ -180,7 +180,7 @@ impl Scene {
         self.progress = (done.clone(), rows);
         std::thread::spawn(move || {
             let t0 = Instant::now();
-            let md = MeshDistance::with_topology(&a, SignMethod::Auto, &Topology::of(&a));
+            let md = MeshDistance::new(&a, SignMethod::Auto);
             let Ok(spec) = GridSpec::for_bounds(&a.bounds(), samples_x, None) else { return };
             let on_gpu = gpu.and_then(|ctx| compute::bake::GpuBaker::new(&ctx, &md).ok()?.bake(spec, true).ok());
             let grid: SdfGrid = on_gpu

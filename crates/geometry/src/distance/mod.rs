@@ -5,7 +5,7 @@ mod many;
 pub mod samples;
 
 use crate::bvh::MeshBvh;
-use crate::mesh::topology::Topology;
+use crate::mesh::topology::{EdgeCounts, Topology};
 use crate::mesh::{Bounds, Mesh};
 use crate::occupancy::{Occupancy, SurfaceCell};
 use crate::query::point_mesh::{ClosestHit, closest_point};
@@ -52,12 +52,23 @@ impl MeshDistance {
     /// closed, consistently oriented mesh that does not intersect itself (looked for through
     /// the BVH), and winding numbers otherwise ([`SignFacts`]).
     pub fn new(mesh: &Mesh, sign: SignMethod) -> MeshDistance {
-        Self::with_topology(mesh, sign, &Topology::of(mesh))
+        Self::with_edge_counts(mesh, sign, &EdgeCounts::of(mesh))
     }
 
     /// As [`MeshDistance::new`] when the mesh's topology is already known.
     pub fn with_topology(mesh: &Mesh, sign: SignMethod, topology: &Topology) -> MeshDistance {
-        let bvh = MeshBvh::new(mesh);
+        Self::with_edge_counts(mesh, sign, &topology.edge_counts())
+    }
+
+    /// As [`MeshDistance::new`] when the mesh's edge counts are already known (all the sign
+    /// choice needs of its topology).
+    pub fn with_edge_counts(mesh: &Mesh, sign: SignMethod, topology: &EdgeCounts) -> MeshDistance {
+        Self::with_bvh(mesh, sign, topology, MeshBvh::new(mesh))
+    }
+
+    /// As [`MeshDistance::with_edge_counts`] over a tree already built for `mesh` (by either of
+    /// [`MeshBvh`]'s builders).
+    pub fn with_bvh(mesh: &Mesh, sign: SignMethod, topology: &EdgeCounts, bvh: MeshBvh) -> MeshDistance {
         let closed = topology.closed;
         let mut facts =
             SignFacts { closed, consistently_oriented: topology.inconsistent_edges == 0, self_intersecting: false };

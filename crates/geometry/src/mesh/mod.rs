@@ -4,6 +4,7 @@
 
 pub mod adjacency;
 pub mod bounds;
+pub(crate) mod buckets;
 pub mod components;
 pub mod morton;
 pub mod orient;

@@ -1,6 +1,7 @@
 //! The edge map of a mesh and what it tells: boundary and non-manifold edges, non-manifold
 //! vertices, connected components, degenerate faces, closedness, Euler characteristic and genus.
 
+use super::buckets::Buckets;
 use super::components::Components;
 use super::union_find::UnionFind;
 use crate::mesh::Mesh;
@@ -40,46 +41,103 @@ pub struct Topology {
     pub genus: Option<i64>,
 }
 
-impl Topology {
-    /// Builds the edge map once (sorted directed half-edge keys, O(F log F)) and derives all counts.
-    pub fn of(mesh: &Mesh) -> Topology {
+/// What the edge map alone tells, without the connectivity passes of [`Topology::of`]: enough
+/// to choose a sign method and to warn about a mesh, in one parallel sort.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EdgeCounts {
+    /// Vertices used by at least one triangle.
+    pub used_vertices: usize,
+    /// Vertices no triangle uses.
+    pub isolated_vertices: usize,
+    /// Distinct undirected edges.
+    pub edges: usize,
+    /// Edges with exactly one incident triangle.
+    pub boundary_edges: usize,
+    /// Edges with three or more incident triangles.
+    pub nonmanifold_edges: usize,
+    /// Manifold edges whose two triangles traverse them in the same direction (inconsistent
+    /// orientation).
+    pub inconsistent_edges: usize,
+    /// Triangles with a repeated index or zero area.
+    pub degenerate_faces: usize,
+    /// Triangles over the same three vertices as an earlier one (in any order).
+    pub duplicate_faces: usize,
+    /// No boundary and no non-manifold edges.
+    pub closed: bool,
+}
+
+/// A directed half-edge, grouped by its lower vertex: the upper vertex in the high 32 bits,
+/// then its face, then whether it runs from lower to upper.
+fn half_edge(upper: u32, face: u32, forward: bool) -> u64 {
+    (upper as u64) << 32 | (face as u64) << 1 | forward as u64
+}
+
+/// The upper vertex, face and direction of a [`half_edge`].
+fn unpack(h: u64) -> (u32, u32, bool) {
+    ((h >> 32) as u32, (h as u32) >> 1, h & 1 == 1)
+}
+
+impl EdgeCounts {
+    /// Groups the directed half-edges by vertex (O(F), all threads for the small sorts) and
+    /// counts.
+    pub fn of(mesh: &Mesh) -> EdgeCounts {
+        Self::with_half_edges(mesh).0
+    }
+
+    /// The counts and the half-edges they came from, grouped by lower vertex.
+    fn with_half_edges(mesh: &Mesh) -> (EdgeCounts, Buckets) {
         let n = mesh.positions.len();
         let tris = &mesh.triangles;
-        // Directed half-edges as (min, max, face, forward?) sorted by the undirected key.
-        let mut half: Vec<(u64, u32, bool)> = Vec::with_capacity(tris.len() * 3);
-        let mut degenerate_faces = 0;
-        for (f, t) in tris.iter().enumerate() {
-            let [a, b, c] = *t;
-            if a == b || b == c || a == c {
-                degenerate_faces += 1;
-            } else {
+        let degenerate_faces = (0..tris.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .filter(|&f| {
+                let [a, b, c] = tris[f];
+                if a == b || b == c || a == c {
+                    return true;
+                }
                 let [p, q, r] = mesh.corners(f).map(|v| v.as_dvec3());
-                if (q - p).cross(r - p).length_squared() == 0.0 {
-                    degenerate_faces += 1;
+                (q - p).cross(r - p).length_squared() == 0.0
+            })
+            .count();
+        let half = Buckets::build(n, |emit| {
+            for (f, t) in tris.iter().enumerate() {
+                let [a, b, c] = *t;
+                for (u, v) in [(a, b), (b, c), (c, a)] {
+                    if u != v {
+                        emit(u.min(v), half_edge(u.max(v), f as u32, u < v));
+                    }
                 }
             }
-            for (u, v) in [(a, b), (b, c), (c, a)] {
-                if u == v {
-                    continue;
-                }
-                let key = ((u.min(v) as u64) << 32) | u.max(v) as u64;
-                half.push((key, f as u32, u < v));
+        });
+        let faces = Buckets::build(n, |emit| {
+            for t in tris {
+                let mut k = *t;
+                k.sort_unstable();
+                emit(k[0], (k[1] as u64) << 32 | k[2] as u64);
             }
-        }
-        half.par_sort_unstable();
-        let duplicate_faces = {
-            let mut keys: Vec<[u32; 3]> = tris
-                .iter()
-                .map(|t| {
-                    let mut k = *t;
-                    k.sort_unstable();
-                    k
-                })
-                .collect();
-            keys.par_sort_unstable();
-            keys.windows(2).filter(|w| w[0] == w[1]).count()
-        };
-
+        });
+        // Per vertex: (used, edges, boundary, non-manifold, inconsistent, duplicate faces).
+        type Tally = [usize; 6];
+        let tally = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|u| {
+                let mut t: Tally = [0; 6];
+                let group = half.group(u);
+                for run in group.chunk_by(|x, y| x >> 32 == y >> 32) {
+                    t[1] += 1;
+                    match run.len() {
+                        1 => t[2] += 1,
+                        2 => t[4] += usize::from(unpack(run[0]).2 == unpack(run[1]).2),
+                        _ => t[3] += 1,
+                    }
+                }
+                let f = faces.group(u);
+                t[5] = f.windows(2).filter(|w| w[0] == w[1]).count();
+                t
+            })
+            .reduce(|| [0; 6], |a, b| std::array::from_fn(|i| a[i] + b[i]));
         let mut used = vec![false; n];
         for t in tris {
             for &i in t {
@@ -87,7 +145,28 @@ impl Topology {
             }
         }
         let used_vertices = used.iter().filter(|&&u| u).count();
+        let [_, edges, boundary_edges, nonmanifold_edges, inconsistent_edges, duplicate_faces] = tally;
+        let counts = EdgeCounts {
+            used_vertices,
+            isolated_vertices: n - used_vertices,
+            edges,
+            boundary_edges,
+            nonmanifold_edges,
+            inconsistent_edges,
+            degenerate_faces,
+            duplicate_faces,
+            closed: boundary_edges == 0 && nonmanifold_edges == 0,
+        };
+        (counts, half)
+    }
+}
 
+impl Topology {
+    /// Builds the edge map once (sorted directed half-edge keys, O(F log F)) and derives all counts.
+    pub fn of(mesh: &Mesh) -> Topology {
+        let n = mesh.positions.len();
+        let tris = &mesh.triangles;
+        let (counts, half) = EdgeCounts::with_half_edges(mesh);
         // Corners (face, slot) of the same vertex are joined when their faces share an edge at that
         // vertex; a vertex with more than one resulting class is a non-manifold vertex.
         let mut fans = UnionFind::new(tris.len() * 3);
@@ -96,31 +175,15 @@ impl Topology {
             let slot = t.iter().position(|&x| x == v).unwrap_or(0);
             f * 3 + slot as u32
         };
-        let (mut edges, mut boundary_edges, mut nonmanifold_edges, mut inconsistent_edges) = (0, 0, 0, 0);
-        let mut i = 0;
-        while i < half.len() {
-            let key = half[i].0;
-            let mut j = i;
-            while j < half.len() && half[j].0 == key {
-                j += 1;
-            }
-            let (u, v) = ((key >> 32) as u32, key as u32);
-            edges += 1;
-            match j - i {
-                1 => boundary_edges += 1,
-                2 => {
-                    if half[i].2 == half[i + 1].2 {
-                        inconsistent_edges += 1;
-                    }
+        for u in 0..half.keys() {
+            for run in half.group(u).chunk_by(|x, y| x >> 32 == y >> 32) {
+                let (v, f0, _) = unpack(run[0]);
+                for &h in &run[1..] {
+                    let f1 = unpack(h).1;
+                    fans.union(corner(f0, u as u32), corner(f1, u as u32));
+                    fans.union(corner(f0, v), corner(f1, v));
                 }
-                _ => nonmanifold_edges += 1,
             }
-            for k in i + 1..j {
-                let (f0, f1) = (half[i].1, half[k].1);
-                fans.union(corner(f0, u), corner(f1, u));
-                fans.union(corner(f0, v), corner(f1, v));
-            }
-            i = j;
         }
         // Count fan classes per vertex.
         let mut first_root: Vec<u32> = vec![u32::MAX; n];
@@ -140,24 +203,38 @@ impl Topology {
         }
         let nonmanifold_vertices = nonmanifold.iter().filter(|&&b| b).count();
         // Every unused vertex is a component of its own; the others' components are the mesh's.
-        let components = Components::of(mesh).count() - (n - used_vertices);
-        let closed = boundary_edges == 0 && nonmanifold_edges == 0;
-        let euler = used_vertices as i64 - edges as i64 + tris.len() as i64;
-        let genus = (closed && inconsistent_edges == 0).then(|| components as i64 - euler / 2);
+        let components = Components::of(mesh).count() - counts.isolated_vertices;
+        let euler = counts.used_vertices as i64 - counts.edges as i64 + tris.len() as i64;
+        let genus = (counts.closed && counts.inconsistent_edges == 0).then(|| components as i64 - euler / 2);
         Topology {
-            used_vertices,
-            isolated_vertices: n - used_vertices,
-            edges,
-            boundary_edges,
-            nonmanifold_edges,
+            used_vertices: counts.used_vertices,
+            isolated_vertices: counts.isolated_vertices,
+            edges: counts.edges,
+            boundary_edges: counts.boundary_edges,
+            nonmanifold_edges: counts.nonmanifold_edges,
             nonmanifold_vertices,
-            inconsistent_edges,
+            inconsistent_edges: counts.inconsistent_edges,
             components,
-            degenerate_faces,
-            duplicate_faces,
-            closed,
+            degenerate_faces: counts.degenerate_faces,
+            duplicate_faces: counts.duplicate_faces,
+            closed: counts.closed,
             euler,
             genus,
+        }
+    }
+
+    /// The counts of the edge map alone.
+    pub fn edge_counts(&self) -> EdgeCounts {
+        EdgeCounts {
+            used_vertices: self.used_vertices,
+            isolated_vertices: self.isolated_vertices,
+            edges: self.edges,
+            boundary_edges: self.boundary_edges,
+            nonmanifold_edges: self.nonmanifold_edges,
+            inconsistent_edges: self.inconsistent_edges,
+            degenerate_faces: self.degenerate_faces,
+            duplicate_faces: self.duplicate_faces,
+            closed: self.closed,
         }
     }
 }
@@ -197,5 +274,14 @@ mod tests {
         let t = Topology::of(&m);
         assert_eq!(t.nonmanifold_edges, 1);
         assert_eq!(t.degenerate_faces, 1); // (0, 1, 5) is collinear
+    }
+
+    #[test]
+    fn edge_counts_agree_with_the_full_pass() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z, -Vec3::Y, Vec3::X * 2.0, Vec3::ONE];
+        let m = Mesh::new(p, vec![[0, 1, 2], [1, 0, 3], [0, 1, 4], [0, 1, 5], [2, 1, 0], [0, 0, 3]]).unwrap();
+        for mesh in [tetra(), m] {
+            assert_eq!(EdgeCounts::of(&mesh), Topology::of(&mesh).edge_counts());
+        }
     }
 }

@@ -6,6 +6,7 @@
 //! evaluating w; [`BoundaryTree`] sums it hierarchically.
 
 use crate::mesh::Mesh;
+use crate::mesh::buckets::Buckets;
 use glam::Vec3A;
 use rayon::prelude::*;
 
@@ -16,45 +17,45 @@ use rayon::prelude::*;
 /// (an unwelded seam is no boundary), so the chain is that of the surface the triangles make.
 /// Sorted by position, so the same mesh gives the same list; O(V log V + F log F), all threads.
 pub fn boundary_edges(mesh: &Mesh) -> Vec<(Vec3A, Vec3A, f32)> {
-    let key = |i: u32| mesh.positions[i as usize].to_array().map(f32::to_bits);
+    let key = |i: u32| {
+        let [x, y, z] = mesh.positions[i as usize].to_array().map(f32::to_bits);
+        (x as u128) << 64 | (y as u128) << 32 | z as u128
+    };
     // Weld: every vertex to the first of those at its position.
-    let mut order: Vec<u32> = (0..mesh.positions.len() as u32).collect();
-    order.par_sort_unstable_by_key(|&i| (key(i), i));
+    let mut order: Vec<(u128, u32)> = (0..mesh.positions.len() as u32).into_par_iter().map(|i| (key(i), i)).collect();
+    order.par_sort_unstable();
     let mut weld = vec![0u32; order.len()];
     let mut rep = 0;
-    for (k, &i) in order.iter().enumerate() {
-        if k == 0 || key(i) != key(order[k - 1]) {
+    for (k, &(bits, i)) in order.iter().enumerate() {
+        if k == 0 || bits != order[k - 1].0 {
             rep = i;
         }
         weld[i as usize] = rep;
     }
-    // Directed edges as (undirected key, ±1), summed per key.
-    let mut half: Vec<(u64, i32)> = mesh
-        .triangles
-        .par_iter()
-        .flat_map_iter(|t| {
+    // Directed edges grouped by their lower vertex (the upper one above a direction bit),
+    // traversals summed per edge.
+    let half = Buckets::build(mesh.positions.len(), |emit| {
+        for t in &mesh.triangles {
             let [a, b, c] = t.map(|i| weld[i as usize]);
-            [(a, b), (b, c), (c, a)]
-                .into_iter()
-                .filter(|(u, v)| u != v)
-                .map(|(u, v)| ((u.min(v) as u64) << 32 | u.max(v) as u64, if u < v { 1 } else { -1 }))
+            for (u, v) in [(a, b), (b, c), (c, a)] {
+                if u != v {
+                    emit(u.min(v), (u.max(v) as u64) << 1 | (u < v) as u64);
+                }
+            }
+        }
+    });
+    let mut edges: Vec<(Vec3A, Vec3A, f32)> = (0..half.keys())
+        .into_par_iter()
+        .with_min_len(4096)
+        .flat_map_iter(|lo| {
+            half.group(lo).chunk_by(|x, y| x >> 1 == y >> 1).filter_map(move |run| {
+                let n: i32 = run.iter().map(|&h| if h & 1 == 1 { 1 } else { -1 }).sum();
+                let hi = (run[0] >> 1) as usize;
+                let (p, q) = (Vec3A::from(mesh.positions[lo]), Vec3A::from(mesh.positions[hi]));
+                (n != 0).then(|| if n > 0 { (p, q, n as f32) } else { (q, p, -n as f32) })
+            })
         })
         .collect();
-    half.par_sort_unstable();
-    let mut edges = Vec::new();
-    let mut i = 0;
-    while i < half.len() {
-        let (k, mut n) = (half[i].0, 0);
-        while i < half.len() && half[i].0 == k {
-            n += half[i].1;
-            i += 1;
-        }
-        if n != 0 {
-            let (lo, hi) = ((k >> 32) as u32, k as u32);
-            let (p, q) = (Vec3A::from(mesh.positions[lo as usize]), Vec3A::from(mesh.positions[hi as usize]));
-            edges.push(if n > 0 { (p, q, n as f32) } else { (q, p, -n as f32) });
-        }
-    }
     // By position, so that welding's choice of representative does not change the order.
     edges.par_sort_unstable_by(|x, y| {
         let k = |e: &(Vec3A, Vec3A, f32)| (e.0.to_array().map(f32::to_bits), e.1.to_array().map(f32::to_bits));
