@@ -125,3 +125,61 @@ proptest! {
         let _ = parse_mesh(&o, Format::Off);
     }
 }
+
+/// A large ASCII PLY (parsed in pieces on all threads) gives the mesh it was written from,
+/// with `\r\n` endings, blank lines, an extra per-vertex property and quads; a comment in the
+/// body (which the sequential reader parses) gives the same mesh; a bad index deep in the file
+/// still names its line.
+#[test]
+fn large_ascii_ply_in_pieces_equals_its_mesh() {
+    let (nx, ny) = (400usize, 300usize);
+    let mut positions = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            positions.push(Vec3::new(i as f32 * 0.37, j as f32 * 1.3e-3, ((i * 7 + j * 13) % 17) as f32 / 3.0));
+        }
+    }
+    let mut quads = Vec::new();
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let v = (j * nx + i) as u32;
+            quads.push([v, v + 1, v + 1 + nx as u32, v + nx as u32]);
+        }
+    }
+    let body = |comment_at: Option<usize>, bad_at: Option<usize>| {
+        let mut s = format!(
+            "ply\r\nformat ascii 1.0\r\nelement vertex {}\r\nproperty float x\r\nproperty float y\r\nproperty float z\r\nproperty uchar red\r\nelement face {}\r\nproperty list uchar int vertex_indices\r\nend_header\r\n",
+            positions.len(),
+            quads.len()
+        );
+        for (k, p) in positions.iter().enumerate() {
+            s += &format!("{} {} {} {}\r\n", p.x, p.y, p.z, k % 256);
+            if k % 1000 == 0 {
+                s += "  \r\n";
+            }
+        }
+        for (k, q) in quads.iter().enumerate() {
+            if Some(k) == comment_at {
+                s += "# a comment\r\n";
+            }
+            let first = if Some(k) == bad_at { positions.len() as u32 } else { q[0] };
+            s += &format!("4 {} {} {} {}\r\n", first, q[1], q[2], q[3]);
+        }
+        s.into_bytes()
+    };
+    let mut triangles = Vec::new();
+    for q in &quads {
+        triangles.push([q[0], q[1], q[2]]);
+        triangles.push([q[0], q[2], q[3]]);
+    }
+    let want = Mesh::new(positions.clone(), triangles).unwrap();
+    let plain = body(None, None);
+    assert!(plain.len() > 4 << 20, "large enough to be cut into pieces");
+    assert_eq!(parse_mesh(&plain, Format::Ply).unwrap(), want);
+    assert_eq!(parse_mesh(&body(Some(50_000), None), Format::Ply).unwrap(), want);
+    let e = err(&body(None, Some(90_000)), Format::Ply);
+    // Header (10 lines), the vertices and their blank lines, then the faces.
+    let line = 10 + positions.len() + positions.len().div_ceil(1000) + 90_000 + 1;
+    assert_eq!(e.at, Some(Location::Line(line)), "{e}");
+    assert!(e.to_string().contains("out of range"), "{e}");
+}

@@ -10,6 +10,7 @@ mod npz;
 mod obj;
 mod off;
 mod ply;
+mod ply_lines;
 mod stl;
 mod text;
 mod trajectory;

@@ -15,7 +15,7 @@ enum Encoding {
 }
 
 #[derive(Clone, Copy, Debug)]
-enum Scalar {
+pub(super) enum Scalar {
     I8,
     U8,
     I16,
@@ -51,16 +51,16 @@ impl Scalar {
 }
 
 #[derive(Debug)]
-enum Property {
+pub(super) enum Property {
     Scalar(String, Scalar),
     List(String, Scalar, Scalar),
 }
 
 #[derive(Debug)]
-struct Element {
-    name: String,
-    count: usize,
-    props: Vec<Property>,
+pub(super) struct Element {
+    pub(super) name: String,
+    pub(super) count: usize,
+    pub(super) props: Vec<Property>,
 }
 
 impl Element {
@@ -102,7 +102,10 @@ pub fn parse_ply_data(bytes: &[u8]) -> IoResult<PlyData> {
     let data = &bytes[data_start..];
     let mut out = PlyData::default();
     match encoding {
-        Encoding::Ascii => read_ascii(data, header_lines, &elements, &mut out)?,
+        Encoding::Ascii => match super::ply_lines::read(data, &elements) {
+            Some(d) => out = d,
+            None => read_ascii(data, header_lines, &elements, &mut out)?,
+        },
         Encoding::Little | Encoding::Big => read_binary(data, data_start as u64, encoding, &elements, &mut out)?,
     }
     Ok(out)
@@ -169,7 +172,7 @@ fn parse_header(bytes: &[u8]) -> IoResult<(Encoding, Vec<Element>, usize, usize)
 }
 
 /// Indices of x y z (required) and nx ny nz (optional) in the vertex element.
-fn vertex_fields(el: &Element) -> Result<([usize; 3], Option<[usize; 3]>), String> {
+pub(super) fn vertex_fields(el: &Element) -> Result<([usize; 3], Option<[usize; 3]>), String> {
     let xyz = ["x", "y", "z"].map(|n| el.scalar_index(n));
     let [Some(x), Some(y), Some(z)] = xyz else {
         return Err("the vertex element lacks an x, y or z property".into());
@@ -180,7 +183,7 @@ fn vertex_fields(el: &Element) -> Result<([usize; 3], Option<[usize; 3]>), Strin
 }
 
 /// Index of the face element's index list: `vertex_indices`, `vertex_index`, or the first list.
-fn face_list(el: &Element) -> Option<usize> {
+pub(super) fn face_list(el: &Element) -> Option<usize> {
     let named = el
         .props
         .iter()
@@ -189,7 +192,12 @@ fn face_list(el: &Element) -> Option<usize> {
 }
 
 /// Collects one vertex record's values into the output, checking finiteness.
-fn push_vertex(vals: &[f64], xyz: [usize; 3], nrm: Option<[usize; 3]>, out: &mut PlyData) -> Result<(), String> {
+pub(super) fn push_vertex(
+    vals: &[f64],
+    xyz: [usize; 3],
+    nrm: Option<[usize; 3]>,
+    out: &mut PlyData,
+) -> Result<(), String> {
     let p = Vec3::new(vals[xyz[0]] as f32, vals[xyz[1]] as f32, vals[xyz[2]] as f32);
     if !p.is_finite() {
         return Err(format!("vertex {} has a coordinate that is not finite", out.positions.len()));
@@ -201,7 +209,7 @@ fn push_vertex(vals: &[f64], xyz: [usize; 3], nrm: Option<[usize; 3]>, out: &mut
     Ok(())
 }
 
-fn push_face(list: &[f64], nv: usize, poly: &mut Vec<u32>, out: &mut PlyData) -> Result<(), String> {
+pub(super) fn push_face(list: &[f64], nv: usize, poly: &mut Vec<u32>, out: &mut PlyData) -> Result<(), String> {
     let f = out.triangles.len();
     if list.len() < 3 {
         return Err(format!("a face has {} corners; a face needs at least 3", list.len()));
