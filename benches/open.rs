@@ -85,6 +85,11 @@ fn bench(c: &mut Criterion) {
                 Triangle { v0: a.into(), v1: b.into(), v2: c.into() }
             })
             .collect();
+        // Our Morton builder's bare binary tree, to compare like with like with obvhs' presets.
+        let boxes: Vec<obvhs::aabb::Aabb> = tris.iter().map(|t| t.aabb()).collect();
+        g.bench_function("build_bvh/morton_binary", |b| {
+            b.iter(|| black_box(geometry::bvh::morton_build::build(&boxes, 4)))
+        });
         for (label, params) in [
             ("obvhs_fastest", BvhBuildParams::fastest_build()),
             ("obvhs_very_fast", BvhBuildParams::very_fast_build()),

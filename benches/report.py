@@ -280,7 +280,7 @@ def part_open(b, rounds, quick, out, dragon, exe):
             g = f"open/{name}"
             for k in ("winding", "parity", "closest_points"):
                 r.setdefault(f"{k}_s", []).append(Bench.median_s(g, f"points/{k}"))
-            for k in ("ours", "obvhs_fastest", "obvhs_very_fast", "obvhs_fast"):
+            for k in ("ours", "morton_binary", "obvhs_fastest", "obvhs_very_fast", "obvhs_fast"):
                 r.setdefault(f"build_{k}_s", []).append(Bench.median_s(g, f"build_bvh/{k}"))
             pts = splitmix_points(v, count)
             for p in ("pysdf", "open3d", "fcpw"):
@@ -663,12 +663,16 @@ def markdown(res, meta, made):
         for k, r in o.items():
             for n, gr in r["grids"].items():
                 L.append(f"| {k} / {n} | {spread(gr['cli_s'])} | {spread(gr['criterion_s'])} | {spread(gr['pysdf_build_query_s'])} | {ratio(gr['pysdf_build_query_s'], gr['cli_s'])} |")
-        L += ["", "The tree alone (`build_bvh`): ours (obvhs' PLOC with leaves of at most 4, depth-first leaf order, oriented boxes, the 4- and 16-wide views) "
-              "against obvhs' own presets building only the binary tree: their time over ours (< 1: the bare binary tree is faster to build):", "",
-              "| mesh | ours s | obvhs fastest | obvhs very fast | obvhs fast |", "|---|---|---|---|---|"]
+        L += ["", "The tree alone (`build_bvh`): ours as the queries get it (obvhs' PLOC below 200k triangles, our Morton-code build from there on; leaves of at most 4 "
+              "in leaf order, oriented boxes, the 4- and 16-wide views), then our Morton builder's bare binary tree against obvhs' own presets building only theirs "
+              "(like for like): their time over our bare tree's (> 1: ours builds faster):", "",
+              "| mesh | ours, whole s | our bare Morton tree s | obvhs fastest | obvhs very fast | obvhs fast |", "|---|---|---|---|---|---|"]
         for k, r in o.items():
-            L.append(f"| {k} | {spread(r['build_ours_s'])} | {ratio(r['build_obvhs_fastest_s'], r['build_ours_s'])} | "
-                     f"{ratio(r['build_obvhs_very_fast_s'], r['build_ours_s'])} | {ratio(r['build_obvhs_fast_s'], r['build_ours_s'])} |")
+            m = r.get("build_morton_binary_s")
+            if not m or None in m:
+                continue
+            L.append(f"| {k} | {spread(r['build_ours_s'])} | {spread(m)} | {ratio(r['build_obvhs_fastest_s'], m)} | "
+                     f"{ratio(r['build_obvhs_very_fast_s'], m)} | {ratio(r['build_obvhs_fast_s'], m)} |")
         L += [""]
     if "taubin" in res:
         L += ["## Taubin and adjacency", "", "One λ|μ iteration (two passes) and the one-ring adjacency build (trimesh: `vertex_neighbors`, Open3D: `compute_adjacency_list`).", "",

@@ -1,5 +1,6 @@
-//! The bounding volume hierarchy over a mesh's triangles: the binary tree obvhs builds
-//! ([`build`]), the triangles in leaf order, and the wide views the closest-point searches walk
+//! The bounding volume hierarchy over a mesh's triangles: the binary tree obvhs' PLOC builds,
+//! or for large meshes the one [`morton_build`] builds ([`build`] chooses), the triangles in
+//! leaf order, and the wide views the closest-point searches walk
 //! ([`wide4`], [`wide16`]), with the oriented boxes that tighten them ([`oriented_box`]). The
 //! point tree over a mesh's vertices ([`point_tree`]) serves the mesh collision method.
 //!
@@ -40,7 +41,8 @@ pub struct LeafTriangle {
 /// `first_index + 1`; a leaf holds triangles `first_index .. first_index + prim_count` of
 /// [`MeshBvh::triangles`] (leaf order), whose mesh indices are in [`MeshBvh::triangle_ids`].
 pub struct MeshBvh {
-    /// The obvhs tree (its `primitive_indices` give the same mapping as `triangle_ids`).
+    /// The binary tree, in obvhs' layout (its `primitive_indices` give the same mapping as
+    /// `triangle_ids`).
     pub bvh: Bvh2,
     /// Triangles in leaf order.
     pub triangles: Vec<LeafTriangle>,
