@@ -3,6 +3,7 @@
 
 pub mod force;
 pub mod mesh;
+pub mod pair;
 pub mod placement;
 pub mod sdf;
 

@@ -1,0 +1,132 @@
+//! Mesh–mesh distance, depth and contacts: against brute force over every triangle pair,
+//! analytic boxes and spheres, and the symmetry of A and B.
+
+mod common;
+
+use common::*;
+use geometry::Placement;
+use geometry::collide::pair::{MeshPair, Side};
+use geometry::query::mesh_mesh::{PairScratch, mesh_distance, mesh_distance_brute};
+use geometry::sign::SignMethod;
+use glam::Vec3;
+
+fn placement(t: Vec3, r: Vec3, s: f32) -> Placement {
+    Placement { scale: s, rotation_deg: r, translation: t }
+}
+
+#[test]
+fn tree_search_equals_brute_force() {
+    let mut rng = Rng::new(5);
+    let pairs =
+        [("icosahedron.off", "sphere_162.off"), ("cube.off", "suzanne.obj"), ("sphere_162.off", "teapot_open.obj")];
+    for (na, nb) in pairs {
+        let (a, b) = (load(na), load(nb));
+        let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+        let mut scratch = PairScratch::default();
+        let d = a.bounds().diagonal();
+        let placements = if a.triangle_count() * b.triangle_count() > 100_000 { 12 } else { 40 };
+        for k in 0..placements {
+            // Apart, grazing and crossing placements alike.
+            let reach = if k % 2 == 0 { 1.2 } else { 0.4 };
+            let t = (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 2.0 * reach * d + a.bounds().centre()
+                - b.bounds().centre();
+            let p = placement(t, Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 360.0, 0.5 + rng.f32());
+            let xf = pair.transform(&p);
+            let fast = mesh_distance(&pair.a().bvh, &pair.b().bvh, &xf, &mut scratch).unwrap();
+            let slow = mesh_distance_brute(&a, &b, &xf);
+            assert!(
+                (fast.distance - slow.distance).abs() <= 1e-9 * d as f64,
+                "{na}/{nb} #{k}: {} vs {}",
+                fast.distance,
+                slow.distance
+            );
+            // The witnesses lie on their triangles and are the distance apart.
+            assert!(((fast.a - fast.b).length() as f64 - fast.distance).abs() <= 1e-5 * d as f64);
+            let on_a = geometry::query::point_mesh::closest_point_brute(&a, fast.a);
+            assert!(on_a.distance <= 1e-5 * d);
+            let r = pair.query(&p);
+            assert_eq!(r.closest.distance, fast.distance);
+            assert_eq!(r.intersecting, fast.distance == 0.0 || r.depth > 0.0);
+        }
+    }
+}
+
+#[test]
+fn boxes_apart_and_overlapping() {
+    let a = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let b = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+    // Apart along x by 0.5: faces 0.5 apart.
+    let r = pair.query(&placement(Vec3::new(2.5, 0.3, -0.2), Vec3::ZERO, 1.0));
+    assert!((r.closest.distance - 0.5).abs() < 1e-6, "{}", r.closest.distance);
+    assert!(!r.intersecting && r.depth == 0.0 && r.contacts.is_empty());
+    // Overlapping by 0.3 along x: depth 0.3, normal ±x.
+    let r = pair.query(&placement(Vec3::new(1.7, 0.0, 0.0), Vec3::ZERO, 1.0));
+    assert_eq!(r.closest.distance, 0.0);
+    assert!(r.intersecting);
+    assert!((r.depth - 0.3).abs() <= r.tolerance + 1e-5, "depth {} (tolerance {})", r.depth, r.tolerance);
+    let deepest = r.deepest.unwrap();
+    let want = if deepest.on == Side::B { Vec3::X } else { -Vec3::X };
+    assert!(deepest.normal.dot(want) > 0.999, "{:?}", deepest);
+    assert!(!r.contacts.is_empty() && r.contacts.len() <= geometry::collide::pair::MAX_CONTACTS);
+    for c in &r.contacts {
+        assert!(c.depth > 0.0 && c.depth <= r.depth + 1e-6);
+        assert!((c.normal.length() - 1.0).abs() < 1e-4);
+    }
+    // A small box wholly inside a big one: the surfaces are apart, the solids overlap.
+    let small = box_mesh(Vec3::splat(-0.2), Vec3::splat(0.2));
+    let mut pair = MeshPair::new(&a, &small, SignMethod::Auto);
+    let r = pair.query(&Placement::default());
+    assert!((r.closest.distance - 0.8).abs() < 1e-6);
+    assert!(r.intersecting);
+    // The small box's farthest point from A's faces: its corners at 0.8, its face centres at
+    // 0.8 too (every point of it is within 0.8 + ... of a face): the deepest is 0.8.
+    assert!((r.depth - 0.8).abs() <= r.tolerance + 1e-5, "{}", r.depth);
+}
+
+#[test]
+fn spheres_match_the_analytic_answers() {
+    let (radius, subdiv) = (1.0f32, 4);
+    let a = icosphere(radius, subdiv);
+    let b = icosphere(radius, subdiv);
+    // The polyhedra lie between the inscribed radius and 1.
+    let inner = a.positions.iter().map(|p| p.length()).fold(f32::INFINITY, f32::min) * 0.995;
+    let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+    for gap in [0.5f32, 0.1] {
+        let r = pair.query(&placement(Vec3::new(2.0 + gap, 0.0, 0.0), Vec3::new(10.0, 20.0, 30.0), 1.0));
+        let d = r.closest.distance as f32;
+        assert!(d >= gap - 1e-5 && d <= gap + 2.0 * (radius - inner) + 1e-5, "gap {gap}: {d}");
+    }
+    for overlap in [0.2f32, 0.6] {
+        let r = pair.query(&placement(Vec3::new(2.0 - overlap, 0.0, 0.0), Vec3::ZERO, 1.0));
+        assert!(r.intersecting && r.closest.distance == 0.0);
+        // 2R − D between the polyhedra's bounds.
+        assert!((r.depth - overlap).abs() <= 2.0 * (radius - inner) + r.tolerance, "overlap {overlap}: {}", r.depth);
+        let n = r.deepest.unwrap().normal;
+        assert!(n.x.abs() > 0.99, "normal along the centres' line: {n}");
+    }
+}
+
+#[test]
+fn swapping_a_and_b_gives_the_same_distance() {
+    let (a, b) = (load("suzanne.obj"), load("sphere_162.off"));
+    let mut ab = MeshPair::new(&a, &b, SignMethod::Auto);
+    let mut rng = Rng::new(9);
+    for _ in 0..20 {
+        let t = (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 3.0;
+        let p = placement(t, Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 90.0, 1.0);
+        let xf = ab.transform(&p);
+        let r = ab.query(&p);
+        // A moved by the inverse map, B fixed: the same surfaces relative to each other.
+        let a_moved: Vec<Vec3> = a.positions.iter().map(|&q| xf.unapply(q)).collect();
+        let a2 = geometry::Mesh::new(a_moved, a.triangles.clone()).unwrap();
+        let identity = geometry::collide::placement::Placement::default().transform(a2.bounds().centre());
+        let brute = mesh_distance_brute(&b, &a2, &identity);
+        assert!(
+            (r.closest.distance - brute.distance).abs() <= 1e-5 * (1.0 + brute.distance),
+            "{} vs {}",
+            r.closest.distance,
+            brute.distance
+        );
+    }
+}
