@@ -34,6 +34,8 @@ enum Command {
     Sdf(cmd::sdf::Args),
     /// Does mesh B, moved, touch mesh A? Mesh and SDF methods, penalty forces on B.
     Collide(cmd::collide::Args),
+    /// Exact distance between two meshes' surfaces; depth, deepest point and contacts where they overlap.
+    Distance(cmd::distance::Args),
     /// Oriented point cloud sampled on the surface, area-weighted.
     SamplePoints(cmd::sample_points::Args),
     /// DeepSDF-style training samples with exact signed distances (.npz: pos, neg, scale, offset).
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::Smooth(a) => cmd::smooth::run(a),
         Command::Sdf(a) => cmd::sdf::run(a),
         Command::Collide(a) => cmd::collide::run(a),
+        Command::Distance(a) => cmd::distance::run(a),
         Command::SamplePoints(a) => cmd::sample_points::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::Siren(c) => cmd::siren::run_command(c),

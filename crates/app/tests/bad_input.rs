@@ -30,6 +30,8 @@ const MESH_COMMANDS: &[&str] = &[
     "sdf {in} -o {out}/g.npy --samples-x 8 --method nearest-vertex",
     "collide {in} {cube} --samples-x 8 --backend cpu --json",
     "collide {cube} {in} --samples-x 8 --backend cpu --json",
+    "distance {in} {cube} --json",
+    "distance {cube} {in} --json",
     "sample-points {in} -n 10 -o {out}/c.xyz",
     "sample-sdf {in} -n 50 -o {out}/s.npz",
     "render {in} -o {out}/r.png --size 32x32",
@@ -244,6 +246,7 @@ fn limits_say_the_limit_and_the_flag_that_raises_it() {
         (vec!["sdf", &cube, "-o", o("g.npy"), "--samples-x", "1"], "--samples-x"),
         (vec!["sdf", &cube, "-o", o("g.npy"), "--samples-x", "100000"], "--max-memory"),
         (vec!["collide", &cube, &cube, "--samples-x", "1"], "--samples-x"),
+        (vec!["distance", &cube, &cube, "--scale", "0"], "--scale"),
         (vec!["sdf", &cube, "-o", o("g.npy"), "--padding=-1"], "--padding"),
     ];
     let cache = tempfile::tempdir().unwrap();

@@ -218,6 +218,43 @@ fn collide_json_and_negative_vectors() {
 }
 
 #[test]
+fn distance_json_apart_crossing_and_swept() {
+    let s162 = asset("sphere_162.off");
+    // Unit-diameter spheres: apart by 1 along x, then overlapping by 0.25.
+    let apart = json("distance {} {} --translate 2,0,0 --json", &[&s162, &s162]);
+    let d = apart["distance"].as_f64().unwrap();
+    assert!((0.99..1.06).contains(&d), "{d}");
+    assert_eq!(apart["intersecting"], false);
+    assert_eq!(apart["depth"], 0.0);
+    assert!(apart["deepest"].is_null() && apart["contacts"].as_array().unwrap().is_empty());
+    let (a, b) = (&apart["closest"]["a"], &apart["closest"]["b"]);
+    let gap: f64 = (0..3).map(|k| (a[k].as_f64().unwrap() - b[k].as_f64().unwrap()).powi(2)).sum::<f64>().sqrt();
+    assert!((gap - d).abs() < 1e-5);
+    for k in ["triangle_a", "triangle_b"] {
+        assert!(apart["closest"][k].is_u64());
+    }
+    for k in ["build", "query", "total"] {
+        assert!(apart["ms"][k].is_f64(), "ms.{k}");
+    }
+    let crossing = json("distance {} {} --translate=0.75,0,0 --json", &[&s162, &s162]);
+    assert_eq!(crossing["distance"], 0.0);
+    assert_eq!(crossing["intersecting"], true);
+    let depth = crossing["depth"].as_f64().unwrap();
+    assert!((0.2..0.3).contains(&depth), "{depth}");
+    let deepest = &crossing["deepest"];
+    assert!(deepest["on"] == "a" || deepest["on"] == "b");
+    assert!(deepest["normal"][0].as_f64().unwrap().abs() > 0.95);
+    let contacts = crossing["contacts"].as_array().unwrap();
+    assert!(!contacts.is_empty() && contacts.iter().all(|c| c["depth"].as_f64().unwrap() > 0.0));
+    // From a gap of 2, swept towards A by 4: touches at about t = 0.5.
+    let swept = json("distance {} {} --translate 3,0,0 --sweep=-4,0,0 --json", &[&s162, &s162]);
+    let toi = swept["toi"].as_f64().unwrap();
+    assert!((0.49..0.52).contains(&toi), "{toi}");
+    let miss = json("distance {} {} --translate 3,0,0 --sweep 0,4,0 --json", &[&s162, &s162]);
+    assert!(miss["toi"].is_null());
+}
+
+#[test]
 fn bad_input_is_exit_1_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.off");

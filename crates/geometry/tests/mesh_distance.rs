@@ -130,3 +130,23 @@ fn swapping_a_and_b_gives_the_same_distance() {
         );
     }
 }
+
+#[test]
+fn time_of_impact_by_conservative_advancement() {
+    let a = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let b = icosphere(0.5, 3);
+    let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+    // The sphere's nearest point starts 1.5 from the face x = 1 and moves by 3 along −x.
+    let start = placement(Vec3::new(3.0, 0.2, 0.1), Vec3::ZERO, 1.0);
+    let (t, hit) = pair.time_of_impact(&start, Vec3::new(-3.0, 0.0, 0.0)).unwrap();
+    let inner = b.positions.iter().map(|p| p.x).fold(f32::INFINITY, f32::min).abs();
+    let want = (3.0 - inner - 1.0) / 3.0;
+    assert!((t - want).abs() < 1e-5, "t {t} want {want}");
+    assert!(hit.distance < 1e-5);
+    // Never there: moving away, or not far enough.
+    assert!(pair.time_of_impact(&start, Vec3::new(3.0, 0.0, 0.0)).is_none());
+    assert!(pair.time_of_impact(&start, Vec3::new(-1.0, 0.0, 0.0)).is_none());
+    // Already touching: t = 0.
+    let (t0, _) = pair.time_of_impact(&placement(Vec3::new(1.2, 0.0, 0.0), Vec3::ZERO, 1.0), Vec3::X).unwrap();
+    assert_eq!(t0, 0.0);
+}

@@ -2,6 +2,7 @@
 
 pub mod collide;
 pub mod diffcoords;
+pub mod distance;
 pub mod info;
 pub mod render;
 pub mod sample_points;

@@ -12,6 +12,7 @@
 use super::placement::{Placement, SimilarityTransform};
 use crate::distance::MeshDistance;
 use crate::mesh::Mesh;
+use crate::mesh::components::Components;
 use crate::query::mesh_mesh::{MeshPairHit, PairScratch, mesh_distance};
 use crate::sign::SignMethod;
 use glam::{Vec3, Vec3A};
@@ -70,6 +71,9 @@ pub struct MeshPair {
     a_mesh: Mesh,
     b_mesh: Mesh,
     b_centre: Vec3,
+    /// One used vertex of each connected component of A and of B.
+    a_reps: Vec<Vec3>,
+    b_reps: Vec<Vec3>,
     scratch: PairScratch,
     /// The depth's tolerance as a fraction of the smaller mesh's box diagonal.
     pub relative_tolerance: f32,
@@ -82,6 +86,8 @@ impl MeshPair {
         MeshPair {
             a: a_md,
             b: b_md,
+            a_reps: representatives(a),
+            b_reps: representatives(b),
             a_mesh: a.clone(),
             b_mesh: b.clone(),
             b_centre: b.bounds().centre(),
@@ -112,50 +118,42 @@ impl MeshPair {
             mesh_distance(&self.a.bvh, &self.b.bvh, &xf, &mut self.scratch).expect("meshes have at least one triangle");
         let diag = self.a_mesh.bounds().diagonal().min(self.b_mesh.bounds().diagonal() * xf.scale);
         let tolerance = self.relative_tolerance * diag;
-        // B's surface in A, then A's surface in B (B's frame, distances scaled back to world).
-        let b_in_a = deepest_inside(
-            &self.b_mesh,
-            |p| xf.apply(p),
-            |x| {
-                let s = self.a.signed(x);
-                (s.distance, s.hit.point)
-            },
-            &self.a_mesh.bounds(),
-            tolerance,
-        );
-        let a_in_b = deepest_inside(
-            &self.a_mesh,
-            |p| xf.unapply(p),
-            |x| {
-                let s = self.b.signed(x);
-                (s.distance, s.hit.point)
-            },
-            &self.b_mesh.bounds(),
-            tolerance / xf.scale,
-        );
-        let mut contacts: Vec<Contact> = Vec::new();
-        let mut deepest: Option<Contact> = None;
-        for (found, side) in [(b_in_a, Side::B), (a_in_b, Side::A)] {
-            let Some(found) = found else { continue };
-            for c in found.contacts {
-                // A's points were found in B's frame: back to world.
-                let c = match side {
-                    Side::B => Contact { on: side, ..c },
-                    Side::A => Contact {
-                        point: xf.apply(c.point),
-                        normal: xf.forward.transform_vector3(c.normal).normalize_or_zero(),
-                        depth: c.depth * xf.scale,
-                        on: side,
-                    },
-                };
-                contacts.push(c);
-            }
+        if closest.distance > 0.0 && !self.may_contain(&xf) {
+            return PairReport {
+                closest,
+                intersecting: false,
+                depth: 0.0,
+                deepest: None,
+                contacts: Vec::new(),
+                tolerance,
+            };
         }
-        contacts.sort_by(|x, y| y.depth.total_cmp(&x.depth));
-        if let Some(first) = contacts.first() {
-            deepest = Some(*first);
+        // B's surface in A, then A's surface in B (in B's frame, depths scaled back to world).
+        let b_in_a = deepest_inside(&self.b_mesh, |p| xf.apply(p), &self.a, tolerance);
+        let a_in_b = deepest_inside(&self.a_mesh, |p| xf.unapply(p), &self.b, tolerance / xf.scale);
+        let mut found: Vec<(Vec3, f32, Side)> = b_in_a.into_iter().map(|(p, d)| (p, d, Side::B)).collect();
+        found.extend(a_in_b.into_iter().map(|(p, d)| (p, d * xf.scale, Side::A)));
+        found.sort_by(|x, y| y.1.total_cmp(&x.1));
+        let placed: Vec<Contact> = found
+            .into_iter()
+            .map(|(p, depth, on)| {
+                let point = if on == Side::A { xf.apply(p) } else { p };
+                Contact { point, normal: Vec3::ZERO, depth, on }
+            })
+            .collect();
+        // The deepest stays first; then the other solid's outward normal at its point nearest
+        // each (in its frame, then world).
+        let mut contacts = reduce(placed, diag);
+        for c in &mut contacts {
+            c.normal = match c.on {
+                Side::B => (self.a.closest(c.point).point - c.point).normalize_or_zero(),
+                Side::A => {
+                    let p = xf.unapply(c.point);
+                    xf.forward.transform_vector3(self.b.closest(p).point - p).normalize_or_zero()
+                }
+            };
         }
-        let contacts = reduce(contacts, diag);
+        let deepest = contacts.first().copied();
         let depth = deepest.map_or(0.0, |d| d.depth);
         PairReport {
             closest,
@@ -166,86 +164,135 @@ impl MeshPair {
             tolerance,
         }
     }
+
+    /// With the surfaces apart, whether a point of one surface may still be inside the other
+    /// solid. A closed surface that does not meet the other is wholly inside or outside it,
+    /// component by component, so one vertex of each decides; the solid of an open mesh (w > ½)
+    /// is also bounded where w crosses ½ off the mesh, so there nothing is ruled out.
+    fn may_contain(&self, xf: &SimilarityTransform) -> bool {
+        let open = |md: &MeshDistance| md.sign != SignMethod::Parity;
+        open(&self.a)
+            || open(&self.b)
+            || self.b_reps.iter().any(|&p| self.a.inside(xf.apply(p)))
+            || self.a_reps.iter().any(|&p| self.b.inside(xf.unapply(p)))
+    }
+
+    /// The distance between the surfaces alone (no depth), B placed by `placement`.
+    pub fn distance(&mut self, placement: &Placement) -> MeshPairHit {
+        let xf = self.transform(placement);
+        mesh_distance(&self.a.bvh, &self.b.bvh, &xf, &mut self.scratch).expect("meshes have at least one triangle")
+    }
+
+    /// The time of impact of B moving from `placement` by `sweep` (world units, t ∈ [0, 1]):
+    /// the first t at which the surfaces come within `1e-6` of A's box diagonal, by
+    /// conservative advancement (a translation by t·sweep moves every point of B by t·|sweep|,
+    /// so the distance d allows a step of d / |sweep| that cannot pass through A), with the
+    /// closest points there. `None` when B does not reach A by t = 1.
+    pub fn time_of_impact(&mut self, placement: &Placement, sweep: Vec3) -> Option<(f32, MeshPairHit)> {
+        let stop = 1e-6 * self.a_mesh.bounds().diagonal() as f64;
+        let speed = sweep.length() as f64;
+        let mut t = 0.0f64;
+        // Each step closes at least `stop` of the gap; the cap only guards against rounding.
+        for _ in 0..10_000 {
+            let at = Placement { translation: placement.translation + sweep * t as f32, ..*placement };
+            let hit = self.distance(&at);
+            if hit.distance <= stop {
+                return Some((t as f32, hit));
+            }
+            if speed == 0.0 {
+                return None;
+            }
+            t += (hit.distance - 0.5 * stop) / speed;
+            if t > 1.0 {
+                return None;
+            }
+        }
+        None
+    }
 }
 
-/// Points of one surface inside the other solid, the deepest first.
-struct Found {
-    contacts: Vec<Contact>,
+/// One vertex of each connected component of `mesh` (triangles sharing a vertex are joined).
+fn representatives(mesh: &Mesh) -> Vec<Vec3> {
+    let parts = Components::of(mesh);
+    let mut seen = vec![false; mesh.vertex_count()];
+    let mut out = Vec::new();
+    for t in &mesh.triangles {
+        let root = parts.label(t[0]) as usize;
+        if !std::mem::replace(&mut seen[root], true) {
+            out.push(mesh.positions[t[0] as usize]);
+        }
+    }
+    out
 }
 
-/// The points of `surface` (its triangles mapped by `to_solid` into the solid's frame) inside
-/// the solid whose signed distance and nearest point `phi` gives, as contacts in the solid's
-/// frame: the deepest (certified within `tol`) first, then each triangle's centroid that is
-/// inside. `None` when no point found is inside.
+/// The points of `surface` (its triangles mapped by `to_solid` into `solid`'s frame) inside
+/// `solid`, with their depths, in `solid`'s frame: the deepest (certified within `tol`) first,
+/// then each triangle's centroid that is inside. Empty when no point found is inside.
 fn deepest_inside(
     surface: &Mesh,
-    to_solid: impl Fn(Vec3) -> Vec3,
-    phi: impl Fn(Vec3) -> (f32, Vec3),
-    solid_box: &crate::mesh::Bounds,
+    to_solid: impl Fn(Vec3) -> Vec3 + Sync,
+    solid: &MeshDistance,
     tol: f32,
-) -> Option<Found> {
+) -> Vec<(Vec3, f32)> {
     // Evaluations at most: beyond this the depth is reported with the bound reached.
     const BUDGET: usize = 200_000;
-    let (lo, hi) = (Vec3A::from(solid_box.min), Vec3A::from(solid_box.max));
-    // Triangles (and their pieces) still open, by their bound on −φ, largest first.
+    let (lo, hi) = (Vec3A::from(solid.bounds.min), Vec3A::from(solid.bounds.max));
+    // The triangles that reach the solid's box, placed, with their centroids.
+    let tris: Vec<[Vec3; 3]> = (0..surface.triangle_count())
+        .map(|t| surface.corners(t).map(&to_solid))
+        .filter(|w| {
+            let (tlo, thi) = (Vec3A::from(w[0].min(w[1]).min(w[2])), Vec3A::from(w[0].max(w[1]).max(w[2])));
+            !(thi.cmplt(lo) | tlo.cmpgt(hi)).any()
+        })
+        .collect();
+    let centroid = |t: &[Vec3; 3]| (t[0] + t[1] + t[2]) / 3.0;
+    let spread = |t: &[Vec3; 3], c: Vec3| t.iter().map(|v| (*v - c).length()).fold(0.0f32, f32::max) * (1.0 + 1e-6);
+    let centres: Vec<Vec3> = tris.iter().map(centroid).collect();
+    let mut phi = vec![0.0f32; centres.len()];
+    solid.signed_distances(&centres, &mut phi);
+    let mut found: Vec<(Vec3, f32)> =
+        centres.iter().zip(&phi).filter(|(_, d)| **d < 0.0).map(|(c, d)| (*c, -d)).collect();
+    found.sort_by(|x, y| y.1.total_cmp(&x.1));
+    let mut best = found.first().copied();
+    // Triangles (and their pieces) whose bound on −φ exceeds the best by more than `tol`,
+    // largest bound first (non-negative floats order as their bits).
+    let floor = |best: &Option<(Vec3, f32)>| best.map_or(0.0, |b| b.1);
     let mut heap: BinaryHeap<(u32, Reverse<u32>)> = BinaryHeap::new();
     let mut pieces: Vec<[Vec3; 3]> = Vec::new();
-    let mut best: Option<Contact> = None;
-    let mut contacts = Vec::new();
-    let evals = std::cell::Cell::new(0usize);
-    let contact = |x: Vec3, (d, y): (f32, Vec3)| Contact {
-        point: x,
-        normal: (y - x).normalize_or_zero(),
-        depth: -d,
-        on: Side::B,
-    };
-    // The bound as an order key: non-negative floats order as their bits.
-    let key = |u: f32| u.max(0.0).to_bits();
-    let mut consider =
-        |t: [Vec3; 3], best: &mut Option<Contact>, heap: &mut BinaryHeap<_>, pieces: &mut Vec<_>, first: bool| {
-            let c = (t[0] + t[1] + t[2]) / 3.0;
-            let r = t.iter().map(|v| (*v - c).length()).fold(0.0f32, f32::max) * (1.0 + 1e-6);
-            let v = phi(c);
-            evals.set(evals.get() + 1);
-            if v.0 < 0.0 {
-                let k = contact(c, v);
-                if first {
-                    contacts.push(k);
-                }
-                if best.is_none_or(|b| k.depth > b.depth) {
-                    *best = Some(k);
-                }
-            }
-            let upper = -v.0 + r;
-            let floor = best.map_or(0.0, |b| b.depth);
-            if upper > floor + tol && upper > 0.0 {
-                heap.push((key(upper), Reverse(pieces.len() as u32)));
-                pieces.push(t);
-            }
-        };
-    for t in 0..surface.triangle_count() {
-        let w = surface.corners(t).map(&to_solid);
-        let (tlo, thi) = (Vec3A::from(w[0].min(w[1]).min(w[2])), Vec3A::from(w[0].max(w[1]).max(w[2])));
-        if (thi.cmplt(lo) | tlo.cmpgt(hi)).any() {
-            continue;
+    for ((t, c), d) in tris.iter().zip(&centres).zip(&phi) {
+        let upper = -d + spread(t, *c);
+        if upper > 0.0 && upper > floor(&best) + tol {
+            heap.push((upper.to_bits(), Reverse(pieces.len() as u32)));
+            pieces.push(*t);
         }
-        consider(w, &mut best, &mut heap, &mut pieces, true);
     }
+    let mut evals = centres.len();
     while let Some((u, Reverse(id))) = heap.pop() {
-        let t = pieces[id as usize];
-        let floor = best.map_or(0.0, |b| b.depth);
-        if f32::from_bits(u) <= floor + tol || evals.get() >= BUDGET {
+        if f32::from_bits(u) <= floor(&best) + tol || evals >= BUDGET {
             break;
         }
+        let t = pieces[id as usize];
         let m = [(t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5];
         for child in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
-            consider(child, &mut best, &mut heap, &mut pieces, false);
+            let c = centroid(&child);
+            let d = solid.signed(c).distance;
+            evals += 1;
+            if d < 0.0 && best.is_none_or(|b| -d > b.1) {
+                best = Some((c, -d));
+            }
+            let upper = -d + spread(&child, c);
+            if upper > 0.0 && upper > floor(&best) + tol {
+                heap.push((upper.to_bits(), Reverse(pieces.len() as u32)));
+                pieces.push(child);
+            }
         }
     }
-    let best = best?;
-    contacts.retain(|c| c.depth > 0.0);
-    contacts.insert(0, best);
-    Some(Found { contacts })
+    if let Some(b) = best
+        && found.first().is_none_or(|f| f.1 < b.1)
+    {
+        found.insert(0, b);
+    }
+    found
 }
 
 /// At most [`MAX_CONTACTS`] of `contacts` (sorted deepest first), one per cell of a grid a

@@ -1,15 +1,13 @@
 //! The distance between two triangle meshes, B placed by a similarity transform, with a closest
-//! pair of points and their triangles: best-first branch and bound over pairs of nodes of the
-//! two trees, each pair bounded below by the gap between A's box and the world box of B's
-//! (transformed) box, leaf pairs settled by [`triangle_distance`] in f64. Exact for the
-//! triangles as placed (B's corners transformed in f32, as every collision path places them).
+//! pair of points and their triangles: B's tree pruned by A's exact distance at its nodes'
+//! centres (distance is 1-Lipschitz), B's surviving triangles each searched against A's tree,
+//! pairs settled by [`triangle_distance`] in f64. Exact for the triangles as placed (B's
+//! corners transformed in f32, as every collision path places them).
 
 use super::triangle_distance::triangle_distance;
 use crate::bvh::MeshBvh;
 use crate::collide::placement::SimilarityTransform;
 use glam::{DVec3, Vec3, Vec3A};
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 /// The closest pair of two meshes' surfaces.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,12 +28,19 @@ pub struct MeshPairHit {
 /// same meshes allocate nothing.
 #[derive(Default)]
 pub struct PairScratch {
-    heap: BinaryHeap<Reverse<(u64, u32, u32)>>,
+    b_stack: Vec<u32>,
+    a_stack: Vec<u32>,
 }
 
 /// The distance between the surfaces of A (world frame) and B placed by `xf` (B-local to
 /// world), with the witnesses; `None` when either tree is empty. Stops at the first pair at
 /// distance 0 (touching or crossing surfaces).
+///
+/// B's tree is walked top down; a node whose ball (its box's centre c and half diagonal r,
+/// placed) has d_A(c) − r at least the best distance so far is dropped, d_A by the exact
+/// closest-point search of A's tree (bounded, so it stops early). Each triangle of a leaf that
+/// survives is searched against A's tree, A's boxes bounding the distance from below, and
+/// settled triangle pair by triangle pair by [`triangle_distance`].
 pub fn mesh_distance(
     a: &MeshBvh,
     b: &MeshBvh,
@@ -46,94 +51,97 @@ pub fn mesh_distance(
     if an.is_empty() || bn.is_empty() {
         return None;
     }
-    let world_box = |i: u32| {
-        let n = &bn[i as usize];
-        let (lo, hi) = (n.aabb.min, n.aabb.max);
-        let (mut wlo, mut whi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
-        for k in 0..8 {
-            let c = Vec3A::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
-            let w = xf.forward.transform_point3a(c);
-            wlo = wlo.min(w);
-            whi = whi.max(w);
-        }
-        // Rounding in the transform: widen by a hair so the bound stays a lower bound.
-        let pad = Vec3A::splat(4.0 * f32::EPSILON * whi.abs().max(wlo.abs()).max_element());
-        (wlo - pad, whi + pad)
-    };
-    let gap = |ia: u32, (blo, bhi): (Vec3A, Vec3A)| {
-        let n = &an[ia as usize];
-        let g = Vec3A::ZERO.max(n.aabb.min - bhi).max(blo - n.aabb.max);
-        // f32 → f64 and down a hair: a lower bound on the true gap.
-        (g.length() as f64 * (1.0 - 1e-6)).max(0.0)
-    };
-    let key = |d: f64| d.to_bits();
-    let heap = &mut scratch.heap;
-    heap.clear();
-    heap.push(Reverse((key(gap(0, world_box(0))), 0, 0)));
     let mut best = MeshPairHit { distance: f64::INFINITY, a: Vec3::ZERO, b: Vec3::ZERO, triangle_a: 0, triangle_b: 0 };
-    let corners_a = |t: usize| {
-        let t = &a.triangles[t];
-        [t.a, t.b, t.c].map(|v| DVec3::from(Vec3::from(v)))
-    };
     let corners_b = |t: usize| {
         let t = &b.triangles[t];
         [t.a, t.b, t.c].map(|v| DVec3::from(Vec3::from(xf.forward.transform_point3a(v))))
     };
-    while let Some(Reverse((lb, ia, ib))) = heap.pop() {
-        if f64::from_bits(lb) >= best.distance {
-            break;
+    let PairScratch { b_stack, a_stack } = scratch;
+    b_stack.clear();
+    b_stack.push(0);
+    while let Some(ib) = b_stack.pop() {
+        let nb = &bn[ib as usize];
+        let centre = xf.forward.transform_point3a((nb.aabb.min + nb.aabb.max) * 0.5);
+        let radius =
+            0.5 * (nb.aabb.max - nb.aabb.min).length() * xf.scale * (1.0 + 1e-5) + 1e-6 * centre.abs().max_element();
+        // Only a surface point of A within best + radius of the centre can bring anything in
+        // this node closer than `best`.
+        let reach = (best.distance as f32 + radius) * (1.0 + 1e-6);
+        let Some(hit) = super::point_mesh::closest_point(a, centre.into(), reach) else { continue };
+        if ((hit.distance - radius) as f64) * (1.0 - 1e-6) >= best.distance {
+            continue;
         }
-        let (na, nb) = (&an[ia as usize], &bn[ib as usize]);
-        match (na.prim_count > 0, nb.prim_count > 0) {
-            (true, true) => {
-                for ta in na.first_index..na.first_index + na.prim_count {
-                    let ca = corners_a(ta as usize);
-                    for tb in nb.first_index..nb.first_index + nb.prim_count {
-                        let r = triangle_distance(ca, corners_b(tb as usize));
-                        if r.distance < best.distance {
-                            best = MeshPairHit {
-                                distance: r.distance,
-                                a: r.a.as_vec3(),
-                                b: r.b.as_vec3(),
-                                triangle_a: a.triangle_ids[ta as usize],
-                                triangle_b: b.triangle_ids[tb as usize],
-                            };
-                        }
-                    }
-                }
-                if best.distance == 0.0 {
-                    break;
-                }
+        if nb.prim_count == 0 {
+            // The child nearer A last, so that it is taken first.
+            let (l, r) = (nb.first_index, nb.first_index + 1);
+            let near = |i: u32| {
+                let n = &bn[i as usize];
+                (xf.forward.transform_point3a((n.aabb.min + n.aabb.max) * 0.5) - Vec3A::from(hit.point))
+                    .length_squared()
+            };
+            if near(l) <= near(r) {
+                b_stack.extend([r, l]);
+            } else {
+                b_stack.extend([l, r]);
             }
-            (a_leaf, b_leaf) => {
-                // Open the larger box (or the only inner node).
-                let size = |lo: Vec3A, hi: Vec3A| (hi - lo).length_squared();
-                let open_a = !a_leaf
-                    && (b_leaf || size(na.aabb.min, na.aabb.max) >= xf.scale.powi(2) * size(nb.aabb.min, nb.aabb.max));
-                if open_a {
-                    let wb = world_box(ib);
-                    for c in [na.first_index, na.first_index + 1] {
-                        let g = gap(c, wb);
-                        if g < best.distance {
-                            heap.push(Reverse((key(g), c, ib)));
-                        }
-                    }
-                } else {
-                    for c in [nb.first_index, nb.first_index + 1] {
-                        let g = gap(ia, world_box(c));
-                        if g < best.distance {
-                            heap.push(Reverse((key(g), ia, c)));
-                        }
-                    }
-                }
+            continue;
+        }
+        for tb in nb.first_index..nb.first_index + nb.prim_count {
+            let cb = corners_b(tb as usize);
+            triangle_to_mesh(a, &cb, b.triangle_ids[tb as usize], a_stack, &mut best);
+            if best.distance == 0.0 {
+                return Some(best);
             }
         }
     }
     Some(best)
+}
+
+/// Lowers `best` to the distance between triangle `tri` (world, B's triangle `id`) and A's
+/// surface where that is closer.
+fn triangle_to_mesh(a: &MeshBvh, tri: &[DVec3; 3], id: u32, stack: &mut Vec<u32>, best: &mut MeshPairHit) {
+    let (tlo, thi) = (tri[0].min(tri[1]).min(tri[2]), tri[0].max(tri[1]).max(tri[2]));
+    let centroid = (tri[0] + tri[1] + tri[2]) / 3.0;
+    let radius = tri.iter().map(|v| (*v - centroid).length()).fold(0.0, f64::max);
+    let gap = |lo: DVec3, hi: DVec3| DVec3::ZERO.max(lo - thi).max(tlo - hi).length() * (1.0 - 1e-9);
+    let an = &a.bvh.nodes;
+    stack.clear();
+    stack.push(0);
+    while let Some(i) = stack.pop() {
+        let n = &an[i as usize];
+        let (lo, hi) = (DVec3::from(Vec3::from(n.aabb.min)), DVec3::from(Vec3::from(n.aabb.max)));
+        if gap(lo, hi) >= best.distance {
+            continue;
+        }
+        if n.prim_count == 0 {
+            stack.extend([n.first_index, n.first_index + 1]);
+            continue;
+        }
+        for ta in n.first_index..n.first_index + n.prim_count {
+            let t = &a.triangles[ta as usize];
+            let ca = [t.a, t.b, t.c].map(|v| DVec3::from(Vec3::from(v)));
+            let (alo, ahi) = (ca[0].min(ca[1]).min(ca[2]), ca[0].max(ca[1]).max(ca[2]));
+            let c = (ca[0] + ca[1] + ca[2]) / 3.0;
+            let r = ca.iter().map(|v| (*v - c).length()).fold(0.0, f64::max);
+            // The triangles' boxes and balls first: most pairs of a leaf are farther.
+            if gap(alo, ahi).max(((c - centroid).length() - r - radius) * (1.0 - 1e-9)) >= best.distance {
+                continue;
+            }
+            let d = triangle_distance(ca, *tri);
+            if d.distance < best.distance {
+                *best = MeshPairHit {
+                    distance: d.distance,
+                    a: d.a.as_vec3(),
+                    b: d.b.as_vec3(),
+                    triangle_a: a.triangle_ids[ta as usize],
+                    triangle_b: id,
+                };
+                if d.distance == 0.0 {
+                    return;
+                }
+            }
+        }
+    }
 }
 
 /// [`mesh_distance`] by brute force over every pair of triangles (tests and small meshes).

@@ -42,7 +42,13 @@ pub fn triangle_distance(a: [DVec3; 3], b: [DVec3; 3]) -> TrianglePair {
     for &q in &b {
         consider(&mut best, closest_on_triangle(q, a), q);
     }
-    if best.distance > 0.0 {
+    // Crossing needs overlapping boxes.
+    let overlap = (0..3).all(|k| {
+        let (alo, ahi) = (a[0][k].min(a[1][k]).min(a[2][k]), a[0][k].max(a[1][k]).max(a[2][k]));
+        let (blo, bhi) = (b[0][k].min(b[1][k]).min(b[2][k]), b[0][k].max(b[1][k]).max(b[2][k]));
+        alo <= bhi && blo <= ahi
+    });
+    if best.distance > 0.0 && overlap {
         for i in 0..3 {
             if let Some(x) = segment_through_triangle(a[i], a[(i + 1) % 3], b) {
                 consider(&mut best, x, x);

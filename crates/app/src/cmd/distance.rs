@@ -1,0 +1,115 @@
+//! `levelsets distance MESH_A MESH_B [--translate X,Y,Z] [--rotate RX,RY,RZ] [--scale S]
+//! [--sweep X,Y,Z] [--sign auto|parity|winding] [--json]`: the exact distance between the two
+//! surfaces with its witnesses, and where the solids overlap the certified depth, the deepest
+//! point and a reduced set of contacts (SPEC, Distance).
+
+use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
+use anyhow::{Result, bail};
+use geometry::Placement;
+use geometry::collide::pair::{Contact, MeshPair, Side};
+use geometry::sign::SignMethod;
+use glam::Vec3;
+use serde_json::{Value, json};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The central mesh A.
+    mesh_a: PathBuf,
+    /// The moving mesh B.
+    mesh_b: PathBuf,
+    /// Translation of B, X,Y,Z in mesh units.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    translate: Vec3,
+    /// Rotation of B in degrees about X, then Y, then Z, about B's box centre.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    rotate: Vec3,
+    /// Uniform scale of B about its box centre.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    scale: f32,
+    /// B moving by this vector (mesh units) from its placement: also the time of impact in [0, 1].
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    sweep: Option<Vec3>,
+    /// How inside is decided for the depth: auto (parity if closed, else winding), parity or winding.
+    #[arg(long, default_value = "auto")]
+    sign: SignMethod,
+    #[command(flatten)]
+    common: crate::output::Common,
+    #[command(flatten)]
+    input: crate::output::Input,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    if !(a.scale.is_finite() && a.scale > 0.0) {
+        bail!("--scale must be a positive number, got {}", a.scale);
+    }
+    if a.sweep.is_some_and(|s| !s.is_finite()) {
+        bail!("--sweep must be three finite numbers");
+    }
+    let mesh_a = load_mesh(&a.mesh_a, a.input, a.common.quiet)?;
+    let mesh_b = load_mesh(&a.mesh_b, a.input, a.common.quiet)?;
+    let t0 = Instant::now();
+    let mut pair = MeshPair::new(&mesh_a, &mesh_b, a.sign);
+    let build = ms_since(t0);
+    let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
+    let tq = Instant::now();
+    let r = pair.query(&placement);
+    let toi = a.sweep.map(|s| pair.time_of_impact(&placement, s));
+    let query = ms_since(tq);
+    let c = &r.closest;
+    let mut out = json!({
+        "distance": c.distance,
+        "intersecting": r.intersecting,
+        "closest": {"a": c.a.to_array(), "b": c.b.to_array(), "triangle_a": c.triangle_a, "triangle_b": c.triangle_b},
+        "depth": r.depth,
+        "deepest": r.deepest.map(|d| contact(&d, true)),
+        "contacts": r.contacts.iter().map(|d| contact(d, false)).collect::<Vec<_>>(),
+        "tolerance": r.tolerance,
+        "sign": pair.a().sign.to_string(),
+        "ms": {"build": build, "query": query, "total": ms_since(t0)},
+    });
+    if let Some(toi) = toi {
+        out["toi"] = toi.map_or(Value::Null, |(t, _)| json!(t));
+        if let Some((_, hit)) = toi {
+            out["toi_closest"] = json!({"a": hit.a.to_array(), "b": hit.b.to_array(),
+                                        "triangle_a": hit.triangle_a, "triangle_b": hit.triangle_b});
+        }
+    }
+    if !a.common.json && !a.common.quiet {
+        if r.intersecting {
+            eprintln!(
+                "intersecting: depth {:.6} (± {:.2e}), {} contacts; surface distance {:.6}",
+                r.depth,
+                r.tolerance,
+                r.contacts.len(),
+                c.distance
+            );
+        } else {
+            eprintln!(
+                "apart: distance {:.6} between {} on A (triangle {}) and {} on B (triangle {})",
+                c.distance, c.a, c.triangle_a, c.b, c.triangle_b
+            );
+        }
+        if let Some(toi) = toi {
+            match toi {
+                Some((t, _)) => eprintln!("time of impact along the sweep: {t:.6}"),
+                None => eprintln!("no impact along the sweep"),
+            }
+        }
+    }
+    emit_json(a.common.json, &out);
+    Ok(())
+}
+
+/// A contact as SPEC writes it (`on` only for the deepest point).
+fn contact(c: &Contact, with_side: bool) -> Value {
+    let mut v = json!({"point": c.point.to_array(), "normal": c.normal.to_array(), "depth": c.depth});
+    if with_side {
+        v["on"] = json!(match c.on {
+            Side::A => "a",
+            Side::B => "b",
+        });
+    }
+    v
+}
