@@ -18,7 +18,7 @@ use serde_json::json;
 use std::sync::Arc;
 use std::time::Instant;
 
-fn placement(scale: f32, rotate: [f32; 3], translate: [f32; 3]) -> PyResult<Placement> {
+pub(crate) fn placement(scale: f32, rotate: [f32; 3], translate: [f32; 3]) -> PyResult<Placement> {
     if !(scale.is_finite() && scale > 0.0) {
         return Err(PyValueError::new_err(format!("scale: must be a positive number, got {scale}")));
     }

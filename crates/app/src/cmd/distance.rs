@@ -6,7 +6,7 @@
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::{Result, bail};
 use geometry::Placement;
-use geometry::collide::pair::{Contact, MeshPair, Side};
+use geometry::collide::pair::{MeshPair, hit_record};
 use geometry::sign::SignMethod;
 use glam::Vec3;
 use serde_json::{Value, json};
@@ -58,22 +58,13 @@ pub fn run(a: Args) -> Result<()> {
     let toi = a.sweep.map(|s| pair.time_of_impact(&placement, s));
     let query = ms_since(tq);
     let c = &r.closest;
-    let mut out = json!({
-        "distance": c.distance,
-        "intersecting": r.intersecting,
-        "closest": {"a": c.a.to_array(), "b": c.b.to_array(), "triangle_a": c.triangle_a, "triangle_b": c.triangle_b},
-        "depth": r.depth,
-        "deepest": r.deepest.map(|d| contact(&d, true)),
-        "contacts": r.contacts.iter().map(|d| contact(d, false)).collect::<Vec<_>>(),
-        "tolerance": r.tolerance,
-        "sign": pair.a().sign.to_string(),
-        "ms": {"build": build, "query": query, "total": ms_since(t0)},
-    });
+    let mut out = r.record();
+    out["sign"] = json!(pair.a().sign.to_string());
+    out["ms"] = json!({"build": build, "query": query, "total": ms_since(t0)});
     if let Some(toi) = toi {
         out["toi"] = toi.map_or(Value::Null, |(t, _)| json!(t));
         if let Some((_, hit)) = toi {
-            out["toi_closest"] = json!({"a": hit.a.to_array(), "b": hit.b.to_array(),
-                                        "triangle_a": hit.triangle_a, "triangle_b": hit.triangle_b});
+            out["toi_closest"] = hit_record(&hit);
         }
     }
     if !a.common.json && !a.common.quiet {
@@ -100,16 +91,4 @@ pub fn run(a: Args) -> Result<()> {
     }
     emit_json(a.common.json, &out);
     Ok(())
-}
-
-/// A contact as SPEC writes it (`on` only for the deepest point).
-fn contact(c: &Contact, with_side: bool) -> Value {
-    let mut v = json!({"point": c.point.to_array(), "normal": c.normal.to_array(), "depth": c.depth});
-    if with_side {
-        v["on"] = json!(match c.on {
-            Side::A => "a",
-            Side::B => "b",
-        });
-    }
-    v
 }

@@ -312,3 +312,34 @@ fn reduce(contacts: Vec<Contact>, diag: f32) -> Vec<Contact> {
     }
     out
 }
+
+impl PairReport {
+    /// The record `distance --json` prints (SPEC, Distance) without its `ms` and `toi`:
+    /// `distance`, `intersecting`, `closest`, `depth`, `deepest`, `contacts`, `tolerance`.
+    pub fn record(&self) -> serde_json::Value {
+        let c = &self.closest;
+        let contact = |k: &Contact| serde_json::json!({"point": k.point.to_array(), "normal": k.normal.to_array(), "depth": k.depth});
+        let deepest = self.deepest.map(|d| {
+            let mut v = contact(&d);
+            v["on"] = serde_json::json!(match d.on {
+                Side::A => "a",
+                Side::B => "b",
+            });
+            v
+        });
+        serde_json::json!({
+            "distance": c.distance,
+            "intersecting": self.intersecting,
+            "closest": hit_record(c),
+            "depth": self.depth,
+            "deepest": deepest,
+            "contacts": self.contacts.iter().map(contact).collect::<Vec<_>>(),
+            "tolerance": self.tolerance,
+        })
+    }
+}
+
+/// A closest pair as `{"a", "b", "triangle_a", "triangle_b"}`.
+pub fn hit_record(c: &MeshPairHit) -> serde_json::Value {
+    serde_json::json!({"a": c.a.to_array(), "b": c.b.to_array(), "triangle_a": c.triangle_a, "triangle_b": c.triangle_b})
+}

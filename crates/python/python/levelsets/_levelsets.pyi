@@ -1,7 +1,7 @@
 """Type stubs of the extension module (see each function's docstring for units and conventions)."""
 
 from os import PathLike
-from typing import Any, Dict, Iterator, Optional, Tuple, Union
+from typing import Any, Dict, Iterator, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -93,6 +93,19 @@ def sdf_grid(
     """The exact grid of ``levelsets sdf --samples-x N`` on the box padded by ``padding`` mesh
     units (default 5 % of the largest side); MemoryError above ``max_memory`` bytes (default a
     quarter of physical memory)."""
+
+def mesh_distance(
+    a: Mesh,
+    b: Mesh,
+    scale: float = 1.0,
+    rotate: Sequence[float] = (0.0, 0.0, 0.0),
+    translate: Sequence[float] = (0.0, 0.0, 0.0),
+    sweep: Optional[Sequence[float]] = None,
+    sign: str = "auto",
+) -> Dict[str, Any]:
+    """The record of ``levelsets distance A B --json``: the exact distance between the surfaces
+    (B placed as ``collide`` places it) with its witnesses, and where the solids overlap the
+    certified depth, the deepest point and contacts; ``toi`` with ``sweep``."""
 
 def diffcoords(mesh: Mesh) -> F32:
     """float32 (n, 3): δ_i = v_i − the mean of its one-ring."""

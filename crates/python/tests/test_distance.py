@@ -1,0 +1,16 @@
+"""levelsets.mesh_distance gives the record `levelsets distance --json` prints."""
+
+import levelsets as ls
+
+
+def test_mesh_distance_equals_cli(cli, assets, tmp_path):
+    a, b = assets / "armadillo.off", assets / "sphere_162.off"
+    for t in ([60.0, 30.0, 0.0], [-2.0, 30.0, 0.0]):
+        want = cli("distance", a, b, f"--translate={t[0]},{t[1]},{t[2]}", "--scale", 20, "--json", "--quiet")
+        got = ls.mesh_distance(ls.Mesh.load(a), ls.Mesh.load(b), scale=20.0, translate=t)
+        for k in ("distance", "intersecting", "closest", "depth", "deepest", "contacts", "tolerance", "sign"):
+            assert got[k] == want[k], k
+    swept = ls.mesh_distance(ls.Mesh.load(a), ls.Mesh.load(b), scale=20.0, translate=[60.0, 30.0, 0.0], sweep=[-40.0, 0.0, 0.0])
+    assert 0.0 < swept["toi"] < 1.0
+    away = ls.mesh_distance(ls.Mesh.load(a), ls.Mesh.load(b), scale=20.0, translate=[60.0, 30.0, 0.0], sweep=[40.0, 0.0, 0.0])
+    assert away["toi"] is None
