@@ -209,12 +209,19 @@ fn collide_json_and_negative_vectors() {
         assert!(v[obj].get(k).is_some(), "collide lacks {obj}.{k}");
     }
     assert_eq!(v["mesh"]["b_in_a_indices"].as_array().unwrap().len() as u64, v["mesh"]["b_in_a"].as_u64().unwrap());
+    // Colliding: the surfaces cross, so their distance is 0, as `distance` says.
+    assert_eq!(v["distance"]["distance"], 0.0);
+    let d = json("distance {} {} --translate -2,30,0 --scale 20 --json", &[&a, &b]);
+    assert_eq!(d["distance"], v["distance"]["distance"]);
     assert!(v["sdf"]["b_in_a_indices"].is_array() && v["mesh"]["a_in_b_indices"].is_array());
     let w = json("collide {} {} --translate=-2,30,0 --scale 20 --samples-x 32 --backend cpu --json", &[&a, &b]);
     assert_eq!(v["mesh"]["b_in_a"], w["mesh"]["b_in_a"]);
     let far = json("collide {} {} --translate 1000,0,0 --method mesh --json", &[&a, &b]);
     assert_eq!(far["aabb_overlap"], false);
     assert_eq!(far["mesh"]["colliding"], false);
+    let apart = json("distance {} {} --translate 1000,0,0 --json", &[&a, &b]);
+    assert_eq!(far["distance"]["distance"], apart["distance"]);
+    assert_eq!(far["distance"]["closest"], apart["closest"]);
 }
 
 #[test]

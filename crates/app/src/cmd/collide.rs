@@ -7,10 +7,12 @@ use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::{Result, bail};
 use geometry::collide::force::exact_penalty;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::pair::hit_record;
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
 use geometry::grid::corner_table::CornerTable;
+use geometry::query::mesh_mesh::{PairScratch, mesh_distance};
 use geometry::sign::SignMethod;
 use geometry::{MeshDistance, Placement, SdfGrid};
 use glam::Vec3;
@@ -116,6 +118,17 @@ pub fn run(a: Args) -> Result<()> {
             m["a_in_b_indices"] = json!(c.a_in_b);
         }
         out.insert("mesh".into(), m);
+        // The surfaces' exact distance and witnesses on the collider's own trees (SPEC Distance's
+        // `distance` and `closest`; `levelsets distance` adds the depth and contacts).
+        let td = Instant::now();
+        let xf = placement.transform(mc.b_centre());
+        let mut scratch = PairScratch::default();
+        if let Some(hit) = mesh_distance(&mc.a().bvh, &mc.b().bvh, &xf, &mut scratch) {
+            out.insert(
+                "distance".into(),
+                json!({"distance": hit.distance, "closest": hit_record(&hit), "ms": ms_since(td)}),
+            );
+        }
         if a.method == Method::Mesh {
             let b_world: Vec<Vec3> = mc.b_world().collect();
             force = Some(exact_force(mc.a(), &b_world, &c, a.k, &mesh_b, &placement));
