@@ -170,3 +170,28 @@ pub fn parse_vec3(s: &str) -> Result<glam::Vec3, String> {
     }
     Ok(glam::Vec3::from_array(v))
 }
+
+/// B's placement flags, as `collide`, `distance` and `render` take them (SPEC): scaled about its
+/// box centre, rotated (degrees, X then Y then Z) about it, then translated.
+#[derive(clap::Args, Clone, Copy)]
+pub struct PlacementArgs {
+    /// Translation of B, X,Y,Z in mesh units.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub translate: glam::Vec3,
+    /// Rotation of B in degrees about X, then Y, then Z, about B's box centre.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub rotate: glam::Vec3,
+    /// Uniform scale of B about its box centre.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub scale: f32,
+}
+
+impl PlacementArgs {
+    /// The placement, or an error when the scale is not a positive number.
+    pub fn placement(&self) -> Result<geometry::Placement> {
+        if !(self.scale.is_finite() && self.scale > 0.0) {
+            anyhow::bail!("--scale must be a positive number, got {}", self.scale);
+        }
+        Ok(geometry::Placement { scale: self.scale, rotation_deg: self.rotate, translation: self.translate })
+    }
+}

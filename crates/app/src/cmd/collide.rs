@@ -3,7 +3,7 @@
 
 use crate::backend::Backend;
 use crate::cache;
-use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
+use crate::output::{emit_json, load_mesh, ms_since};
 use anyhow::{Result, bail};
 use geometry::collide::force::exact_penalty;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
@@ -33,15 +33,8 @@ pub struct Args {
     mesh_a: PathBuf,
     /// The moving mesh B.
     mesh_b: PathBuf,
-    /// Translation of B, X,Y,Z in mesh units.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
-    translate: Vec3,
-    /// Rotation of B in degrees about X, then Y, then Z, about B's box centre.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
-    rotate: Vec3,
-    /// Uniform scale of B about its box centre.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    scale: f32,
+    #[command(flatten)]
+    place: crate::output::PlacementArgs,
     /// mesh (containment both ways and triangle intersections), sdf (A's grid), or both.
     #[arg(long, value_enum, default_value = "both")]
     method: Method,
@@ -80,9 +73,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    if !(a.scale.is_finite() && a.scale > 0.0) {
-        bail!("--scale must be a positive number, got {}", a.scale);
-    }
+    let placement = a.place.placement()?;
     if !a.k.is_finite() {
         bail!("--k must be a finite number");
     }
@@ -90,7 +81,6 @@ pub fn run(a: Args) -> Result<()> {
     let mesh_b = load_mesh(&a.mesh_b, a.input, a.common.quiet)?;
     crate::output::warn_degenerate(&a.mesh_a, &geometry::EdgeCounts::of(&mesh_a), a.common.quiet);
     crate::output::warn_degenerate(&a.mesh_b, &geometry::EdgeCounts::of(&mesh_b), a.common.quiet);
-    let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
     if a.method != Method::Mesh {
         // Checked before any work: the bake (φ, VFF, the cache file) and the collider's table.
         let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;

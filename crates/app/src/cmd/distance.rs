@@ -5,7 +5,6 @@
 
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::{Result, bail};
-use geometry::Placement;
 use geometry::collide::pair::{MeshPair, hit_record};
 use geometry::sign::SignMethod;
 use glam::Vec3;
@@ -19,15 +18,8 @@ pub struct Args {
     mesh_a: PathBuf,
     /// The moving mesh B.
     mesh_b: PathBuf,
-    /// Translation of B, X,Y,Z in mesh units.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
-    translate: Vec3,
-    /// Rotation of B in degrees about X, then Y, then Z, about B's box centre.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
-    rotate: Vec3,
-    /// Uniform scale of B about its box centre.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    scale: f32,
+    #[command(flatten)]
+    place: crate::output::PlacementArgs,
     /// B moving by this vector (mesh units) from its placement: also the time of impact in [0, 1].
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     sweep: Option<Vec3>,
@@ -41,9 +33,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    if !(a.scale.is_finite() && a.scale > 0.0) {
-        bail!("--scale must be a positive number, got {}", a.scale);
-    }
+    let placement = a.place.placement()?;
     if a.sweep.is_some_and(|s| !s.is_finite()) {
         bail!("--sweep must be three finite numbers");
     }
@@ -52,7 +42,6 @@ pub fn run(a: Args) -> Result<()> {
     let t0 = Instant::now();
     let mut pair = MeshPair::new(&mesh_a, &mesh_b, a.sign);
     let build = ms_since(t0);
-    let placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
     let tq = Instant::now();
     let r = pair.query(&placement);
     let toi = a.sweep.map(|s| pair.time_of_impact(&placement, s));

@@ -3,16 +3,15 @@
 //! window's 3D view drawn headless by the same renderer, on any GPU adapter (software ones
 //! included); where none exists, the software rasterizer draws A alone (flat or δ colours).
 
-use crate::output::{check_extension, load_mesh, parse_vec3, write_output};
+use crate::output::{check_extension, load_mesh, write_output};
 use crate::render::{View, render};
 use crate::slice::SliceAt;
 use crate::ui::camera::Camera;
 use crate::ui::scene::{Method, Scene};
 use anyhow::{Result, bail};
 use compute::render::{MeshStyle, Renderer};
+use geometry::Adjacency;
 use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
-use geometry::{Adjacency, Placement};
-use glam::Vec3;
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -42,15 +41,8 @@ pub struct Args {
     /// Quantile of |δ| that maps to full blue (with --color delta).
     #[arg(long, default_value_t = 0.99)]
     quantile: f32,
-    /// B's translation X,Y,Z (after scaling and rotating about its box centre).
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
-    translate: Vec3,
-    /// B's rotation in degrees about X, then Y, then Z.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,0")]
-    rotate: Vec3,
-    /// B's uniform scale about its box centre.
-    #[arg(long, default_value_t = 1.0)]
-    scale: f32,
+    #[command(flatten)]
+    place: crate::output::PlacementArgs,
     /// The penalty forces on B as arrows (the SDF method; needs B).
     #[arg(long)]
     arrows: bool,
@@ -84,9 +76,7 @@ pub fn run(a: Args) -> Result<()> {
     if !(a.yaw.is_finite() && a.pitch.is_finite()) {
         bail!("--yaw and --pitch must be finite");
     }
-    if !(a.scale.is_finite() && a.scale > 0.0) {
-        bail!("--scale must be a positive number, got {}", a.scale);
-    }
+    let placement = a.place.placement()?;
     if !(16..=512).contains(&a.samples_x) {
         bail!("--samples-x must be between 16 and 512 for a picture, got {}", a.samples_x);
     }
@@ -113,7 +103,7 @@ pub fn run(a: Args) -> Result<()> {
     // The scene as the window holds it; without B, a point far away stands in (never drawn).
     let b_or_dot = mesh_b.clone().unwrap_or_else(|| crate::ui::builtin("cube").expect("built in"));
     let mut scene = Scene::new(mesh_a.clone(), b_or_dot);
-    scene.placement = Placement { scale: a.scale, rotation_deg: a.rotate, translation: a.translate };
+    scene.placement = placement;
     scene.samples_x = a.samples_x;
     scene.method = Method::Both;
     scene.slice = a.slice;

@@ -10,13 +10,11 @@
 //! triangles are one contiguous range, as [`super::build`] requires; nodes are numbered level
 //! by level (children after their parent, siblings adjacent).
 
+use crate::mesh::morton::{BITS, morton3};
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::{Bvh2, node::Bvh2Node};
 use rayon::prelude::*;
-
-/// Bits per axis of the Morton codes (three axes in one `u64`).
-const BITS: u32 = 21;
 
 /// A range `first .. first + count` of the sorted triangles, one node of the tree under
 /// construction.
@@ -127,35 +125,9 @@ fn split(codes: &[u64]) -> u32 {
     codes.partition_point(|&c| c >> bit & 1 == 0) as u32
 }
 
-/// The 63-bit Morton code of three 21-bit coordinates.
-fn morton3(x: u32, y: u32, z: u32) -> u64 {
-    spread(x) | spread(y) << 1 | spread(z) << 2
-}
-
-/// The low 21 bits of `v` spread to every third bit.
-fn spread(v: u32) -> u64 {
-    let mut x = v as u64 & 0x1f_ffff;
-    x = (x | x << 32) & 0x1f00000000ffff;
-    x = (x | x << 16) & 0x1f0000ff0000ff;
-    x = (x | x << 8) & 0x100f00f00f00f00f;
-    x = (x | x << 4) & 0x10c30c30c30c30c3;
-    (x | x << 2) & 0x1249249249249249
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn spread_puts_bits_every_third_place() {
-        for v in [0u32, 1, 2, 5, 0x1f_ffff, 0x12345] {
-            let s = spread(v);
-            for b in 0..BITS {
-                assert_eq!(s >> (3 * b) & 1, (v >> b & 1) as u64, "v {v:#x} bit {b}");
-            }
-            assert_eq!(s & !0x1249249249249249, 0);
-        }
-    }
 
     /// Every triangle in exactly one leaf, leaves of at most four, boxes that hold their
     /// children and triangles, subtrees over contiguous ranges.

@@ -21,7 +21,8 @@ pub fn morton_order(points: &[Vec3]) -> Vec<u32> {
         .filter(|(_, p)| p.is_finite())
         .map(|(i, p)| {
             let q = ((*p - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0)).as_uvec3();
-            (spread(q.x) | spread(q.y) << 1 | spread(q.z) << 2, i as u32)
+            // Ten bits an axis: the code fits the low 30 bits.
+            (morton3(q.x, q.y, q.z) as u32, i as u32)
         })
         .collect();
     keyed.par_sort_unstable();
@@ -37,13 +38,22 @@ pub fn inverse(order: &[u32]) -> Vec<u32> {
     rank
 }
 
-/// The 10 low bits of `v` spread to every third bit.
-fn spread(v: u32) -> u32 {
-    let mut x = v & 0x3ff;
-    x = (x | x << 16) & 0x0300_00ff;
-    x = (x | x << 8) & 0x0300_f00f;
-    x = (x | x << 4) & 0x030c_30c3;
-    (x | x << 2) & 0x0924_9249
+/// Bits per axis of [`morton3`]'s codes (three axes in one `u64`).
+pub(crate) const BITS: u32 = 21;
+
+/// The 63-bit Morton code of three 21-bit coordinates.
+pub(crate) fn morton3(x: u32, y: u32, z: u32) -> u64 {
+    spread(x) | spread(y) << 1 | spread(z) << 2
+}
+
+/// The low 21 bits of `v` spread to every third bit.
+fn spread(v: u32) -> u64 {
+    let mut x = v as u64 & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f00000000ffff;
+    x = (x | x << 16) & 0x1f0000ff0000ff;
+    x = (x | x << 8) & 0x100f00f00f00f00f;
+    x = (x | x << 4) & 0x10c30c30c30c30c3;
+    (x | x << 2) & 0x1249249249249249
 }
 
 #[cfg(test)]
@@ -51,13 +61,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn spread_puts_bits_three_apart() {
-        for v in [0u32, 1, 2, 3, 0x155, 0x2aa, 0x3ff] {
+    fn spread_puts_bits_every_third_place() {
+        for v in [0u32, 1, 2, 5, 0x1f_ffff, 0x12345] {
             let s = spread(v);
-            for b in 0..10 {
-                assert_eq!((s >> (3 * b)) & 1, (v >> b) & 1, "{v:#x} bit {b}");
+            for b in 0..BITS {
+                assert_eq!(s >> (3 * b) & 1, (v >> b & 1) as u64, "v {v:#x} bit {b}");
             }
-            assert_eq!(s & !0x0924_9249, 0, "{v:#x}: only every third bit");
+            assert_eq!(s & !0x1249249249249249, 0);
         }
     }
 
