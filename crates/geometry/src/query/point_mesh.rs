@@ -53,6 +53,11 @@ pub struct LeafHit {
 }
 
 impl LeafHit {
+    /// The closest point.
+    pub fn point(&self) -> Vec3A {
+        self.point
+    }
+
     /// The public answer (the triangle in mesh order).
     pub fn hit(&self, bvh: &MeshBvh) -> ClosestHit {
         ClosestHit {
@@ -80,6 +85,11 @@ pub fn closest_point_from(bvh: &MeshBvh, p: Vec3, start: u32) -> LeafHit {
 /// Nearer child first, pruning boxes farther than the best so far (`best_d2`, with `best` its
 /// triangle when one is known) by more than the rounding [`Slack`].
 #[inline]
+/// The closest point on the mesh to `p` with its triangle in leaf order (no bound).
+pub fn closest_leaf(bvh: &MeshBvh, p: Vec3A) -> Option<LeafHit> {
+    search(bvh, p, f32::INFINITY, None)
+}
+
 fn search(bvh: &MeshBvh, p: Vec3A, best_d2: f32, best: Option<(Vec3A, u32, Feature)>) -> Option<LeafHit> {
     #[cfg(target_arch = "x86_64")]
     if let Some(w) = bvh.wide16() {
