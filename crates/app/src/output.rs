@@ -187,11 +187,10 @@ pub struct PlacementArgs {
 }
 
 impl PlacementArgs {
-    /// The placement, or an error when the scale is not a positive number.
+    /// The placement, or an error naming the flag when the scale is not a positive number or
+    /// an angle or offset is not finite.
     pub fn placement(&self) -> Result<geometry::Placement> {
-        if !(self.scale.is_finite() && self.scale > 0.0) {
-            anyhow::bail!("--scale must be a positive number, got {}", self.scale);
-        }
-        Ok(geometry::Placement { scale: self.scale, rotation_deg: self.rotate, translation: self.translate })
+        geometry::Placement::checked(self.scale, self.rotate, self.translate)
+            .map_err(|e| anyhow::anyhow!("--{} {}", e.field, e.problem))
     }
 }

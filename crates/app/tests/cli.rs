@@ -278,10 +278,11 @@ fn bad_input_is_exit_1_naming_the_file() {
     let spot = asset("spot.ply");
     fails("smooth {} -o {} --mode taubin --lambda 0.7 --mu 0.6", &[&spot, s(&out)], 1, "mu > lambda");
     fails("sdf {} -o {}", &[&spot, s(&dir.path().join("x.txt"))], 1, ".npy");
-    fails("collide {} {} --scale -1", &[&spot, &asset("cube.off")], 1, "--scale");
+    fails("collide {} {} --scale -1", &[&spot, &asset("cube.off")], 1, "--scale must be a positive number");
     // Usage errors are clap's: exit 2.
     fails("smooth {}", &[&spot], 2, "--output");
     fails("collide {} {} --translate 1,2", &[&spot, &asset("cube.off")], 2, "three");
+    fails("distance {} {} --rotate 0,nan,0", &[&spot, &asset("cube.off")], 2, "not a finite number");
 }
 
 #[test]

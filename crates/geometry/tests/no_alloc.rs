@@ -88,6 +88,8 @@ fn per_frame_queries_allocate_nothing_once_warm() {
                 sc.query(pl, Interp::Trilinear, 1.0, &mut s);
                 inside += m.b_in_a.len() + m.a_in_b.len() + s.b_in_a.len();
                 sc.query(pl, Interp::Idw, 1.0, &mut s);
+                // The surfaces' distance on the collider's trees (its scratch kept warm).
+                inside += mc.distance(pl).is_some() as usize;
             }
         };
         // The first frames size the buffers; the same frames again must not.

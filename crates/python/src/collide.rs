@@ -4,8 +4,9 @@
 use crate::arrays::json_to_py;
 use crate::distance::{check_memory, sign_method};
 use crate::mesh::PyMesh;
-use geometry::collide::force::{PenaltySummary, exact_penalty};
+use geometry::collide::force::exact_penalty;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::record;
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
@@ -18,29 +19,14 @@ use serde_json::json;
 use std::sync::Arc;
 use std::time::Instant;
 
+/// The placement the CLI's `--scale`, `--rotate`, `--translate` make, checked the same way.
 pub(crate) fn placement(scale: f32, rotate: [f32; 3], translate: [f32; 3]) -> PyResult<Placement> {
-    if !(scale.is_finite() && scale > 0.0) {
-        return Err(PyValueError::new_err(format!("scale: must be a positive number, got {scale}")));
-    }
-    let (r, t) = (Vec3::from(rotate), Vec3::from(translate));
-    if !r.is_finite() {
-        return Err(PyValueError::new_err("rotate: not finite"));
-    }
-    if !t.is_finite() {
-        return Err(PyValueError::new_err("translate: not finite"));
-    }
-    Ok(Placement { scale, rotation_deg: r, translation: t })
+    Placement::checked(scale, Vec3::from(rotate), Vec3::from(translate))
+        .map_err(|e| PyValueError::new_err(format!("{}: {}", e.field, e.problem)))
 }
 
 fn check_k(k: f32) -> PyResult<()> {
     if k.is_finite() { Ok(()) } else { Err(PyValueError::new_err("k: must be a finite number")) }
-}
-
-/// The `force` object of `collide --json`.
-fn force_json(f: &PenaltySummary, k: f32, source: &str) -> serde_json::Value {
-    json!({"total": f.total.to_array(), "point": f.point.to_array(), "torque": f.torque.to_array(), "k": k,
-           "centroid": f.centroid.to_array(), "torque_about_centroid": f.torque_about_centroid.to_array(),
-           "source": source})
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -69,7 +55,7 @@ impl PyMeshCollider {
 
     /// B scaled about its box centre, rotated (degrees about X, then Y, then Z, about that
     /// centre) and translated: the dict of ``collide A B --method mesh --json`` (keys ``mesh``,
-    /// ``aabb_overlap``, ``force``, ``ms``); ``indices`` adds the inside vertices' indices.
+    /// ``aabb_overlap``, ``distance``, ``force``, ``ms``); ``indices`` adds the inside vertices' indices.
     #[pyo3(signature = (scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], k = 1.0, indices = false))]
     fn query<'py>(
         &mut self,
@@ -88,16 +74,17 @@ impl PyMeshCollider {
             let mut c = MeshContact::default();
             mc.query(&p, &mut c);
             let ms = ms_since(t0);
-            let mut m = json!({"colliding": c.colliding, "b_in_a": c.b_in_a.len(), "a_in_b": c.a_in_b.len(),
-                               "touching": c.touching, "sign": mc.a().sign.to_string(), "ms": ms, "build_ms": build});
-            if indices {
-                m["b_in_a_indices"] = json!(c.b_in_a);
-                m["a_in_b_indices"] = json!(c.a_in_b);
-            }
+            let m = record::with(c.record(mc.a().sign, indices), json!({"ms": ms, "build_ms": build}));
+            let td = Instant::now();
+            let distance = mc.distance(&p).map(|hit| record::with(record::distance(&hit), json!({"ms": ms_since(td)})));
             let b_world: Vec<Vec3> = mc.b_world().collect();
             let f = exact_penalty(mc.a(), &b_world, &c.b_in_a, k, b, &p);
-            json!({"mesh": m, "aabb_overlap": c.aabb_overlap, "force": force_json(&f, k, "exact"),
-                   "ms": {"total": ms_since(t0)}})
+            let mut v = json!({"mesh": m, "aabb_overlap": c.aabb_overlap, "force": record::force(&f, k, "exact")});
+            if let Some(d) = distance {
+                v["distance"] = d;
+            }
+            v["ms"] = json!({"total": ms_since(t0)});
+            v
         });
         json_to_py(py, &v)
     }
@@ -163,21 +150,10 @@ impl PySdfCollider {
             let mut c = SdfContact::default();
             sc.query(&p, interp, k, &mut c);
             let ms = ms_since(t0);
-            let mut s = json!({"colliding": !c.b_in_a.is_empty(), "b_in_a": c.b_in_a.len(), "ms": ms,
-                               "bake_ms": bake_ms, "cached": false, "gpu_setup_ms": 0.0,
-                               "interp": format!("{interp:?}").to_lowercase(), "backend": "cpu", "dims": dims});
-            if indices {
-                s["b_in_a_indices"] = json!(c.b_in_a);
-            }
-            let f = PenaltySummary {
-                total: c.total,
-                point: c.point,
-                torque: c.torque,
-                centroid: c.centroid,
-                torque_about_centroid: c.torque_about_centroid,
-            };
-            json!({"sdf": s, "aabb_overlap": c.aabb_overlap, "force": force_json(&f, k, "sdf"),
-                   "ms": {"total": ms_since(t0)}})
+            let settings = json!({"ms": ms, "bake_ms": bake_ms, "cached": false, "gpu_setup_ms": 0.0,
+                                  "interp": interp.to_string(), "backend": "cpu", "dims": dims});
+            json!({"sdf": record::with(c.record(indices), settings), "aabb_overlap": c.aabb_overlap,
+                   "force": record::force(&c.summary(), k, "sdf"), "ms": {"total": ms_since(t0)}})
         });
         json_to_py(py, &v)
     }

@@ -21,6 +21,7 @@ fn _levelsets(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<collide::PyMeshCollider>()?;
     m.add_class::<collide::PySdfCollider>()?;
     m.add_function(wrap_pyfunction!(distance::sdf_grid, m)?)?;
+    m.add_class::<pair::PyMeshPair>()?;
     m.add_function(wrap_pyfunction!(pair::mesh_distance, m)?)?;
     m.add_function(wrap_pyfunction!(smooth::diffcoords, m)?)?;
     m.add_function(wrap_pyfunction!(smooth::smooth, m)?)?;

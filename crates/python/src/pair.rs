@@ -1,17 +1,113 @@
-//! `levelsets.mesh_distance`: the distance between two meshes' surfaces, B placed as `collide`
-//! places it, with the depth, deepest point and contacts where the solids overlap: the dict
-//! `distance --json` prints.
+//! `levelsets.MeshPair` and `levelsets.mesh_distance`: the distance between two meshes'
+//! surfaces, B placed as `collide` places it, with the depth, deepest point and contacts where
+//! the solids overlap: the dict `distance --json` prints.
 
 use crate::arrays::json_to_py;
 use crate::collide::placement;
 use crate::distance::sign_method;
 use crate::mesh::PyMesh;
-use geometry::collide::pair::{MeshPair, hit_record};
+use geometry::Placement;
+use geometry::collide::pair::MeshPair;
+use geometry::collide::record;
 use glam::Vec3;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde_json::{Value, json};
 use std::time::Instant;
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+fn check_sweep(sweep: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
+    let sweep = sweep.map(Vec3::from);
+    if sweep.is_some_and(|s| !s.is_finite()) {
+        return Err(PyValueError::new_err("sweep: not finite"));
+    }
+    Ok(sweep)
+}
+
+/// The record of one query, with its `toi` when swept, `sign`, and `ms.query`.
+fn query_record(pair: &mut MeshPair, p: &Placement, sweep: Option<Vec3>) -> Value {
+    let tq = Instant::now();
+    let mut v = pair.query(p).record();
+    if let Some(s) = sweep {
+        let toi = pair.time_of_impact(p, s);
+        v["toi"] = toi.map_or(Value::Null, |(t, _)| json!(t));
+        if let Some((_, hit)) = toi {
+            v["toi_closest"] = record::closest(&hit);
+        }
+    }
+    v["sign"] = json!(pair.a().sign.to_string());
+    v["ms"] = json!({"query": ms_since(tq)});
+    v
+}
+
+/// Two meshes prepared once (both trees and sign structures) for many placements of B, as a
+/// physics loop or a sweep over poses queries them: each query reuses the trees, and the
+/// distance starts from the last query's witness triangles.
+#[pyclass(name = "MeshPair", module = "levelsets")]
+pub struct PyMeshPair {
+    inner: MeshPair,
+    build_ms: f64,
+}
+
+#[pymethods]
+impl PyMeshPair {
+    #[new]
+    #[pyo3(signature = (a, b, sign = "auto"))]
+    fn new(py: Python<'_>, a: &PyMesh, b: &PyMesh, sign: &str) -> PyResult<Self> {
+        let sign = sign_method(sign)?;
+        let (ma, mb) = (a.mesh(), b.mesh());
+        let t = Instant::now();
+        let inner = py.detach(|| MeshPair::new(ma, mb, sign));
+        Ok(PyMeshPair { inner, build_ms: ms_since(t) })
+    }
+
+    /// Milliseconds the trees took to build.
+    #[getter]
+    fn build_ms(&self) -> f64 {
+        self.build_ms
+    }
+
+    /// The dict of ``distance A B --json`` for B placed so (``ms`` holds ``query`` only).
+    #[pyo3(signature = (scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], sweep = None))]
+    fn query<'py>(
+        &mut self,
+        py: Python<'py>,
+        scale: f32,
+        rotate: [f32; 3],
+        translate: [f32; 3],
+        sweep: Option<[f32; 3]>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let p = placement(scale, rotate, translate)?;
+        let sweep = check_sweep(sweep)?;
+        let pair = &mut self.inner;
+        let v = py.detach(|| query_record(pair, &p, sweep));
+        json_to_py(py, &v)
+    }
+
+    /// The surfaces' exact distance alone (no depth or contacts), B placed so: the float.
+    /// ``warm=False`` searches without the last query's witnesses (as a first query does).
+    #[pyo3(signature = (scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], warm = true))]
+    fn distance(
+        &mut self,
+        py: Python<'_>,
+        scale: f32,
+        rotate: [f32; 3],
+        translate: [f32; 3],
+        warm: bool,
+    ) -> PyResult<f64> {
+        let p = placement(scale, rotate, translate)?;
+        let pair = &mut self.inner;
+        Ok(py.detach(|| {
+            if !warm {
+                pair.forget_witnesses();
+            }
+            pair.distance(&p).distance
+        }))
+    }
+}
 
 /// B scaled about its box centre, rotated (degrees about X, then Y, then Z, about that centre)
 /// and translated; ``sweep`` (x, y, z) also gives the time of impact ``toi`` of B moving by it
@@ -31,30 +127,16 @@ pub fn mesh_distance<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let p = placement(scale, rotate, translate)?;
     let sign = sign_method(sign)?;
-    let sweep = sweep.map(Vec3::from);
-    if sweep.is_some_and(|s| !s.is_finite()) {
-        return Err(PyValueError::new_err("sweep: not finite"));
-    }
+    let sweep = check_sweep(sweep)?;
     let (ma, mb) = (a.mesh(), b.mesh());
-    let t0 = Instant::now();
-    let (record, pair_sign, build) = py.detach(|| {
+    let v = py.detach(|| {
+        let t0 = Instant::now();
         let mut pair = MeshPair::new(ma, mb, sign);
-        let build = t0.elapsed().as_secs_f64() * 1e3;
-        let tq = Instant::now();
-        let mut v = pair.query(&p).record();
-        if let Some(s) = sweep {
-            let toi = pair.time_of_impact(&p, s);
-            v["toi"] = toi.map_or(Value::Null, |(t, _)| json!(t));
-            if let Some((_, hit)) = toi {
-                v["toi_closest"] = hit_record(&hit);
-            }
-        }
-        let query = tq.elapsed().as_secs_f64() * 1e3;
-        v["ms"] = json!({"build": build, "query": query, "total": t0.elapsed().as_secs_f64() * 1e3});
-        (v, pair.a().sign.to_string(), build)
+        let build = ms_since(t0);
+        let mut v = query_record(&mut pair, &p, sweep);
+        let query = v["ms"]["query"].clone();
+        v["ms"] = json!({"build": build, "query": query, "total": ms_since(t0)});
+        v
     });
-    let _ = build;
-    let mut record = record;
-    record["sign"] = json!(pair_sign);
-    json_to_py(py, &record)
+    json_to_py(py, &v)
 }

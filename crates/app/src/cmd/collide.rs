@@ -7,14 +7,13 @@ use crate::output::{emit_json, load_mesh, ms_since};
 use anyhow::{Result, bail};
 use geometry::collide::force::exact_penalty;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
-use geometry::collide::pair::hit_record;
+use geometry::collide::record;
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
 use geometry::grid::corner_table::CornerTable;
-use geometry::query::mesh_mesh::{PairScratch, mesh_distance};
 use geometry::sign::SignMethod;
-use geometry::{MeshDistance, Placement, SdfGrid};
+use geometry::{MeshDistance, SdfGrid};
 use glam::Vec3;
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -101,27 +100,18 @@ pub fn run(a: Args) -> Result<()> {
         mc.query(&placement, &mut c);
         let ms = ms_since(tq);
         aabb_overlap = c.aabb_overlap;
-        let mut m = json!({"colliding": c.colliding, "b_in_a": c.b_in_a.len(), "a_in_b": c.a_in_b.len(),
-                           "touching": c.touching, "sign": mc.a().sign.to_string(), "ms": ms, "build_ms": build});
-        if a.indices {
-            m["b_in_a_indices"] = json!(c.b_in_a);
-            m["a_in_b_indices"] = json!(c.a_in_b);
-        }
+        let m = record::with(c.record(mc.a().sign, a.indices), json!({"ms": ms, "build_ms": build}));
         out.insert("mesh".into(), m);
         // The surfaces' exact distance and witnesses on the collider's own trees (SPEC Distance's
         // `distance` and `closest`; `levelsets distance` adds the depth and contacts).
         let td = Instant::now();
-        let xf = placement.transform(mc.b_centre());
-        let mut scratch = PairScratch::default();
-        if let Some(hit) = mesh_distance(&mc.a().bvh, &mc.b().bvh, &xf, &mut scratch) {
-            out.insert(
-                "distance".into(),
-                json!({"distance": hit.distance, "closest": hit_record(&hit), "ms": ms_since(td)}),
-            );
+        if let Some(hit) = mc.distance(&placement) {
+            out.insert("distance".into(), record::with(record::distance(&hit), json!({"ms": ms_since(td)})));
         }
         if a.method == Method::Mesh {
             let b_world: Vec<Vec3> = mc.b_world().collect();
-            force = Some(exact_force(mc.a(), &b_world, &c, a.k, &mesh_b, &placement));
+            let f = exact_penalty(mc.a(), &b_world, &c.b_in_a, a.k, &mesh_b, &placement);
+            force = Some(record::force(&f, a.k, "exact"));
         }
     }
     if a.method != Method::Mesh {
@@ -197,18 +187,11 @@ pub fn run(a: Args) -> Result<()> {
         }
         let ms = ms_since(tq);
         aabb_overlap = c.aabb_overlap;
-        let mut s = json!({"colliding": !c.b_in_a.is_empty(), "b_in_a": c.b_in_a.len(), "ms": ms, "bake_ms": bake_ms,
-                           "cached": was_cached, "gpu_setup_ms": setup_ms, "interp": format!("{:?}", a.interp).to_lowercase(), "backend": if gpu.is_some() { choice.name() } else { "cpu".to_string() },
-                           "dims": spec.dims.to_array()});
-        if a.indices {
-            s["b_in_a_indices"] = json!(c.b_in_a);
-        }
-        out.insert("sdf".into(), s);
-        force = Some(
-            json!({"total": c.total.to_array(), "point": c.point.to_array(), "torque": c.torque.to_array(), "k": a.k,
-                            "centroid": c.centroid.to_array(), "torque_about_centroid": c.torque_about_centroid.to_array(),
-                            "source": "sdf"}),
-        );
+        let backend = if gpu.is_some() { choice.name() } else { "cpu".to_string() };
+        let settings = json!({"ms": ms, "bake_ms": bake_ms, "cached": was_cached, "gpu_setup_ms": setup_ms,
+                              "interp": a.interp.to_string(), "backend": backend, "dims": spec.dims.to_array()});
+        out.insert("sdf".into(), record::with(c.record(a.indices), settings));
+        force = Some(record::force(&c.summary(), a.k, "sdf"));
     }
     out.insert("aabb_overlap".into(), json!(aabb_overlap));
     if let Some(f) = force {
@@ -221,19 +204,4 @@ pub fn run(a: Args) -> Result<()> {
     }
     emit_json(a.common.json, &v);
     Ok(())
-}
-
-/// The penalty force with exact φ and directions from A's BVH, for `--method mesh`.
-fn exact_force(
-    a: &MeshDistance,
-    b_world: &[Vec3],
-    c: &MeshContact,
-    k: f32,
-    mesh_b: &geometry::Mesh,
-    placement: &Placement,
-) -> Value {
-    let f = exact_penalty(a, b_world, &c.b_in_a, k, mesh_b, placement);
-    json!({"total": f.total.to_array(), "point": f.point.to_array(), "torque": f.torque.to_array(), "k": k,
-           "centroid": f.centroid.to_array(), "torque_about_centroid": f.torque_about_centroid.to_array(),
-           "source": "exact"})
 }

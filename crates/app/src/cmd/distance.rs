@@ -5,7 +5,8 @@
 
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::{Result, bail};
-use geometry::collide::pair::{MeshPair, hit_record};
+use geometry::collide::pair::MeshPair;
+use geometry::collide::record;
 use geometry::sign::SignMethod;
 use glam::Vec3;
 use serde_json::{Value, json};
@@ -53,7 +54,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(toi) = toi {
         out["toi"] = toi.map_or(Value::Null, |(t, _)| json!(t));
         if let Some((_, hit)) = toi {
-            out["toi_closest"] = hit_record(&hit);
+            out["toi_closest"] = record::closest(&hit);
         }
     }
     if !a.common.json && !a.common.quiet {

@@ -19,6 +19,7 @@ use crate::distance::MeshDistance;
 use crate::mesh::components::Components;
 use crate::mesh::{Bounds, Mesh};
 use crate::occupancy::{CellAnswer, SurfaceCell};
+use crate::query::mesh_mesh::{MeshPairHit, PairScratch, mesh_distance};
 use crate::query::triangle_triangle::triangles_intersect;
 use crate::sign::SignMethod;
 use glam::{Affine3A, DVec3, Vec3, Vec3A};
@@ -65,6 +66,8 @@ pub struct MeshCollider {
     b_mask: Vec<u64>,
     counts: Vec<u32>,
     pairs: Vec<(u32, u32)>,
+    /// The pair distance's queues, kept between queries.
+    scratch: PairScratch,
 }
 
 impl MeshCollider {
@@ -93,6 +96,7 @@ impl MeshCollider {
             b_mask: vec![0; b.vertex_count().div_ceil(64)],
             counts: Vec::new(),
             pairs: Vec::with_capacity(256),
+            scratch: PairScratch::default(),
         }
     }
 
@@ -116,6 +120,14 @@ impl MeshCollider {
     pub fn b_world(&self) -> impl ExactSizeIterator<Item = Vec3> + '_ {
         // The same map as the query's own (`transform_point3a`), so the same bits.
         self.b_local.iter().map(|p| self.xf.forward.transform_point3a(Vec3A::from(*p)).into())
+    }
+
+    /// The exact distance between A's surface and B's placed by `placement`, with the closest
+    /// points and their triangles ([`mesh_distance`] on the collider's own trees; 0 when the
+    /// surfaces touch or cross); `None` when either mesh has no triangles.
+    pub fn distance(&mut self, placement: &Placement) -> Option<MeshPairHit> {
+        let xf = placement.transform(self.b_centre);
+        mesh_distance(&self.a.bvh, &self.b.bvh, &xf, &mut self.scratch)
     }
 
     /// Tests B placed by `placement` against A, writing into `out`.

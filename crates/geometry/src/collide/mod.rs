@@ -5,6 +5,7 @@ pub mod force;
 pub mod mesh;
 pub mod pair;
 pub mod placement;
+pub mod record;
 pub mod sdf;
 
 use crate::collide::placement::SimilarityTransform;

@@ -106,6 +106,11 @@ impl MeshPair {
         &self.b
     }
 
+    /// B's box centre in its own frame (the placement's pivot).
+    pub fn b_centre(&self) -> Vec3 {
+        self.b_centre
+    }
+
     /// The transform `placement` gives B (about its box centre).
     pub fn transform(&self, placement: &Placement) -> SimilarityTransform {
         placement.transform(self.b_centre)
@@ -183,6 +188,11 @@ impl MeshPair {
         mesh_distance(&self.a.bvh, &self.b.bvh, &xf, &mut self.scratch).expect("meshes have at least one triangle")
     }
 
+    /// Drops the last query's witness triangles: the next distance searches cold.
+    pub fn forget_witnesses(&mut self) {
+        self.scratch.reset();
+    }
+
     /// The time of impact of B moving from `placement` by `sweep` (world units, t ∈ [0, 1]):
     /// the first t at which the surfaces come within `1e-6` of A's box diagonal, by
     /// conservative advancement (a translation by t·sweep moves every point of B by t·|sweep|,
@@ -190,9 +200,17 @@ impl MeshPair {
     /// closest points there. `None` when B does not reach A by t = 1.
     pub fn time_of_impact(&mut self, placement: &Placement, sweep: Vec3) -> Option<(f32, MeshPairHit)> {
         let stop = 1e-6 * self.a_mesh.bounds().diagonal() as f64;
+        self.time_to_gap(placement, sweep, stop)
+    }
+
+    /// As [`MeshPair::time_of_impact`], the first t at which the surfaces come within `gap`
+    /// (world units, > 0): where a physics step keeps a skin between the bodies, so that the
+    /// witnesses there still give the contact's normal.
+    pub fn time_to_gap(&mut self, placement: &Placement, sweep: Vec3, gap: f64) -> Option<(f32, MeshPairHit)> {
+        let stop = gap.max(1e-9 * self.a_mesh.bounds().diagonal() as f64);
         let speed = sweep.length() as f64;
         let mut t = 0.0f64;
-        // Each step closes at least `stop` of the gap; the cap only guards against rounding.
+        // Each step closes at least half of `stop`; the cap only guards against rounding.
         for _ in 0..10_000 {
             let at = Placement { translation: placement.translation + sweep * t as f32, ..*placement };
             let hit = self.distance(&at);
@@ -311,35 +329,4 @@ fn reduce(contacts: Vec<Contact>, diag: f32) -> Vec<Contact> {
         }
     }
     out
-}
-
-impl PairReport {
-    /// The record `distance --json` prints (SPEC, Distance) without its `ms` and `toi`:
-    /// `distance`, `intersecting`, `closest`, `depth`, `deepest`, `contacts`, `tolerance`.
-    pub fn record(&self) -> serde_json::Value {
-        let c = &self.closest;
-        let contact = |k: &Contact| serde_json::json!({"point": k.point.to_array(), "normal": k.normal.to_array(), "depth": k.depth});
-        let deepest = self.deepest.map(|d| {
-            let mut v = contact(&d);
-            v["on"] = serde_json::json!(match d.on {
-                Side::A => "a",
-                Side::B => "b",
-            });
-            v
-        });
-        serde_json::json!({
-            "distance": c.distance,
-            "intersecting": self.intersecting,
-            "closest": hit_record(c),
-            "depth": self.depth,
-            "deepest": deepest,
-            "contacts": self.contacts.iter().map(contact).collect::<Vec<_>>(),
-            "tolerance": self.tolerance,
-        })
-    }
-}
-
-/// A closest pair as `{"a", "b", "triangle_a", "triangle_b"}`.
-pub fn hit_record(c: &MeshPairHit) -> serde_json::Value {
-    serde_json::json!({"a": c.a.to_array(), "b": c.b.to_array(), "triangle_a": c.triangle_a, "triangle_b": c.triangle_b})
 }

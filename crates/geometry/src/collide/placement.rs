@@ -20,7 +20,40 @@ impl Default for Placement {
     }
 }
 
+/// A placement argument that cannot place a mesh: which one (`scale`, `rotate`, `translate`)
+/// and what is wrong with it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacementError {
+    /// The argument's name.
+    pub field: &'static str,
+    /// What is wrong, e.g. "must be a positive number, got -1".
+    pub problem: String,
+}
+
+impl std::fmt::Display for PlacementError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {}", self.field, self.problem)
+    }
+}
+
+impl std::error::Error for PlacementError {}
+
 impl Placement {
+    /// The placement after checking it: a finite positive scale, finite angles and translation.
+    pub fn checked(scale: f32, rotation_deg: Vec3, translation: Vec3) -> Result<Placement, PlacementError> {
+        let bad = |field, problem: String| Err(PlacementError { field, problem });
+        if !(scale.is_finite() && scale > 0.0) {
+            return bad("scale", format!("must be a positive number, got {scale}"));
+        }
+        if !rotation_deg.is_finite() {
+            return bad("rotate", format!("must be finite, got {rotation_deg}"));
+        }
+        if !translation.is_finite() {
+            return bad("translate", format!("must be finite, got {translation}"));
+        }
+        Ok(Placement { scale, rotation_deg, translation })
+    }
+
     /// The rotation R = Rz·Ry·Rx.
     pub fn rotation(&self) -> Mat3A {
         let r = self.rotation_deg * (std::f32::consts::PI / 180.0);

@@ -37,6 +37,16 @@ impl std::str::FromStr for Interp {
     }
 }
 
+impl std::fmt::Display for Interp {
+    /// The name the command line and the records use: `trilinear` or `idw`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Interp::Trilinear => "trilinear",
+            Interp::Idw => "idw",
+        })
+    }
+}
+
 impl SdfGrid {
     /// The 8 corner weights of `p`'s cell (same order as [`SdfGrid::corner_indices`]), or `None`
     /// outside the grid.

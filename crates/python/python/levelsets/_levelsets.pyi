@@ -94,6 +94,32 @@ def sdf_grid(
     units (default 5 % of the largest side); MemoryError above ``max_memory`` bytes (default a
     quarter of physical memory)."""
 
+class MeshPair:
+    """Two meshes prepared once (trees and sign structures) for many placements of B; each
+    distance starts from the last query's witness triangles, as physics steps need."""
+
+    def __init__(self, a: Mesh, b: Mesh, sign: str = "auto") -> None: ...
+    @property
+    def build_ms(self) -> float:
+        """Milliseconds the trees took to build."""
+    def query(
+        self,
+        scale: float = 1.0,
+        rotate: Sequence[float] = (0.0, 0.0, 0.0),
+        translate: Sequence[float] = (0.0, 0.0, 0.0),
+        sweep: Optional[Sequence[float]] = None,
+    ) -> Dict[str, Any]:
+        """The record of ``distance A B --json`` for B placed so (``ms`` holds ``query``)."""
+    def distance(
+        self,
+        scale: float = 1.0,
+        rotate: Sequence[float] = (0.0, 0.0, 0.0),
+        translate: Sequence[float] = (0.0, 0.0, 0.0),
+        warm: bool = True,
+    ) -> float:
+        """The surfaces' exact distance alone (no depth or contacts); ``warm=False`` searches
+        without the last query's witnesses, as a first query does."""
+
 def mesh_distance(
     a: Mesh,
     b: Mesh,
@@ -133,7 +159,7 @@ class MeshCollider:
         k: float = 1.0,
         indices: bool = False,
     ) -> Dict[str, Any]:
-        """The dict of ``collide --method mesh --json``: ``mesh``, ``aabb_overlap``, ``force``, ``ms``."""
+        """The dict of ``collide --method mesh --json``: ``mesh``, ``aabb_overlap``, ``distance`` (the surfaces' exact distance and witnesses), ``force``, ``ms``."""
 
 class SdfCollider:
     """Contact of B with A by A's baked grid and force field."""
