@@ -17,6 +17,7 @@ use geometry::Mesh;
 use geometry::io::{Format, parse_mesh, read_mesh};
 use geometry::smooth::taubin::Mode;
 use glam::{Mat4, Vec2, Vec3};
+use physics::Push;
 use scene::{Method, Scene};
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -360,10 +361,23 @@ impl ViewApp {
                 if s.colliding() {
                     ui.colored_label(egui::Color32::from_rgb(20, 120, 30), "contact");
                 }
+                ui.checkbox(&mut self.scene.show_distance, "distance (witnesses, depth, contacts)");
+                if let Some(r) = &self.scene.pair {
+                    if r.intersecting {
+                        ui.label(format!("depth {:.4} ± {:.1e}, {} contacts", r.depth, r.tolerance, r.contacts.len()));
+                    } else {
+                        ui.label(format!("distance {:.4}", r.closest.distance));
+                    }
+                }
                 let mut physics = self.scene.physics.is_some();
-                if ui.checkbox(&mut physics, "physics (the penalty pushes B)").changed() {
+                if ui.checkbox(&mut physics, "physics (B pushed by A)").changed() {
                     self.scene.set_physics(physics);
                 }
+                ui.horizontal(|ui| {
+                    ui.label("push by");
+                    ui.selectable_value(&mut self.scene.push, Push::Penalty, "penalty");
+                    ui.selectable_value(&mut self.scene.push, Push::Contacts, "contacts");
+                });
                 ui.checkbox(&mut self.scene.gravity, "gravity");
                 if let Some(b) = &self.scene.physics {
                     ui.label(format!("energy {:.4}", b.energy()));
@@ -380,6 +394,9 @@ impl ViewApp {
                 let frame = self.frame_ms.back().copied().unwrap_or(0.0);
                 ui.label(format!("frame {frame:.2} ms  render {:.2} ms  ({} frames)", self.render_ms, self.frames()));
                 ui.label(format!("mesh {:.3} ms  SDF {:.3} ms  smoothing {:.3} ms", t.mesh, t.sdf, t.smooth));
+                if self.scene.pair.is_some() {
+                    ui.label(format!("distance, depth and contacts {:.3} ms", t.distance));
+                }
                 let rebuilding = if self.scene.rebuilding() {
                     " (rebuilding…)"
                 } else if self.scene.built.as_ref().is_some_and(|b| b.version != self.scene.version()) {
@@ -822,6 +839,9 @@ pub fn overlay(scene: &Scene, arrow_scale: f32, show_forces: bool, show_total: b
     if let (Some(at), true, Some(b)) = (scene.slice, scene.show_vff, &scene.built) {
         arrows.extend(vff_arrows(b.sdf.grid(), at));
     }
+    if let Some(r) = scene.pair.as_ref().filter(|_| scene.show_distance) {
+        pair_overlay(r, diag, &mut lines, &mut arrows);
+    }
     let o = ab.min;
     for (d, col) in
         [(Vec3::X, [0.9, 0.45, 0.45, 1.0]), (Vec3::Y, [0.1, 0.6, 0.1, 1.0]), (Vec3::Z, [0.1, 0.2, 0.8, 1.0])]
@@ -830,6 +850,34 @@ pub fn overlay(scene: &Scene, arrow_scale: f32, show_forces: bool, show_total: b
         lines.push(LineVertex { position: (o + d * 0.25 * diag).to_array(), color: col });
     }
     Overlay { lines, arrows }
+}
+
+/// The pair's answer drawn: apart, the witness segment (yellow) between the closest points;
+/// crossing, each contact's normal as an arrow of its depth (orange, at least a hundredth of
+/// A's diagonal so shallow ones show) and the deepest one wider (magenta).
+fn pair_overlay(
+    r: &geometry::collide::pair::PairReport,
+    diag: f32,
+    lines: &mut Vec<LineVertex>,
+    arrows: &mut Vec<Arrow>,
+) {
+    if !r.intersecting {
+        let yellow = [0.95, 0.85, 0.1, 1.0];
+        lines.push(LineVertex { position: r.closest.a.to_array(), color: yellow });
+        lines.push(LineVertex { position: r.closest.b.to_array(), color: yellow });
+        return;
+    }
+    let width = 0.003 * diag;
+    for (i, c) in r.contacts.iter().enumerate() {
+        let length = c.depth.max(0.01 * diag);
+        let deepest = i == 0;
+        arrows.push(Arrow {
+            start: c.point.to_array(),
+            end: (c.point + c.normal * length).to_array(),
+            color: if deepest { [0.85, 0.1, 0.85, 1.0] } else { [0.95, 0.5, 0.1, 1.0] },
+            width: if deepest { 2.0 * width } else { width },
+        });
+    }
 }
 
 /// What the meshes' uploaded vertices were made from.
@@ -1075,7 +1123,7 @@ mod tests {
         h.get_by_role_and_label(egui::accesskit::Role::Slider, "k").set_value_accesskit(5.0);
         h.run_steps(1);
         assert_eq!(h.state().scene.k, 5.0);
-        h.get_by_label("physics (the penalty pushes B)").click_accesskit();
+        h.get_by_label("physics (B pushed by A)").click_accesskit();
         h.run_steps(1);
         assert!(h.state().scene.physics.is_some());
         h.get_by_label("shrink").click_accesskit();

@@ -1,7 +1,20 @@
-//! The physics mode: B as a rigid body pushed by the penalty force and torque from A's SDF,
-//! with optional gravity and damping, integrated by semi-implicit Euler.
+//! The physics mode: B as a rigid body pushed by the penalty force and torque from A's SDF, or
+//! by the exact contacts of the two meshes with the time of impact keeping it from passing
+//! through A ([`contact_step`]), with optional gravity and damping, integrated by semi-implicit
+//! Euler.
 
+use geometry::Placement;
+use geometry::collide::pair::{MeshPair, PairReport, Side};
 use glam::{EulerRot, Quat, Vec3};
+
+/// What pushes B in the physics mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Push {
+    /// The per-vertex penalty −k·φ·VFF of A's grid (the study's).
+    Penalty,
+    /// The two meshes' exact contacts, with the time of impact in free flight.
+    Contacts,
+}
 
 /// B's state as a rigid body about its box centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +79,74 @@ impl RigidBody {
         let (z, y, x) = self.rotation.to_euler(EulerRot::ZYX);
         Vec3::new(x, y, z) * (180.0 / std::f32::consts::PI)
     }
+}
+
+/// One step of `h` seconds of `body` (B placed at `start + body.position`, turned by the body,
+/// scaled as `placement` says) against A by the pair's exact distance, writing B's new
+/// placement into `placement`; returns the pair's report at the start of the step.
+///
+/// Apart, B keeps a skin of `skin` world units from A: the step's sweep v·h is cut at the time
+/// the surfaces come within half the skin (conservative advancement on the exact distance, so
+/// no speed or frame rate carries B through A), and there the velocity's part into A (along
+/// the witnesses' direction) is taken away, a fraction `restitution` of it given back.
+/// Crossing (after a turn, or when the mode starts in contact), each contact pushes B out along
+/// its normal by a spring of period 0.2 s for the whole body, k·depth, with its torque.
+pub fn contact_step(
+    body: &mut RigidBody,
+    pair: &mut MeshPair,
+    placement: &mut Placement,
+    start: Vec3,
+    h: f32,
+    skin: f32,
+    restitution: f32,
+) -> PairReport {
+    let report = pair.query(placement);
+    let centre = pair.transform(placement).apply(pair.b_centre());
+    if report.intersecting && !report.contacts.is_empty() {
+        let omega = std::f32::consts::TAU / 0.2;
+        let k = body.mass * omega * omega / report.contacts.len() as f32;
+        let (mut force, mut torque) = (Vec3::ZERO, Vec3::ZERO);
+        for c in &report.contacts {
+            // The normal takes the contact's point out of the other solid: B's points out of
+            // A along it, A's points out of B against it (so B moves the other way).
+            let push = match c.on {
+                Side::B => c.normal,
+                Side::A => -c.normal,
+            } * (k * c.depth);
+            force += push;
+            torque += (c.point - centre).cross(push);
+        }
+        body.step(force, torque, h);
+    } else {
+        let gap = report.closest.distance as f32;
+        let away = |hit: &geometry::query::mesh_mesh::MeshPairHit| (hit.b - hit.a).normalize_or_zero();
+        if gap < skin && gap > 0.0 {
+            // Back to the skin, along the witnesses.
+            body.position += away(&report.closest) * (skin - gap);
+        }
+        let keep = (-body.damping * h).exp();
+        let mut v = (body.velocity + body.gravity * h) * keep;
+        let at = Placement { translation: start + body.position, ..*placement };
+        let mut moved = v * h;
+        if let Some((t, hit)) = pair.time_to_gap(&at, moved, 0.5 * skin as f64) {
+            moved *= t;
+            let n = away(&hit);
+            let into = v.dot(n);
+            if into < 0.0 {
+                v -= (1.0 + restitution) * into * n;
+            }
+        }
+        body.position += moved;
+        body.velocity = v;
+        body.angular *= keep;
+        let turn = body.angular * h;
+        if turn.length_squared() > 0.0 {
+            body.rotation = (Quat::from_scaled_axis(turn) * body.rotation).normalize();
+        }
+    }
+    placement.translation = start + body.position;
+    placement.rotation_deg = body.rotation_deg();
+    report
 }
 
 #[cfg(test)]

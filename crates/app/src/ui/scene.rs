@@ -3,8 +3,9 @@
 //! changes, and swapped in when ready), the collision queries of each frame, the physics mode,
 //! and the colours and arrows they produce.
 
-use super::physics::RigidBody;
+use super::physics::{Push, RigidBody, contact_step};
 use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::pair::{MeshPair, PairReport};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
@@ -54,6 +55,8 @@ pub struct Built {
     pub sdf: SdfCollider,
     /// Both meshes, ready for the mesh method.
     pub mesh: MeshCollider,
+    /// Both meshes, ready for the distance, depth and contacts.
+    pub pair: MeshPair,
     /// How long the build took, milliseconds.
     pub ms: f64,
 }
@@ -65,6 +68,8 @@ pub struct Timings {
     pub mesh: f64,
     /// The SDF method's query.
     pub sdf: f64,
+    /// The pair's distance, depth and contacts (the last query of the frame).
+    pub distance: f64,
     /// One smoothing step.
     pub smooth: f64,
     /// The last background rebuild of A's structures.
@@ -99,6 +104,12 @@ pub struct Scene {
     pub physics: Option<RigidBody>,
     /// Gravity in the physics mode.
     pub gravity: bool,
+    /// What pushes B in the physics mode.
+    pub push: Push,
+    /// Query the pair's distance, depth and contacts every frame (and show them).
+    pub show_distance: bool,
+    /// The last frame's pair report, when asked for.
+    pub pair: Option<PairReport>,
     /// B's translation when the physics mode started (the body moves relative to it).
     physics_start: Vec3,
     /// The last frame's contacts.
@@ -149,6 +160,9 @@ impl Scene {
             delta_quantile: None,
             physics: None,
             gravity: false,
+            push: Push::Penalty,
+            show_distance: false,
+            pair: None,
             physics_start: Vec3::ZERO,
             mesh_contact: MeshContact::default(),
             sdf_contact: SdfContact::default(),
@@ -186,8 +200,9 @@ impl Scene {
             let grid: SdfGrid = on_gpu
                 .unwrap_or_else(|| bake(&md, spec, true, &|n| done.store(n, std::sync::atomic::Ordering::Relaxed)));
             let sdf = SdfCollider::new(grid, a.bounds(), &b);
-            let mesh = MeshCollider::new(&a, &b, SignMethod::Auto);
-            let _ = tx.send(Built { version, sdf, mesh, ms: t0.elapsed().as_secs_f64() * 1e3 });
+            let (mesh, pair) =
+                rayon::join(|| MeshCollider::new(&a, &b, SignMethod::Auto), || MeshPair::new(&a, &b, SignMethod::Auto));
+            let _ = tx.send(Built { version, sdf, mesh, pair, ms: t0.elapsed().as_secs_f64() * 1e3 });
         });
         self.pending = Some((version, rx));
     }
@@ -306,7 +321,7 @@ impl Scene {
     }
 
     /// A frame: a smoothing step when playing, the physics steps over `dt` seconds when on
-    /// (four substeps, each with a fresh SDF query), the collision queries.
+    /// (four substeps, each with a fresh query of what pushes B), the collision queries.
     pub fn update(&mut self, dt: f32) {
         self.poll_rebuild();
         if self.smoothing.playing {
@@ -315,16 +330,31 @@ impl Scene {
         if self.physics.is_some() {
             const SUBSTEPS: usize = 4;
             let h = dt.clamp(0.0, 1.0 / 20.0) / SUBSTEPS as f32;
-            let g =
-                if self.gravity { Vec3::new(0.0, -0.5 * self.a_original.bounds().diagonal(), 0.0) } else { Vec3::ZERO };
+            let diag = self.a_original.bounds().diagonal();
+            let g = if self.gravity { Vec3::new(0.0, -0.5 * diag, 0.0) } else { Vec3::ZERO };
             for _ in 0..SUBSTEPS {
-                self.query();
-                let (total, torque) = (self.sdf_contact.total, self.sdf_contact.torque);
-                let Some(body) = &mut self.physics else { break };
-                body.gravity = g;
-                body.step(total, torque, h);
-                self.placement.translation = self.physics_start + body.position;
-                self.placement.rotation_deg = body.rotation_deg();
+                if let Some(body) = &mut self.physics {
+                    body.gravity = g;
+                }
+                match self.push {
+                    Push::Penalty => {
+                        self.query();
+                        let (total, torque) = (self.sdf_contact.total, self.sdf_contact.torque);
+                        let Some(body) = &mut self.physics else { break };
+                        body.step(total, torque, h);
+                        self.placement.translation = self.physics_start + body.position;
+                        self.placement.rotation_deg = body.rotation_deg();
+                    }
+                    Push::Contacts => {
+                        let (Some(body), Some(built)) = (&mut self.physics, &mut self.built) else { break };
+                        let t = Instant::now();
+                        let skin = 1e-3 * diag;
+                        let r =
+                            contact_step(body, &mut built.pair, &mut self.placement, self.physics_start, h, skin, 0.2);
+                        self.timings.distance = t.elapsed().as_secs_f64() * 1e3;
+                        self.pair = Some(r);
+                    }
+                }
             }
         }
         self.query();
@@ -351,7 +381,9 @@ impl Scene {
         self.k = body.mass * omega * omega / (0.05 * self.b.vertex_count() as f32).max(1.0);
         self.physics_start = self.placement.translation;
         self.physics = Some(body);
-        self.method = if self.method == Method::Mesh { Method::Sdf } else { self.method };
+        if self.push == Push::Penalty && self.method == Method::Mesh {
+            self.method = Method::Sdf;
+        }
     }
 
     /// In the physics mode, sends B toward A's centre at a speed that crosses A's box in about a
@@ -381,6 +413,13 @@ impl Scene {
             self.timings.sdf = t.elapsed().as_secs_f64() * 1e3;
         } else {
             self.sdf_contact = SdfContact::default();
+        }
+        if self.show_distance {
+            let t = Instant::now();
+            self.pair = Some(b.pair.query(&self.placement));
+            self.timings.distance = t.elapsed().as_secs_f64() * 1e3;
+        } else if !(self.physics.is_some() && self.push == Push::Contacts) {
+            self.pair = None;
         }
     }
 
@@ -543,5 +582,69 @@ mod tests {
         assert!(s.placement.translation.x > x0, "pushed out: {} -> {}", x0, s.placement.translation.x);
         let body = s.physics.unwrap();
         assert!(body.position.y.abs() < 0.05 * ab.diagonal() && body.position.z.abs() < 0.05 * ab.diagonal());
+    }
+
+    /// A slab a fiftieth as thick as it is wide and a ball thrown at it faster than the ball's
+    /// diameter plus the slab's thickness per substep: the penalty sees no vertex inside and lets
+    /// it through; the contacts stop it on the near side at both frame rates.
+    #[test]
+    fn contacts_with_the_time_of_impact_do_not_tunnel() {
+        let mut slab = super::super::builtin("cube").unwrap();
+        for p in &mut slab.positions {
+            p.z *= 0.02;
+        }
+        let through = |push: Push, dt: f32| {
+            let mut s = Scene::new(slab.clone(), super::super::builtin("sphere").unwrap());
+            s.samples_x = 24;
+            s.rebuild();
+            s.wait_rebuild();
+            let (ab, bb) = (s.a.bounds(), s.b.bounds());
+            s.placement.scale = 0.1 * ab.diagonal() / bb.diagonal();
+            s.placement.translation =
+                Vec3::new(ab.centre().x, ab.centre().y, ab.max.z + 0.2 * ab.diagonal()) - bb.centre();
+            s.push = push;
+            s.set_physics(true);
+            let speed = 200.0 * ab.diagonal();
+            s.physics.as_mut().unwrap().velocity = Vec3::new(0.0, 0.0, -speed);
+            s.physics.as_mut().unwrap().damping = 0.0;
+            let z = |s: &Scene| s.placement.translation.z + bb.centre().z;
+            let mut lowest = f32::INFINITY;
+            for _ in 0..(0.5 / dt) as usize {
+                s.update(dt);
+                lowest = lowest.min(z(&s));
+            }
+            (lowest, ab.max.z + 0.5 * s.placement.scale * bb.size().z)
+        };
+        for dt in [1.0 / 20.0, 1.0 / 240.0] {
+            let (lowest, _) = through(Push::Penalty, dt);
+            assert!(lowest < slab.bounds().min.z, "the penalty lets the ball through at dt {dt}: {lowest}");
+            let (lowest, resting) = through(Push::Contacts, dt);
+            // The ball's centre never gets closer than its radius less a sliver.
+            assert!(
+                lowest > resting - 0.01 * slab.bounds().diagonal(),
+                "dt {dt}: centre at {lowest}, surface touch at {resting}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_distance_option_reports_witnesses_apart_and_contacts_crossing() {
+        let mut s = scene();
+        s.show_distance = true;
+        s.update(1.0 / 60.0);
+        let r = s.pair.clone().expect("a report every frame");
+        assert!(!r.intersecting && r.closest.distance > 0.0);
+        assert!(((r.closest.b - r.closest.a).length() as f64 - r.closest.distance).abs() < 1e-4);
+        // B's centre on the cube's +x face: crossing, with contacts.
+        let ab = s.a.bounds();
+        s.placement.translation = Vec3::new(ab.max.x, ab.centre().y, ab.centre().z) - s.b.bounds().centre();
+        s.update(1.0 / 60.0);
+        let r = s.pair.clone().unwrap();
+        assert!(r.intersecting && r.depth > 0.0 && !r.contacts.is_empty());
+        // B's points inside A leave it through the +x face; A's inside B (near B's centre) may
+        // leave B in any direction.
+        let on_b: Vec<_> = r.contacts.iter().filter(|c| c.on == geometry::collide::pair::Side::B).collect();
+        assert!(!on_b.is_empty() && on_b.iter().all(|c| c.normal.x > 0.99), "{:?}", r.contacts);
+        assert!(s.timings.distance > 0.0);
     }
 }

@@ -8,6 +8,8 @@
 //! method mesh|sdf|both
 //! smooth N          N smoothing steps now (and A's structures rebuilt for them)
 //! physics on|off    the physics mode
+//! push penalty|contacts   what pushes B in it: the SDF penalty or the meshes' contacts
+//! distance on|off   the pair's distance, depth and contacts every frame, drawn
 //! gravity on|off
 //! throw             send B at A (physics mode)
 //! slice z=0.5|off   the slice through A's grid, with VFF arrows
@@ -44,6 +46,10 @@ pub enum Step {
     Smooth(usize),
     /// The physics mode on or off.
     Physics(bool),
+    /// What pushes B in the physics mode.
+    Push(super::physics::Push),
+    /// The pair's distance, depth and contacts on or off.
+    Distance(bool),
     /// Gravity on or off.
     Gravity(bool),
     /// Send B at A.
@@ -117,6 +123,12 @@ impl Script {
                 "smooth" => Step::Smooth(arg.parse().map_err(|_| bad("smooth takes a count"))?),
                 "physics" => Step::Physics(onoff()?),
                 "gravity" => Step::Gravity(onoff()?),
+                "push" => Step::Push(match arg {
+                    "penalty" => super::physics::Push::Penalty,
+                    "contacts" => super::physics::Push::Contacts,
+                    _ => return Err(bad("push is penalty or contacts")),
+                }),
+                "distance" => Step::Distance(onoff()?),
                 "throw" => Step::Throw,
                 "slice" if arg == "off" => Step::Slice(None),
                 "slice" => Step::Slice(Some(arg.parse().map_err(|e: String| bad(&e))?)),
@@ -197,6 +209,8 @@ pub fn apply(step: &Step, scene: &mut Scene) {
         }
         Step::Physics(on) => scene.set_physics(*on),
         Step::Gravity(on) => scene.gravity = *on,
+        Step::Push(p) => scene.push = *p,
+        Step::Distance(on) => scene.show_distance = *on,
         Step::Throw => scene.throw_at_a(),
         Step::Slice(at) => {
             scene.slice = *at;
@@ -223,8 +237,11 @@ mod tests {
 
     #[test]
     fn parses_every_command_and_names_the_bad_line() {
-        let s = Script::parse("# demo\nmove 1,-2,3\nrotate 0,90,0\nscale 0.5\nmethod both\nsmooth 3\nphysics on\ngravity off\nthrow\nwait 10\nscreenshot a.png\nexit\n").unwrap();
-        assert_eq!(s.steps.len(), 11);
+        let s = Script::parse("# demo\nmove 1,-2,3\nrotate 0,90,0\nscale 0.5\nmethod both\nsmooth 3\nphysics on\ngravity off\nthrow\nwait 10\nscreenshot a.png\nexit\npush contacts\ndistance on\n").unwrap();
+        assert_eq!(s.steps.len(), 13);
+        assert_eq!(s.steps[11], Step::Push(super::super::physics::Push::Contacts));
+        assert_eq!(s.steps[12], Step::Distance(true));
+        assert!(Script::parse("push hard\n").unwrap_err().starts_with("line 1"));
         assert_eq!(s.steps[0], Step::Move(glam::Vec3::new(1.0, -2.0, 3.0)));
         assert_eq!(s.steps[8], Step::Wait(10));
         let n = Script::parse(
