@@ -10,6 +10,7 @@ mod plot;
 mod render;
 mod slice;
 mod ui;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

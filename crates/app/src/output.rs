@@ -1,7 +1,7 @@
 //! What every command shares: reading the input mesh, writing outputs atomically, the `--json`
 //! summary on stdout, timings and progress bars.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use geometry::Mesh;
 use geometry::io::{read_mesh, write_atomic};
 use std::io::IsTerminal;
@@ -52,6 +52,12 @@ pub fn load_mesh(path: &Path, input: Input, quiet: bool) -> Result<Mesh> {
         mesh = m;
     }
     Ok(mesh)
+}
+
+/// Reads and checks a model file, naming it in any error.
+pub fn load_model(path: &Path) -> Result<neural::model::Model> {
+    let bytes = geometry::io::read_file(path)?;
+    neural::model::Model::from_bytes(&bytes).with_context(|| format!("{}: cannot read the model", path.display()))
 }
 
 /// One warning line on stderr (unless `quiet`) naming what is degenerate in the mesh: zero-area

@@ -6,8 +6,9 @@
 use crate::output::{check_extension, load_mesh, write_output};
 use crate::render::{View, render};
 use crate::slice::SliceAt;
-use crate::ui::camera::Camera;
-use crate::ui::scene::{Method, Scene};
+use crate::view::camera::Camera;
+use crate::view::draw::{mesh_vertices, overlay, slice_plane, view_bounds};
+use crate::view::scene::{Method, Scene};
 use anyhow::{Result, bail};
 use compute::render::{MeshStyle, Renderer};
 use geometry::Adjacency;
@@ -101,7 +102,7 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     // The scene as the window holds it; without B, a point far away stands in (never drawn).
-    let b_or_dot = mesh_b.clone().unwrap_or_else(|| crate::ui::builtin("cube").expect("built in"));
+    let b_or_dot = mesh_b.clone().unwrap_or_else(|| crate::view::builtin::builtin("cube").expect("built in"));
     let mut scene = Scene::new(mesh_a.clone(), b_or_dot);
     scene.placement = placement;
     scene.samples_x = a.samples_x;
@@ -143,24 +144,20 @@ pub fn run(a: Args) -> Result<()> {
             .collect();
     }
     let mut r = Renderer::new(&ctx, None);
-    let a_gpu = r.upload(&crate::ui::mesh_vertices(&scene.a, &a_colors), &scene.a.triangles, MeshStyle::default());
+    let a_gpu = r.upload(&mesh_vertices(&scene.a, &a_colors), &scene.a.triangles, MeshStyle::default());
     let b_model = glam::Mat4::from(scene.placement.transform(scene.b.bounds().centre()).forward);
     let b_gpu = mesh_b.as_ref().map(|b| {
-        r.upload(
-            &crate::ui::mesh_vertices(b, &b_colors),
-            &b.triangles,
-            MeshStyle { model: b_model, ..Default::default() },
-        )
+        r.upload(&mesh_vertices(b, &b_colors), &b.triangles, MeshStyle { model: b_model, ..Default::default() })
     });
     let slice_gpu = match (a.slice, &scene.built) {
         (Some(at), Some(built)) => {
-            let (v, t) = crate::ui::slice_plane(built.sdf.grid(), at);
+            let (v, t) = slice_plane(built.sdf.grid(), at);
             Some(r.upload(&v, &t, MeshStyle { unlit: true, ..Default::default() }))
         }
         _ => None,
     };
-    let overlay = crate::ui::overlay(&scene, 0.15, a.arrows, a.arrows);
-    let bounds = if mesh_b.is_some() { crate::ui::view_bounds(&scene) } else { mesh_a.bounds() };
+    let overlay = overlay(&scene, 0.15, a.arrows, a.arrows);
+    let bounds = if mesh_b.is_some() { view_bounds(&scene) } else { mesh_a.bounds() };
     let aspect = w as f32 / h as f32;
     let camera = Camera::fit(&bounds, a.yaw.to_radians(), a.pitch.to_radians(), aspect);
     let meshes: Vec<&compute::render::GpuMesh> =

@@ -3,7 +3,9 @@
 //! against it (SPEC).
 
 use crate::backend::{Backend, Choice};
-use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_mesh_output, write_output};
+use crate::output::{
+    check_extension, emit_json, load_mesh, load_model, ms_since, progress, write_mesh_output, write_output,
+};
 use anyhow::{Context, Result, anyhow, bail};
 use compute::siren::GpuSiren;
 use geometry::grid::marching_cubes;
@@ -19,7 +21,7 @@ use neural::trajectory::{Mode, Test, compare, run, swept_bounds};
 use neural::{LossTerms, NormalizedCloud, Siren, SirenConfig, TrainOptions, Trainer};
 use serde_json::json;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(clap::Subcommand)]
@@ -193,12 +195,6 @@ pub fn run_command(c: Command) -> Result<()> {
         Command::Eval(a) => eval(a),
         Command::Trajectory(a) => trajectory(a),
     }
-}
-
-/// Reads and checks a model file, naming it in any error.
-pub fn load_model(path: &Path) -> Result<Model> {
-    let bytes = read_file(path)?;
-    Model::from_bytes(&bytes).with_context(|| format!("{}: cannot read the model", path.display()))
 }
 
 fn train(a: TrainArgs) -> Result<()> {

@@ -4,21 +4,20 @@
 //! 3D arrows; A can be smoothed frame by frame while its distance structures are rebuilt in the
 //! background; a physics mode lets the penalty push B. `--script` drives it for demos and tests.
 
-pub mod camera;
-pub mod physics;
-pub mod scene;
 pub mod script;
 pub mod siren_panel;
 
+use crate::view::builtin::{builtin, builtin_radius};
+use crate::view::camera::Camera;
+use crate::view::draw::{mesh_vertices, overlay, slice_plane, view_bounds};
+use crate::view::physics::Push;
+use crate::view::scene::{Method, Scene};
 use anyhow::{Result, anyhow};
-use camera::Camera;
-use compute::render::{Arrow, GpuMesh, LineVertex, MeshStyle, MeshVertex, Overlay, Renderer};
+use compute::render::{GpuMesh, MeshStyle, Overlay, Renderer};
 use geometry::Mesh;
-use geometry::io::{Format, parse_mesh, read_mesh};
+use geometry::io::read_mesh;
 use geometry::smooth::taubin::Mode;
 use glam::{Mat4, Vec2, Vec3};
-use physics::Push;
-use scene::{Method, Scene};
 use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -43,38 +42,6 @@ pub struct Args {
     /// Close the window when the script or the frames are done.
     #[arg(long)]
     pub exit: bool,
-}
-
-/// The built-in shapes, so the window opens from any folder.
-const ARMADILLO: &[u8] = include_bytes!("../../../../assets/armadillo.off");
-const SPHERE: &[u8] = include_bytes!("../../../../assets/sphere_642.obj");
-const CUBE: &[u8] = include_bytes!("../../../../assets/cube.off");
-const SUZANNE: &[u8] = include_bytes!("../../../../assets/suzanne.obj");
-
-/// The built-in sphere's box centre and the largest distance of a vertex from it (to scale it
-/// to a radius); `None` for other names.
-pub fn builtin_radius(name: &str) -> Option<(glam::Vec3, f32)> {
-    static RADIUS: std::sync::OnceLock<Option<(glam::Vec3, f32)>> = std::sync::OnceLock::new();
-    if name != "sphere" {
-        return None;
-    }
-    *RADIUS.get_or_init(|| {
-        let m = builtin("sphere")?;
-        let c = m.bounds().centre();
-        Some((c, m.positions.iter().map(|p| p.distance(c)).fold(0.0, f32::max)))
-    })
-}
-
-/// A built-in shape by name: armadillo, sphere, cube or suzanne.
-pub fn builtin(name: &str) -> Option<Mesh> {
-    let (bytes, format) = match name {
-        "armadillo" => (ARMADILLO, Format::Off),
-        "sphere" => (SPHERE, Format::Obj),
-        "cube" => (CUBE, Format::Off),
-        "suzanne" => (SUZANNE, Format::Obj),
-        _ => return None,
-    };
-    parse_mesh(bytes, format).ok()
 }
 
 /// Opens the window and runs until it is closed (or the script says exit).
@@ -478,8 +445,10 @@ impl ViewApp {
         let d = response.drag_delta();
         let delta = Vec2::new(d.x, d.y);
         let (right, up) = self.camera.right_up();
-        let upp = self.camera.units_per_pixel(height);
         let shift = ui.input(|i| i.modifiers.shift);
+        let b_centre = self.scene.b.bounds().centre() + self.scene.placement.translation;
+        // A drag moves B by what keeps its centre under the cursor.
+        let upp = self.camera.units_per_pixel_at(b_centre, height);
         if response.drag_started_by(egui::PointerButton::Primary) {
             self.dragging_b = response.interact_pointer_pos().is_some_and(|p| {
                 let r = response.rect;
@@ -487,6 +456,13 @@ impl ViewApp {
                 let (o, d) = self.camera.ray(ndc, r.width() / r.height().max(1.0));
                 self.scene.pick_b(o, d)
             });
+            let moving_b = self.drag == DragMode::MoveB || (self.dragging_b && self.drag == DragMode::Orbit);
+            if moving_b && !shift {
+                // B goes to A's depth along its line of sight (it stays where it is on the
+                // screen), so that dragging it onto A on the screen brings it to A.
+                let to = self.camera.onto_depth_of(b_centre, self.scene.a.bounds().centre());
+                self.scene.placement.translation += to - b_centre;
+            }
         }
         if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
             self.camera.pan(delta, height);
@@ -508,31 +484,24 @@ impl ViewApp {
             let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
             self.camera.zoom((-scroll * 0.002).exp() / zoom);
         }
-        // The keyboard moves B: arrows in the view plane, page up / down along the view axis.
+        // The keyboard moves B a step per press (held keys repeat at the system's rate, whatever
+        // the frame rate): arrows in the view plane, page up / down along the view axis.
         let step = 0.01 * self.scene.a_original.bounds().diagonal();
-        ui.input(|i| {
-            let k = |key| i.key_down(key);
-            let mut m = Vec3::ZERO;
-            if k(egui::Key::ArrowLeft) {
-                m -= right;
-            }
-            if k(egui::Key::ArrowRight) {
-                m += right;
-            }
-            if k(egui::Key::ArrowUp) {
-                m += up;
-            }
-            if k(egui::Key::ArrowDown) {
-                m -= up;
-            }
-            if k(egui::Key::PageUp) {
-                m += (self.camera.target - self.camera.eye()).normalize();
-            }
-            if k(egui::Key::PageDown) {
-                m -= (self.camera.target - self.camera.eye()).normalize();
-            }
-            self.scene.placement.translation += m * step;
+        let forward = (self.camera.target - self.camera.eye()).normalize();
+        let moved = ui.input(|i| {
+            [
+                (egui::Key::ArrowLeft, -right),
+                (egui::Key::ArrowRight, right),
+                (egui::Key::ArrowUp, up),
+                (egui::Key::ArrowDown, -up),
+                (egui::Key::PageUp, forward),
+                (egui::Key::PageDown, -forward),
+            ]
+            .into_iter()
+            .map(|(key, dir)| dir * i.num_presses(key) as f32)
+            .sum::<Vec3>()
         });
+        self.scene.placement.translation += moved * step;
     }
 
     /// Draws the scene into the renderer's target and shows it.
@@ -801,85 +770,6 @@ impl eframe::App for ViewApp {
     }
 }
 
-/// The ground grid under A, the axes at its box's corner, and the arrows: per-vertex penalty
-/// forces (red, the longest `arrow_scale` of A's diagonal), the total at B's centre (blue), and
-/// the VFF on the slice (green) when the scene shows it.
-pub fn overlay(scene: &Scene, arrow_scale: f32, show_forces: bool, show_total: bool) -> Overlay {
-    let ab = scene.a_original.bounds();
-    let mut lines = ground_grid(&ab);
-    let diag = ab.diagonal();
-    let mut arrows = Vec::new();
-    let c = &scene.sdf_contact;
-    let largest = c.forces.iter().map(|f| f.length()).fold(0.0f32, f32::max);
-    if largest > 0.0 {
-        let scale = arrow_scale * diag / largest;
-        let width = 0.0025 * diag;
-        if show_forces {
-            let world = scene.b_world();
-            for (&i, f) in c.b_in_a.iter().zip(&c.forces) {
-                let p = world[i as usize];
-                arrows.push(Arrow {
-                    start: p.to_array(),
-                    end: (p + *f * scale).to_array(),
-                    color: [0.85, 0.15, 0.1, 1.0],
-                    width,
-                });
-            }
-        }
-        if show_total && c.total.length() > 0.0 {
-            let end = c.point + c.total.normalize() * arrow_scale * diag * 2.0;
-            arrows.push(Arrow {
-                start: c.point.to_array(),
-                end: end.to_array(),
-                color: [0.1, 0.2, 0.85, 1.0],
-                width: 2.5 * width,
-            });
-        }
-    }
-    if let (Some(at), true, Some(b)) = (scene.slice, scene.show_vff, &scene.built) {
-        arrows.extend(vff_arrows(b.sdf.grid(), at));
-    }
-    if let Some(r) = scene.pair.as_ref().filter(|_| scene.show_distance) {
-        pair_overlay(r, diag, &mut lines, &mut arrows);
-    }
-    let o = ab.min;
-    for (d, col) in
-        [(Vec3::X, [0.9, 0.45, 0.45, 1.0]), (Vec3::Y, [0.1, 0.6, 0.1, 1.0]), (Vec3::Z, [0.1, 0.2, 0.8, 1.0])]
-    {
-        lines.push(LineVertex { position: o.to_array(), color: col });
-        lines.push(LineVertex { position: (o + d * 0.25 * diag).to_array(), color: col });
-    }
-    Overlay { lines, arrows }
-}
-
-/// The pair's answer drawn: apart, the witness segment (yellow) between the closest points;
-/// crossing, each contact's normal as an arrow of its depth (orange, at least a hundredth of
-/// A's diagonal so shallow ones show) and the deepest one wider (magenta).
-fn pair_overlay(
-    r: &geometry::collide::pair::PairReport,
-    diag: f32,
-    lines: &mut Vec<LineVertex>,
-    arrows: &mut Vec<Arrow>,
-) {
-    if !r.intersecting {
-        let yellow = [0.95, 0.85, 0.1, 1.0];
-        lines.push(LineVertex { position: r.closest.a.to_array(), color: yellow });
-        lines.push(LineVertex { position: r.closest.b.to_array(), color: yellow });
-        return;
-    }
-    let width = 0.003 * diag;
-    for (i, c) in r.contacts.iter().enumerate() {
-        let length = c.depth.max(0.01 * diag);
-        let deepest = i == 0;
-        arrows.push(Arrow {
-            start: c.point.to_array(),
-            end: (c.point + c.normal * length).to_array(),
-            color: if deepest { [0.85, 0.1, 0.85, 1.0] } else { [0.95, 0.5, 0.1, 1.0] },
-            width: if deepest { 2.0 * width } else { width },
-        });
-    }
-}
-
 /// What the meshes' uploaded vertices were made from.
 #[derive(Debug, Clone, PartialEq)]
 struct DrawKey {
@@ -904,134 +794,6 @@ impl SliceKey {
     fn new(version: u64, build_ms: f64, at: crate::slice::SliceAt, vff: bool) -> SliceKey {
         SliceKey { version, build_ms: build_ms.to_bits(), axis: at.axis, t: (at.t * 1e4) as u32, vff }
     }
-}
-
-/// The grid samples of a slice as a lattice of unlit triangles coloured by φ.
-pub fn slice_plane(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> (Vec<MeshVertex>, Vec<[u32; 3]>) {
-    let (layer, u_ax, v_ax, nu, nv) = slice_axes(g, at);
-    let ijk = |u: u32, v: u32| {
-        let mut c = [0u32; 3];
-        c[at.axis] = layer;
-        c[u_ax] = u;
-        c[v_ax] = v;
-        c
-    };
-    let (mut max_out, mut max_in) = (1e-30f32, 1e-30f32);
-    let mut verts = Vec::with_capacity((nu * nv) as usize);
-    for v in 0..nv {
-        for u in 0..nu {
-            let c = ijk(u, v);
-            let x = g.values[g.spec.index(c[0], c[1], c[2])];
-            if x >= 0.0 { max_out = max_out.max(x) } else { max_in = max_in.max(-x) }
-        }
-    }
-    for v in 0..nv {
-        for u in 0..nu {
-            let c = ijk(u, v);
-            let x = g.values[g.spec.index(c[0], c[1], c[2])];
-            let col = crate::slice::phi_color(x, max_out, max_in).map(|k| k as f32 / 255.0);
-            verts.push(MeshVertex {
-                position: g.spec.point(c[0], c[1], c[2]).to_array(),
-                normal: [0.0; 3],
-                color: [col[0], col[1], col[2], 0.85],
-            });
-        }
-    }
-    let mut tris = Vec::new();
-    for v in 0..nv.saturating_sub(1) {
-        for u in 0..nu.saturating_sub(1) {
-            let i = v * nu + u;
-            tris.push([i, i + 1, i + nu + 1]);
-            tris.push([i, i + nu + 1, i + nu]);
-        }
-    }
-    (verts, tris)
-}
-
-/// The slice's layer index, its in-plane axes and their sample counts.
-fn slice_axes(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> (u32, usize, usize, u32, u32) {
-    let d = g.spec.dims.to_array();
-    let layer = ((d[at.axis] - 1) as f32 * at.t).round() as u32;
-    let (u_ax, v_ax) = match at.axis {
-        0 => (1, 2),
-        1 => (0, 2),
-        _ => (0, 1),
-    };
-    (layer, u_ax, v_ax, d[u_ax], d[v_ax])
-}
-
-/// The VFF on every few inside samples of the slice, as green arrows of a few samples' length.
-fn vff_arrows(g: &geometry::SdfGrid, at: crate::slice::SliceAt) -> Vec<Arrow> {
-    let Some(vff) = &g.vff else { return Vec::new() };
-    let (layer, u_ax, v_ax, nu, nv) = slice_axes(g, at);
-    let step = (nu.max(nv) / 24).max(1);
-    let h = g.spec.spacing;
-    let mut out = Vec::new();
-    for u in (0..nu).step_by(step as usize) {
-        for v in (0..nv).step_by(step as usize) {
-            let mut c = [0u32; 3];
-            c[at.axis] = layer;
-            c[u_ax] = u;
-            c[v_ax] = v;
-            let idx = g.spec.index(c[0], c[1], c[2]);
-            if g.values[idx] >= 0.0 {
-                continue;
-            }
-            let p = g.spec.point(c[0], c[1], c[2]);
-            let end = p + vff[idx] * (step as f32 * h * 0.8);
-            out.push(Arrow {
-                start: p.to_array(),
-                end: end.to_array(),
-                color: [0.1, 0.65, 0.2, 1.0],
-                width: 0.12 * h * step as f32,
-            });
-        }
-    }
-    out
-}
-
-/// A and B's box together, for fitting the camera.
-pub fn view_bounds(s: &Scene) -> geometry::Bounds {
-    let ab = s.a_original.bounds();
-    s.b_world().iter().fold(ab, |b, p| b.grow(*p))
-}
-
-/// Area-weighted vertex normals and the given colours.
-pub fn mesh_vertices(m: &Mesh, colors: &[[f32; 4]]) -> Vec<MeshVertex> {
-    let mut n = vec![Vec3::ZERO; m.vertex_count()];
-    for t in 0..m.triangle_count() {
-        let [a, b, c] = m.corners(t);
-        let f = (b - a).cross(c - a);
-        for &i in &m.triangles[t] {
-            n[i as usize] += f;
-        }
-    }
-    m.positions
-        .iter()
-        .zip(&n)
-        .zip(colors)
-        .map(|((p, n), c)| MeshVertex { position: p.to_array(), normal: n.normalize_or_zero().to_array(), color: *c })
-        .collect()
-}
-
-/// A ground grid under `b` (at its lowest y), ten cells a side over twice its footprint.
-pub fn ground_grid(b: &geometry::Bounds) -> Vec<LineVertex> {
-    let c = b.centre();
-    let half = b.size().x.max(b.size().z);
-    let y = b.min.y;
-    let color = [0.55, 0.57, 0.6, 1.0];
-    let mut v = Vec::new();
-    for k in 0..=10 {
-        let t = -half + 2.0 * half * k as f32 / 10.0;
-        for (p, q) in [
-            (Vec3::new(c.x + t, y, c.z - half), Vec3::new(c.x + t, y, c.z + half)),
-            (Vec3::new(c.x - half, y, c.z + t), Vec3::new(c.x + half, y, c.z + t)),
-        ] {
-            v.push(LineVertex { position: p.to_array(), color });
-            v.push(LineVertex { position: q.to_array(), color });
-        }
-    }
-    v
 }
 
 fn save_png(path: &std::path::Path, img: &egui::ColorImage) -> Result<()> {
@@ -1119,6 +881,13 @@ mod tests {
         assert!(red(&touching) > 100, "{} arrow pixels while touching", red(&touching));
         let first = touching.get_pixel(touching.width() * 2 / 3, touching.height() / 2);
         assert!(touching.pixels().filter(|p| *p != first).count() > touching.len() / 40, "a non-uniform view");
+        // A tap of an arrow key moves B by one step, however many frames follow.
+        let before = h.state().scene.placement.translation;
+        h.key_press(egui::Key::ArrowRight);
+        h.run_steps(3);
+        let step = 0.01 * h.state().scene.a_original.bounds().diagonal();
+        let moved = (h.state().scene.placement.translation - before).length();
+        assert!((moved - step).abs() < 1e-3 * step, "moved {moved}, a step is {step}");
         // The k slider and the physics checkbox, found by their labels.
         h.get_by_role_and_label(egui::accesskit::Role::Slider, "k").set_value_accesskit(5.0);
         h.run_steps(1);

@@ -27,7 +27,8 @@
 //! exit
 //! ```
 
-use super::scene::{Method, Scene};
+use crate::view::physics::Push;
+use crate::view::scene::{Method, Scene};
 use std::collections::VecDeque;
 use std::path::PathBuf;
 
@@ -47,7 +48,7 @@ pub enum Step {
     /// The physics mode on or off.
     Physics(bool),
     /// What pushes B in the physics mode.
-    Push(super::physics::Push),
+    Push(Push),
     /// The pair's distance, depth and contacts on or off.
     Distance(bool),
     /// Gravity on or off.
@@ -124,8 +125,8 @@ impl Script {
                 "physics" => Step::Physics(onoff()?),
                 "gravity" => Step::Gravity(onoff()?),
                 "push" => Step::Push(match arg {
-                    "penalty" => super::physics::Push::Penalty,
-                    "contacts" => super::physics::Push::Contacts,
+                    "penalty" => Push::Penalty,
+                    "contacts" => Push::Contacts,
                     _ => return Err(bad("push is penalty or contacts")),
                 }),
                 "distance" => Step::Distance(onoff()?),
@@ -239,7 +240,7 @@ mod tests {
     fn parses_every_command_and_names_the_bad_line() {
         let s = Script::parse("# demo\nmove 1,-2,3\nrotate 0,90,0\nscale 0.5\nmethod both\nsmooth 3\nphysics on\ngravity off\nthrow\nwait 10\nscreenshot a.png\nexit\npush contacts\ndistance on\n").unwrap();
         assert_eq!(s.steps.len(), 13);
-        assert_eq!(s.steps[11], Step::Push(super::super::physics::Push::Contacts));
+        assert_eq!(s.steps[11], Step::Push(Push::Contacts));
         assert_eq!(s.steps[12], Step::Distance(true));
         assert!(Script::parse("push hard\n").unwrap_err().starts_with("line 1"));
         assert_eq!(s.steps[0], Step::Move(glam::Vec3::new(1.0, -2.0, 3.0)));

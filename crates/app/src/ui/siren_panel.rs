@@ -169,7 +169,7 @@ impl Neural {
 
     /// Loads a MODEL file and reconstructs it in the background.
     pub fn load(&mut self, path: &std::path::Path) {
-        match crate::cmd::siren::load_model(path) {
+        match crate::output::load_model(path) {
             Ok(m) => {
                 self.stop();
                 let field = Arc::new(NeuralField { net: m.net, normalization: m.header.normalization });

@@ -470,8 +470,8 @@ mod tests {
     use super::*;
 
     fn scene() -> Scene {
-        let a = super::super::builtin("cube").unwrap();
-        let b = super::super::builtin("sphere").unwrap();
+        let a = crate::view::builtin::builtin("cube").unwrap();
+        let b = crate::view::builtin::builtin("sphere").unwrap();
         let mut s = Scene::new(a, b);
         s.samples_x = 24;
         s.rebuild();
@@ -534,7 +534,7 @@ mod tests {
     #[test]
     fn picking_b_through_the_camera() {
         let s = scene();
-        let cam = super::super::camera::Camera::fit(&s.a.bounds().grow(s.b_world()[0]), 0.4, 0.3, 1.5);
+        let cam = crate::view::camera::Camera::fit(&s.a.bounds().grow(s.b_world()[0]), 0.4, 0.3, 1.5);
         let centre = s.b.bounds().centre() + s.placement.translation;
         let ndc = cam.view_proj(1.5).project_point3(centre).truncate();
         let (o, d) = cam.ray(ndc, 1.5);
@@ -589,12 +589,12 @@ mod tests {
     /// it through; the contacts stop it on the near side at both frame rates.
     #[test]
     fn contacts_with_the_time_of_impact_do_not_tunnel() {
-        let mut slab = super::super::builtin("cube").unwrap();
+        let mut slab = crate::view::builtin::builtin("cube").unwrap();
         for p in &mut slab.positions {
             p.z *= 0.02;
         }
         let through = |push: Push, dt: f32| {
-            let mut s = Scene::new(slab.clone(), super::super::builtin("sphere").unwrap());
+            let mut s = Scene::new(slab.clone(), crate::view::builtin::builtin("sphere").unwrap());
             s.samples_x = 24;
             s.rebuild();
             s.wait_rebuild();

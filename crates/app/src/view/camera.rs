@@ -78,6 +78,26 @@ impl Camera {
         2.0 * self.distance * (FOV_Y * 0.5).tan() / height.max(1.0)
     }
 
+    /// World units per pixel at `p`'s depth (along the view axis) in a view `height` pixels tall:
+    /// what a drag moves a point there by to keep it under the cursor.
+    pub fn units_per_pixel_at(&self, p: Vec3, height: f32) -> f32 {
+        let forward = (self.target - self.eye()).normalize();
+        let depth = (p - self.eye()).dot(forward).max(1e-6 * self.distance);
+        2.0 * depth * (FOV_Y * 0.5).tan() / height.max(1.0)
+    }
+
+    /// `p` moved along the ray from the eye onto the plane through `through` facing the camera:
+    /// it keeps its place on the screen and takes `through`'s depth (where a dragged mesh goes
+    /// so that dragging it onto another on the screen brings it to that one).
+    pub fn onto_depth_of(&self, p: Vec3, through: Vec3) -> Vec3 {
+        let (eye, forward) = (self.eye(), (self.target - self.eye()).normalize());
+        let (want, now) = ((through - eye).dot(forward), (p - eye).dot(forward));
+        if want <= 0.0 || now <= 0.0 {
+            return p;
+        }
+        eye + (p - eye) * (want / now)
+    }
+
     /// Moves the target so that what is under the cursor at the target's depth follows a drag of
     /// `delta` pixels (x right, y down) in a view `height` pixels tall.
     pub fn pan(&mut self, delta: Vec2, height: f32) {
@@ -181,5 +201,21 @@ mod tests {
         assert!((c.distance - d * 0.5).abs() < 1e-4 * d);
         c.zoom(f32::NAN);
         assert!(c.distance.is_finite());
+    }
+
+    #[test]
+    fn a_point_taken_to_another_depth_stays_under_the_cursor() {
+        let c = Camera::fit(&bounds(), 0.6, 0.3, 1.0);
+        let m = c.view_proj(1.0);
+        let (p, through) = (c.target + Vec3::new(0.7, -0.2, 1.5), c.target + Vec3::new(-0.3, 0.1, -0.4));
+        let q = c.onto_depth_of(p, through);
+        let (sp, sq) = (m.project_point3(p), m.project_point3(q));
+        assert!((sp.truncate() - sq.truncate()).length() < 1e-5, "{sp} vs {sq}");
+        let forward = (c.target - c.eye()).normalize();
+        assert!(((q - through).dot(forward)).abs() < 1e-5);
+        // At the target's depth the scale is the camera's; twice as far, twice as large.
+        assert!((c.units_per_pixel_at(c.target, 400.0) - c.units_per_pixel(400.0)).abs() < 1e-6);
+        let far = c.eye() + (c.target - c.eye()) * 2.0;
+        assert!((c.units_per_pixel_at(far, 400.0) - 2.0 * c.units_per_pixel(400.0)).abs() < 1e-5);
     }
 }
