@@ -1,5 +1,15 @@
 //! `levelsets`: command-line tools for level sets of triangle meshes (see SPEC.md).
 //! Exit codes: 0 success, 1 bad input, 2 usage error (clap's own).
+//!
+//! # Map
+//! | module | what it holds |
+//! |---|---|
+//! | `cmd` | one subcommand a file: its flags, its checks and its output (SPEC's records) |
+//! | `output` | what the commands share: reading meshes and models, placement flags, JSON, progress, writing files atomically |
+//! | `memory`, `cache`, `backend` | the memory guard, the on-disk grid cache, the CPU / GPU choice |
+//! | `view` | the view without a window: scene, camera, physics, built-in shapes, what is drawn |
+//! | `ui` | the window (eframe): panels, input, scripts, screenshots; over `view` |
+//! | `render`, `slice`, `plot` | software pictures: meshes, grid slices, loss curves |
 
 mod backend;
 mod cache;

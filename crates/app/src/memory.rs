@@ -1,6 +1,6 @@
 //! The memory guard of the grid commands: a grid's size is checked before anything is allocated.
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use geometry::GridSpec;
 
 /// Refuses a grid whose `need` bytes exceed the limit: `max_memory` ("4G", "512M", a byte
@@ -18,18 +18,9 @@ pub fn check_grid(spec: &GridSpec, need: u128, max_memory: Option<&str>) -> Resu
 
 /// Refuses work described by `what` whose `need` bytes exceed the limit (see [`check_grid`]).
 pub fn check_bytes(what: &str, need: u128, max_memory: Option<&str>) -> Result<()> {
-    let limit = match max_memory {
-        Some(s) => parse_bytes(s).map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?,
-        None => geometry::grid::spec::physical_memory() / 4,
-    };
-    if need > limit as u128 {
-        bail!(
-            "{what} needs about {} but the limit is {} (a quarter of physical memory unless --max-memory says otherwise)",
-            human(need),
-            human(limit as u128)
-        );
-    }
-    Ok(())
+    let max = max_memory.map(parse_bytes).transpose().map_err(|e| anyhow::anyhow!("--max-memory: {e}"))?;
+    geometry::grid::spec::check_memory(need, max)
+        .map_err(|e| anyhow::anyhow!("{what} {e} (a quarter of physical memory unless --max-memory says otherwise)"))
 }
 
 /// The grid over `bounds` by SPEC's rule, its errors named by the flags that set them.
@@ -58,9 +49,4 @@ pub fn parse_bytes(s: &str) -> Result<u64, String> {
         return Err(format!("'{s}' is not a positive size"));
     }
     Ok((v * mul as f64) as u64)
-}
-
-fn human(b: u128) -> String {
-    let g = b as f64 / (1u64 << 30) as f64;
-    if g >= 1.0 { format!("{g:.2} GiB") } else { format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64) }
 }

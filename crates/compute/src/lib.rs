@@ -4,6 +4,17 @@
 //!
 //! One [`GpuContext`] holds the device and queue; every pass is built once from it and then only
 //! writes buffers and records dispatches, so the window can share its device.
+//!
+//! # Map, with the CPU reference each mirrors
+//! | module | what it runs | CPU reference |
+//! |---|---|---|
+//! | [`context`] | the device and queue, headless or a window's; the adapter policy | — |
+//! | [`shaders`] | the WGSL sources, with the constants generated from the CPU code | — |
+//! | [`bake`] | the exact SDF grid (and VFF) per sample, in slabs | `geometry::grid::bake` |
+//! | [`collide`] | B moved, φ and the VFF looked up in A's grid, flags, forces, reductions | `geometry::collide::sdf` |
+//! | [`taubin`] | Taubin passes over the CSR one-ring | `geometry::smooth::taubin` |
+//! | [`siren`] | SIREN queries and training steps | `neural::pass`, `neural::train` |
+//! | [`render`] | the 3D view: lit meshes, lines and instanced arrows, offscreen | — |
 
 #![warn(missing_docs)]
 

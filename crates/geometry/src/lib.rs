@@ -17,7 +17,7 @@
 //! | [`occupancy`] | inside/outside/surface cells: build, cells, per-cell local decisions, clipping, clearance |
 //! | [`distance`] | [`MeshDistance`]: exact signed distance and containment at one point or many |
 //! | [`grid`] | [`GridSpec`], cell lookup, [`SdfGrid`], the exact bake, the corner table |
-//! | [`collide`] | contact of two meshes by the meshes and by A's SDF, penalty forces, B's [`Placement`] |
+//! | [`collide`] | contact of two meshes by the meshes and by A's SDF, penalty forces, B's [`Placement`], the pair's distance, depth, contacts and time of impact, the JSON records |
 //! | [`baseline`] | the study's nearest-vertex SDF and inverse-distance weights, kept as references |
 
 #![warn(missing_docs)]

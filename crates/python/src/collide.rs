@@ -29,7 +29,8 @@ fn check_k(k: f32) -> PyResult<()> {
     if k.is_finite() { Ok(()) } else { Err(PyValueError::new_err("k: must be a finite number")) }
 }
 
-fn ms_since(t: Instant) -> f64 {
+/// Milliseconds since `t`.
+pub(crate) fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 

@@ -205,15 +205,11 @@ impl PySdfGrid {
 /// Refuses work needing more than `max_memory` bytes (default a quarter of physical memory)
 /// before anything is allocated, as the CLI's `--max-memory` does.
 pub fn check_memory(need: u128, max_memory: Option<u64>, what: &str) -> PyResult<()> {
-    let limit = max_memory.unwrap_or_else(|| geometry::grid::spec::physical_memory() / 4);
-    if need > limit as u128 {
-        return Err(pyo3::exceptions::PyMemoryError::new_err(format!(
-            "{what} needs about {:.2} GiB but max_memory is {:.2} GiB (default a quarter of physical memory)",
-            need as f64 / (1u64 << 30) as f64,
-            limit as f64 / (1u64 << 30) as f64
-        )));
-    }
-    Ok(())
+    geometry::grid::spec::check_memory(need, max_memory).map_err(|e| {
+        pyo3::exceptions::PyMemoryError::new_err(format!(
+            "{what} {e} (max_memory; default a quarter of physical memory)"
+        ))
+    })
 }
 
 /// Bakes the exact signed distance grid of ``mesh`` on its box padded by ``padding`` mesh units on

@@ -1,6 +1,17 @@
 //! The `levelsets._levelsets` extension module: levelsets' geometry crate for Python, numpy in
 //! and out. It wraps; the computing is the geometry crate's, so every value equals the CLI's.
 //! Long calls release the GIL and run on all cores (rayon; `RAYON_NUM_THREADS` caps them).
+//!
+//! # Map
+//! | module | Python names |
+//! |---|---|
+//! | `mesh` | `Mesh` (load, build from arrays, save, info) |
+//! | `distance` | `MeshDistance`, `SdfGrid`, `sdf_grid`; the memory guard and sign names |
+//! | `collide` | `MeshCollider`, `SdfCollider`; the placement's checks |
+//! | `pair` | `MeshPair`, `mesh_distance` |
+//! | `smooth` | `diffcoords`, `smooth` |
+//! | `samples` | `sample_points`, `sample_sdf` |
+//! | `arrays` | numpy in and out, JSON records to dicts |
 
 mod arrays;
 mod collide;

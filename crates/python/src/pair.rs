@@ -3,7 +3,7 @@
 //! the solids overlap: the dict `distance --json` prints.
 
 use crate::arrays::json_to_py;
-use crate::collide::placement;
+use crate::collide::{ms_since, placement};
 use crate::distance::sign_method;
 use crate::mesh::PyMesh;
 use geometry::Placement;
@@ -14,10 +14,6 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde_json::{Value, json};
 use std::time::Instant;
-
-fn ms_since(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
-}
 
 fn check_sweep(sweep: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
     let sweep = sweep.map(Vec3::from);

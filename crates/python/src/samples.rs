@@ -54,7 +54,7 @@ pub fn sample_sdf<'py>(
     let normalize: Normalize = normalize.parse().map_err(|e| PyValueError::new_err(format!("normalize: {e}")))?;
     let o = SampleOptions { n, near, sigmas: [sigma.0, sigma.1], normalize, seed, closest };
     o.check().map_err(|e| PyValueError::new_err(e.replacen(' ', ": ", 1)))?;
-    check_memory(n as u128 * if closest { 48 } else { 24 }, None, "the samples")?;
+    check_memory(o.bytes_needed(), None, "the samples")?;
     let m = mesh.mesh();
     let (d, scale, offset) = py.detach(|| {
         let r = sample(m, &o);

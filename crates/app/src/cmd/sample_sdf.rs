@@ -66,8 +66,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     // The options as the CLI spells them: -n, --near, --sigma.
     o.check().map_err(|e| anyhow::anyhow!("{}{e}", if e.starts_with("n ") { "-" } else { "--" }))?;
-    let per = if a.closest { 16 + 24 + 8 } else { 16 + 8 };
-    crate::memory::check_bytes(&format!("{} samples", a.n), a.n as u128 * per, a.max_memory.as_deref())?;
+    crate::memory::check_bytes(&format!("{} samples", a.n), o.bytes_needed(), a.max_memory.as_deref())?;
     let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let t0 = Instant::now();
     let r = sample_sdf(&mesh, &o);

@@ -63,6 +63,13 @@ impl Default for SampleOptions {
 }
 
 impl SampleOptions {
+    /// Bytes the samples take while they are made: per point its (x, y, z, φ) and its index,
+    /// and with `closest` its closest point too.
+    pub fn bytes_needed(&self) -> u128 {
+        let per: u128 = if self.closest { 16 + 24 + 8 } else { 16 + 8 };
+        self.n as u128 * per
+    }
+
     /// Checks the options: at least one point, `near` a fraction in [0, 1], two finite
     /// non-negative standard deviations. The message names the option as the CLI spells it.
     pub fn check(&self) -> Result<(), String> {

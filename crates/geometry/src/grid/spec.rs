@@ -118,6 +118,32 @@ impl GridSpec {
     }
 }
 
+/// Work refused before anything is allocated: what it would need and the limit, in bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MemoryRefusal {
+    /// Bytes the work would need.
+    pub need: u128,
+    /// The limit it exceeds.
+    pub limit: u64,
+}
+
+impl std::fmt::Display for MemoryRefusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let human = |b: u128| {
+            let g = b as f64 / (1u64 << 30) as f64;
+            if g >= 1.0 { format!("{g:.2} GiB") } else { format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64) }
+        };
+        write!(f, "needs about {} but the limit is {}", human(self.need), human(self.limit as u128))
+    }
+}
+
+/// Refuses `need` bytes above `max` (default: a quarter of [`physical_memory`]): the guard the
+/// CLI's `--max-memory` and the Python module's `max_memory` share.
+pub fn check_memory(need: u128, max: Option<u64>) -> Result<(), MemoryRefusal> {
+    let limit = max.unwrap_or_else(|| physical_memory() / 4);
+    if need > limit as u128 { Err(MemoryRefusal { need, limit }) } else { Ok(()) }
+}
+
 /// MemTotal from /proc/meminfo in bytes, or 8 GiB when it cannot be read: the base of the
 /// default memory limit (a quarter of it) that the grid commands and bindings check a grid's
 /// [`GridSpec::bytes_needed`] against before allocating.
