@@ -7,6 +7,7 @@
 use crate::context::{GpuContext, GpuError};
 use crate::shaders;
 use crate::util::{groups, read_back, storage, storage_empty};
+use geometry::collide::force::ForceSum;
 use geometry::collide::sdf::SdfContact;
 use geometry::grid::Interp;
 use geometry::{Bounds, Mesh, Placement, SdfGrid};
@@ -287,14 +288,9 @@ impl GpuCollider {
                     out.forces.push(v.truncate());
                 }
             }
-            out.total = t.force;
-            // Σ (p − P) × F = Σ p × F − P × Σ F.
-            out.torque = t.moment - out.point.cross(t.force);
-            out.torque_about_centroid = t.moment - out.centroid.cross(t.force);
+            out.set_totals(&ForceSum { force: t.force.as_dvec3(), moment: t.moment.as_dvec3() });
         } else {
-            out.total = Vec3::ZERO;
-            out.torque = Vec3::ZERO;
-            out.torque_about_centroid = Vec3::ZERO;
+            out.set_totals(&ForceSum::default());
         }
         Ok(())
     }

@@ -208,10 +208,19 @@ impl SdfCollider {
                 }
             }
         }
-        let (total, torque) = sum.about(out.point);
-        let (_, torque_c) = sum.about(out.centroid);
-        out.total = total;
-        out.torque = torque;
-        out.torque_about_centroid = torque_c;
+        out.set_totals(&sum);
+    }
+}
+
+impl SdfContact {
+    /// Sets the total force and the torques about `point` and `centroid` (set first) from the
+    /// sums ΣF and Σ p × F: Σ (p − c) × F = Σ p × F − c × ΣF, in f64. The CPU and GPU
+    /// colliders both end here.
+    pub fn set_totals(&mut self, sum: &ForceSum) {
+        let (total, torque) = sum.about(self.point);
+        let (_, torque_c) = sum.about(self.centroid);
+        self.total = total;
+        self.torque = torque;
+        self.torque_about_centroid = torque_c;
     }
 }
