@@ -15,10 +15,8 @@ struct Op {
 @group(0) @binding(0) var<storage, read_write> arena: array<f32>;
 @group(1) @binding(0) var<uniform> op: Op;
 
-const FRAC_2_PI: f32 = 0.63661977236758134;
-const PIO2_1: f32 = 1.5703125;
-const PIO2_2: f32 = 4.837513e-4;
-const PIO2_3: f32 = 7.54979e-8;
+// FRAC_2_PI, PIO2_1..3, SIN_P0..2 and COS_P0..2 are prepended from neural::kernels by
+// compute::shaders::siren_constants.
 
 // (sin x, cos x): Cody–Waite reduction by π/2 and Cephes' polynomials, as on the CPU.
 fn sincos(x: f32) -> vec2<f32> {
@@ -26,8 +24,8 @@ fn sincos(x: f32) -> vec2<f32> {
     let q = u32(i32(j)) & 3u;
     let r = ((x - j * PIO2_1) - j * PIO2_2) - j * PIO2_3;
     let r2 = r * r;
-    let s = r + r * r2 * (-1.6666655e-1 + r2 * (8.332161e-3 + r2 * -1.9515296e-4));
-    let c = 1.0 - 0.5 * r2 + r2 * r2 * (4.1666646e-2 + r2 * (-1.3887316e-3 + r2 * 2.4433157e-5));
+    let s = r + r * r2 * (SIN_P0 + r2 * (SIN_P1 + r2 * SIN_P2));
+    let c = 1.0 - 0.5 * r2 + r2 * r2 * (COS_P0 + r2 * (COS_P1 + r2 * COS_P2));
     var sv = s;
     var cv = c;
     if ((q & 1u) != 0u) { sv = c; cv = s; }

@@ -16,8 +16,9 @@ pub const BAKE_BODY: &str = include_str!("../../../shaders/bake.wgsl");
 /// Per-vertex transform, φ / VFF lookup, penalty force and its reduction.
 pub const COLLIDE: &str = include_str!("../../../shaders/collide.wgsl");
 
-/// SIREN: matrix products, the element-wise passes, the loss and Adam.
-pub const SIREN: &str = include_str!("../../../shaders/siren.wgsl");
+/// SIREN: matrix products, the element-wise passes, the loss and Adam (after
+/// [`siren_constants`]: see [`siren`]).
+pub const SIREN_BODY: &str = include_str!("../../../shaders/siren.wgsl");
 
 /// The 3D view: lit meshes, lines, instanced arrows.
 pub const RENDER: &str = include_str!("../../../shaders/render.wgsl");
@@ -74,6 +75,30 @@ pub fn bake() -> String {
     format!("{}\n{BAKE_BODY}", bake_constants())
 }
 
+/// The constants of `neural::kernels::sincos` that `shaders/siren.wgsl` follows, as WGSL
+/// declarations, so the GPU's sine is the CPU's operation for operation.
+pub fn siren_constants() -> String {
+    use neural::kernels::{COS_POLY, FRAC_2_PI, PIO2, SIN_POLY};
+    let mut h = String::from("// Generated from the Rust constants by compute::shaders::siren_constants.\n");
+    let mut line = |name: &str, v: f32| writeln!(h, "const {name}: f32 = {};", wgsl_f32(v)).unwrap();
+    line("FRAC_2_PI", FRAC_2_PI);
+    for (k, v) in PIO2.iter().enumerate() {
+        line(&format!("PIO2_{}", k + 1), *v);
+    }
+    for (k, v) in SIN_POLY.iter().enumerate() {
+        line(&format!("SIN_P{k}"), *v);
+    }
+    for (k, v) in COS_POLY.iter().enumerate() {
+        line(&format!("COS_P{k}"), *v);
+    }
+    h
+}
+
+/// The SIREN shader: [`siren_constants`] followed by `shaders/siren.wgsl`.
+pub fn siren() -> String {
+    format!("{}\n{SIREN_BODY}", siren_constants())
+}
+
 /// Every shader as it is compiled, with its file name in `shaders/`, for validation.
 pub fn all() -> [(&'static str, String); 5] {
     [
@@ -81,7 +106,7 @@ pub fn all() -> [(&'static str, String); 5] {
         ("bake.wgsl", bake()),
         ("collide.wgsl", COLLIDE.into()),
         ("render.wgsl", RENDER.into()),
-        ("siren.wgsl", SIREN.into()),
+        ("siren.wgsl", siren()),
     ]
 }
 

@@ -160,7 +160,7 @@ impl GpuSiren {
         let arena_group = crate::util::bind(ctx, &g0, &[&arena]);
         let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("siren"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::SIREN.into()),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::siren().into()),
         });
         let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("siren"),

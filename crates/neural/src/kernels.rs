@@ -32,11 +32,14 @@ macro_rules! dispatch {
     };
 }
 
-const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
-// π/2 in three parts, the first two with trailing zero bits, so j·part is exact for |j| < 2^15.
-const PIO2_1: f32 = 1.570_312_5;
-const PIO2_2: f32 = 4.837_513e-4;
-const PIO2_3: f32 = 7.549_79e-8;
+/// 2/π, the reduction's quadrant scale (`shaders/siren.wgsl` is generated with these constants).
+pub const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
+/// π/2 in three parts, the first two with trailing zero bits, so j·part is exact for |j| < 2^15.
+pub const PIO2: [f32; 3] = [1.570_312_5, 4.837_513e-4, 7.549_79e-8];
+/// Cephes' sine polynomial on [−π/4, π/4]: sin r ≈ r + r³ (S0 + r² (S1 + r² S2)).
+pub const SIN_POLY: [f32; 3] = [-1.666_665_5e-1, 8.332_161e-3, -1.951_529_6e-4];
+/// Cephes' cosine polynomial: cos r ≈ 1 − r²/2 + r⁴ (C0 + r² (C1 + r² C2)).
+pub const COS_POLY: [f32; 3] = [4.166_664_6e-2, -1.388_731_6e-3, 2.443_315_7e-5];
 /// 1.5·2^23: adding it rounds to an integer (to nearest, ties to even) for |v| < 2^22.
 const ROUND: f32 = 12_582_912.0;
 
@@ -46,10 +49,10 @@ pub fn sincos(x: f32) -> (f32, f32) {
     let y = x * FRAC_2_PI + ROUND;
     let q = y.to_bits(); // low bits: the quadrant j mod 4
     let j = y - ROUND;
-    let r = ((x - j * PIO2_1) - j * PIO2_2) - j * PIO2_3;
+    let r = ((x - j * PIO2[0]) - j * PIO2[1]) - j * PIO2[2];
     let r2 = r * r;
-    let s = r + r * r2 * (-1.666_665_5e-1 + r2 * (8.332_161e-3 + r2 * -1.951_529_6e-4));
-    let c = 1.0 - 0.5 * r2 + r2 * r2 * (4.166_664_6e-2 + r2 * (-1.388_731_6e-3 + r2 * 2.443_315_7e-5));
+    let s = r + r * r2 * (SIN_POLY[0] + r2 * (SIN_POLY[1] + r2 * SIN_POLY[2]));
+    let c = 1.0 - 0.5 * r2 + r2 * r2 * (COS_POLY[0] + r2 * (COS_POLY[1] + r2 * COS_POLY[2]));
     let swap = q & 1 != 0;
     let (sv, cv) = if swap { (c, s) } else { (s, c) };
     let sin = if q & 2 != 0 { -sv } else { sv };
