@@ -125,22 +125,25 @@ pub fn mesh_distance(
     // The lower bound of two placed boxes' distance. In B's frame A's box is the box of its
     // corners mapped back; B's own box there is its local box, whose half extents are the
     // placed ones' preimage: the gap there, times the scale, is the world distance bound.
-    let bound = |pa: &Placed, ia: u32, pb: &Placed, ib: u32| {
-        let world = (pa.centre - pb.centre).abs() - pa.half - pb.half;
-        let nb = &bn[ib as usize];
-        let (cb, hb) = ((nb.aabb.min + nb.aabb.max) * 0.5, (nb.aabb.max - nb.aabb.min) * 0.5);
-        let na = &an[ia as usize];
-        let ca = xf.inverse.transform_point3a((na.aabb.min + na.aabb.max) * 0.5);
-        let ha = inv_abs * ((na.aabb.max - na.aabb.min) * 0.5);
-        let local = ((ca - cb).abs() - ha - hb) * xf.scale;
-        let g = world.max(Vec3A::ZERO).length().max(local.max(Vec3A::ZERO).length());
+    let bound = |pa: &Placed, ia: u32, pb: &Placed, ib: u32, best: f64| {
         // f32 rounding of the centres and extents: a relative margin on the coordinates.
         let slack = 1e-5
             * (pa.centre.abs().max_element()
                 + pb.centre.abs().max_element()
                 + pa.half.max_element()
                 + pb.half.max_element());
-        (g - slack).max(0.0)
+        let world = ((pa.centre - pb.centre).abs() - pa.half - pb.half).max(Vec3A::ZERO).length() - slack;
+        if world as f64 >= best {
+            // Dropped by the world gap alone: B's frame need not be consulted.
+            return world;
+        }
+        let nb = &bn[ib as usize];
+        let (cb, hb) = ((nb.aabb.min + nb.aabb.max) * 0.5, (nb.aabb.max - nb.aabb.min) * 0.5);
+        let na = &an[ia as usize];
+        let ca = xf.inverse.transform_point3a((na.aabb.min + na.aabb.max) * 0.5);
+        let ha = inv_abs * ((na.aabb.max - na.aabb.min) * 0.5);
+        let local = ((ca - cb).abs() - ha - hb).max(Vec3A::ZERO).length() * xf.scale - slack;
+        world.max(local).max(0.0)
     };
     stack.clear();
     stack.push((0, 0, 0.0));
@@ -162,11 +165,11 @@ pub fn mesh_distance(
         let pairs = if open_a {
             let (l, r) = (na.first_index, na.first_index + 1);
             let (ql, qr) = (place_a(l), place_a(r));
-            [(l, ib, bound(&ql, l, &pb, ib)), (r, ib, bound(&qr, r, &pb, ib))]
+            [(l, ib, bound(&ql, l, &pb, ib, best.distance)), (r, ib, bound(&qr, r, &pb, ib, best.distance))]
         } else {
             let (l, r) = (nb.first_index, nb.first_index + 1);
             let (ql, qr) = (place_b(l), place_b(r));
-            [(ia, l, bound(&pa, ia, &ql, l)), (ia, r, bound(&pa, ia, &qr, r))]
+            [(ia, l, bound(&pa, ia, &ql, l, best.distance)), (ia, r, bound(&pa, ia, &qr, r, best.distance))]
         };
         let [near, far] = if pairs[0].2 <= pairs[1].2 { pairs } else { [pairs[1], pairs[0]] };
         for p in [far, near] {
