@@ -150,3 +150,22 @@ fn time_of_impact_by_conservative_advancement() {
     let (t0, _) = pair.time_of_impact(&placement(Vec3::new(1.2, 0.0, 0.0), Vec3::ZERO, 1.0), Vec3::X).unwrap();
     assert_eq!(t0, 0.0);
 }
+
+#[test]
+fn occupancy_cells_change_no_answer() {
+    // Closed and open meshes crossing armadillo's surface: the depth, its point and the
+    // contacts are the same with the cells skipping outside triangles as without.
+    let a = load("armadillo.off");
+    for nb in ["sphere_162.off", "suzanne.obj"] {
+        let b = load(nb);
+        let mut plain = MeshPair::new(&a, &b, SignMethod::Auto);
+        let mut cells = MeshPair::new(&a, &b, SignMethod::Auto).with_occupancy();
+        let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
+        for v in [100, 1000, 10_000] {
+            let p = placement(a.positions[v] - b.bounds().centre(), Vec3::new(20.0, 30.0, 40.0), scale);
+            let (x, y) = (plain.query(&p), cells.query(&p));
+            assert!(x.depth > 0.0, "{nb} at vertex {v}: crossing");
+            assert_eq!(x, y, "{nb} at vertex {v}");
+        }
+    }
+}

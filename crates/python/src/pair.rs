@@ -50,13 +50,18 @@ pub struct PyMeshPair {
 
 #[pymethods]
 impl PyMeshPair {
+    /// ``occupancy=True`` also builds both meshes' occupancy cells: a slower build, after which
+    /// queries of crossing meshes take about half the time (the same answers).
     #[new]
-    #[pyo3(signature = (a, b, sign = "auto"))]
-    fn new(py: Python<'_>, a: &PyMesh, b: &PyMesh, sign: &str) -> PyResult<Self> {
+    #[pyo3(signature = (a, b, sign = "auto", occupancy = false))]
+    fn new(py: Python<'_>, a: &PyMesh, b: &PyMesh, sign: &str, occupancy: bool) -> PyResult<Self> {
         let sign = sign_method(sign)?;
         let (ma, mb) = (a.mesh(), b.mesh());
         let t = Instant::now();
-        let inner = py.detach(|| MeshPair::new(ma, mb, sign));
+        let inner = py.detach(|| {
+            let pair = MeshPair::new(ma, mb, sign);
+            if occupancy { pair.with_occupancy() } else { pair }
+        });
         Ok(PyMeshPair { inner, build_ms: ms_since(t) })
     }
 

@@ -29,3 +29,6 @@ def test_mesh_pair_reuses_its_trees_and_agrees(assets):
         got = pair.query(scale=20.0, translate=t)
         for k in ("distance", "intersecting", "depth", "tolerance", "sign"):
             assert got[k] == fresh[k], (x, k)
+        cells = ls.MeshPair(a, b, occupancy=True).query(scale=20.0, translate=t)
+        for k in ("distance", "intersecting", "depth", "deepest", "contacts"):
+            assert cells[k] == fresh[k], (x, k)

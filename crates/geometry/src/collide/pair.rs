@@ -96,6 +96,18 @@ impl MeshPair {
         }
     }
 
+    /// Adds both meshes' occupancy grids (inside / outside / surface cells): a slower build (for
+    /// armadillo and bunny 0.4–0.9 s against 0.05–0.1 s), after which the depth skips the
+    /// triangles that lie in the other solid's outside cells, so that queries of crossing meshes,
+    /// as a physics loop makes, take about half the time. The answers are the same.
+    pub fn with_occupancy(mut self) -> MeshPair {
+        let (a, b) = (self.a, self.b);
+        let (a, b) = rayon::join(|| a.with_occupancy(), || b.with_occupancy());
+        self.a = a;
+        self.b = b;
+        self
+    }
+
     /// A's distance structure.
     pub fn a(&self) -> &MeshDistance {
         &self.a
@@ -260,7 +272,10 @@ fn deepest_inside(
         .map(|t| surface.corners(t).map(&to_solid))
         .filter(|w| {
             let (tlo, thi) = (Vec3A::from(w[0].min(w[1]).min(w[2])), Vec3A::from(w[0].max(w[1]).max(w[2])));
-            !(thi.cmplt(lo) | tlo.cmpgt(hi)).any()
+            // With occupancy cells, a triangle whose box lies in outside cells holds no point inside.
+            let outside =
+                solid.occupancy().is_some_and(|o| o.classify_box((tlo + thi) * 0.5, (thi - tlo) * 0.5) == Some(false));
+            !(thi.cmplt(lo) | tlo.cmpgt(hi)).any() && !outside
         })
         .collect();
     let centroid = |t: &[Vec3; 3]| (t[0] + t[1] + t[2]) / 3.0;

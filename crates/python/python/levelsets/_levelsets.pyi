@@ -98,7 +98,9 @@ class MeshPair:
     """Two meshes prepared once (trees and sign structures) for many placements of B; each
     distance starts from the last query's witness triangles, as physics steps need."""
 
-    def __init__(self, a: Mesh, b: Mesh, sign: str = "auto") -> None: ...
+    def __init__(self, a: Mesh, b: Mesh, sign: str = "auto", occupancy: bool = False) -> None:
+        """``occupancy=True`` also builds both meshes' occupancy cells: a slower build, after
+        which queries of crossing meshes take about half the time (the same answers)."""
     @property
     def build_ms(self) -> float:
         """Milliseconds the trees took to build."""
