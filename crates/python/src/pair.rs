@@ -51,7 +51,7 @@ pub struct PyMeshPair {
 #[pymethods]
 impl PyMeshPair {
     /// ``occupancy=True`` also builds both meshes' occupancy cells: a slower build, after which
-    /// queries of crossing meshes take about half the time (the same answers).
+    /// queries of crossing meshes are faster (the same answers).
     #[new]
     #[pyo3(signature = (a, b, sign = "auto", occupancy = false))]
     fn new(py: Python<'_>, a: &PyMesh, b: &PyMesh, sign: &str, occupancy: bool) -> PyResult<Self> {

@@ -96,10 +96,10 @@ impl MeshPair {
         }
     }
 
-    /// Adds both meshes' occupancy grids (inside / outside / surface cells): a slower build (for
-    /// armadillo and bunny 0.4–0.9 s against 0.05–0.1 s), after which the depth skips the
-    /// triangles that lie in the other solid's outside cells, so that queries of crossing meshes,
-    /// as a physics loop makes, take about half the time. The answers are the same.
+    /// Adds both meshes' occupancy grids (inside / outside / surface cells): a much slower build,
+    /// after which the depth skips the triangles that lie in the other solid's outside cells, so
+    /// that the many queries of crossing meshes a physics loop makes cost less (figures in
+    /// `benches/RESULTS.md`). The answers are the same.
     pub fn with_occupancy(mut self) -> MeshPair {
         let (a, b) = (self.a, self.b);
         let (a, b) = rayon::join(|| a.with_occupancy(), || b.with_occupancy());

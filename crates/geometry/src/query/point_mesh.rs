@@ -82,14 +82,14 @@ pub fn closest_point_from(bvh: &MeshBvh, p: Vec3, start: u32) -> LeafHit {
     search(bvh, p, d2, Some((q, start, f))).unwrap_or(LeafHit { d2, point: q, leaf_triangle: start, feature: f })
 }
 
-/// Nearer child first, pruning boxes farther than the best so far (`best_d2`, with `best` its
-/// triangle when one is known) by more than the rounding [`Slack`].
-#[inline]
 /// The closest point on the mesh to `p` with its triangle in leaf order (no bound).
 pub fn closest_leaf(bvh: &MeshBvh, p: Vec3A) -> Option<LeafHit> {
     search(bvh, p, f32::INFINITY, None)
 }
 
+/// Nearer child first, pruning boxes farther than the best so far (`best_d2`, with `best` its
+/// triangle when one is known) by more than the rounding [`Slack`].
+#[inline]
 fn search(bvh: &MeshBvh, p: Vec3A, best_d2: f32, best: Option<(Vec3A, u32, Feature)>) -> Option<LeafHit> {
     #[cfg(target_arch = "x86_64")]
     if let Some(w) = bvh.wide16() {

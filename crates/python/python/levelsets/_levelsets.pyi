@@ -100,7 +100,7 @@ class MeshPair:
 
     def __init__(self, a: Mesh, b: Mesh, sign: str = "auto", occupancy: bool = False) -> None:
         """``occupancy=True`` also builds both meshes' occupancy cells: a slower build, after
-        which queries of crossing meshes take about half the time (the same answers)."""
+        which queries of crossing meshes are faster (the same answers)."""
     @property
     def build_ms(self) -> float:
         """Milliseconds the trees took to build."""
