@@ -219,8 +219,9 @@ fn loss(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     arena[op.k + 5u * r + 4u] = ts;
 }
 
-// Adam on `count` parameters at a (gradient at b, moments at c and d): f0 = lr / (1 − β1^t),
-// f1 = √(1 − β2^t), f2 = β1, f3 = β2, f4 = ε.
+// Adam on `count` parameters at a (gradient at b, moments at c and d): neural::adam::AdamStep's
+// update, its scalars from AdamStep::kernel_constants (f0 = lr / (1 − β1^t), f1 = √(1 − β2^t),
+// f2 = β1, f3 = β2, f4 = ε).
 @compute @workgroup_size(256)
 fn adam(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = linear(gid, nwg);

@@ -525,11 +525,7 @@ impl GpuSiren {
     /// One Adam step on `batch`; returns its loss terms before the step.
     pub fn step(&mut self, batch: &Batch) -> Result<LossTerms, GpuError> {
         self.record_batch(batch)?;
-        let a = &mut self.adam;
-        a.t += 1;
-        let c1 = 1.0 - (a.beta1 as f64).powi(a.t.min(i32::MAX as u64) as i32);
-        let c2 = 1.0 - (a.beta2 as f64).powi(a.t.min(i32::MAX as u64) as i32);
-        let f = [(a.lr as f64 / c1) as f32, c2.sqrt() as f32, a.beta1, a.beta2, a.eps, 0.0, 0.0, 0.0];
+        let f = self.adam.advance().kernel_constants();
         let lay = &self.lay;
         let op = Op {
             count: self.config.parameters() as u32,
