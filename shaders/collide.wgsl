@@ -18,7 +18,8 @@ struct Params {
     k: f32,
     // 0 = trilinear, 1 = inverse distance
     interp: u32,
-    _pad0: u32,
+    // 1 / spacing: cells are located by a product, as geometry::grid::CellLookup does.
+    inv_spacing: f32,
     _pad1: u32,
 }
 
@@ -49,24 +50,24 @@ var<workgroup> s_max: array<vec3<f32>, 256>;
 struct Cell {
     ok: bool,
     base: vec3<u32>,
+    // The fractions within the cell.
+    f: vec3<f32>,
+    // Inverse-distance weights (interp 1 only).
     w: array<f32, 8>,
 }
 
-// Corner order: bit 2 = +x, bit 1 = +y, bit 0 = +z, as geometry::grid::SdfGrid::corner_indices.
+// Corner order: bit 2 = +x, bit 1 = +y, bit 0 = +z, as geometry::grid::CellLookup::corners.
 fn locate(p: vec3<f32>) -> Cell {
     var c: Cell;
-    let g = (p - params.origin) / params.spacing;
+    let g = (p - params.origin) * params.inv_spacing;
     let mx = vec3<f32>(params.dims - vec3<u32>(1u));
     c.ok = all(g >= vec3<f32>(0.0)) && all(g <= mx);
     if (!c.ok) { return c; }
     let cell = max(min(floor(g), mx - vec3<f32>(1.0)), vec3<f32>(0.0));
     c.base = vec3<u32>(cell);
     let f = g - cell;
-    if (params.interp == 0u) {
-        let i = vec3<f32>(1.0) - f;
-        c.w[0] = i.x * i.y * i.z; c.w[1] = i.x * i.y * f.z; c.w[2] = i.x * f.y * i.z; c.w[3] = i.x * f.y * f.z;
-        c.w[4] = f.x * i.y * i.z; c.w[5] = f.x * i.y * f.z; c.w[6] = f.x * f.y * i.z; c.w[7] = f.x * f.y * f.z;
-    } else {
+    c.f = f;
+    if (params.interp == 1u) {
         var sum = 0.0;
         var exact = 8u;
         for (var k = 0u; k < 8u; k = k + 1u) {
@@ -81,6 +82,42 @@ fn locate(p: vec3<f32>) -> Cell {
         }
     }
     return c;
+}
+
+// a + (b − a)·t, the CPU's lerp (WGSL's mix is a·(1 − t) + b·t, other roundings).
+fn lerp(a: f32, b: f32, t: f32) -> f32 { return a + (b - a) * t; }
+fn lerpv(a: vec3<f32>, b: vec3<f32>, t: f32) -> vec3<f32> { return a + (b - a) * t; }
+
+// Trilinear as geometry::grid::CellLookup::lerp: seven lerps, z first, then y, then x.
+fn lerp7(v: array<f32, 8>, f: vec3<f32>) -> f32 {
+    let c00 = lerp(v[0], v[1], f.z);
+    let c01 = lerp(v[2], v[3], f.z);
+    let c10 = lerp(v[4], v[5], f.z);
+    let c11 = lerp(v[6], v[7], f.z);
+    return lerp(lerp(c00, c01, f.y), lerp(c10, c11, f.y), f.x);
+}
+
+fn lerp7v(v: array<vec3<f32>, 8>, f: vec3<f32>) -> vec3<f32> {
+    let c00 = lerpv(v[0], v[1], f.z);
+    let c01 = lerpv(v[2], v[3], f.z);
+    let c10 = lerpv(v[4], v[5], f.z);
+    let c11 = lerpv(v[6], v[7], f.z);
+    return lerpv(lerpv(c00, c01, f.y), lerpv(c10, c11, f.y), f.x);
+}
+
+// The corners' values blended by the cell's rule.
+fn blend(c: Cell, v: array<f32, 8>) -> f32 {
+    if (params.interp == 0u) { return lerp7(v, c.f); }
+    let w = c.w;
+    // In order, as geometry::baseline::idw::weighted_sum adds them.
+    return v[0] * w[0] + v[1] * w[1] + v[2] * w[2] + v[3] * w[3] + v[4] * w[4] + v[5] * w[5] + v[6] * w[6] + v[7] * w[7];
+}
+
+fn blend_v(c: Cell, v: array<vec3<f32>, 8>) -> vec3<f32> {
+    if (params.interp == 0u) { return lerp7v(v, c.f); }
+    let w = c.w;
+    // In order, as geometry::baseline::idw::weighted_sum adds them.
+    return v[0] * w[0] + v[1] * w[1] + v[2] * w[2] + v[3] * w[3] + v[4] * w[4] + v[5] * w[5] + v[6] * w[6] + v[7] * w[7];
 }
 
 fn corner(c: Cell, k: u32) -> vec3<u32> {
@@ -157,14 +194,16 @@ fn collide_buffer(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_
     var phi = 0.0;
     var v = vec3<f32>(0.0);
     if (s.c.ok) {
-        for (var k = 0u; k < 8u; k = k + 1u) {
-            phi = phi + s.c.w[k] * phi_buf[linear(corner(s.c, k))];
-        }
+        var vals: array<f32, 8>;
+        for (var k = 0u; k < 8u; k = k + 1u) { vals[k] = phi_buf[linear(corner(s.c, k))]; }
+        phi = blend(s.c, vals);
         if (phi < 0.0) {
+            var vecs: array<vec3<f32>, 8>;
             for (var k = 0u; k < 8u; k = k + 1u) {
                 let l = linear(corner(s.c, k));
-                v = v + s.c.w[k] * vec3<f32>(vx_buf[l], vy_buf[l], vz_buf[l]);
+                vecs[k] = vec3<f32>(vx_buf[l], vy_buf[l], vz_buf[l]);
             }
+            v = blend_v(s.c, vecs);
         }
     }
     finish(lid, s.live, s.i, s.p, s.c.ok, phi, v);
@@ -184,13 +223,13 @@ fn collide_texture(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local
     var phi = 0.0;
     var v = vec3<f32>(0.0);
     if (s.c.ok) {
-        for (var k = 0u; k < 8u; k = k + 1u) {
-            phi = phi + s.c.w[k] * textureLoad(phi_tex, texel(s.c, k), 0).x;
-        }
+        var vals: array<f32, 8>;
+        for (var k = 0u; k < 8u; k = k + 1u) { vals[k] = textureLoad(phi_tex, texel(s.c, k), 0).x; }
+        phi = blend(s.c, vals);
         if (phi < 0.0) {
-            for (var k = 0u; k < 8u; k = k + 1u) {
-                v = v + s.c.w[k] * textureLoad(vff_tex, texel(s.c, k), 0).xyz;
-            }
+            var vecs: array<vec3<f32>, 8>;
+            for (var k = 0u; k < 8u; k = k + 1u) { vecs[k] = textureLoad(vff_tex, texel(s.c, k), 0).xyz; }
+            v = blend_v(s.c, vecs);
         }
     }
     finish(lid, s.live, s.i, s.p, s.c.ok, phi, v);

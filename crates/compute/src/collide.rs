@@ -36,7 +36,8 @@ struct Params {
     count: u32,
     k: f32,
     interp: u32,
-    _pad: [u32; 2],
+    inv_spacing: f32,
+    _pad: u32,
 }
 
 #[repr(C)]
@@ -234,7 +235,9 @@ impl GpuCollider {
             count: self.n,
             k,
             interp: if interp == Interp::Idw { 1 } else { 0 },
-            _pad: [0; 2],
+            // The CPU's lookup multiplies by this reciprocal (geometry::grid::CellLookup).
+            inv_spacing: 1.0 / s.spacing,
+            _pad: 0,
         };
         self.ctx.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());

@@ -194,7 +194,7 @@ impl SdfCollider {
                     let vff = self.grid.vff.as_deref().unwrap_or(&[]);
                     for (i, p) in self.b_local.iter().map(|p| Vec3::from(xf.forward.transform_point3a(*p))).enumerate()
                     {
-                        let Some((idx, w)) = self.grid.weights(p, interp) else { continue };
+                        let Some((idx, w)) = self.grid.idw_weights(p) else { continue };
                         let phi = weighted_sum(&idx, &w, &self.grid.values);
                         if phi < 0.0 {
                             let v = weighted_sum(&idx, &w, vff);

@@ -56,6 +56,14 @@ impl CellLookup {
         Some((((c[0] * self.ny + c[1]) * self.nz + c[2]) as usize, g - cf))
     }
 
+    /// Linear indices of the 8 corners of the cell at `base`: (di, dj, dk) in binary order 000,
+    /// 001, …, 111 (the order of the study's weights and of `collide.wgsl`).
+    #[inline(always)]
+    pub fn corners(&self, base: usize) -> [usize; 8] {
+        let (sy, sx) = (self.sy, self.sx);
+        [base, base + 1, base + sy, base + sy + 1, base + sx, base + sx + 1, base + sx + sy, base + sx + sy + 1]
+    }
+
     /// Trilinear interpolation of `data` (φ or the VFF, in the grid's C order) in the cell at
     /// `base` with fractions `f`, as seven lerps.
     #[inline(always)]

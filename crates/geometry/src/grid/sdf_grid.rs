@@ -3,7 +3,7 @@
 
 use super::spec::GridSpec;
 use crate::baseline::idw::{idw_weights, weighted_sum};
-use glam::{UVec3, Vec3};
+use glam::Vec3;
 
 /// A sampled signed distance field: φ at every sample (negative inside) and, optionally, the
 /// vector force field (unit vector toward the nearest surface point at inside samples, else 0).
@@ -48,30 +48,14 @@ impl std::fmt::Display for Interp {
 }
 
 impl SdfGrid {
-    /// The 8 corner weights of `p`'s cell (same order as [`SdfGrid::corner_indices`]), or `None`
-    /// outside the grid.
+    /// The 8 corner indices and inverse-distance weights of `p`'s cell (corner order 000, 001,
+    /// …, 111 in (di, dj, dk)), or `None` outside the grid: the study's lookup. The cell is found
+    /// by [`CellLookup::cell`](super::CellLookup::cell), as for the trilinear lookups.
     #[inline(always)]
-    pub fn weights(&self, p: Vec3, interp: Interp) -> Option<([usize; 8], [f32; 8])> {
-        let (c, f) = self.spec.locate(p)?;
-        let idx = self.corner_indices(c);
-        let w = match interp {
-            Interp::Trilinear => {
-                let (x, y, z) = (f.x, f.y, f.z);
-                let (ix, iy, iz) = (1.0 - x, 1.0 - y, 1.0 - z);
-                [ix * iy * iz, ix * iy * z, ix * y * iz, ix * y * z, x * iy * iz, x * iy * z, x * y * iz, x * y * z]
-            }
-            Interp::Idw => idw_weights(f, self.spec.spacing),
-        };
-        Some((idx, w))
-    }
-
-    /// Linear indices of the 8 corners of cell `c`: (di, dj, dk) in binary order 000, 001, …, 111.
-    #[inline(always)]
-    pub fn corner_indices(&self, c: UVec3) -> [usize; 8] {
-        let base = self.spec.index(c.x, c.y, c.z);
-        let (sz, sy) = (1usize, self.spec.dims.z as usize);
-        let sx = sy * self.spec.dims.y as usize;
-        [base, base + sz, base + sy, base + sy + sz, base + sx, base + sx + sz, base + sx + sy, base + sx + sy + sz]
+    pub fn idw_weights(&self, p: Vec3) -> Option<([usize; 8], [f32; 8])> {
+        let lk = self.spec.lookup();
+        let (base, f) = lk.cell(p.into())?;
+        Some((lk.corners(base), idw_weights(f.into(), self.spec.spacing)))
     }
 
     /// The linear index of the cell's (0, 0, 0) corner and the fractions within it, or `None`
@@ -81,43 +65,40 @@ impl SdfGrid {
         self.spec.lookup().cell(p.into()).map(|(b, f)| (b, f.into()))
     }
 
-    /// Trilinear interpolation of `data` (φ or the VFF) in the cell at `base` with fractions `f`
-    /// (see [`CellLookup::lerp`](super::CellLookup::lerp)).
-    #[inline(always)]
-    pub fn lerp_cell<T>(&self, data: &[T], base: usize, f: Vec3) -> T
-    where
-        T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
-    {
-        self.spec.lookup().lerp(data, base, f.into())
-    }
-
-    /// Trilinear φ at `p` (None outside the grid): [`SdfGrid::sample`] with
-    /// [`Interp::Trilinear`], through the per-vertex loops' fast path.
+    /// Trilinear φ at `p` (None outside the grid): [`CellLookup::trilinear`](super::CellLookup::trilinear)
+    /// over the values, the one trilinear rule every CPU lookup uses.
     #[inline(always)]
     pub fn trilinear(&self, p: Vec3) -> Option<f32> {
-        let (base, f) = self.cell(p)?;
-        Some(self.lerp_cell(&self.values, base, f))
+        self.spec.lookup().trilinear(&self.values, p.into())
     }
 
     /// φ at `p` (None outside the grid).
     #[inline]
     pub fn sample(&self, p: Vec3, interp: Interp) -> Option<f32> {
-        let (idx, w) = self.weights(p, interp)?;
-        Some(weighted_sum(&idx, &w, &self.values))
+        match interp {
+            Interp::Trilinear => self.trilinear(p),
+            Interp::Idw => self.idw_weights(p).map(|(idx, w)| weighted_sum(&idx, &w, &self.values)),
+        }
     }
 
     /// The VFF at `p`, interpolated the same way (None outside the grid or without a VFF).
     #[inline]
     pub fn sample_vff(&self, p: Vec3, interp: Interp) -> Option<Vec3> {
         let vff = self.vff.as_ref()?;
-        let (idx, w) = self.weights(p, interp)?;
-        Some(weighted_sum(&idx, &w, vff))
+        match interp {
+            Interp::Trilinear => {
+                let lk = self.spec.lookup();
+                lk.cell(p.into()).map(|(base, f)| lk.lerp_vec3(vff, base, f))
+            }
+            Interp::Idw => self.idw_weights(p).map(|(idx, w)| weighted_sum(&idx, &w, vff)),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::UVec3;
 
     #[test]
     fn trilinear_reproduces_a_linear_field_and_idw_hits_corners() {

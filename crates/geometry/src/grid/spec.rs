@@ -102,20 +102,6 @@ impl GridSpec {
     pub fn bounds(&self) -> Bounds {
         Bounds { min: self.origin, max: self.point(self.dims.x - 1, self.dims.y - 1, self.dims.z - 1) }
     }
-
-    /// The cell holding `p` and the fractions within it, or `None` when `p` is outside the grid.
-    #[inline(always)]
-    pub fn locate(&self, p: Vec3) -> Option<(UVec3, Vec3)> {
-        let g = (p - self.origin) / self.spacing;
-        let max = (self.dims - UVec3::ONE).as_vec3();
-        if !(g.cmpge(Vec3::ZERO).all() && g.cmple(max).all()) {
-            return None;
-        }
-        // The last sample belongs to the last cell, so the cell index stops at dims − 2; g ≥ 0,
-        // so truncation is floor (and avoids a libm call per lane on baseline x86-64).
-        let cell = g.as_uvec3().min(self.dims.saturating_sub(UVec3::splat(2)));
-        Some((cell, g - cell.as_vec3()))
-    }
 }
 
 /// Work refused before anything is allocated: what it would need and the limit, in bytes.
