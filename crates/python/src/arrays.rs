@@ -136,6 +136,12 @@ pub fn shaped<'py>(py: Python<'py>, flat: Vec<f32>, shape: &[usize]) -> PyResult
     PyArray1::from_vec(py, flat).reshape(shape)
 }
 
+/// A record (`geometry::collide::record`) as the dict the CLI's `--json` prints.
+pub fn record_to_py<'py, T: serde::Serialize>(py: Python<'py>, record: &T) -> PyResult<Bound<'py, PyAny>> {
+    let v = serde_json::to_value(record).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    json_to_py(py, &v)
+}
+
 /// serde_json's value as the matching Python object (dicts, lists, floats, ints, bools, None), so
 /// a result has the keys and nesting of the CLI's `--json` output.
 pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {

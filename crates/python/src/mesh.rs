@@ -1,12 +1,12 @@
 //! `levelsets.Mesh`: a triangle mesh, from a file or from numpy arrays.
 
-use crate::arrays::{json_to_py, rows3, triangles};
+use crate::arrays::{record_to_py, rows3, triangles};
+use geometry::Mesh;
 use geometry::io::{Format, parse_mesh, read_mesh, write_mesh};
-use geometry::{Mesh, Topology};
+use geometry::mesh::info::MeshInfo;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
-use serde_json::json;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -112,24 +112,8 @@ impl PyMesh {
     /// volume, area, Euler characteristic, genus (None when open), bbox.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let mesh = &self.inner;
-        let v = py.detach(|| {
-            let topo = Topology::of(mesh);
-            let bvh = geometry::bvh::MeshBvh::new(mesh);
-            let self_intersections = geometry::query::self_intersection::count_self_intersections(&bvh, usize::MAX);
-            let b = mesh.bounds();
-            json!({
-                "vertices": mesh.vertex_count(), "faces": mesh.triangle_count(), "edges": topo.edges,
-                "closed": topo.closed, "boundary_edges": topo.boundary_edges,
-                "nonmanifold_edges": topo.nonmanifold_edges, "nonmanifold_vertices": topo.nonmanifold_vertices,
-                "inconsistent_edges": topo.inconsistent_edges, "isolated_vertices": topo.isolated_vertices,
-                "components": topo.components, "degenerate_faces": topo.degenerate_faces,
-                "duplicate_faces": topo.duplicate_faces, "self_intersections": self_intersections,
-                "consistently_oriented": topo.inconsistent_edges == 0, "volume": mesh.signed_volume(),
-                "area": mesh.area(), "euler": topo.euler, "genus": topo.genus,
-                "bbox": {"min": b.min.to_array(), "max": b.max.to_array()},
-            })
-        });
-        json_to_py(py, &v)
+        let v = py.detach(|| MeshInfo::of(mesh));
+        record_to_py(py, &v)
     }
 
     fn __repr__(&self) -> String {

@@ -6,6 +6,7 @@ pub mod adjacency;
 pub mod bounds;
 pub(crate) mod buckets;
 pub mod components;
+pub mod info;
 pub mod morton;
 pub mod orient;
 pub mod sample;
