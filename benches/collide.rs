@@ -18,7 +18,7 @@ use std::hint::black_box;
 /// B scaled to a fifth of A's diagonal, centred on one of A's surface vertices.
 fn placement(a: &geometry::Mesh, b: &geometry::Mesh) -> Placement {
     let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
-    Placement { scale, rotation_deg: Vec3::new(20.0, 30.0, 40.0), translation: a.positions[1000] - b.bounds().centre() }
+    Placement::from_degrees(scale, Vec3::new(20.0, 30.0, 40.0), a.positions[1000] - b.bounds().centre())
 }
 
 fn bench(c: &mut Criterion) {

@@ -20,7 +20,7 @@ use std::hint::black_box;
 pub fn placement(pair: &mut MeshPair, a: &Mesh, b: &Mesh, gap: f32) -> Placement {
     let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
     let rotation_deg = Vec3::new(20.0, 30.0, 40.0);
-    let at = |t: Vec3| Placement { scale, rotation_deg, translation: t - b.bounds().centre() };
+    let at = |t: Vec3| Placement::from_degrees(scale, rotation_deg, t - b.bounds().centre());
     let v = a.positions[1000];
     if gap < 0.0 {
         return at(v);

@@ -54,11 +54,11 @@ fn bench(c: &mut Criterion) {
     // 1M vertices of a torus moved into armadillo's grid.
     let b = torus(1000);
     let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 128, None).unwrap(), true, &|_| {});
-    let pl = Placement {
-        scale: 0.3 * a.bounds().diagonal() / b.bounds().diagonal(),
-        rotation_deg: Vec3::new(10.0, 0.0, 0.0),
-        translation: a.bounds().centre() - b.bounds().centre(),
-    };
+    let pl = Placement::from_degrees(
+        0.3 * a.bounds().diagonal() / b.bounds().diagonal(),
+        Vec3::new(10.0, 0.0, 0.0),
+        a.bounds().centre() - b.bounds().centre(),
+    );
     let mut g = c.benchmark_group(format!("gpu/{adapter}/collide_1M_vertices"));
     g.throughput(Throughput::Elements(b.vertex_count() as u64));
     for storage in [GridStorage::Buffer, GridStorage::Texture] {

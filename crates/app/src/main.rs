@@ -7,8 +7,8 @@
 //! | `cmd` | one subcommand a file: its flags, its checks and its output (SPEC's records) |
 //! | `output` | what the commands share: reading meshes and models, placement flags, JSON, progress, writing files atomically |
 //! | `memory`, `cache`, `backend` | the memory guard, the on-disk grid cache, the CPU / GPU choice |
-//! | `view` | the view without a window: scene, camera, physics, built-in shapes, what is drawn |
-//! | `ui` | the window (eframe): panels, input, scripts, screenshots; over `view` |
+//! | `view` | the view without a window: scene and B's pose, A's structures built in the background, camera, physics, built-in shapes, what is drawn |
+//! | `ui` | the window (eframe): `ViewApp` composing the side panel's sections (`ui::panels`, one struct a file), the 3D view (`viewport`), scripts and pictures (`capture`); over `view` |
 //! | `render`, `slice`, `plot` | software pictures: meshes, grid slices, loss curves |
 
 mod backend;

@@ -79,7 +79,7 @@ fn collide_matches_the_cpu_in_buffers_and_textures() {
                 (a.positions[9000], Vec3::ZERO),
                 (Vec3::splat(500.0), Vec3::ZERO),
             ] {
-                let pl = Placement { scale, rotation_deg: rot, translation: t - b.bounds().centre() };
+                let pl = Placement::from_degrees(scale, rot, t - b.bounds().centre());
                 for interp in [Interp::Trilinear, Interp::Idw] {
                     let (mut c, mut gc) = (SdfContact::default(), SdfContact::default());
                     cpu.query(&pl, interp, 2.0, &mut c);

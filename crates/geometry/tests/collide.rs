@@ -21,7 +21,7 @@ fn random_placement(rng: &mut Rng, a: &Mesh, b: &Mesh, rel: f32) -> Placement {
     let v = a.positions[(rng.next_u64() % a.vertex_count() as u64) as usize];
     let jitter = (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 0.1 * a.bounds().diagonal();
     let rotation_deg = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 360.0;
-    Placement { scale, rotation_deg, translation: v + jitter - b.bounds().centre() }
+    Placement::from_degrees(scale, rotation_deg, v + jitter - b.bounds().centre())
 }
 
 #[test]
@@ -212,11 +212,7 @@ fn broad_phase_is_the_box_of_the_moved_vertices() {
             let reach = radius * (1.0 + step as f32 * 1e-3);
             let centre =
                 Vec3::new(0.0, 0.0, 0.5) + if dir.y == 0.0 { Vec3::new(-reach, 0.5, 0.0) } else { -dir * reach };
-            let pl = Placement {
-                scale,
-                rotation_deg: Vec3::new(17.0, 41.0, 63.0),
-                translation: centre - b.bounds().centre(),
-            };
+            let pl = Placement::from_degrees(scale, Vec3::new(17.0, 41.0, 63.0), centre - b.bounds().centre());
             mc.query(&pl, &mut c);
             let moved: Vec<Vec3> = mc.b_world().collect();
             let exact = geometry::Bounds::of_points(&moved).overlaps(&a.bounds());
@@ -242,8 +238,7 @@ fn sphere_pushed_into_a_face_is_pushed_back_along_its_normal() {
     let mut c = SdfContact::default();
     for depth in [0.02, 0.05, 0.1] {
         // Centre outside the +x face so the sphere's far side is `depth` inside.
-        let pl =
-            Placement { scale: r, rotation_deg: Vec3::ZERO, translation: Vec3::new(face_x + r - depth, 0.1, -0.05) };
+        let pl = Placement { scale: r, translation: Vec3::new(face_x + r - depth, 0.1, -0.05), ..Placement::default() };
         sc.query(&pl, Interp::Trilinear, 10.0, &mut c);
         assert!(!c.b_in_a.is_empty(), "depth {depth}: no contact");
         let cos = c.total.normalize().dot(Vec3::X);

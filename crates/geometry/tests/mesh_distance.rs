@@ -11,7 +11,7 @@ use geometry::sign::SignMethod;
 use glam::Vec3;
 
 fn placement(t: Vec3, r: Vec3, s: f32) -> Placement {
-    Placement { scale: s, rotation_deg: r, translation: t }
+    Placement::from_degrees(s, r, t)
 }
 
 #[test]

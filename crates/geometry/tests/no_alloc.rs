@@ -75,7 +75,7 @@ fn per_frame_queries_allocate_nothing_once_warm() {
                 let v = a.positions[(rng.next_u64() % a.vertex_count() as u64) as usize];
                 let scale = 0.3 * a.bounds().diagonal() / b.bounds().diagonal();
                 let rotation_deg = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 360.0;
-                Placement { scale, rotation_deg, translation: v - b.bounds().centre() }
+                Placement::from_degrees(scale, rotation_deg, v - b.bounds().centre())
             })
             .collect();
         placements.push(Placement { translation: Vec3::splat(1e4), ..Default::default() });

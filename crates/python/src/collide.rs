@@ -1,12 +1,12 @@
 //! `levelsets.MeshCollider` and `levelsets.SdfCollider`: contact of a moving mesh B with a central
 //! mesh A, by the meshes and by A's grid; each query returns the dict `collide --json` prints.
 
-use crate::arrays::json_to_py;
+use crate::arrays::record_to_py;
 use crate::distance::{check_memory, sign_method};
 use crate::mesh::PyMesh;
 use geometry::collide::force::exact_penalty;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
-use geometry::collide::record;
+use geometry::collide::record::{CollideRecord, DistanceRecord, ForceRecord, SdfRun, Total};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
@@ -15,7 +15,6 @@ use geometry::{GridSpec, Mesh, MeshDistance, Placement};
 use glam::Vec3;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use serde_json::json;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -26,7 +25,9 @@ pub(crate) fn placement(scale: f32, rotate: [f32; 3], translate: [f32; 3]) -> Py
 }
 
 fn check_k(k: f32) -> PyResult<()> {
-    if k.is_finite() { Ok(()) } else { Err(PyValueError::new_err("k: must be a finite number")) }
+    geometry::collide::placement::checked_k(k)
+        .map(|_| ())
+        .map_err(|e| PyValueError::new_err(format!("{}: {}", e.field, e.problem)))
 }
 
 /// Milliseconds since `t`.
@@ -75,19 +76,16 @@ impl PyMeshCollider {
             let mut c = MeshContact::default();
             mc.query(&p, &mut c);
             let ms = ms_since(t0);
-            let m = record::with(c.record(mc.a().sign, indices), json!({"ms": ms, "build_ms": build}));
+            let mesh = Some(c.record(mc.a().sign, indices, ms, build));
             let td = Instant::now();
-            let distance = mc.distance(&p).map(|hit| record::with(record::distance(&hit), json!({"ms": ms_since(td)})));
+            let distance = mc.distance(&p).map(|hit| DistanceRecord::new(&hit, ms_since(td)));
             let b_world: Vec<Vec3> = mc.b_world().collect();
             let f = exact_penalty(mc.a(), &b_world, &c.b_in_a, k, b, &p);
-            let mut v = json!({"mesh": m, "aabb_overlap": c.aabb_overlap, "force": record::force(&f, k, "exact")});
-            if let Some(d) = distance {
-                v["distance"] = d;
-            }
-            v["ms"] = json!({"total": ms_since(t0)});
-            v
+            let force = Some(ForceRecord::new(&f, k, "exact"));
+            let ms = Total { total: ms_since(t0) };
+            CollideRecord { mesh, distance, sdf: None, aabb_overlap: c.aabb_overlap, force, ms }
         });
-        json_to_py(py, &v)
+        record_to_py(py, &v)
     }
 }
 
@@ -151,11 +149,16 @@ impl PySdfCollider {
             let mut c = SdfContact::default();
             sc.query(&p, interp, k, &mut c);
             let ms = ms_since(t0);
-            let settings = json!({"ms": ms, "bake_ms": bake_ms, "cached": false, "gpu_setup_ms": 0.0,
-                                  "interp": interp.to_string(), "backend": "cpu", "dims": dims});
-            json!({"sdf": record::with(c.record(indices), settings), "aabb_overlap": c.aabb_overlap,
-                   "force": record::force(&c.summary(), k, "sdf"), "ms": {"total": ms_since(t0)}})
+            let run = SdfRun { ms, bake_ms, cached: false, gpu_setup_ms: 0.0, interp, backend: "cpu".into(), dims };
+            CollideRecord {
+                mesh: None,
+                distance: None,
+                sdf: Some(c.record(indices, run)),
+                aabb_overlap: c.aabb_overlap,
+                force: Some(ForceRecord::new(&c.summary(), k, "sdf")),
+                ms: Total { total: ms_since(t0) },
+            }
         });
-        json_to_py(py, &v)
+        record_to_py(py, &v)
     }
 }

@@ -2,41 +2,31 @@
 //! surfaces, B placed as `collide` places it, with the depth, deepest point and contacts where
 //! the solids overlap: the dict `distance --json` prints.
 
-use crate::arrays::json_to_py;
+use crate::arrays::record_to_py;
 use crate::collide::{ms_since, placement};
 use crate::distance::sign_method;
 use crate::mesh::PyMesh;
 use geometry::Placement;
 use geometry::collide::pair::MeshPair;
-use geometry::collide::record;
+use geometry::collide::record::{PairMs, PairRecord};
 use glam::Vec3;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use serde_json::{Value, json};
 use std::time::Instant;
 
 fn check_sweep(sweep: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
-    let sweep = sweep.map(Vec3::from);
-    if sweep.is_some_and(|s| !s.is_finite()) {
-        return Err(PyValueError::new_err("sweep: not finite"));
-    }
-    Ok(sweep)
+    sweep
+        .map(|s| geometry::collide::placement::checked_sweep(Vec3::from(s)))
+        .transpose()
+        .map_err(|e| PyValueError::new_err(format!("{}: {}", e.field, e.problem)))
 }
 
 /// The record of one query, with its `toi` when swept, `sign`, and `ms.query`.
-fn query_record(pair: &mut MeshPair, p: &Placement, sweep: Option<Vec3>) -> Value {
+fn query_record(pair: &mut MeshPair, p: &Placement, sweep: Option<Vec3>) -> PairRecord {
     let tq = Instant::now();
-    let mut v = pair.query(p).record();
-    if let Some(s) = sweep {
-        let toi = pair.time_of_impact(p, s);
-        v["toi"] = toi.map_or(Value::Null, |(t, _)| json!(t));
-        if let Some((_, hit)) = toi {
-            v["toi_closest"] = record::closest(&hit);
-        }
-    }
-    v["sign"] = json!(pair.a().sign.to_string());
-    v["ms"] = json!({"query": ms_since(tq)});
-    v
+    let report = pair.query(p);
+    let toi = sweep.map(|s| pair.time_of_impact(p, s));
+    report.record(pair.a().sign, toi, PairMs { build: None, query: ms_since(tq), total: None })
 }
 
 /// Two meshes prepared once (both trees and sign structures) for many placements of B, as a
@@ -85,7 +75,7 @@ impl PyMeshPair {
         let sweep = check_sweep(sweep)?;
         let pair = &mut self.inner;
         let v = py.detach(|| query_record(pair, &p, sweep));
-        json_to_py(py, &v)
+        record_to_py(py, &v)
     }
 
     /// The surfaces' exact distance alone (no depth or contacts), B placed so: the float.
@@ -134,10 +124,9 @@ pub fn mesh_distance<'py>(
         let t0 = Instant::now();
         let mut pair = MeshPair::new(ma, mb, sign);
         let build = ms_since(t0);
-        let mut v = query_record(&mut pair, &p, sweep);
-        let query = v["ms"]["query"].clone();
-        v["ms"] = json!({"build": build, "query": query, "total": ms_since(t0)});
-        v
+        let mut r = query_record(&mut pair, &p, sweep);
+        r.ms = PairMs { build: Some(build), total: Some(ms_since(t0)), ..r.ms };
+        r
     });
-    json_to_py(py, &v)
+    record_to_py(py, &v)
 }

@@ -4,10 +4,11 @@
 use crate::backend::Backend;
 use crate::cache;
 use crate::output::{emit_json, load_mesh, ms_since};
-use anyhow::{Result, bail};
+use anyhow::Result;
 use geometry::collide::force::exact_penalty;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
-use geometry::collide::record;
+use geometry::collide::placement::checked_k;
+use geometry::collide::record::{CollideRecord, DistanceRecord, ForceRecord, SdfRun, Total};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
@@ -15,7 +16,6 @@ use geometry::grid::corner_table::CornerTable;
 use geometry::sign::SignMethod;
 use geometry::{MeshDistance, SdfGrid};
 use glam::Vec3;
-use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -73,9 +73,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let placement = a.place.placement()?;
-    if !a.k.is_finite() {
-        bail!("--k must be a finite number");
-    }
+    checked_k(a.k).map_err(|e| anyhow::anyhow!("--{e}"))?;
     let mesh_a = load_mesh(&a.mesh_a, a.input, a.common.quiet)?;
     let mesh_b = load_mesh(&a.mesh_b, a.input, a.common.quiet)?;
     crate::output::warn_degenerate(&a.mesh_a, &geometry::EdgeCounts::of(&mesh_a), a.common.quiet);
@@ -87,9 +85,14 @@ pub fn run(a: Args) -> Result<()> {
         crate::memory::check_grid(&spec, need, a.max_memory.as_deref())?;
     }
     let t0 = Instant::now();
-    let mut out = serde_json::Map::new();
-    let mut aabb_overlap = false;
-    let mut force: Option<Value> = None;
+    let mut out = CollideRecord {
+        mesh: None,
+        distance: None,
+        sdf: None,
+        aabb_overlap: false,
+        force: None,
+        ms: Total { total: 0.0 },
+    };
 
     if a.method != Method::Sdf {
         let tb = Instant::now();
@@ -99,19 +102,16 @@ pub fn run(a: Args) -> Result<()> {
         let tq = Instant::now();
         mc.query(&placement, &mut c);
         let ms = ms_since(tq);
-        aabb_overlap = c.aabb_overlap;
-        let m = record::with(c.record(mc.a().sign, a.indices), json!({"ms": ms, "build_ms": build}));
-        out.insert("mesh".into(), m);
+        out.aabb_overlap = c.aabb_overlap;
+        out.mesh = Some(c.record(mc.a().sign, a.indices, ms, build));
         // The surfaces' exact distance and witnesses on the collider's own trees (SPEC Distance's
         // `distance` and `closest`; `levelsets distance` adds the depth and contacts).
         let td = Instant::now();
-        if let Some(hit) = mc.distance(&placement) {
-            out.insert("distance".into(), record::with(record::distance(&hit), json!({"ms": ms_since(td)})));
-        }
+        out.distance = mc.distance(&placement).map(|hit| DistanceRecord::new(&hit, ms_since(td)));
         if a.method == Method::Mesh {
             let b_world: Vec<Vec3> = mc.b_world().collect();
             let f = exact_penalty(mc.a(), &b_world, &c.b_in_a, a.k, &mesh_b, &placement);
-            force = Some(record::force(&f, a.k, "exact"));
+            out.force = Some(ForceRecord::new(&f, a.k, "exact"));
         }
     }
     if a.method != Method::Mesh {
@@ -186,19 +186,22 @@ pub fn run(a: Args) -> Result<()> {
             }
         }
         let ms = ms_since(tq);
-        aabb_overlap = c.aabb_overlap;
+        out.aabb_overlap = c.aabb_overlap;
         let backend = if gpu.is_some() { choice.name() } else { "cpu".to_string() };
-        let settings = json!({"ms": ms, "bake_ms": bake_ms, "cached": was_cached, "gpu_setup_ms": setup_ms,
-                              "interp": a.interp.to_string(), "backend": backend, "dims": spec.dims.to_array()});
-        out.insert("sdf".into(), record::with(c.record(a.indices), settings));
-        force = Some(record::force(&c.summary(), a.k, "sdf"));
+        let run = SdfRun {
+            ms,
+            bake_ms,
+            cached: was_cached,
+            gpu_setup_ms: setup_ms,
+            interp: a.interp,
+            backend,
+            dims: spec.dims.to_array(),
+        };
+        out.sdf = Some(c.record(a.indices, run));
+        out.force = Some(ForceRecord::new(&c.summary(), a.k, "sdf"));
     }
-    out.insert("aabb_overlap".into(), json!(aabb_overlap));
-    if let Some(f) = force {
-        out.insert("force".into(), f);
-    }
-    out.insert("ms".into(), json!({"total": ms_since(t0)}));
-    let v = Value::Object(out);
+    out.ms.total = ms_since(t0);
+    let v = serde_json::to_value(&out)?;
     if !a.common.json && !a.common.quiet {
         eprintln!("{}", serde_json::to_string_pretty(&v)?);
     }

@@ -4,12 +4,12 @@
 //! point and a reduced set of contacts (SPEC, Distance).
 
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
-use anyhow::{Result, bail};
+use anyhow::Result;
 use geometry::collide::pair::MeshPair;
-use geometry::collide::record;
+use geometry::collide::placement::checked_sweep;
+use geometry::collide::record::PairMs;
 use geometry::sign::SignMethod;
 use glam::Vec3;
-use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -35,8 +35,8 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let placement = a.place.placement()?;
-    if a.sweep.is_some_and(|s| !s.is_finite()) {
-        bail!("--sweep must be three finite numbers");
+    if let Some(s) = a.sweep {
+        checked_sweep(s).map_err(|e| anyhow::anyhow!("--{e}"))?;
     }
     let mesh_a = load_mesh(&a.mesh_a, a.input, a.common.quiet)?;
     let mesh_b = load_mesh(&a.mesh_b, a.input, a.common.quiet)?;
@@ -48,15 +48,8 @@ pub fn run(a: Args) -> Result<()> {
     let toi = a.sweep.map(|s| pair.time_of_impact(&placement, s));
     let query = ms_since(tq);
     let c = &r.closest;
-    let mut out = r.record();
-    out["sign"] = json!(pair.a().sign.to_string());
-    out["ms"] = json!({"build": build, "query": query, "total": ms_since(t0)});
-    if let Some(toi) = toi {
-        out["toi"] = toi.map_or(Value::Null, |(t, _)| json!(t));
-        if let Some((_, hit)) = toi {
-            out["toi_closest"] = record::closest(&hit);
-        }
-    }
+    let ms = PairMs { build: Some(build), query, total: Some(ms_since(t0)) };
+    let out = serde_json::to_value(r.record(pair.a().sign, toi, ms))?;
     if !a.common.json && !a.common.quiet {
         if r.intersecting {
             eprintln!(

@@ -7,7 +7,7 @@ use crate::output::{check_extension, load_mesh, write_output};
 use crate::render::{View, render};
 use crate::slice::SliceAt;
 use crate::view::camera::Camera;
-use crate::view::draw::{mesh_vertices, overlay, slice_plane, view_bounds};
+use crate::view::draw::{colours, mesh_vertices, overlay, slice_plane, view_bounds};
 use crate::view::scene::{Method, Scene};
 use anyhow::{Result, bail};
 use compute::render::{MeshStyle, Renderer};
@@ -113,15 +113,16 @@ pub fn run(a: Args) -> Result<()> {
     if grid_needed {
         scene.rebuild();
         scene.wait_rebuild();
-        scene.query();
     }
+    // B's pose (and, with A's structures, the frame's contacts) as the window makes them.
+    scene.query();
     scene.delta_quantile = (a.color == Color::Delta).then_some(a.quantile);
     // Contact colours only when asked (the forces stay for the arrows).
     let (a_colors, mut b_colors) = if a.color == Color::Contact {
-        scene.colors()
+        colours(&scene)
     } else {
         let (m, s) = (std::mem::take(&mut scene.mesh_contact), std::mem::take(&mut scene.sdf_contact));
-        let plain = scene.colors();
+        let plain = colours(&scene);
         (scene.mesh_contact, scene.sdf_contact) = (m, s);
         plain
     };
@@ -145,7 +146,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut r = Renderer::new(&ctx, None);
     let a_gpu = r.upload(&mesh_vertices(&scene.a, &a_colors), &scene.a.triangles, MeshStyle::default());
-    let b_model = glam::Mat4::from(scene.placement.transform(scene.b.bounds().centre()).forward);
+    let b_model = glam::Mat4::from(scene.pose().forward);
     let b_gpu = mesh_b.as_ref().map(|b| {
         r.upload(&mesh_vertices(b, &b_colors), &b.triangles, MeshStyle { model: b_model, ..Default::default() })
     });

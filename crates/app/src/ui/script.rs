@@ -27,8 +27,12 @@
 //! exit
 //! ```
 
+use super::panels::neural::Neural;
 use crate::view::physics::Push;
 use crate::view::scene::{Method, Scene};
+use geometry::Placement;
+use geometry::collide::placement::rotation_from_degrees;
+use glam::Vec3;
 use std::collections::VecDeque;
 use std::path::PathBuf;
 
@@ -100,6 +104,10 @@ impl Script {
             }
             let (cmd, arg) = line.split_once(char::is_whitespace).map_or((line, ""), |(c, a)| (c, a.trim()));
             let bad = |what: &str| format!("line {}: {what}", n + 1);
+            // B's placement is checked as the command line's (finite, a positive scale).
+            let placed = |scale: f32, rotate: Vec3, translate: Vec3| {
+                Placement::checked(scale, rotate, translate).map_err(|e| bad(&e.to_string()))
+            };
             let vec = || crate::output::parse_vec3(arg).map_err(|e| bad(&e));
             let onoff = || match arg {
                 "on" => Ok(true),
@@ -107,13 +115,14 @@ impl Script {
                 _ => Err(bad(&format!("'{cmd}' takes on or off, not '{arg}'"))),
             };
             steps.push_back(match cmd {
-                "move" => Step::Move(vec()?),
-                "rotate" => Step::Rotate(vec()?),
+                "move" => Step::Move(placed(1.0, Vec3::ZERO, vec()?)?.translation),
+                "rotate" => {
+                    let r = vec()?;
+                    placed(1.0, r, Vec3::ZERO)?;
+                    Step::Rotate(r)
+                }
                 "scale" => Step::Scale(
-                    arg.parse()
-                        .ok()
-                        .filter(|s: &f32| *s > 0.0 && s.is_finite())
-                        .ok_or_else(|| bad("scale takes a positive number"))?,
+                    placed(arg.parse().map_err(|_| bad("scale takes a number"))?, Vec3::ZERO, Vec3::ZERO)?.scale,
                 ),
                 "method" => Step::Method(match arg {
                     "mesh" => Method::Mesh,
@@ -189,18 +198,48 @@ impl Script {
         self.steps.pop_front()
     }
 
-    /// Whether nothing is left.
-    pub fn is_empty(&self) -> bool {
-        self.steps.is_empty()
+    /// A frame's commands: carries them out on the scene and the neural panel until one that
+    /// the window must finish across frames (a wait, a picture, exit), and returns that one.
+    pub fn run(&mut self, scene: &mut Scene, neural: &mut Neural) -> Flow {
+        while let Some(step) = self.next_step() {
+            match step {
+                Step::Wait(n) => {
+                    if n > 1 {
+                        self.push_front(Step::Wait(n - 1));
+                    }
+                    return Flow::Wait;
+                }
+                Step::Screenshot(p) => return Flow::Screenshot(p),
+                Step::Record(n, p) => return Flow::Record(n, p),
+                Step::Exit => return Flow::Exit,
+                other => apply(&other, scene, neural),
+            }
+        }
+        Flow::Done
     }
 }
 
-/// Carries out a command on the scene (not `wait`, `screenshot`, `exit` or the neural-SDF
-/// commands, which the window runs).
-pub fn apply(step: &Step, scene: &mut Scene) {
+/// What a frame's commands leave to the window.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Flow {
+    /// Nothing left.
+    Done,
+    /// Let this frame pass (more commands follow).
+    Wait,
+    /// Take a picture of the window into this file.
+    Screenshot(PathBuf),
+    /// Record this many frames of the 3D view into this GIF.
+    Record(u32, PathBuf),
+    /// Close the window.
+    Exit,
+}
+
+/// Carries out a command on the scene or the neural panel (`wait`, `screenshot`, `record` and
+/// `exit` are the window's: see [`Script::run`]).
+pub fn apply(step: &Step, scene: &mut Scene, neural: &mut Neural) {
     match step {
         Step::Move(t) => scene.placement.translation = *t,
-        Step::Rotate(r) => scene.placement.rotation_deg = *r,
+        Step::Rotate(r) => scene.placement.rotation = rotation_from_degrees(*r),
         Step::Scale(s) => scene.placement.scale = *s,
         Step::Method(m) => scene.method = *m,
         Step::Smooth(n) => {
@@ -218,17 +257,18 @@ pub fn apply(step: &Step, scene: &mut Scene) {
             scene.show_vff = at.is_some();
         }
         Step::Delta(q) => scene.delta_quantile = *q,
-        Step::Wait(_)
-        | Step::Screenshot(_)
-        | Step::Record(..)
-        | Step::Exit
-        | Step::Model(_)
-        | Step::Train(_)
-        | Step::Trajectory(_)
-        | Step::Mode(_)
-        | Step::Samples(_)
-        | Step::Show(_)
-        | Step::Play(_) => {}
+        Step::Model(p) => neural.load(p),
+        Step::Train(secs) => {
+            neural.seconds = *secs;
+            neural.train(&scene.a);
+        }
+        Step::Trajectory(Some(p)) => neural.load_trajectory(p),
+        Step::Trajectory(None) => neural.default_trajectory(&scene.a),
+        Step::Mode(m) => neural.mode = *m,
+        Step::Samples(k) => neural.samples = *k,
+        Step::Show(i) => neural.at = *i as f32,
+        Step::Play(on) => neural.playing = *on,
+        Step::Wait(_) | Step::Screenshot(_) | Step::Record(..) | Step::Exit => {}
     }
 }
 
@@ -255,6 +295,9 @@ mod tests {
         assert!(Script::parse("mode fast\n").unwrap_err().starts_with("line 1"));
         assert!(Script::parse("train -1\n").unwrap_err().starts_with("line 1"));
         assert!(Script::parse("move 1,2\n").unwrap_err().starts_with("line 1"));
+        // The placement's checks are the command line's, with its words.
+        assert_eq!(Script::parse("scale -1\n").unwrap_err(), "line 1: scale must be a positive number, got -1");
+        assert!(Script::parse("\nrotate 1,inf,0\n").unwrap_err().starts_with("line 2: '1,inf,0'"));
         assert!(Script::parse("wait\n\nfly\n").unwrap_err().starts_with("line 1"));
         assert!(Script::parse("wait 1\n\nfly\n").unwrap_err().contains("line 3: unknown command 'fly'"));
     }

@@ -2,10 +2,42 @@
 //! vertices with their colours, the ground grid and axes, the force arrows, the pair's
 //! witnesses and contacts, and the slice plane through A's grid with its VFF arrows.
 
+use super::scene::Method;
 use super::scene::Scene;
 use compute::render::{Arrow, LineVertex, MeshVertex, Overlay};
 use geometry::Mesh;
+use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
 use glam::Vec3;
+
+/// Per-vertex colours (linear RGBA): A by |δ| when asked, else a warm grey, its vertices
+/// inside B dark green; B a cool grey, its vertices inside A light green (the study's
+/// colours).
+pub fn colours(scene: &Scene) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+    const A_BASE: [f32; 4] = [0.82, 0.78, 0.72, 1.0];
+    const B_BASE: [f32; 4] = [0.62, 0.68, 0.80, 1.0];
+    const LIGHT_GREEN: [f32; 4] = [0.45, 0.95, 0.45, 1.0];
+    const DARK_GREEN: [f32; 4] = [0.05, 0.45, 0.10, 1.0];
+    let mut a: Vec<[f32; 4]> = match scene.delta_quantile {
+        Some(q) => {
+            let d = differential_coordinates(&scene.a.positions, &scene.adjacency);
+            let scale = norm_quantile(&d, q).max(1e-20);
+            delta_colors(&d, scale)
+                .iter()
+                .map(|c| [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0, 1.0])
+                .collect()
+        }
+        None => vec![A_BASE; scene.a.vertex_count()],
+    };
+    let mut b = vec![B_BASE; scene.b.vertex_count()];
+    let b_in_a = if scene.method == Method::Mesh { &scene.mesh_contact.b_in_a } else { &scene.sdf_contact.b_in_a };
+    for &i in b_in_a {
+        b[i as usize] = LIGHT_GREEN;
+    }
+    for &i in &scene.mesh_contact.a_in_b {
+        a[i as usize] = DARK_GREEN;
+    }
+    (a, b)
+}
 
 /// The ground grid under A, the axes at its box's corner, and the arrows: per-vertex penalty
 /// forces (red, the longest `arrow_scale` of A's diagonal), the total at B's centre (blue), and

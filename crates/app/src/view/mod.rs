@@ -2,6 +2,7 @@
 //! in the background, the collision queries of each frame, the physics mode), its camera, the
 //! built-in shapes and what is drawn. The window (`ui`) and `levelsets render` both use it.
 
+pub mod built;
 pub mod builtin;
 pub mod camera;
 pub mod draw;

@@ -3,9 +3,11 @@
 //! through A ([`contact_step`]), with optional gravity and damping, integrated by semi-implicit
 //! Euler.
 
+use super::scene::{Method, Scene};
 use geometry::Placement;
 use geometry::collide::pair::{MeshPair, PairReport, Side};
-use glam::{EulerRot, Quat, Vec3};
+use glam::{Quat, Vec3};
+use std::time::Instant;
 
 /// What pushes B in the physics mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,10 +76,10 @@ impl RigidBody {
             - self.mass * self.gravity.dot(self.position)
     }
 
-    /// The rotation as `Placement`'s angles: degrees about X, then Y, then Z (R = Rz·Ry·Rx).
-    pub fn rotation_deg(&self) -> Vec3 {
-        let (z, y, x) = self.rotation.to_euler(EulerRot::ZYX);
-        Vec3::new(x, y, z) * (180.0 / std::f32::consts::PI)
+    /// B's placement for this state: `start` plus the body's position, the body's orientation,
+    /// `scale` (the one placement the queries and the renderer use).
+    pub fn placement(&self, start: Vec3, scale: f32) -> Placement {
+        Placement { scale, rotation: self.rotation, translation: start + self.position }
     }
 }
 
@@ -144,15 +146,83 @@ pub fn contact_step(
             body.rotation = (Quat::from_scaled_axis(turn) * body.rotation).normalize();
         }
     }
-    placement.translation = start + body.position;
-    placement.rotation_deg = body.rotation_deg();
+    *placement = body.placement(start, placement.scale);
     report
+}
+
+/// The physics mode of the scene.
+impl Scene {
+    /// The physics steps of a frame of `dt` seconds when the mode is on: four substeps (the
+    /// frame capped at 1/20 s), each with a fresh query of what pushes B, B's placement set
+    /// from the body after each.
+    pub(super) fn physics_steps(&mut self, dt: f32) {
+        if self.physics.is_none() {
+            return;
+        }
+        const SUBSTEPS: usize = 4;
+        let h = dt.clamp(0.0, 1.0 / 20.0) / SUBSTEPS as f32;
+        let diag = self.a_original.bounds().diagonal();
+        let g = if self.gravity { Vec3::new(0.0, -0.5 * diag, 0.0) } else { Vec3::ZERO };
+        for _ in 0..SUBSTEPS {
+            if let Some(body) = &mut self.physics {
+                body.gravity = g;
+            }
+            match self.push {
+                Push::Penalty => {
+                    self.query();
+                    let (total, torque) = (self.sdf_contact.total, self.sdf_contact.torque);
+                    let Some(body) = &mut self.physics else { break };
+                    body.step(total, torque, h);
+                    self.placement = body.placement(self.physics_start, self.placement.scale);
+                }
+                Push::Contacts => {
+                    let (Some(body), Some(built)) = (&mut self.physics, &mut self.built) else { break };
+                    let t = Instant::now();
+                    let skin = 1e-3 * diag;
+                    let r = contact_step(body, &mut built.pair, &mut self.placement, self.physics_start, h, skin, 0.2);
+                    self.timings.distance = t.elapsed().as_secs_f64() * 1e3;
+                    self.pair = Some(r);
+                }
+            }
+        }
+    }
+
+    /// Starts or stops the physics mode (B at rest where it is). Starting sets k so that the
+    /// penalty stops B within a fraction of a second: the body's mass times (2π / 0.2 s)² spread
+    /// over a twentieth of B's vertices.
+    pub fn set_physics(&mut self, on: bool) {
+        if !on {
+            self.physics = None;
+            return;
+        }
+        let s = self.placement.scale;
+        let mut body =
+            RigidBody::new(self.b.signed_volume() * (s as f64).powi(3), 0.5 * s * self.b.bounds().diagonal());
+        body.rotation = self.placement.rotation;
+        let omega = std::f32::consts::TAU / 0.2;
+        self.k = body.mass * omega * omega / (0.05 * self.b.vertex_count() as f32).max(1.0);
+        self.physics_start = self.placement.translation;
+        self.physics = Some(body);
+        if self.push == Push::Penalty && self.method == Method::Mesh {
+            self.method = Method::Sdf;
+        }
+    }
+
+    /// In the physics mode, sends B toward A's centre at a speed that crosses A's box in about a
+    /// second.
+    pub fn throw_at_a(&mut self) {
+        let target = self.a_original.bounds().centre();
+        let from = self.b.bounds().centre() + self.placement.translation;
+        let speed = self.a_original.bounds().diagonal();
+        if let Some(body) = &mut self.physics {
+            body.velocity = (target - from).normalize_or_zero() * speed;
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use geometry::Placement;
 
     #[test]
     fn damping_takes_the_energy_away() {
@@ -203,14 +273,16 @@ mod tests {
     }
 
     #[test]
-    fn rotation_angles_match_placement() {
+    fn the_bodys_placement_turns_b_as_the_body() {
         let mut b = RigidBody::new(1.0, 1.0);
-        b.rotation = Quat::from_euler(EulerRot::ZYX, 0.3, -0.5, 1.1);
-        let p = Placement { rotation_deg: b.rotation_deg(), ..Placement::default() };
-        let m = glam::Mat3::from_quat(b.rotation);
-        let r = p.rotation();
-        for (a, c) in [(m.x_axis, r.x_axis), (m.y_axis, r.y_axis), (m.z_axis, r.z_axis)] {
-            assert!((a - Vec3::from(c)).length() < 1e-5);
+        b.rotation = Quat::from_rotation_z(0.3) * Quat::from_rotation_y(-0.5) * Quat::from_rotation_x(1.1);
+        b.position = Vec3::new(0.5, 0.0, -1.0);
+        let p = b.placement(Vec3::X, 2.0);
+        let centre = Vec3::new(1.0, 2.0, 3.0);
+        let xf = p.transform(centre);
+        for v in [Vec3::X, Vec3::Y, Vec3::Z] {
+            let want = centre + Vec3::X + b.position + b.rotation * (2.0 * v);
+            assert!((xf.apply(centre + v) - want).length() < 1e-5, "{v}");
         }
     }
 }

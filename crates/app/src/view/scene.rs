@@ -3,16 +3,15 @@
 //! changes, and swapped in when ready), the collision queries of each frame, the physics mode,
 //! and the colours and arrows they produce.
 
-use super::physics::{Push, RigidBody, contact_step};
-use geometry::collide::mesh::{MeshCollider, MeshContact};
-use geometry::collide::pair::{MeshPair, PairReport};
-use geometry::collide::sdf::{SdfCollider, SdfContact};
+pub use super::built::Built;
+use super::physics::{Push, RigidBody};
+use geometry::collide::mesh::MeshContact;
+use geometry::collide::pair::PairReport;
+use geometry::collide::placement::SimilarityTransform;
+use geometry::collide::sdf::SdfContact;
 use geometry::grid::Interp;
-use geometry::grid::bake::bake;
-use geometry::sign::SignMethod;
-use geometry::smooth::laplacian::{delta_colors, differential_coordinates, norm_quantile};
 use geometry::smooth::taubin::{Mode, Smoother};
-use geometry::{Adjacency, GridSpec, Mesh, MeshDistance, Placement, SdfGrid};
+use geometry::{Adjacency, GridSpec, Mesh, Placement};
 use glam::Vec3;
 use std::sync::mpsc::{Receiver, channel};
 use std::time::Instant;
@@ -47,20 +46,6 @@ impl Default for Smoothing {
     }
 }
 
-/// A's structures for collisions, built from one version of A.
-pub struct Built {
-    /// The version of A they were built from.
-    pub version: u64,
-    /// A's grid (with its VFF) and B, ready for per-vertex lookups.
-    pub sdf: SdfCollider,
-    /// Both meshes, ready for the mesh method.
-    pub mesh: MeshCollider,
-    /// Both meshes, ready for the distance, depth and contacts.
-    pub pair: MeshPair,
-    /// How long the build took, milliseconds.
-    pub ms: f64,
-}
-
 /// Per-stage times of the last frame, milliseconds.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Timings {
@@ -84,8 +69,11 @@ pub struct Scene {
     pub a: Mesh,
     /// B in its own frame.
     pub b: Mesh,
-    /// B's placement.
+    /// B's placement: what the mouse, the keys, the script and the physics body set.
     pub placement: Placement,
+    /// B's map to the world for `placement`, made once a frame by [`Scene::query`]: what the
+    /// collision queries of the frame ran on and what the renderer draws B with.
+    pose: SimilarityTransform,
     /// Which collision method runs.
     pub method: Method,
     /// The penalty's elasticity k.
@@ -111,7 +99,7 @@ pub struct Scene {
     /// The last frame's pair report, when asked for.
     pub pair: Option<PairReport>,
     /// B's translation when the physics mode started (the body moves relative to it).
-    physics_start: Vec3,
+    pub(super) physics_start: Vec3,
     /// The last frame's contacts.
     pub mesh_contact: MeshContact,
     /// The last frame's SDF contact (forces).
@@ -132,8 +120,9 @@ pub struct Scene {
     /// Rows of the running bake done so far, of `progress.1`.
     pub progress: (std::sync::Arc<std::sync::atomic::AtomicUsize>, usize),
     smoother: Smoother,
-    adjacency: Adjacency,
+    pub(super) adjacency: Adjacency,
     version: u64,
+    b_version: u64,
     pending: Option<(u64, Receiver<Built>)>,
 }
 
@@ -151,7 +140,8 @@ impl Scene {
             a_original: a.clone(),
             a,
             b,
-            placement: Placement { scale, rotation_deg: Vec3::ZERO, translation },
+            placement: Placement { scale, translation, ..Placement::default() },
+            pose: Placement::default().transform(Vec3::ZERO),
             method: Method::Sdf,
             k: 1.0,
             samples_x: 64,
@@ -177,8 +167,10 @@ impl Scene {
             smoother,
             adjacency,
             version: 0,
+            b_version: 0,
             pending: None,
         };
+        s.pose = s.placement.transform(s.b.bounds().centre());
         s.rebuild();
         s
     }
@@ -193,16 +185,9 @@ impl Scene {
         let rows = GridSpec::for_bounds(&a.bounds(), samples_x, None).map_or(1, |g| (g.dims.x * g.dims.y) as usize);
         self.progress = (done.clone(), rows);
         std::thread::spawn(move || {
-            let t0 = Instant::now();
-            let md = MeshDistance::new(&a, SignMethod::Auto);
-            let Ok(spec) = GridSpec::for_bounds(&a.bounds(), samples_x, None) else { return };
-            let on_gpu = gpu.and_then(|ctx| compute::bake::GpuBaker::new(&ctx, &md).ok()?.bake(spec, true).ok());
-            let grid: SdfGrid = on_gpu
-                .unwrap_or_else(|| bake(&md, spec, true, &|n| done.store(n, std::sync::atomic::Ordering::Relaxed)));
-            let sdf = SdfCollider::new(grid, a.bounds(), &b);
-            let (mesh, pair) =
-                rayon::join(|| MeshCollider::new(&a, &b, SignMethod::Auto), || MeshPair::new(&a, &b, SignMethod::Auto));
-            let _ = tx.send(Built { version, sdf, mesh, pair, ms: t0.elapsed().as_secs_f64() * 1e3 });
+            if let Some(built) = Built::build(&a, &b, version, samples_x, gpu.as_ref(), &done) {
+                let _ = tx.send(built);
+            }
         });
         self.pending = Some((version, rx));
     }
@@ -210,6 +195,11 @@ impl Scene {
     /// The version of A now (bumped by every change).
     pub fn version(&self) -> u64 {
         self.version
+    }
+
+    /// The version of B now (bumped when B is replaced).
+    pub fn b_version(&self) -> u64 {
+        self.b_version
     }
 
     /// Whether the ray from `origin` along unit `dir` passes through B's bounding sphere (in
@@ -314,6 +304,7 @@ impl Scene {
         self.placement.translation = old - b.bounds().centre();
         self.placement.scale *= self.b.bounds().diagonal() / b.bounds().diagonal().max(1e-12);
         self.b = b;
+        self.b_version += 1;
         self.built = None;
         self.version += 1;
         self.pending = None;
@@ -327,78 +318,13 @@ impl Scene {
         if self.smoothing.playing {
             self.step_smoothing();
         }
-        if self.physics.is_some() {
-            const SUBSTEPS: usize = 4;
-            let h = dt.clamp(0.0, 1.0 / 20.0) / SUBSTEPS as f32;
-            let diag = self.a_original.bounds().diagonal();
-            let g = if self.gravity { Vec3::new(0.0, -0.5 * diag, 0.0) } else { Vec3::ZERO };
-            for _ in 0..SUBSTEPS {
-                if let Some(body) = &mut self.physics {
-                    body.gravity = g;
-                }
-                match self.push {
-                    Push::Penalty => {
-                        self.query();
-                        let (total, torque) = (self.sdf_contact.total, self.sdf_contact.torque);
-                        let Some(body) = &mut self.physics else { break };
-                        body.step(total, torque, h);
-                        self.placement.translation = self.physics_start + body.position;
-                        self.placement.rotation_deg = body.rotation_deg();
-                    }
-                    Push::Contacts => {
-                        let (Some(body), Some(built)) = (&mut self.physics, &mut self.built) else { break };
-                        let t = Instant::now();
-                        let skin = 1e-3 * diag;
-                        let r =
-                            contact_step(body, &mut built.pair, &mut self.placement, self.physics_start, h, skin, 0.2);
-                        self.timings.distance = t.elapsed().as_secs_f64() * 1e3;
-                        self.pair = Some(r);
-                    }
-                }
-            }
-        }
+        self.physics_steps(dt);
         self.query();
     }
 
-    /// Starts or stops the physics mode (B at rest where it is). Starting sets k so that the
-    /// penalty stops B within a fraction of a second: the body's mass times (2π / 0.2 s)² spread
-    /// over a twentieth of B's vertices.
-    pub fn set_physics(&mut self, on: bool) {
-        if !on {
-            self.physics = None;
-            return;
-        }
-        let s = self.placement.scale;
-        let mut body =
-            RigidBody::new(self.b.signed_volume() * (s as f64).powi(3), 0.5 * s * self.b.bounds().diagonal());
-        body.rotation = glam::Quat::from_euler(
-            glam::EulerRot::ZYX,
-            self.placement.rotation_deg.z.to_radians(),
-            self.placement.rotation_deg.y.to_radians(),
-            self.placement.rotation_deg.x.to_radians(),
-        );
-        let omega = std::f32::consts::TAU / 0.2;
-        self.k = body.mass * omega * omega / (0.05 * self.b.vertex_count() as f32).max(1.0);
-        self.physics_start = self.placement.translation;
-        self.physics = Some(body);
-        if self.push == Push::Penalty && self.method == Method::Mesh {
-            self.method = Method::Sdf;
-        }
-    }
-
-    /// In the physics mode, sends B toward A's centre at a speed that crosses A's box in about a
-    /// second.
-    pub fn throw_at_a(&mut self) {
-        let target = self.a_original.bounds().centre();
-        let from = self.b.bounds().centre() + self.placement.translation;
-        let speed = self.a_original.bounds().diagonal();
-        if let Some(body) = &mut self.physics {
-            body.velocity = (target - from).normalize_or_zero() * speed;
-        }
-    }
-
-    /// Runs the chosen collision methods for B's placement now.
+    /// Makes B's pose for its placement now and runs the chosen collision methods there.
     pub fn query(&mut self) {
+        self.pose = self.placement.transform(self.b.bounds().centre());
         let Some(b) = &mut self.built else { return };
         if self.method != Method::Sdf {
             let t = Instant::now();
@@ -423,40 +349,14 @@ impl Scene {
         }
     }
 
-    /// B's vertices in the world.
-    pub fn b_world(&self) -> Vec<Vec3> {
-        let xf = self.placement.transform(self.b.bounds().centre());
-        self.b.positions.iter().map(|p| xf.apply(*p)).collect()
+    /// B's map to the world as the last [`Scene::query`] placed it.
+    pub fn pose(&self) -> &SimilarityTransform {
+        &self.pose
     }
 
-    /// Per-vertex colours (linear RGBA): A by |δ| when asked, else a warm grey, its vertices
-    /// inside B dark green; B a cool grey, its vertices inside A light green (the study's
-    /// colours).
-    pub fn colors(&self) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
-        const A_BASE: [f32; 4] = [0.82, 0.78, 0.72, 1.0];
-        const B_BASE: [f32; 4] = [0.62, 0.68, 0.80, 1.0];
-        const LIGHT_GREEN: [f32; 4] = [0.45, 0.95, 0.45, 1.0];
-        const DARK_GREEN: [f32; 4] = [0.05, 0.45, 0.10, 1.0];
-        let mut a: Vec<[f32; 4]> = match self.delta_quantile {
-            Some(q) => {
-                let d = differential_coordinates(&self.a.positions, &self.adjacency);
-                let scale = norm_quantile(&d, q).max(1e-20);
-                delta_colors(&d, scale)
-                    .iter()
-                    .map(|c| [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0, 1.0])
-                    .collect()
-            }
-            None => vec![A_BASE; self.a.vertex_count()],
-        };
-        let mut b = vec![B_BASE; self.b.vertex_count()];
-        let b_in_a = if self.method == Method::Mesh { &self.mesh_contact.b_in_a } else { &self.sdf_contact.b_in_a };
-        for &i in b_in_a {
-            b[i as usize] = LIGHT_GREEN;
-        }
-        for &i in &self.mesh_contact.a_in_b {
-            a[i as usize] = DARK_GREEN;
-        }
-        (a, b)
+    /// B's vertices in the world, as the last [`Scene::query`] placed it.
+    pub fn b_world(&self) -> Vec<Vec3> {
+        self.b.positions.iter().map(|p| self.pose.apply(*p)).collect()
     }
 
     /// Whether the last frame found contact (by the methods that ran).
@@ -485,7 +385,7 @@ mod tests {
         s.method = Method::Both;
         s.query();
         assert!(!s.colliding(), "B starts beside A");
-        let (a, b) = s.colors();
+        let (a, b) = crate::view::draw::colours(&s);
         assert!(a.iter().chain(&b).all(|c| c[1] < 0.9 || c[0] > 0.6), "no green while apart");
         // B at A's centre, smaller than A: B's vertices inside A, forces pushing them out.
         s.placement.translation = s.a.bounds().centre() - s.b.bounds().centre();
@@ -493,7 +393,7 @@ mod tests {
         s.query();
         assert!(s.colliding() && s.mesh_contact.b_in_a.len() == s.b.vertex_count());
         assert_eq!(s.sdf_contact.b_in_a.len(), s.b.vertex_count());
-        let (_, b) = s.colors();
+        let (_, b) = crate::view::draw::colours(&s);
         assert!(b.iter().all(|c| *c == [0.45, 0.95, 0.45, 1.0]), "B's inside vertices light green");
         // Each force points from the vertex toward A's surface (away from the centre).
         let world = s.b_world();

@@ -1,47 +1,62 @@
 //! B's rigid placement (SPEC): scaled about its own box centre, rotated in degrees about X, then
 //! Y, then Z about the same centre, then translated: p′ = c + R·(s·(p − c)) + t, R = Rz·Ry·Rx.
 
-use glam::{Affine3A, Mat3A, Vec3, Vec3A};
+use glam::{Affine3A, EulerRot, Mat3A, Quat, Vec3, Vec3A};
 
 /// Scale, rotation and translation of the moving mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Placement {
     /// Uniform scale factor (> 0).
     pub scale: f32,
-    /// Rotation angles in degrees about X, Y, Z, applied in that order.
-    pub rotation_deg: Vec3,
+    /// The rotation about the box centre, a unit quaternion (what physics integrates and the
+    /// renderer draws; [`Placement::from_degrees`] makes it from the command line's angles).
+    pub rotation: Quat,
     /// Translation in mesh units.
     pub translation: Vec3,
 }
 
 impl Default for Placement {
     fn default() -> Self {
-        Placement { scale: 1.0, rotation_deg: Vec3::ZERO, translation: Vec3::ZERO }
+        Placement { scale: 1.0, rotation: Quat::IDENTITY, translation: Vec3::ZERO }
     }
 }
 
-/// A placement argument that cannot place a mesh: which one (`scale`, `rotate`, `translate`)
-/// and what is wrong with it.
+/// A query argument that cannot be used: which one (`scale`, `rotate`, `translate`, `k`,
+/// `sweep`) and what is wrong with it. Each front end prefixes the name as it spells it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlacementError {
+pub struct ArgumentError {
     /// The argument's name.
     pub field: &'static str,
     /// What is wrong, e.g. "must be a positive number, got -1".
     pub problem: String,
 }
 
-impl std::fmt::Display for PlacementError {
+impl std::fmt::Display for ArgumentError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} {}", self.field, self.problem)
     }
 }
 
-impl std::error::Error for PlacementError {}
+impl std::error::Error for ArgumentError {}
+
+/// The penalty's elasticity `k` after checking it is finite.
+pub fn checked_k(k: f32) -> Result<f32, ArgumentError> {
+    if k.is_finite() { Ok(k) } else { Err(ArgumentError { field: "k", problem: format!("must be finite, got {k}") }) }
+}
+
+/// B's motion for a time of impact after checking it is finite.
+pub fn checked_sweep(sweep: Vec3) -> Result<Vec3, ArgumentError> {
+    if sweep.is_finite() {
+        Ok(sweep)
+    } else {
+        Err(ArgumentError { field: "sweep", problem: format!("must be finite, got {sweep}") })
+    }
+}
 
 impl Placement {
     /// The placement after checking it: a finite positive scale, finite angles and translation.
-    pub fn checked(scale: f32, rotation_deg: Vec3, translation: Vec3) -> Result<Placement, PlacementError> {
-        let bad = |field, problem: String| Err(PlacementError { field, problem });
+    pub fn checked(scale: f32, rotation_deg: Vec3, translation: Vec3) -> Result<Placement, ArgumentError> {
+        let bad = |field, problem: String| Err(ArgumentError { field, problem });
         if !(scale.is_finite() && scale > 0.0) {
             return bad("scale", format!("must be a positive number, got {scale}"));
         }
@@ -51,13 +66,25 @@ impl Placement {
         if !translation.is_finite() {
             return bad("translate", format!("must be finite, got {translation}"));
         }
-        Ok(Placement { scale, rotation_deg, translation })
+        Ok(Placement::from_degrees(scale, rotation_deg, translation))
     }
 
-    /// The rotation R = Rz·Ry·Rx.
+    /// The placement rotated by angles in degrees about X, then Y, then Z (R = Rz·Ry·Rx), as the
+    /// command line's `--rotate RX,RY,RZ` says.
+    pub fn from_degrees(scale: f32, rotation_deg: Vec3, translation: Vec3) -> Placement {
+        Placement { scale, rotation: rotation_from_degrees(rotation_deg), translation }
+    }
+
+    /// The rotation's angles in degrees about X, Y, Z applied in that order (the inverse of
+    /// [`Placement::from_degrees`]'s, for display; Y in [−90°, 90°]).
+    pub fn rotation_degrees(&self) -> Vec3 {
+        let (z, y, x) = self.rotation.to_euler(EulerRot::ZYX);
+        Vec3::new(x, y, z) * (180.0 / std::f32::consts::PI)
+    }
+
+    /// The rotation as a matrix.
     pub fn rotation(&self) -> Mat3A {
-        let r = self.rotation_deg * (std::f32::consts::PI / 180.0);
-        Mat3A::from_rotation_z(r.z) * Mat3A::from_rotation_y(r.y) * Mat3A::from_rotation_x(r.x)
+        Mat3A::from_quat(self.rotation)
     }
 
     /// The map and its inverse for a mesh whose box centre is `centre`.
@@ -68,6 +95,12 @@ impl Placement {
         let forward = Affine3A { matrix3: lin, translation: c + Vec3A::from(self.translation) - lin * c };
         SimilarityTransform { forward, inverse: forward.inverse(), scale: self.scale }
     }
+}
+
+/// The unit quaternion of R = Rz·Ry·Rx for angles in degrees about X, Y, Z.
+pub fn rotation_from_degrees(deg: Vec3) -> Quat {
+    let r = deg * (std::f32::consts::PI / 180.0);
+    (Quat::from_rotation_z(r.z) * Quat::from_rotation_y(r.y) * Quat::from_rotation_x(r.x)).normalize()
 }
 
 /// A similarity transform and its inverse (local ↔ world).
@@ -108,15 +141,27 @@ mod tests {
 
     #[test]
     fn order_of_operations_by_hand() {
-        let p =
-            Placement { scale: 2.0, rotation_deg: Vec3::new(0.0, 0.0, 90.0), translation: Vec3::new(1.0, 0.0, 0.0) };
+        let p = Placement::from_degrees(2.0, Vec3::new(0.0, 0.0, 90.0), Vec3::new(1.0, 0.0, 0.0));
         let t = p.transform(Vec3::new(1.0, 1.0, 1.0));
         // (2,1,1): minus centre (1,0,0), scaled (2,0,0), rotated 90° about Z (0,2,0), plus centre and t.
         let q = t.apply(Vec3::new(2.0, 1.0, 1.0));
         assert!((q - Vec3::new(2.0, 3.0, 1.0)).length() < 1e-5, "{q}");
         assert!((t.unapply(q) - Vec3::new(2.0, 1.0, 1.0)).length() < 1e-5);
         // X first, then Y: (0,1,0) → X 90° → (0,0,1) → Y 90° → (1,0,0).
-        let r = Placement { scale: 1.0, rotation_deg: Vec3::new(90.0, 90.0, 0.0), translation: Vec3::ZERO }.rotation();
+        let r = Placement::from_degrees(1.0, Vec3::new(90.0, 90.0, 0.0), Vec3::ZERO).rotation();
         assert!((r * Vec3A::Y - Vec3A::X).length() < 1e-6);
+    }
+
+    #[test]
+    fn degrees_are_the_product_of_the_axis_rotations_and_come_back() {
+        for deg in [Vec3::new(17.0, 41.0, 63.0), Vec3::new(-120.0, 80.0, 5.0), Vec3::new(0.0, -30.0, 170.0)] {
+            let r = deg * (std::f32::consts::PI / 180.0);
+            let by_hand = Mat3A::from_rotation_z(r.z) * Mat3A::from_rotation_y(r.y) * Mat3A::from_rotation_x(r.x);
+            let p = Placement::from_degrees(1.0, deg, Vec3::ZERO);
+            for v in [Vec3A::X, Vec3A::Y, Vec3A::Z] {
+                assert!((p.rotation() * v - by_hand * v).length() < 1e-6, "{deg}");
+            }
+            assert!((p.rotation_degrees() - deg).abs().max_element() < 1e-3, "{deg} -> {}", p.rotation_degrees());
+        }
     }
 }

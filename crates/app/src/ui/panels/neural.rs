@@ -1,4 +1,4 @@
-//! The window's neural-SDF panel: train a SIREN on A's surface (or load a MODEL), watch its
+//! The "Neural SDF" section: train a SIREN on A's surface (or load a MODEL), watch its
 //! losses live, see its marching-cubes reconstruction beside A, and play a sphere trajectory
 //! coloured by its contact state (sampled, exact or swept). Training and reconstruction run on
 //! background threads; the panel only polls what they publish.
@@ -243,8 +243,8 @@ impl Neural {
         Some((centres[i], *r, colliding))
     }
 
-    /// The panel.
-    pub fn ui(&mut self, ui: &mut egui::Ui, a: &Mesh) {
+    /// The section's widgets, training on `a`.
+    fn widgets(&mut self, ui: &mut egui::Ui, a: &Mesh) {
         let running = self.training();
         ui.horizontal(|ui| {
             ui.add_enabled(!running, egui::Slider::new(&mut self.width, 16..=256).text("width"));
@@ -348,6 +348,20 @@ impl Neural {
         if let Some(m) = &self.message {
             ui.colored_label(egui::Color32::DARK_RED, m);
         }
+    }
+}
+
+impl super::Panel for Neural {
+    fn title(&self) -> &'static str {
+        "Neural SDF"
+    }
+
+    fn open_at_start(&self) -> bool {
+        false
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, shared: &mut super::Shared<'_>) {
+        self.widgets(ui, &shared.scene.a);
     }
 }
 
