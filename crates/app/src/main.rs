@@ -61,6 +61,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // A closed pipe on stdout (`levelsets info --json | head`) ends the process quietly as it
+    // ends other Unix tools, not with a panic in println!.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to the default before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     backend::quiet_gpu_environment();
     output::on_interrupt();
     let cli = Cli::parse();

@@ -335,3 +335,23 @@ fn gpu_backend_matches_cpu_from_the_command_line() {
     };
     assert_eq!(collide("gpu")["sdf"]["b_in_a"], collide("cpu")["sdf"]["b_in_a"]);
 }
+
+/// A reader that stops early (`| head`) ends the process without a panic message.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    use std::io::Read;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_levelsets"))
+        // A inside a large B: every vertex of A listed, far more than a pipe holds.
+        .args(["collide", &asset("armadillo.off"), &asset("cube.off"), "--method", "mesh", "--indices", "--json", "-q"])
+        .args(["--scale", "1000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 1];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(first[0], b'{');
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
