@@ -42,10 +42,20 @@ const WIDTH: usize = 16;
 
 /// Cap triangles in blocks of [`WIDTH`], by coordinate (a.x, a.y, a.z, b.x, … c.z of each block's
 /// triangles), the last block padded with triangles shrunk to the origin (each adds 0 and about
-/// the arctangent's error bound).
+/// the arctangent's error bound). Blocks follow the tree's leaf order, so each is a compact
+/// piece of the cap: with its box and area it is bounded whole where it is far from a point.
 struct Lanes {
     blocks: Vec<[[f32; WIDTH]; 9]>,
+    /// Each block's box (its real triangles').
+    boxes: Vec<(Vec3A, Vec3A)>,
+    /// Each block's unsigned area over 4π, rounded up: |w| of the block ≤ this / g², g the
+    /// distance to its box.
+    reach: Vec<f64>,
 }
+
+/// A block whose bound on |w| at the point is at most this is bounded, not summed, when
+/// deciding a point ([`Cap::winding`] with a threshold).
+const SKIP_BLOCK: f64 = 1e-2;
 
 impl Cap {
     /// The cap over `mesh`'s boundary; `None` for a mesh without boundary (w_S is then the
@@ -101,7 +111,22 @@ impl Cap {
                     }
                 }
             }
-            Lanes { blocks }
+            let chunks = bvh.triangles.chunks(WIDTH);
+            let boxes = chunks
+                .clone()
+                .map(|c| {
+                    c.iter().fold((Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)), |(lo, hi), t| {
+                        (lo.min(t.a).min(t.b).min(t.c), hi.max(t.a).max(t.b).max(t.c))
+                    })
+                })
+                .collect();
+            let reach = chunks
+                .map(|c| {
+                    let area: f64 = c.iter().map(|t| 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64).sum();
+                    area / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5)
+                })
+                .collect();
+            Lanes { blocks, boxes, reach }
         });
         let area = bvh.triangles.iter().map(|t| 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64).sum::<f64>()
             * (1.0 + 1e-5);
@@ -140,9 +165,17 @@ impl Cap {
         area.min(self.boundary.slope(centre, radius, limit.min(area), usize::MAX))
     }
 
-    /// w_C(p) refined until `goal` is reached (where it can be): a small cap's whole sum
-    /// ([`Cap::sum`]) when that reaches it, else [`WindingTree::certified_at`] on the cap.
+    /// w_C(p) refined until `goal` is reached (where it can be): for a small cap, with a
+    /// threshold to decide, first the sum over the blocks near p with the far ones bounded
+    /// ([`SKIP_BLOCK`] each), then the whole sum ([`Cap::sum`]); else
+    /// [`WindingTree::certified_at`] on the cap.
     pub fn winding(&self, p: Vec3A, goal: Goal) -> Winding {
+        if goal.threshold.is_some()
+            && let Some(w) = self.sum_with(p, SKIP_BLOCK)
+            && goal.reached(w)
+        {
+            return w;
+        }
         if let Some(w) = self.sum(p)
             && goal.reached(w)
         {
@@ -172,43 +205,59 @@ impl Cap {
     /// its error (each term's, as [`solid_angle_fast_bounded`] gives it, plus the f32 sums');
     /// `None` for a cap too large to sum whole.
     pub fn sum(&self, p: Vec3A) -> Option<Winding> {
+        self.sum_with(p, 0.0)
+    }
+
+    /// [`Cap::sum`] with every block whose bound on |w| at `p` is at most `skip` bounded
+    /// instead of summed (its bound added to the error).
+    fn sum_with(&self, p: Vec3A, skip: f64) -> Option<Winding> {
         let lanes = self.lanes.as_ref()?;
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: AVX-512F was detected.
-                return Some(unsafe { sum_avx512(lanes, p) });
+                return Some(unsafe { sum_avx512(lanes, p, skip) });
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: AVX2 was detected.
-                return Some(unsafe { sum_avx2(lanes, p) });
+                return Some(unsafe { sum_avx2(lanes, p, skip) });
             }
         }
-        Some(sum_lanes(lanes, p))
+        Some(sum_lanes(lanes, p, skip))
     }
 }
 
 /// [`sum_lanes`] compiled for AVX-512F (sixteen lanes a register).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn sum_avx512(lanes: &Lanes, p: Vec3A) -> Winding {
-    sum_lanes(lanes, p)
+fn sum_avx512(lanes: &Lanes, p: Vec3A, skip: f64) -> Winding {
+    sum_lanes(lanes, p, skip)
 }
 
 /// [`sum_lanes`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn sum_avx2(lanes: &Lanes, p: Vec3A) -> Winding {
-    sum_lanes(lanes, p)
+fn sum_avx2(lanes: &Lanes, p: Vec3A, skip: f64) -> Winding {
+    sum_lanes(lanes, p, skip)
 }
 
-/// See [`Cap::sum`]. The same operations in every lane and no branch, so however it is compiled
-/// each term and its bound are [`solid_angle_lane`]'s.
+/// See [`Cap::sum_with`]. The same operations in every lane and no branch within a block, so
+/// however it is compiled each term and its bound are [`solid_angle_lane`]'s.
 #[inline(always)]
-fn sum_lanes(lanes: &Lanes, p: Vec3A) -> Winding {
+fn sum_lanes(lanes: &Lanes, p: Vec3A, skip: f64) -> Winding {
     let (mut sum, mut err, mut size) = ([0.0f32; WIDTH], [0.0f32; WIDTH], [0.0f32; WIDTH]);
     let (px, py, pz) = (p.x, p.y, p.z);
-    for c in &lanes.blocks {
+    let mut bounded = 0.0f64;
+    for ((c, (lo, hi)), reach) in lanes.blocks.iter().zip(&lanes.boxes).zip(&lanes.reach) {
+        if skip > 0.0 {
+            // |Ω| ≤ a / g² per triangle (g ≥ the distance to the block's box); the square's
+            // rounding is covered by the margin.
+            let g2 = Vec3A::ZERO.max(*lo - p).max(p - *hi).length_squared() as f64 * (1.0 - 1e-5);
+            if g2 > 0.0 && *reach <= skip * g2 {
+                bounded += reach / g2;
+                continue;
+            }
+        }
         for l in 0..WIDTH {
             let a = [c[0][l] - px, c[1][l] - py, c[2][l] - pz];
             let b = [c[3][l] - px, c[4][l] - py, c[5][l] - pz];
@@ -223,7 +272,7 @@ fn sum_lanes(lanes: &Lanes, p: Vec3A) -> Winding {
     let terms = lanes.blocks.len() as f32;
     // Each lane's f32 sum of `terms` values rounds by at most terms·ε times their sizes.
     let round: f32 = size.iter().map(|s| s * terms * f32::EPSILON).sum();
-    let e: f64 = err.iter().map(|&e| e as f64).sum::<f64>() + round as f64;
+    let e: f64 = err.iter().map(|&e| e as f64).sum::<f64>() + round as f64 + bounded;
     Winding { w, err: if e.is_nan() { f64::INFINITY } else { e * (1.0 + 1e-6) } }
 }
 
@@ -316,6 +365,29 @@ mod tests {
             assert!((total - total.round()).abs() < 1e-2, "{p}: w_S + w_C = {total}");
         }
         assert_eq!(cap.triangle_count(), 4 * n - 2, "a simple loop of 4n edges: 4n - 2 ears");
+        // The sum with far blocks bounded holds the exact (f64) sum within its bound, near the
+        // cap and far from it, and the threshold goal takes it where it decides.
+        let mut far_used = 0;
+        for k in 0..600 {
+            let scale = [1.0, 4.0, 20.0][k % 3];
+            let p = Vec3A::new(r(), r(), r()) * scale;
+            let exact: f64 = cap
+                .bvh
+                .triangles
+                .iter()
+                .map(|t| {
+                    let d = |v: Vec3A| glam::DVec3::new(v.x as f64, v.y as f64, v.z as f64);
+                    crate::sign::winding::solid_angle(d(p), d(t.a), d(t.b), d(t.c))
+                })
+                .sum();
+            for skip in [0.0, SKIP_BLOCK, 0.1] {
+                let w = cap.sum_with(p, skip).unwrap();
+                assert!((w.w - exact).abs() <= w.err, "{p} skip {skip}: {} ± {} against {exact}", w.w, w.err);
+            }
+            let whole = cap.sum(p).unwrap();
+            far_used += usize::from(cap.sum_with(p, SKIP_BLOCK).unwrap().err > whole.err);
+        }
+        assert!(far_used > 100, "far blocks were bounded at {far_used} of 600 points");
         // Walks of every length close too.
         for m in 3..40 {
             let ring: Vec<u32> = (0..m).collect();

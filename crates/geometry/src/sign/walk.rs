@@ -224,7 +224,10 @@ impl Walk {
             return Some(Reference { p, d, n, wc });
         }
         self.cap_evaluated += 1;
-        let wc = cap.winding(p, Goal::decide(t).and_within(CAP_ERR));
+        // A small cap is summed afresh at every point, so its bound need not leave room for
+        // carrying w_C further.
+        let goal = if cap.summed_whole() { Goal::decide(t) } else { Goal::decide(t).and_within(CAP_ERR) };
+        let wc = cap.winding(p, goal);
         wc.misses(t).then_some(Reference { p, d, n, wc })
     }
 }
