@@ -155,12 +155,17 @@ impl Cap {
         winding_jump(&self.bvh, from.into(), to.into())
     }
 
-    /// A bound on how fast w_C changes within `radius` of `centre` off its jumps: the smaller
-    /// of the cap's own area bound ([`WindingTree::gradient_bound`], small away from a cap of
-    /// little area, +∞ where the ball reaches the cap) and the Biot–Savart bound of the
-    /// boundary ([`BoundaryTree::slope`]: the smooth part of w_C changes as w_S's does, across
-    /// the cap too). Stops early once both reach `limit`.
+    /// A bound on how fast w_C changes within `radius` of `centre` off its jumps: for a cap
+    /// summed whole, its blocks' bound (each block's area over its distance cubed, +∞ where the
+    /// ball reaches a block's box: a few box distances); else the smaller of the cap's own area
+    /// bound ([`WindingTree::gradient_bound`], small away from a cap of little area, +∞ where
+    /// the ball reaches the cap) and the Biot–Savart bound of the boundary
+    /// ([`BoundaryTree::slope`]: the smooth part of w_C changes as w_S's does, across the cap
+    /// too). Stops early once both reach `limit`.
     pub fn slope(&self, centre: Vec3A, radius: f32, limit: f32) -> f32 {
+        if let Some(lanes) = &self.lanes {
+            return block_slope(lanes, centre, radius);
+        }
         let area = self.tree.gradient_bound(centre, radius, limit, usize::MAX);
         area.min(self.boundary.slope(centre, radius, limit.min(area), usize::MAX))
     }
@@ -225,6 +230,21 @@ impl Cap {
         }
         Some(sum_lanes(lanes, p, skip))
     }
+}
+
+/// A bound on |∇w_C| over the ball of `radius` about `centre` for a cap summed whole, +∞ where the
+/// ball reaches a block's box. Per triangle, ∇ of n·y/|y|³ is (n − 3 cos θ ŷ)/|y|³, at most
+/// 2/|y|³, so a block of area A at distance g changes w by at most 2 A / (4π g³) per unit.
+fn block_slope(lanes: &Lanes, centre: Vec3A, radius: f32) -> f32 {
+    let mut s = 0.0f64;
+    for ((lo, hi), reach) in lanes.boxes.iter().zip(&lanes.reach) {
+        let g = Vec3A::ZERO.max(*lo - centre).max(centre - *hi).length() as f64 * (1.0 - 1e-5) - radius as f64;
+        if g <= 0.0 {
+            return f32::INFINITY;
+        }
+        s += 2.0 * reach / (g * g * g);
+    }
+    (s * (1.0 + 1e-5)) as f32
 }
 
 /// [`sum_lanes`] compiled for AVX-512F (sixteen lanes a register).
@@ -388,6 +408,26 @@ mod tests {
             far_used += usize::from(cap.sum_with(p, SKIP_BLOCK).unwrap().err > whole.err);
         }
         assert!(far_used > 100, "far blocks were bounded at {far_used} of 600 points");
+        // The blocks' slope bound holds between points of a ball clear of the cap.
+        let exact_at = |p: Vec3A| -> f64 {
+            let d = |v: Vec3A| glam::DVec3::new(v.x as f64, v.y as f64, v.z as f64);
+            cap.bvh.triangles.iter().map(|t| crate::sign::winding::solid_angle(d(p), d(t.a), d(t.b), d(t.c))).sum()
+        };
+        let mut bounded = 0;
+        for k in 0..300 {
+            let c = Vec3A::new(r(), r(), r()) * [1.0, 3.0][k % 2];
+            let radius = 0.05 + 0.1 * (k % 5) as f32;
+            let s = cap.slope(c, radius, f32::INFINITY);
+            if !s.is_finite() {
+                continue;
+            }
+            bounded += 1;
+            let u = Vec3A::new(r(), r(), r()).normalize_or_zero() * radius * 0.99;
+            let (p, q) = (c + u, c - u);
+            let change = (exact_at(p) - exact_at(q)).abs();
+            assert!(change <= s as f64 * (p - q).length() as f64 + 1e-9, "{c} r {radius}: {change} > {s}·|p − q|");
+        }
+        assert!(bounded > 50, "{bounded} balls clear of the cap");
         // Walks of every length close too.
         for m in 3..40 {
             let ring: Vec<u32> = (0..m).collect();

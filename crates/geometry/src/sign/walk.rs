@@ -214,9 +214,7 @@ impl Walk {
         }
         let w = r.wc.w + jump as f64;
         let room = (w - t).abs() - r.wc.err;
-        // A cap small enough to sum whole is summed afresh sooner than its slope is bounded.
         if room > 0.0
-            && !cap.summed_whole()
             && let Some(s) = self.slope(cap, r.p, p, step, room)
         {
             self.carried += 1;
@@ -224,10 +222,7 @@ impl Walk {
             return Some(Reference { p, d, n, wc });
         }
         self.cap_evaluated += 1;
-        // A small cap is summed afresh at every point, so its bound need not leave room for
-        // carrying w_C further.
-        let goal = if cap.summed_whole() { Goal::decide(t) } else { Goal::decide(t).and_within(CAP_ERR) };
-        let wc = cap.winding(p, goal);
+        let wc = cap.winding(p, Goal::decide(t).and_within(CAP_ERR));
         wc.misses(t).then_some(Reference { p, d, n, wc })
     }
 }
