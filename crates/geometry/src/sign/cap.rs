@@ -201,11 +201,6 @@ impl Cap {
         Winding { w: 0.0, err }
     }
 
-    /// Whether the cap is summed whole ([`Cap::sum`]).
-    pub fn summed_whole(&self) -> bool {
-        self.lanes.is_some()
-    }
-
     /// w_C(p) summed over every cap triangle in f32, sixteen lanes at a time, with the bound on
     /// its error (each term's, as [`solid_angle_fast_bounded`] gives it, plus the f32 sums');
     /// `None` for a cap too large to sum whole.
