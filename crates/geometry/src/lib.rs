@@ -15,8 +15,9 @@
 //! | `simd` | the lane types the packet code is written in, packed truncation, large pages |
 //! | [`sign`] | inside or outside: ray parity, the winding number, the slope bound near an open mesh's boundary |
 //! | [`occupancy`] | inside/outside/surface cells: build, cells, per-cell local decisions, clipping, clearance |
-//! | [`distance`] | [`MeshDistance`]: exact signed distance and containment at one point or many |
+//! | [`distance`] | [`MeshDistance`]: exact signed distance and containment at one point or many, per-point records, refit |
 //! | [`grid`] | [`GridSpec`], cell lookup, [`SdfGrid`], the exact bake, the corner table |
+//! | [`scene`] | several meshes placed as instances under a two-level tree, scene files, per-point records over them |
 //! | [`collide`] | contact of two meshes by the meshes and by A's SDF, penalty forces, B's [`Placement`], the pair's distance, depth, contacts and time of impact, the JSON records |
 //! | [`baseline`] | the study's nearest-vertex SDF and inverse-distance weights, kept as references |
 
@@ -31,6 +32,7 @@ pub mod io;
 pub mod mesh;
 pub mod occupancy;
 pub mod query;
+pub mod scene;
 pub mod sign;
 pub(crate) mod simd;
 pub mod smooth;

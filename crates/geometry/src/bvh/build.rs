@@ -63,7 +63,13 @@ impl MeshBvh {
     }
 
     /// The leaf-order triangles, the wide views and the extent of a built binary tree.
-    fn finish(mesh: &Mesh, bvh: Bvh2, triangle_ids: Vec<u32>, spans: &[(u32, u32)], max_depth: usize) -> MeshBvh {
+    pub(super) fn finish(
+        mesh: &Mesh,
+        bvh: Bvh2,
+        triangle_ids: Vec<u32>,
+        spans: &[(u32, u32)],
+        max_depth: usize,
+    ) -> MeshBvh {
         let triangles: Vec<LeafTriangle> = triangle_ids
             .par_iter()
             .map(|&i| {
@@ -77,7 +83,8 @@ impl MeshBvh {
             .par_iter()
             .map(|t| t.a.abs().max(t.b.abs()).max(t.c.abs()).max_element())
             .reduce(|| 0.0, f32::max);
-        MeshBvh { bvh, triangles, triangle_ids, max_depth, wide, wide16, extent }
+        let fresh_cost = super::refit::sah_cost(&bvh);
+        MeshBvh { bvh, triangles, triangle_ids, max_depth, wide, wide16, extent, fresh_cost }
     }
 }
 

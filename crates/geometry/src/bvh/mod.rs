@@ -12,6 +12,7 @@ pub mod build;
 pub mod morton_build;
 pub mod oriented_box;
 pub mod point_tree;
+pub mod refit;
 pub(crate) mod stack;
 pub mod wide16;
 pub mod wide4;
@@ -60,6 +61,9 @@ pub struct MeshBvh {
     /// The largest |coordinate| of any triangle corner: the scale of the rounding in the
     /// closest-point search's distances (see [`crate::query::slack::Slack`]).
     pub extent: f32,
+    /// The tree's surface-area cost ([`refit::sah_cost`]) when it was last built from scratch:
+    /// what a refit's cost is compared with.
+    pub fresh_cost: f32,
 }
 
 impl MeshBvh {

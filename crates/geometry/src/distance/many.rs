@@ -26,15 +26,15 @@ const MAX_STEP: f32 = 0.05;
 
 /// One lane's answer as the packet search leaves it.
 #[derive(Debug, Clone, Copy)]
-struct Found {
+pub(super) struct Found {
     /// The query point.
-    p: Vec3A,
+    pub(super) p: Vec3A,
     /// Its unsigned distance.
-    d: f32,
+    pub(super) d: f32,
     /// The closest point.
-    q: Vec3A,
+    pub(super) q: Vec3A,
     /// Its triangle in leaf order.
-    leaf: u32,
+    pub(super) leaf: u32,
 }
 
 impl MeshDistance {
@@ -87,7 +87,7 @@ impl MeshDistance {
     /// The Morton-sorted packet loop: `answer(found, inside)` makes each finite point's output
     /// (`inside` decided only when `signed`), `one(p)` a point's output where the CPU has no
     /// packet width. Non-finite points' outputs are left as they were.
-    fn for_each_point<T: Copy + Send + Sync>(
+    pub(super) fn for_each_point<T: Copy + Send + Sync>(
         &self,
         points: &[Vec3],
         out: &mut [T],

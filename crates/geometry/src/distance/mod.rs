@@ -2,6 +2,8 @@
 //! sign method), reusable across many single queries and by the grid bake.
 
 mod many;
+pub mod record;
+mod refit;
 pub mod samples;
 
 use crate::bvh::MeshBvh;
@@ -89,16 +91,21 @@ impl MeshDistance {
     /// A no-op for parity on an open mesh.
     pub fn with_occupancy(mut self) -> MeshDistance {
         if self.occupancy.is_none() {
-            self.occupancy = match (&self.winding, self.closed) {
-                (Some(tree), _) => {
-                    let boundary = BoundaryTree::from_edges(self.boundary.clone());
-                    Some(Occupancy::for_winding(&self.bvh, tree, &boundary, &self.bounds))
-                }
-                (None, true) => Some(Occupancy::new(&self.bvh, &self.bounds)),
-                (None, false) => None,
-            };
+            self.occupancy = self.build_occupancy();
         }
         self
+    }
+
+    /// The occupancy grid [`MeshDistance::with_occupancy`] adds (none for parity on an open mesh).
+    fn build_occupancy(&self) -> Option<Occupancy> {
+        match (&self.winding, self.closed) {
+            (Some(tree), _) => {
+                let boundary = BoundaryTree::from_edges(self.boundary.clone());
+                Some(Occupancy::for_winding(&self.bvh, tree, &boundary, &self.bounds))
+            }
+            (None, true) => Some(Occupancy::new(&self.bvh, &self.bounds)),
+            (None, false) => None,
+        }
     }
 
     /// The occupancy grid, when [`MeshDistance::with_occupancy`] built one.

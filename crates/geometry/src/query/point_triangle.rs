@@ -81,6 +81,53 @@ fn closest_on_degenerate(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feat
     best
 }
 
+/// The barycentric coordinates (u, v, w) of `q`, a point of triangle (a, b, c) on `feature`
+/// (as [`closest_on_triangle`] returns them), so that q ≈ u·a + v·b + w·c: one-hot at a
+/// corner, two coordinates on an edge, all three in the face (solved in f64 from the
+/// triangle's Gram matrix). Each is in [0, 1] and they sum to 1 up to one rounding; on a
+/// degenerate triangle the coordinates along its longest edge.
+pub fn barycentric(q: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A, feature: Feature) -> glam::Vec3 {
+    // Where q lies along segment s -> e, clamped.
+    let along = |s: Vec3A, e: Vec3A| {
+        let (d, t) = ((e - s).as_dvec3(), (q - s).as_dvec3());
+        let l = d.length_squared();
+        if l > 0.0 { (t.dot(d) / l).clamp(0.0, 1.0) as f32 } else { 0.0 }
+    };
+    let face = || {
+        let (e0, e1, t) = ((b - a).as_dvec3(), (c - a).as_dvec3(), (q - a).as_dvec3());
+        let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+        let (d20, d21) = (t.dot(e0), t.dot(e1));
+        let det = d00 * d11 - d01 * d01;
+        if det <= 0.0 || !det.is_finite() {
+            return None;
+        }
+        let v = ((d11 * d20 - d01 * d21) / det).clamp(0.0, 1.0);
+        let w = ((d00 * d21 - d01 * d20) / det).clamp(0.0, 1.0 - v);
+        Some(glam::Vec3::new((1.0 - v - w) as f32, v as f32, w as f32))
+    };
+    let edge = |k: u8| {
+        let (s, e) = [(a, b), (b, c), (c, a)][k as usize];
+        let t = along(s, e);
+        let mut out = [0.0f32; 3];
+        out[k as usize] = 1.0 - t;
+        out[(k as usize + 1) % 3] = t;
+        glam::Vec3::from_array(out)
+    };
+    match feature {
+        Feature::Vertex(k) => {
+            let mut out = [0.0f32; 3];
+            out[k as usize] = 1.0;
+            glam::Vec3::from_array(out)
+        }
+        Feature::Edge(k) => edge(k),
+        Feature::Face => face().unwrap_or_else(|| {
+            // Collinear corners: the edge q was found on is the longest one.
+            let l = [(b - a).length_squared(), (c - b).length_squared(), (a - c).length_squared()];
+            edge((0..3).max_by(|&i, &j| l[i].total_cmp(&l[j])).unwrap_or(0) as u8)
+        }),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -108,5 +155,19 @@ mod tests {
     fn degenerate_triangle_is_a_segment() {
         let (q, _) = closest_on_triangle(Vec3A::new(0.5, 1.0, 0.0), Vec3A::ZERO, Vec3A::X, Vec3A::X * 2.0);
         assert!((q - Vec3A::new(0.5, 0.0, 0.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn barycentric_coordinates_rebuild_the_point() {
+        let (a, b, c) = (Vec3A::new(0.1, 0.2, 0.3), Vec3A::new(1.3, 0.1, -0.2), Vec3A::new(0.4, 1.1, 0.5));
+        for k in 0..200 {
+            let t = k as f32 * 0.73;
+            let p = Vec3A::new(t.sin() * 2.0, (1.7 * t).cos() * 2.0, (0.3 * t).sin());
+            let (q, f) = closest_on_triangle(p, a, b, c);
+            let w = barycentric(q, a, b, c, f);
+            assert!(w.min_element() >= 0.0 && (w.element_sum() - 1.0).abs() < 1e-6, "{w}");
+            let back = a * w.x + b * w.y + c * w.z;
+            assert!((back - q).length() < 1e-5, "{p}: {back} vs {q} ({f:?})");
+        }
     }
 }

@@ -1,0 +1,115 @@
+//! Per-point records: the signed distance with everything the search found on the way, the
+//! closest point, its triangle, the point's barycentric coordinates in it and the triangle's
+//! normal, at the cost of the distance (the same packets; the extra fields are a few
+//! operations on the triangle the search ends on).
+//!
+//! Points are answered in fixed blocks of [`BLOCK`] consecutive input points, each block sorted
+//! along its own Morton curve: the answer for a point depends only on its block, so a caller
+//! that streams the input in chunks of whole blocks (the CLI's `query`) gets the one-shot
+//! answers bit for bit, whatever the chunk size and the thread count.
+
+use super::MeshDistance;
+use super::many::Found;
+use crate::query::point_mesh::{ClosestHit, closest_leaf};
+use crate::query::point_triangle::{barycentric, closest_on_triangle};
+use glam::{Vec3, Vec3A};
+use rayon::prelude::*;
+
+/// Points answered together: one Morton sort, one sequence of packets (see the module's
+/// notes). A power of two, so that chunks of whole blocks are easy to size.
+pub const BLOCK: usize = 1 << 16;
+
+/// What a query answers for one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointRecord {
+    /// Signed distance to the surface: negative inside (the bits of
+    /// [`MeshDistance::signed_distances`]).
+    pub distance: f32,
+    /// The closest surface point.
+    pub point: Vec3,
+    /// Its triangle, as an index into the mesh's triangles.
+    pub triangle: u32,
+    /// `point`'s barycentric coordinates (u, v, w) in that triangle's corners (a, b, c): each in
+    /// [0, 1], summing to 1 up to rounding ([`barycentric`]).
+    pub barycentric: Vec3,
+    /// The triangle's unit normal, (b − a) × (c − a) normalised (zero for a degenerate one).
+    pub normal: Vec3,
+    /// Which mesh or scene instance the triangle belongs to (0 for a single mesh).
+    pub mesh: u32,
+}
+
+impl PointRecord {
+    /// No answer (a non-finite query point): NaN numbers, `u32::MAX` indices.
+    pub const NONE: PointRecord = PointRecord {
+        distance: f32::NAN,
+        point: Vec3::NAN,
+        triangle: u32::MAX,
+        barycentric: Vec3::NAN,
+        normal: Vec3::NAN,
+        mesh: u32::MAX,
+    };
+}
+
+impl MeshDistance {
+    /// The record of every point of `points` into `out` (the same length): the signed distance
+    /// bit for bit as [`MeshDistance::signed_distances`] gives it, the closest point and
+    /// triangle as [`MeshDistance::closest_points`] (of two equally near triangles the one
+    /// this point's block found first), barycentrics and the normal. Non-finite points get
+    /// [`PointRecord::NONE`]. Blocks of [`BLOCK`] points run in parallel.
+    ///
+    /// # Panics
+    /// When `out` and `points` differ in length.
+    pub fn records(&self, points: &[Vec3], out: &mut [PointRecord]) {
+        assert_eq!(points.len(), out.len(), "one output per point");
+        out.par_chunks_mut(BLOCK).zip(points.par_chunks(BLOCK)).for_each(|(out, points)| {
+            let make = |f: Found, inside: bool| self.make_record(f, inside);
+            self.for_each_point(points, out, true, make, |p| self.record(p));
+            for (o, p) in out.iter_mut().zip(points) {
+                if !p.is_finite() {
+                    *o = PointRecord::NONE;
+                }
+            }
+        });
+    }
+
+    /// One point's record (the scalar search): as [`MeshDistance::records`] but for the choice
+    /// between equally near triangles.
+    pub fn record(&self, p: Vec3) -> PointRecord {
+        if !p.is_finite() {
+            return PointRecord::NONE;
+        }
+        let Some(leaf) = closest_leaf(&self.bvh, p.into()) else { return PointRecord::NONE };
+        let hit = leaf.hit(&self.bvh);
+        // As `signed`: a point on the surface is outside.
+        let inside = hit.distance > 0.0 && self.inside(p);
+        let mut r = self.leaf_record(leaf.leaf_triangle, hit);
+        r.distance = if inside { -hit.distance } else { hit.distance };
+        r
+    }
+
+    fn make_record(&self, f: Found, inside: bool) -> PointRecord {
+        let t = &self.bvh.triangles[f.leaf as usize];
+        // The packet's closest point is the scalar test's (the same operations): this recovers
+        // the feature it lies on.
+        let (q, feature) = closest_on_triangle(f.p, t.a, t.b, t.c);
+        let hit =
+            ClosestHit { distance: f.d, point: q.into(), triangle: self.bvh.triangle_ids[f.leaf as usize], feature };
+        let mut r = self.leaf_record(f.leaf, hit);
+        r.distance = if inside { -f.d } else { f.d };
+        r
+    }
+
+    fn leaf_record(&self, leaf: u32, hit: ClosestHit) -> PointRecord {
+        let t = &self.bvh.triangles[leaf as usize];
+        let q = Vec3A::from(hit.point);
+        let normal = (t.b - t.a).cross(t.c - t.a).normalize_or_zero();
+        PointRecord {
+            distance: hit.distance,
+            point: hit.point,
+            triangle: hit.triangle,
+            barycentric: barycentric(q, t.a, t.b, t.c, hit.feature),
+            normal: normal.into(),
+            mesh: 0,
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! Scenes: several meshes, each placed by one or more instances (a [`Placement`] as `collide`
+//! places B), under a two-level hierarchy: each mesh's own BVH in its own frame, and a small
+//! tree over the instances' world boxes ([`top`]). Moving an instance recomputes its world box
+//! and refits the top tree; no mesh's tree is touched.
+//!
+//! A point's answer is the nearest instance's record (its distance in world units, its closest
+//! point, triangle, barycentrics and normal in the world, `mesh` the instance's index), signed
+//! negative when the point is inside any instance: with closed instances that is the signed
+//! distance of their union wherever the nearest surface is not buried inside another solid,
+//! and it is what one mesh made of all the placed triangles gives with winding-number signs
+//! ([`Scene::flatten`]).
+
+pub mod file;
+mod top;
+
+use crate::collide::placement::{Placement, SimilarityTransform};
+use crate::distance::MeshDistance;
+use crate::distance::record::{BLOCK, PointRecord};
+use crate::mesh::Mesh;
+use glam::{Vec3, Vec3A};
+use rayon::prelude::*;
+use top::TopTree;
+
+/// One placed copy of a mesh.
+#[derive(Debug, Clone, Copy)]
+pub struct Instance {
+    /// Index of its mesh in the scene.
+    pub mesh: u32,
+    /// Where it is: scaled about the mesh's box centre, rotated about it, translated.
+    pub placement: Placement,
+    xf: SimilarityTransform,
+    /// Whether the placement is the identity: points are then queried as given, so a scene of
+    /// one unmoved mesh answers the mesh's own bits.
+    identity: bool,
+}
+
+/// Meshes prepared for queries and their instances.
+#[derive(Default)]
+pub struct Scene {
+    meshes: Vec<MeshDistance>,
+    instances: Vec<Instance>,
+    top: TopTree,
+}
+
+impl Scene {
+    /// An empty scene.
+    pub fn new() -> Scene {
+        Scene::default()
+    }
+
+    /// Adds a prepared mesh (not yet placed anywhere); returns its index.
+    pub fn add_mesh(&mut self, mesh: MeshDistance) -> u32 {
+        self.meshes.push(mesh);
+        (self.meshes.len() - 1) as u32
+    }
+
+    /// Places mesh `mesh` by `placement`; returns the instance's index (what records name).
+    /// The top tree is rebuilt (instances are few; their meshes' trees are untouched).
+    ///
+    /// # Panics
+    /// When `mesh` is not a mesh of the scene.
+    pub fn add_instance(&mut self, mesh: u32, placement: Placement) -> u32 {
+        assert!((mesh as usize) < self.meshes.len(), "mesh {mesh} is not in the scene");
+        let inst = self.instance(mesh, placement);
+        self.instances.push(inst);
+        self.top = TopTree::build(&self.world_boxes());
+        (self.instances.len() - 1) as u32
+    }
+
+    /// Moves instance `i`: its world box is recomputed and the top tree refit (nothing else).
+    ///
+    /// # Panics
+    /// When `i` is not an instance of the scene.
+    pub fn set_placement(&mut self, i: u32, placement: Placement) {
+        let mesh = self.instances[i as usize].mesh;
+        self.instances[i as usize] = self.instance(mesh, placement);
+        self.top.refit(&self.world_boxes());
+    }
+
+    /// Moves mesh `mesh`'s vertices ([`MeshDistance::refit`]: the same triangles) and refits
+    /// the top tree over its instances' new boxes.
+    pub fn refit_mesh(
+        &mut self,
+        mesh: u32,
+        moved: &Mesh,
+    ) -> Result<crate::bvh::refit::RefitReport, crate::bvh::refit::RefitError> {
+        let r = self.meshes[mesh as usize].refit(moved)?;
+        for i in 0..self.instances.len() {
+            if self.instances[i].mesh == mesh {
+                self.instances[i] = self.instance(mesh, self.instances[i].placement);
+            }
+        }
+        self.top.refit(&self.world_boxes());
+        Ok(r)
+    }
+
+    /// The prepared meshes.
+    pub fn meshes(&self) -> &[MeshDistance] {
+        &self.meshes
+    }
+
+    /// The instances, in the order they were added.
+    pub fn instances(&self) -> &[Instance] {
+        &self.instances
+    }
+
+    fn instance(&self, mesh: u32, placement: Placement) -> Instance {
+        let centre = self.meshes[mesh as usize].bounds.centre();
+        Instance { mesh, placement, xf: placement.transform(centre), identity: placement == Placement::default() }
+    }
+
+    /// Every instance's world box (min, max).
+    fn world_boxes(&self) -> Vec<(Vec3A, Vec3A)> {
+        self.instances
+            .iter()
+            .map(|inst| {
+                let b = &self.meshes[inst.mesh as usize].bounds;
+                let (lo, hi) = (Vec3A::from(b.min), Vec3A::from(b.max));
+                if inst.identity { (lo, hi) } else { inst.xf.box_to_world(lo, hi) }
+            })
+            .collect()
+    }
+
+    /// The record of every point of `points` into `out` (the same length): see the module's
+    /// notes. Exact: each instance's distance is its mesh's exact distance times the scale.
+    /// Blocks of [`BLOCK`] input points are answered independently (the same answers however
+    /// the input is cut into whole blocks), in parallel. Non-finite points and an empty scene
+    /// give [`PointRecord::NONE`].
+    ///
+    /// # Panics
+    /// When `out` and `points` differ in length.
+    pub fn records(&self, points: &[Vec3], out: &mut [PointRecord]) {
+        assert_eq!(points.len(), out.len(), "one output per point");
+        if self.instances.is_empty() {
+            out.fill(PointRecord::NONE);
+            return;
+        }
+        if let [only] = self.instances.as_slice()
+            && only.identity
+        {
+            // One unmoved mesh: its own records, its own bits.
+            return self.meshes[only.mesh as usize].records(points, out);
+        }
+        out.par_chunks_mut(BLOCK).zip(points.par_chunks(BLOCK)).for_each(|(out, points)| self.block(points, out));
+    }
+
+    /// One block: each point's candidate instances from the top tree, each instance's records
+    /// over its candidates in one batch, then the nearest per point.
+    fn block(&self, points: &[Vec3], out: &mut [PointRecord]) {
+        // (instance, point) for every instance whose box may hold a point's nearest surface or
+        // contain it; sorted by instance, points in input order.
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(points.len() * 2);
+        let (mut found, mut stack) = (Vec::new(), Vec::new());
+        for (k, p) in points.iter().enumerate() {
+            if p.is_finite() {
+                self.top.candidates(Vec3A::from(*p), &mut stack, &mut found);
+                pairs.extend(found.iter().map(|&i| (i, k as u32)));
+            }
+        }
+        pairs.sort_unstable();
+        out.fill(PointRecord::NONE);
+        let mut inside = vec![false; points.len()];
+        let mut local = Vec::new();
+        let mut recs = Vec::new();
+        for group in pairs.chunk_by(|a, b| a.0 == b.0) {
+            let inst = &self.instances[group[0].0 as usize];
+            let md = &self.meshes[inst.mesh as usize];
+            local.clear();
+            local.extend(group.iter().map(|&(_, k)| {
+                let p = points[k as usize];
+                if inst.identity { p } else { inst.xf.unapply(p) }
+            }));
+            recs.clear();
+            recs.resize(local.len(), PointRecord::NONE);
+            md.records(&local, &mut recs);
+            for (&(i, k), r) in group.iter().zip(&recs) {
+                let r = if inst.identity { *r } else { to_world(r, &inst.xf) };
+                let (o, k) = (&mut out[k as usize], k as usize);
+                inside[k] |= r.distance < 0.0;
+                // Instances come in index order: a tie keeps the lower index.
+                if o.mesh == u32::MAX || r.distance.abs() < o.distance.abs() {
+                    *o = PointRecord { mesh: i, ..r };
+                }
+            }
+        }
+        for (o, inside) in out.iter_mut().zip(inside) {
+            if o.mesh != u32::MAX && o.distance != 0.0 {
+                o.distance = if inside { -o.distance.abs() } else { o.distance.abs() };
+            }
+        }
+    }
+
+    /// One mesh of every instance's placed triangles (in instance order; vertices placed as the
+    /// queries place them): what `sdf`, `collide` and the window take for a scene.
+    pub fn flatten(meshes: &[Mesh], instances: &[(u32, Placement)]) -> Mesh {
+        let mut out = Mesh { positions: Vec::new(), triangles: Vec::new() };
+        for &(m, placement) in instances {
+            let mesh = &meshes[m as usize];
+            let base = out.positions.len() as u32;
+            let xf = placement.transform(mesh.bounds().centre());
+            let identity = placement == Placement::default();
+            out.positions.extend(mesh.positions.iter().map(|&p| if identity { p } else { xf.apply(p) }));
+            out.triangles.extend(mesh.triangles.iter().map(|t| t.map(|v| v + base)));
+        }
+        out
+    }
+}
+
+/// A record in an instance's frame taken to the world.
+fn to_world(r: &PointRecord, xf: &SimilarityTransform) -> PointRecord {
+    PointRecord {
+        distance: r.distance * xf.scale,
+        point: xf.apply(r.point),
+        normal: (xf.forward.matrix3 * Vec3A::from(r.normal)).normalize_or_zero().into(),
+        ..*r
+    }
+}
