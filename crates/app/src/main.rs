@@ -47,6 +47,8 @@ enum Command {
     Collide(cmd::collide::Args),
     /// Exact distance between two meshes' surfaces; depth, deepest point and contacts where they overlap.
     Distance(cmd::distance::Args),
+    /// Per-point records against meshes and scenes: signed distance, closest point, triangle, barycentrics, normal, mesh.
+    Query(cmd::query::Args),
     /// Oriented point cloud sampled on the surface, area-weighted.
     SamplePoints(cmd::sample_points::Args),
     /// DeepSDF-style training samples with exact signed distances (.npz: pos, neg, scale, offset).
@@ -79,6 +81,7 @@ fn main() -> ExitCode {
         Command::Sdf(a) => cmd::sdf::run(a),
         Command::Collide(a) => cmd::collide::run(a),
         Command::Distance(a) => cmd::distance::run(a),
+        Command::Query(a) => cmd::query::run(a),
         Command::SamplePoints(a) => cmd::sample_points::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::Siren(c) => cmd::siren::run_command(c),

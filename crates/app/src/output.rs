@@ -35,7 +35,14 @@ pub struct Input {
 
 /// Reads a mesh, merging bit-identical vertices and making the orientation consistent when
 /// `input` asks (saying so on stderr unless `quiet`).
+///
+/// A scene file (`.json`, [`geometry::scene::file`]) is read as one mesh of all its placed
+/// instances ([`geometry::scene::Scene::flatten`]): what `sdf`, `collide` and the window take.
 pub fn load_mesh(path: &Path, input: Input, quiet: bool) -> Result<Mesh> {
+    if geometry::scene::file::is_scene_path(path) {
+        let (file, meshes) = load_scene(path, input, quiet)?;
+        return Ok(geometry::scene::Scene::flatten(&meshes, &file.instances));
+    }
     let mut mesh = read_mesh(path)?;
     if input.merge {
         let (m, removed) = mesh.merged_duplicates();
@@ -52,6 +59,27 @@ pub fn load_mesh(path: &Path, input: Input, quiet: bool) -> Result<Mesh> {
         mesh = m;
     }
     Ok(mesh)
+}
+
+/// Reads a scene file and its meshes (each once, as [`load_mesh`] reads a mesh). Errors name
+/// the scene file and the key, or the mesh file.
+pub fn load_scene(path: &Path, input: Input, quiet: bool) -> Result<(geometry::scene::file::SceneFile, Vec<Mesh>)> {
+    let bytes = geometry::io::read_file(path)?;
+    let text = std::str::from_utf8(&bytes).map_err(|_| anyhow::anyhow!("{}: not UTF-8 text", path.display()))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let file =
+        geometry::scene::file::SceneFile::parse(text, dir).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let meshes = file
+        .meshes
+        .iter()
+        .map(|m| {
+            if geometry::scene::file::is_scene_path(m) {
+                bail!("{}: {}: a scene's instances are meshes, not scenes", path.display(), m.display());
+            }
+            load_mesh(m, input, quiet).with_context(|| format!("{}: instance mesh", path.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((file, meshes))
 }
 
 /// Reads and checks a model file, naming it in any error.
@@ -93,6 +121,46 @@ pub fn emit_json(json: bool, value: &serde_json::Value) {
 /// Outputs being written now: an interrupt removes their temporary files.
 static WRITING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
+/// Temporary files of outputs written a chunk at a time: an interrupt removes them.
+static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// A temporary file that is removed when dropped (an error or a panic mid-write) and on an
+/// interrupt, unless [`TempFile::persist`] has renamed it into place.
+pub struct TempFile {
+    path: PathBuf,
+}
+
+impl TempFile {
+    /// The temporary file beside `target` ([`geometry::io::temp_path`]), registered for removal.
+    pub fn for_target(target: &Path) -> TempFile {
+        let path = geometry::io::temp_path(target);
+        if let Ok(mut t) = TEMPS.lock() {
+            t.push(path.clone());
+        }
+        TempFile { path }
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Renames it to `target`.
+    pub fn persist(self, target: &Path) -> Result<()> {
+        std::fs::rename(&self.path, target).with_context(|| format!("{}: cannot write", target.display()))
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        // After `persist` the file is gone and this removes nothing.
+        let _ = std::fs::remove_file(&self.path);
+        if let Ok(mut t) = TEMPS.lock() {
+            t.retain(|p| p != &self.path);
+        }
+    }
+}
+
 /// Writes bytes atomically (temporary file, then rename). An interrupt while it writes removes
 /// the temporary file ([`on_interrupt`]).
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -122,6 +190,11 @@ pub fn on_interrupt() {
         if let Ok(w) = WRITING.lock() {
             for p in w.iter() {
                 let _ = std::fs::remove_file(geometry::io::temp_path(p));
+            }
+        }
+        if let Ok(t) = TEMPS.lock() {
+            for p in t.iter() {
+                let _ = std::fs::remove_file(p);
             }
         }
         eprintln!("interrupted");

@@ -35,11 +35,16 @@ const MESH_COMMANDS: &[&str] = &[
     "sample-points {in} -n 10 -o {out}/c.xyz",
     "sample-sdf {in} -n 50 -o {out}/s.npz",
     "render {in} -o {out}/r.png --size 32x32",
+    "query {in} --points {kitten} -o {out}/q.npz",
+    "query {cube} {in} --points {kitten} -o {out}/",
 ];
 
 /// The commands that read `.npy` points.
-const POINTS_COMMANDS: &[&str] =
-    &["sdf {cube} --points {in} -o {out}/v.npy --backend cpu", "siren query {model} {in} -o {out}/v.npy"];
+const POINTS_COMMANDS: &[&str] = &[
+    "sdf {cube} --points {in} -o {out}/v.npy --backend cpu",
+    "siren query {model} {in} -o {out}/v.npy",
+    "query {cube} --points {in} -o {out}/q.npz",
+];
 
 /// The commands that read an oriented cloud or query points as text.
 const CLOUD_COMMANDS: &[&str] = &[
@@ -158,6 +163,10 @@ fn every_command_fails_cleanly_on_every_bad_file() {
             other => panic!("{name}: no commands for {other:?}"),
         };
         for c in commands {
+            // `query` streams float64 points as well (the others read float32 only).
+            if name == "points_float64.npy" && c.starts_with("query") {
+                continue;
+            }
             check_fails(c, input, needle, name);
             runs += 1;
         }

@@ -4,6 +4,7 @@ pub mod collide;
 pub mod diffcoords;
 pub mod distance;
 pub mod info;
+pub mod query;
 pub mod render;
 pub mod sample_points;
 pub mod sample_sdf;

@@ -6,6 +6,7 @@
 mod cloud;
 mod error;
 mod npy;
+mod npy_stream;
 mod npz;
 mod obj;
 mod off;
@@ -18,6 +19,7 @@ mod trajectory;
 pub use cloud::{parse_points, parse_xyz, xyz_string};
 pub use error::{IoResult, Location, MeshIoError};
 pub use npy::{npy_f32_bytes, parse_npy_f32};
+pub use npy_stream::{NpyPoints, NpyWriter, npy_header, npz_from_files};
 pub use npz::{npz_f32_bytes, parse_npz_f32};
 pub use obj::{obj_string, parse_obj};
 pub use off::parse_off;

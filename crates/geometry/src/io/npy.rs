@@ -8,17 +8,8 @@ use super::error::{IoResult, MeshIoError};
 /// Panics if the product of `shape` is not `data.len()` (a programming error, not bad input).
 pub fn npy_f32_bytes(data: &[f32], shape: &[usize]) -> Vec<u8> {
     assert_eq!(shape.iter().product::<usize>(), data.len(), "npy shape does not match the data");
-    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-    let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}");
-    // Magic (6) + version (2) + header length (2) + header + '\n' is padded to a multiple of 64.
-    let unpadded = 10 + header.len() + 1;
-    header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
-    header.push('\n');
-    let mut b = Vec::with_capacity(10 + header.len() + 4 * data.len());
-    b.extend_from_slice(b"\x93NUMPY\x01\x00");
-    b.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    b.extend_from_slice(header.as_bytes());
+    let mut b = super::npy_stream::npy_header("<f4", shape);
+    b.reserve(4 * data.len());
     for v in data {
         b.extend_from_slice(&v.to_le_bytes());
     }
