@@ -33,9 +33,11 @@ fn feature_code(f: Feature) -> u8 {
 /// ``sign`` is ``"auto"`` (ray parity on a closed, consistently oriented mesh that does not
 /// intersect itself, else the generalised winding number), ``"parity"`` or ``"winding"``.
 /// Distances are in the mesh's units, negative inside.
-#[pyclass(name = "MeshDistance", module = "levelsets", frozen)]
+#[pyclass(name = "MeshDistance", module = "levelsets")]
 pub struct PyMeshDistance {
     inner: MeshDistance,
+    /// The mesh it was built from (its triangles, for a refit).
+    mesh: std::sync::Arc<geometry::Mesh>,
 }
 
 #[pymethods]
@@ -46,7 +48,7 @@ impl PyMeshDistance {
         let sign = sign_method(sign)?;
         let m = mesh.mesh();
         let inner = py.detach(|| MeshDistance::new(m, sign));
-        Ok(PyMeshDistance { inner })
+        Ok(PyMeshDistance { inner, mesh: mesh.inner.clone() })
     }
 
     /// The sign method in use: ``"parity"`` or ``"winding"``.
@@ -96,6 +98,49 @@ impl PyMeshDistance {
         let tri: Vec<i64> = hits.iter().map(|h| h.triangle as i64).collect();
         let feat: Vec<u8> = hits.iter().map(|h| feature_code(h.feature)).collect();
         Ok((rows3(py, &closest)?, PyArray1::from_vec(py, tri), PyArray1::from_vec(py, feat)))
+    }
+
+    /// Per-point records, a dict of arrays as ``levelsets query`` writes them: ``distance``
+    /// float32 (n,) (``signed_distance``'s bits), ``closest`` float32 (n, 3), ``triangle`` int32
+    /// (n,), ``barycentric`` float32 (n, 3) of the closest point in that triangle, ``normal``
+    /// float32 (n, 3) the triangle's unit normal, ``mesh`` int32 (n,) (0). ``fields`` picks some
+    /// (default all).
+    #[pyo3(signature = (points, fields = None))]
+    fn query<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        fields: Option<Vec<String>>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let fields = crate::query::fields(fields)?;
+        let pts = crate::arrays::points(points, "points")?;
+        let p = pts.as_slice();
+        let md = &self.inner;
+        let recs = py.detach(|| {
+            let mut out = vec![geometry::distance::record::PointRecord::NONE; p.len()];
+            md.records(p, &mut out);
+            out
+        });
+        crate::query::records_to_dict(py, &recs, &fields)
+    }
+
+    /// Moves the structure to new positions of the same mesh's vertices (float32/float64 (n, 3),
+    /// n the mesh's vertex count): the tree refit in O(n), rebuilt when its cost has grown past
+    /// twice a fresh build's. Returns ``{"cost", "fresh_cost", "rebuilt"}``.
+    fn refit<'py>(&mut self, py: Python<'py>, vertices: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let positions = crate::arrays::points(vertices, "vertices")?.as_slice().to_vec();
+        if positions.len() != self.mesh.vertex_count() {
+            return Err(PyValueError::new_err(format!(
+                "vertices: the mesh has {} vertices, got {}",
+                self.mesh.vertex_count(),
+                positions.len()
+            )));
+        }
+        let moved = geometry::Mesh { positions, triangles: self.mesh.triangles.clone() };
+        let md = &mut self.inner;
+        let report = py.detach(|| md.refit(&moved)).map_err(crate::mesh::value_error)?;
+        self.mesh = std::sync::Arc::new(moved);
+        crate::arrays::record_to_py(py, &report)
     }
 
     /// bool (n,): whether each point is inside the mesh (by the sign method in use).

@@ -8,6 +8,7 @@
 //! | `mesh` | `Mesh` (load, build from arrays, save, info) |
 //! | `distance` | `MeshDistance`, `SdfGrid`, `sdf_grid`; the memory guard and sign names |
 //! | `collide` | `MeshCollider`, `SdfCollider`; the placement's checks |
+//! | `query` | `Scene`; the per-point records as dicts of arrays (`MeshDistance.query`) |
 //! | `pair` | `MeshPair`, `mesh_distance` |
 //! | `smooth` | `diffcoords`, `smooth` |
 //! | `samples` | `sample_points`, `sample_sdf` |
@@ -18,6 +19,7 @@ mod collide;
 mod distance;
 mod mesh;
 mod pair;
+mod query;
 mod samples;
 mod smooth;
 
@@ -32,6 +34,7 @@ fn _levelsets(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<collide::PyMeshCollider>()?;
     m.add_class::<collide::PySdfCollider>()?;
     m.add_function(wrap_pyfunction!(distance::sdf_grid, m)?)?;
+    m.add_class::<query::PyScene>()?;
     m.add_class::<pair::PyMeshPair>()?;
     m.add_function(wrap_pyfunction!(pair::mesh_distance, m)?)?;
     m.add_function(wrap_pyfunction!(smooth::diffcoords, m)?)?;

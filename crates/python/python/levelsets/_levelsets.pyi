@@ -1,7 +1,7 @@
 """Type stubs of the extension module (see each function's docstring for units and conventions)."""
 
 from os import PathLike
-from typing import Any, Dict, Iterator, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -58,6 +58,44 @@ class MeshDistance:
         """(closest (n, 3), triangle (n,), feature (n,): 0 face, 1-3 edges ab/bc/ca, 4-6 corners a/b/c)."""
     def contains(self, points: ArrayLike) -> npt.NDArray[np.bool_]:
         """bool (n,): inside the mesh."""
+    def query(self, points: ArrayLike, fields: Optional[List[str]] = None) -> Dict[str, npt.NDArray[Any]]:
+        """Per-point records as ``levelsets query`` writes them: distance float32 (n,), closest,
+        barycentric, normal float32 (n, 3), triangle, mesh int32 (n,); ``fields`` picks some."""
+    def refit(self, vertices: ArrayLike) -> Dict[str, Any]:
+        """New positions of the same mesh's vertices: the tree refit (rebuilt past twice a fresh
+        build's cost). Returns {"cost", "fresh_cost", "rebuilt"}."""
+
+class Scene:
+    """Meshes placed as instances; records name the nearest instance (``mesh``), distances are
+    negative inside any instance."""
+
+    def __init__(self) -> None: ...
+    @staticmethod
+    def load(path: Path, sign: str = "auto") -> "Scene":
+        """A scene file: {"instances": [{"mesh": PATH, "translate", "rotate", "scale"}, ...]}."""
+    def add(
+        self,
+        mesh: Mesh,
+        translate: Sequence[float] = (0.0, 0.0, 0.0),
+        rotate: Sequence[float] = (0.0, 0.0, 0.0),
+        scale: float = 1.0,
+        sign: str = "auto",
+    ) -> int:
+        """Places ``mesh`` (collide's placement about its box centre); the instance's index."""
+    def set_placement(
+        self,
+        index: int,
+        translate: Sequence[float] = (0.0, 0.0, 0.0),
+        rotate: Sequence[float] = (0.0, 0.0, 0.0),
+        scale: float = 1.0,
+    ) -> None:
+        """Moves an instance (only the scene's top level is updated)."""
+    def __len__(self) -> int: ...
+    @property
+    def sign(self) -> List[str]:
+        """Each mesh's sign method."""
+    def query(self, points: ArrayLike, fields: Optional[List[str]] = None) -> Dict[str, npt.NDArray[Any]]:
+        """Per-point records against the nearest instance, as MeshDistance.query."""
 
 class SdfGrid:
     """φ on a regular grid: sample (i, j, k) at origin + spacing·(i, j, k). Unpacks as

@@ -1,0 +1,179 @@
+//! Per-point records for Python: `MeshDistance.query` and `levelsets.Scene` (meshes placed as
+//! instances, the same records), each field an array as `levelsets query` writes it.
+
+use crate::arrays::rows3;
+use crate::mesh::{PyMesh, value_error};
+use geometry::MeshDistance;
+use geometry::distance::record::PointRecord;
+use geometry::scene::Scene;
+use geometry::scene::file::SceneFile;
+use numpy::PyArray1;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::Arc;
+
+/// The record fields, in the CLI's order.
+pub const FIELDS: [&str; 6] = ["distance", "closest", "triangle", "barycentric", "normal", "mesh"];
+
+/// The fields asked for (all when `None`), checked.
+pub fn fields(asked: Option<Vec<String>>) -> PyResult<Vec<String>> {
+    let asked = asked.unwrap_or_else(|| FIELDS.map(String::from).to_vec());
+    if asked.is_empty() {
+        return Err(PyValueError::new_err(format!("fields: name at least one of {}", FIELDS.join(", "))));
+    }
+    if let Some(bad) = asked.iter().find(|f| !FIELDS.contains(&f.as_str())) {
+        return Err(PyValueError::new_err(format!("fields: unknown field '{bad}' (one of {})", FIELDS.join(", "))));
+    }
+    Ok(asked)
+}
+
+/// The records as a dict of arrays: `distance` float32 (n,), `closest`, `barycentric`,
+/// `normal` float32 (n, 3), `triangle`, `mesh` int32 (n,), as `levelsets query` writes them.
+pub fn records_to_dict<'py>(py: Python<'py>, recs: &[PointRecord], fields: &[String]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for f in fields {
+        let v3 = |get: fn(&PointRecord) -> glam::Vec3| rows3(py, &recs.iter().map(get).collect::<Vec<_>>());
+        match f.as_str() {
+            "distance" => d.set_item(f, PyArray1::from_vec(py, recs.iter().map(|r| r.distance).collect()))?,
+            "closest" => d.set_item(f, v3(|r| r.point)?)?,
+            "barycentric" => d.set_item(f, v3(|r| r.barycentric)?)?,
+            "normal" => d.set_item(f, v3(|r| r.normal)?)?,
+            "triangle" => d.set_item(f, PyArray1::from_vec(py, recs.iter().map(|r| r.triangle as i32).collect()))?,
+            _ => d.set_item(f, PyArray1::from_vec(py, recs.iter().map(|r| r.mesh as i32).collect()))?,
+        }
+    }
+    Ok(d)
+}
+
+/// Several meshes placed as instances, queried together: each point's record is the nearest
+/// instance's (``mesh`` its index), its distance negative inside any instance.
+///
+/// ``Scene()`` starts empty; ``add(mesh, translate=, rotate=, scale=)`` places a mesh (scaled
+/// and rotated, degrees X then Y then Z, about its box centre, then translated: ``collide``'s
+/// placement) and returns the instance's index; a mesh added again shares its prepared tree.
+/// ``Scene.load(path)`` reads a scene file as ``levelsets query`` does.
+#[pyclass(name = "Scene", module = "levelsets")]
+pub struct PyScene {
+    inner: Scene,
+    /// The meshes added, by identity, with their index in the scene.
+    meshes: Vec<(Arc<geometry::Mesh>, u32)>,
+    sign: Vec<String>,
+}
+
+#[pymethods]
+impl PyScene {
+    #[new]
+    fn new() -> Self {
+        PyScene { inner: Scene::new(), meshes: Vec::new(), sign: Vec::new() }
+    }
+
+    /// Reads a scene file (JSON: ``{"instances": [{"mesh": PATH, "translate": [..], "rotate":
+    /// [..], "scale": s}, ...]}``, paths relative to the file).
+    #[staticmethod]
+    #[pyo3(signature = (path, sign = "auto"))]
+    fn load(py: Python<'_>, path: std::path::PathBuf, sign: &str) -> PyResult<Self> {
+        let method = crate::distance::sign_method(sign)?;
+        let bytes = geometry::io::read_file(&path).map_err(value_error)?;
+        let text = std::str::from_utf8(&bytes)
+            .map_err(|_| PyValueError::new_err(format!("{}: not UTF-8 text", path.display())))?;
+        let dir = path.parent().unwrap_or(std::path::Path::new("."));
+        let file =
+            SceneFile::parse(text, dir).map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+        let mut s = PyScene::new();
+        py.detach(|| -> PyResult<()> {
+            for m in &file.meshes {
+                let mesh = geometry::io::read_mesh(m).map_err(value_error)?;
+                let md = MeshDistance::new(&mesh, method);
+                s.sign.push(md.sign.to_string());
+                s.meshes.push((Arc::new(mesh), s.inner.add_mesh(md)));
+            }
+            for &(m, placement) in &file.instances {
+                s.inner.add_instance(s.meshes[m as usize].1, placement);
+            }
+            Ok(())
+        })?;
+        Ok(s)
+    }
+
+    /// Places ``mesh``; returns the instance's index. ``sign`` applies when the mesh is new to
+    /// the scene.
+    #[pyo3(signature = (mesh, translate = [0.0; 3], rotate = [0.0; 3], scale = 1.0, sign = "auto"))]
+    fn add(
+        &mut self,
+        py: Python<'_>,
+        mesh: &PyMesh,
+        translate: [f32; 3],
+        rotate: [f32; 3],
+        scale: f32,
+        sign: &str,
+    ) -> PyResult<u32> {
+        let placement = crate::collide::placement(scale, rotate, translate)?;
+        let method = crate::distance::sign_method(sign)?;
+        let id = match self.meshes.iter().find(|(m, _)| Arc::ptr_eq(m, &mesh.inner)) {
+            Some(&(_, id)) => id,
+            None => {
+                let m = mesh.inner.clone();
+                let md = py.detach(|| MeshDistance::new(&m, method));
+                self.sign.push(md.sign.to_string());
+                let id = self.inner.add_mesh(md);
+                self.meshes.push((m, id));
+                id
+            }
+        };
+        Ok(self.inner.add_instance(id, placement))
+    }
+
+    /// Moves instance ``index`` (its mesh's tree untouched: only the scene's top level).
+    #[pyo3(signature = (index, translate = [0.0; 3], rotate = [0.0; 3], scale = 1.0))]
+    fn set_placement(&mut self, index: usize, translate: [f32; 3], rotate: [f32; 3], scale: f32) -> PyResult<()> {
+        let placement = crate::collide::placement(scale, rotate, translate)?;
+        if index >= self.inner.instances().len() {
+            return Err(PyValueError::new_err(format!(
+                "index: no instance {index} (the scene has {})",
+                self.inner.instances().len()
+            )));
+        }
+        self.inner.set_placement(index as u32, placement);
+        Ok(())
+    }
+
+    /// Number of instances.
+    fn __len__(&self) -> usize {
+        self.inner.instances().len()
+    }
+
+    /// The sign method of each mesh, in the order they were added.
+    #[getter]
+    fn sign(&self) -> Vec<String> {
+        self.sign.clone()
+    }
+
+    /// Per-point records against the nearest instance, a dict of arrays (``fields``: any of
+    /// distance, closest, triangle, barycentric, normal, mesh; default all).
+    #[pyo3(signature = (points, fields = None))]
+    fn query<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        fields: Option<Vec<String>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let fields = self::fields(fields)?;
+        if self.inner.instances().is_empty() {
+            return Err(PyValueError::new_err("Scene.query: the scene has no instances (add a mesh first)"));
+        }
+        let pts = crate::arrays::points(points, "points")?;
+        let p = pts.as_slice();
+        let scene = &self.inner;
+        let recs = py.detach(|| {
+            let mut out = vec![PointRecord::NONE; p.len()];
+            scene.records(p, &mut out);
+            out
+        });
+        records_to_dict(py, &recs, &fields)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Scene({} meshes, {} instances)", self.inner.meshes().len(), self.inner.instances().len())
+    }
+}
