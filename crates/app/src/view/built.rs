@@ -13,8 +13,11 @@ use std::time::Instant;
 
 /// A's structures for collisions, built from one version of A.
 pub struct Built {
-    /// The version of A they were built from.
+    /// The version of A they were built from (the grid's).
     pub version: u64,
+    /// The version of A the mesh method's and the pair's trees follow: refit to every smoothing
+    /// step ([`Built::refit`]) while the grid re-bakes in the background.
+    pub mesh_version: u64,
     /// A's grid (with its VFF) and B, ready for per-vertex lookups.
     pub sdf: SdfCollider,
     /// Both meshes, ready for the mesh method.
@@ -45,6 +48,18 @@ impl Built {
         let sdf = SdfCollider::new(grid, a.bounds(), b);
         let (mesh, pair) =
             rayon::join(|| MeshCollider::new(a, b, SignMethod::Auto), || MeshPair::new(a, b, SignMethod::Auto));
-        Some(Built { version, sdf, mesh, pair, ms: t0.elapsed().as_secs_f64() * 1e3 })
+        Some(Built { version, mesh_version: version, sdf, mesh, pair, ms: t0.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    /// Moves the mesh method's and the pair's A to `a` (version `version`: the same triangles,
+    /// moved vertices) by refitting their trees; the grid stays as baked. Returns the time in
+    /// milliseconds, or `None` when `a` is not a moved copy of the mesh they were built from.
+    pub fn refit(&mut self, a: &Mesh, version: u64) -> Option<f64> {
+        let t0 = Instant::now();
+        let (m, p) = rayon::join(|| self.mesh.refit_a(a), || self.pair.refit_a(a));
+        (m.is_ok() && p.is_ok()).then(|| {
+            self.mesh_version = version;
+            t0.elapsed().as_secs_f64() * 1e3
+        })
     }
 }

@@ -59,6 +59,8 @@ pub struct Timings {
     pub smooth: f64,
     /// The last background rebuild of A's structures.
     pub rebuild: f64,
+    /// The last refit of the mesh method's and the pair's trees to A's moved vertices.
+    pub refit: f64,
 }
 
 /// The state of the view.
@@ -226,6 +228,8 @@ impl Scene {
         self.built = Some(built);
         self.pending = None;
         if started != self.version {
+            // A moved while it built: its trees follow A now, its grid at the next build.
+            self.refit_built();
             self.rebuild();
         }
         true
@@ -265,6 +269,18 @@ impl Scene {
         self.volumes.push(self.a.signed_volume());
         self.timings.smooth = t0.elapsed().as_secs_f64() * 1e3;
         self.a_changed();
+        self.refit_built();
+    }
+
+    /// The mesh method's and the pair's trees refit to A as it is now (the grid re-bakes in the
+    /// background), so the mesh method follows A while it smooths.
+    fn refit_built(&mut self) {
+        let version = self.version;
+        if let Some(built) = self.built.as_mut().filter(|b| b.mesh_version != version)
+            && let Some(ms) = built.refit(&self.a, version)
+        {
+            self.timings.refit = ms;
+        }
     }
 
     /// A back as loaded.
@@ -429,6 +445,29 @@ mod tests {
         s.reset_smoothing();
         assert_eq!(s.a.positions, s.a_original.positions);
         s.wait_rebuild();
+    }
+
+    #[test]
+    fn the_mesh_method_follows_a_while_it_smooths() {
+        let mut s = scene();
+        s.wait_rebuild();
+        s.smoothing = Smoothing { mode: Mode::Shrink, lambda: 0.5, mu: 0.5, playing: false };
+        for _ in 0..3 {
+            s.step_smoothing();
+        }
+        let built = s.built.as_ref().unwrap();
+        assert_eq!(built.mesh_version, s.version(), "the trees follow every step");
+        // The refit trees answer as trees built from the smoothed A.
+        let fresh = geometry::MeshDistance::new(&s.a, geometry::sign::SignMethod::Auto);
+        let b = s.a.bounds();
+        for k in 0..500 {
+            let t = k as f32 / 500.0;
+            let p = b.min + b.size() * glam::Vec3::new(t, (7.0 * t).fract(), (13.0 * t).fract());
+            assert_eq!(built.mesh.a().signed(p).distance, fresh.signed(p).distance, "{p}");
+            assert_eq!(built.pair.a().signed(p).distance, fresh.signed(p).distance, "{p}");
+        }
+        s.wait_rebuild();
+        assert_eq!(s.built.as_ref().unwrap().mesh_version, s.version());
     }
 
     #[test]

@@ -37,6 +37,14 @@ pub enum RefitError {
         /// Triangles of the mesh given.
         given: usize,
     },
+    /// The mesh has another number of vertices than the structure was built over.
+    #[error("the structure was built over {built} vertices; the new mesh has {given}")]
+    VertexCount {
+        /// Vertices of the mesh it was built from.
+        built: usize,
+        /// Vertices of the mesh given.
+        given: usize,
+    },
     /// A triangle refers to a vertex the mesh does not have.
     #[error("triangle {triangle} refers to vertex {vertex}, but the mesh has {vertices} vertices")]
     VertexIndex {

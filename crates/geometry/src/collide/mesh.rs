@@ -100,6 +100,19 @@ impl MeshCollider {
         }
     }
 
+    /// Moves A to `a`'s vertex positions (the same triangles: a smoothing step, a deformation):
+    /// A's tree refit ([`MeshDistance::refit`], rebuilt when it has degraded), its occupancy
+    /// grid and the tree of its vertices made again; its components are the same. Queries then
+    /// answer as a new collider's would.
+    pub fn refit_a(&mut self, a: &Mesh) -> Result<crate::bvh::refit::RefitReport, crate::bvh::refit::RefitError> {
+        if a.vertex_count() != self.a_tree.len() {
+            return Err(crate::bvh::refit::RefitError::VertexCount { built: self.a_tree.len(), given: a.vertex_count() });
+        }
+        let report = self.a.refit(a)?;
+        self.a_tree = PointTree::new(&a.positions);
+        Ok(report)
+    }
+
     /// A's distance structure (BVH and sign method).
     pub fn a(&self) -> &MeshDistance {
         &self.a

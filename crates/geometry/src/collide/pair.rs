@@ -108,6 +108,23 @@ impl MeshPair {
         self
     }
 
+    /// Moves A to `a`'s vertex positions (the same triangles): A's tree refit
+    /// ([`MeshDistance::refit`]), the witnesses of the last query forgotten. Queries then answer
+    /// as a new pair's would.
+    pub fn refit_a(&mut self, a: &Mesh) -> Result<crate::bvh::refit::RefitReport, crate::bvh::refit::RefitError> {
+        if a.vertex_count() != self.a_mesh.vertex_count() {
+            return Err(crate::bvh::refit::RefitError::VertexCount {
+                built: self.a_mesh.vertex_count(),
+                given: a.vertex_count(),
+            });
+        }
+        let report = self.a.refit(a)?;
+        self.a_mesh.positions.copy_from_slice(&a.positions);
+        self.a_reps = representatives(a);
+        self.scratch.reset();
+        Ok(report)
+    }
+
     /// A's distance structure.
     pub fn a(&self) -> &MeshDistance {
         &self.a

@@ -57,6 +57,9 @@ impl Panel for TimingPanel {
             ""
         };
         ui.label(format!("A's SDF and BVH rebuilt in {:.0} ms{rebuilding}", t.rebuild));
+        if s.built.as_ref().is_some_and(|b| b.mesh_version == s.version() && b.version != s.version()) {
+            ui.label(format!("mesh method follows A: trees refit in {:.2} ms", t.refit));
+        }
         let pts: egui_plot::PlotPoints = self.frame_ms.iter().enumerate().map(|(i, v)| [i as f64, *v]).collect();
         egui_plot::Plot::new("frames").height(90.0).show(ui, |p| p.line(egui_plot::Line::new("frame ms", pts)));
     }
