@@ -1,4 +1,5 @@
-// Whole-grid exact signed distance and vector force field, one invocation per sample.
+// Whole-grid exact signed distance and vector force field, one invocation per sample; and the
+// same at given points with the closest triangle (`query`, the per-point records).
 // Mirrors geometry::grid::bake: the closest point on the BVH (nearer child first, boxes pruned
 // against the best squared distance plus the rounding slack, Ericson's point-triangle test),
 // then the sign by watertight parity rays along the shortest ways out of the box with a
@@ -107,7 +108,10 @@ fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -
     return a + ab * (vb * inv) + ac * (vc * inv);
 }
 
-// Closest surface point to p.
+// The leaf-order triangle of the last closest_point's answer.
+var<private> found_leaf: u32;
+
+// Closest surface point to p (its triangle in found_leaf).
 fn closest_point(p: vec3<f32>) -> vec3<f32> {
     var stack: array<u32, STACK>;
     var sp = 1u;
@@ -127,7 +131,10 @@ fn closest_point(p: vec3<f32>) -> vec3<f32> {
             for (var k = node.first_index; k < node.first_index + node.prim_count; k = k + 1u) {
                 let q = closest_on_triangle(p, tris[3u * k].xyz, tris[3u * k + 1u].xyz, tris[3u * k + 2u].xyz);
                 let d2 = dot(q - p, q - p);
-                if (d2 <= best_d2) { best_d2 = d2; best = q; open = min(best_d2 * SLACK_GROW + floor, F32_MAX); }
+                if (d2 <= best_d2) {
+                    best_d2 = d2; best = q; found_leaf = k;
+                    open = min(best_d2 * SLACK_GROW + floor, F32_MAX);
+                }
             }
             continue;
         }
@@ -409,4 +416,25 @@ fn bake(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         if (inside && d > 0.0) { dir = (q - p) / d; }
         vff[s] = vec4<f32>(dir, 0.0);
     }
+}
+
+// Per-point queries (geometry::distance::record on the CPU): the point in vff[s].xyz, φ into
+// values[s], the closest point and its leaf-order triangle (bits in w) back into vff[s]. The
+// same search and sign as a grid sample.
+@compute @workgroup_size(64)
+fn query(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let s = gid.x + gid.y * nwg.x * 64u;
+    if (s >= params.sample_count) { return; }
+    let p = vff[s].xyz;
+    found_leaf = 0u;
+    let q = closest_point(p);
+    let d = length(q - p);
+    var inside = false;
+    if (d > 0.0) {
+        if (params.sign_mode == 0u) { inside = inside_parity(p); } else { inside = inside_winding(p); }
+    }
+    var phi = d;
+    if (inside) { phi = -d; }
+    values[s] = phi;
+    vff[s] = vec4<f32>(q, bitcast<f32>(found_leaf));
 }

@@ -310,7 +310,6 @@ fn bad_scene_files_and_outputs_name_the_file_and_key() {
     }
     fails(&["query", s(&ball), "--points", s(&pts), "-o", s(&dir.path().join("out.npy"))], &["out.npy", ".npz"]);
     fails(&["query", s(&ball), "--points", s(&pts), "-o", &format!("{}/none/", s(dir.path()))], &["no such folder"]);
-    fails(&["query", s(&ball), "--points", s(&pts), "-o", s(&out), "--backend", "gpu"], &["CPU only"]);
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .flatten()
@@ -318,6 +317,56 @@ fn bad_scene_files_and_outputs_name_the_file_and_key() {
         .filter(|n| n != "p.npy" && n != "bad.json")
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+#[test]
+fn the_gpu_answers_as_the_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let (spot, ball) = (asset("spot.ply"), asset("sphere_642.obj"));
+    let scene_path = dir.path().join("scene.json");
+    let text = format!(
+        r#"{{"instances": [{{"mesh": "{}"}}, {{"mesh": "{}", "scale": 0.3, "translate": [0.9, 0.2, 0]}}]}}"#,
+        s(&spot),
+        s(&ball)
+    );
+    std::fs::write(&scene_path, text).unwrap();
+    let m = geometry::io::read_mesh(&spot).unwrap();
+    let p = points(&m, 50_000);
+    let pts = dir.path().join("p.npy");
+    write_points(&pts, &p);
+    let tol = 1e-5 * m.bounds().diagonal();
+    for a in [s(&spot), s(&scene_path)] {
+        let (g, c) = (dir.path().join("g.npz"), dir.path().join("c.npz"));
+        let out = run(&["query", a, "--points", s(&pts), "-o", s(&g), "--backend", "gpu", "--json"]);
+        if !out.status.success() {
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                std::env::var("LEVELSETS_REQUIRE_GPU").ok().as_deref() != Some("1"),
+                "LEVELSETS_REQUIRE_GPU=1 but: {err}"
+            );
+            eprintln!("SKIPPED: {err}");
+            return;
+        }
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_ne!(v["backend"], "cpu");
+        ok_json(&["query", a, "--points", s(&pts), "-o", s(&c), "--backend", "cpu", "--json"]);
+        let (g, c) = (read_arrays(&g), read_arrays(&c));
+        let (gd, cd) = (f32s(&g["distance"].1), f32s(&c["distance"].1));
+        let (gp, cp) = (f32s(&g["closest"].1), f32s(&c["closest"].1));
+        let (gt, ct) = (i32s(&g["triangle"].1), i32s(&c["triangle"].1));
+        let (gm, cm) = (i32s(&g["mesh"].1), i32s(&c["mesh"].1));
+        let mut same = 0;
+        for k in 0..p.len() {
+            assert!((gd[k] - cd[k]).abs() <= tol, "{a} point {k}: gpu {} cpu {}", gd[k], cd[k]);
+            if cd[k].abs() > tol {
+                assert_eq!(gd[k] < 0.0, cd[k] < 0.0, "{a} point {k}: sign");
+            }
+            let (q, r) = (Vec3::from_slice(&gp[3 * k..]), Vec3::from_slice(&cp[3 * k..]));
+            // The same triangle, or one meeting it at the closest point (a tie).
+            same += usize::from((gt[k], gm[k]) == (ct[k], cm[k]) || q.distance(r) <= tol);
+        }
+        assert!(same * 1000 >= p.len() * 999, "{a}: {same} of {}", p.len());
+    }
 }
 
 /// Ten million points in a process limited to far less memory than the points and their

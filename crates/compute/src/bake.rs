@@ -5,6 +5,7 @@
 use crate::context::{GpuContext, GpuError};
 use crate::shaders;
 use crate::util::{bind, groups, read_back, storage, storage_empty};
+use geometry::distance::record::PointRecord;
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance, SdfGrid};
 use glam::{Vec3, Vec4};
@@ -38,10 +39,12 @@ struct Params {
     _pad2: f32,
 }
 
-/// A mesh's BVH uploaded once, ready to bake any grid.
+/// A mesh's BVH uploaded once, ready to bake any grid and to answer point queries.
 pub struct GpuBaker {
     ctx: GpuContext,
     pipeline: wgpu::ComputePipeline,
+    /// The point-query entry of the same shader, compiled when first asked for.
+    query_pipeline: std::sync::OnceLock<wgpu::ComputePipeline>,
     nodes: wgpu::Buffer,
     tris: wgpu::Buffer,
     wind: wgpu::Buffer,
@@ -100,6 +103,7 @@ impl GpuBaker {
         let none = wgpu::BufferUsages::empty();
         Ok(GpuBaker {
             pipeline: crate::util::pipeline(ctx, "bake", &shaders::bake(), "bake"),
+            query_pipeline: std::sync::OnceLock::new(),
             nodes: storage(ctx, "bvh nodes", &nodes, none),
             tris: storage(ctx, "triangles", &tris, none),
             wind: storage(ctx, "winding", &wind, none),
@@ -181,5 +185,79 @@ impl GpuBaker {
             row += count;
         }
         Ok(SdfGrid { spec, values, vff: with_vff.then_some(vff) })
+    }
+
+    /// φ and the nearest triangle at each point: the exact signed distance by the bake's search
+    /// and sign rule, and the leaf-order index of the triangle it found (see
+    /// [`MeshDistance::record_at_leaf`]), in slabs of one storage binding.
+    pub fn query_points(&self, points: &[Vec3]) -> Result<Vec<(f32, u32)>, GpuError> {
+        let mut out = Vec::with_capacity(points.len());
+        if points.is_empty() {
+            return Ok(out);
+        }
+        let pipeline =
+            self.query_pipeline.get_or_init(|| crate::util::pipeline(&self.ctx, "query", &shaders::bake(), "query"));
+        // 16 bytes a point in, 16 + 4 out; slabs under one binding and 2^31 invocations.
+        let slab = ((self.binding_limit / 16) as usize).clamp(1, 1 << 31).min(points.len());
+        let values_buf = storage_empty(&self.ctx, "query values", (slab * 4) as u64, wgpu::BufferUsages::empty());
+        let points_buf = storage_empty(&self.ctx, "query points", (slab * 16) as u64, wgpu::BufferUsages::COPY_DST);
+        let params_buf = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("query params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = pipeline.get_bind_group_layout(0);
+        let group =
+            bind(&self.ctx, &layout, &[&self.nodes, &self.tris, &self.wind, &params_buf, &values_buf, &points_buf]);
+        for chunk in points.chunks(slab) {
+            let n = chunk.len();
+            let p = Params {
+                origin: [0.0; 3],
+                spacing: 0.0,
+                dims: [0; 3],
+                sign_mode: self.sign_mode,
+                first_row: 0,
+                sample_count: n as u32,
+                with_vff: 0,
+                _pad: 0,
+                box_min: self.bounds.min.to_array(),
+                extent: self.extent,
+                box_max: self.bounds.max.to_array(),
+                _pad2: 0.0,
+            };
+            let padded: Vec<Vec4> = chunk.iter().map(|v| v.extend(0.0)).collect();
+            self.ctx.queue.write_buffer(&params_buf, 0, bytemuck::bytes_of(&p));
+            self.ctx.queue.write_buffer(&points_buf, 0, bytemuck::cast_slice(&padded));
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &group, &[]);
+                let (gx, gy) = groups(n as u32, 64);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            self.ctx.queue.submit([enc.finish()]);
+            let phi = read_back::<f32>(&self.ctx, &values_buf, 0, n)?;
+            let found = read_back::<Vec4>(&self.ctx, &points_buf, 0, n)?;
+            out.extend(phi.into_iter().zip(found).map(|(d, v)| (d, v.w.to_bits())));
+        }
+        Ok(out)
+    }
+
+    /// The per-point records of `points` on the GPU into `out`: φ and the triangle from
+    /// [`GpuBaker::query_points`], the rest on the CPU from that triangle
+    /// ([`MeshDistance::record_at_leaf`]); `md` is the structure this baker was made from.
+    /// Non-finite points get [`PointRecord::NONE`].
+    pub fn records(&self, md: &MeshDistance, points: &[Vec3], out: &mut [PointRecord]) -> Result<(), GpuError> {
+        assert_eq!(points.len(), out.len(), "one output per point");
+        // Non-finite points never reach the shader (its search would not end well).
+        let safe: Vec<Vec3> = points.iter().map(|p| if p.is_finite() { *p } else { Vec3::ZERO }).collect();
+        let found = self.query_points(&safe)?;
+        use rayon::prelude::*;
+        out.par_iter_mut().zip(points).zip(found).for_each(|((o, p), (d, leaf))| {
+            *o = if p.is_finite() { md.record_at_leaf(*p, leaf, d) } else { PointRecord::NONE };
+        });
+        Ok(())
     }
 }

@@ -50,6 +50,53 @@ fn bake_matches_the_cpu() {
 }
 
 #[test]
+fn point_records_match_the_cpu() {
+    use geometry::distance::record::PointRecord;
+    use geometry::query::point_triangle::closest_on_triangle;
+    let Some(ctx) = gpu() else { return };
+    for name in ["spot.ply", "knot.off", "teapot_open.obj", "bunny_scan_res4_open.ply"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Auto);
+        let b = m.bounds().padded(0.1 * m.bounds().diagonal());
+        // Spread through the box, and the mesh's own vertices (on the surface).
+        let mut pts: Vec<Vec3> = (0..20_000)
+            .map(|k| {
+                let t = k as f32 / 20_000.0;
+                b.min + b.size() * Vec3::new(t, (37.0 * t).fract(), (101.0 * t).fract())
+            })
+            .collect();
+        pts.extend(m.positions.iter().step_by(7));
+        let mut cpu = vec![PointRecord::NONE; pts.len()];
+        md.records(&pts, &mut cpu);
+        let baker = GpuBaker::new(&ctx, &md).unwrap();
+        let mut gpu = vec![PointRecord::NONE; pts.len()];
+        baker.records(&md, &pts, &mut gpu).unwrap();
+        let tol = 1e-5 * m.bounds().diagonal();
+        let mut same_triangle = 0;
+        for (k, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+            let p = pts[k];
+            assert!((c.distance - g.distance).abs() <= tol, "{name} {p}: cpu {} gpu {}", c.distance, g.distance);
+            if c.distance.abs() > tol {
+                assert_eq!(c.distance < 0.0, g.distance < 0.0, "{name} {p}: sign");
+            }
+            // The same triangle, or one as near (a tie).
+            let [ta, tb, tc] = m.corners(g.triangle as usize).map(glam::Vec3A::from);
+            let (q, _) = closest_on_triangle(p.into(), ta, tb, tc);
+            assert!((q.distance(p.into()) - c.distance.abs()).abs() <= tol, "{name} {p}: triangle {}", g.triangle);
+            // Different triangles at one closest point: a shared corner or edge, a tie.
+            same_triangle += usize::from(c.triangle == g.triangle || c.point.distance(g.point) <= tol);
+            assert!((g.barycentric.element_sum() - 1.0).abs() < 1e-5 && g.mesh == 0);
+        }
+        eprintln!("{name}: {same_triangle} of {} at the same triangle or a shared feature", pts.len());
+        assert!(same_triangle * 1000 >= pts.len() * 999, "{name}: {same_triangle} of {}", pts.len());
+        // In slabs of a few hundred points: the same answers.
+        let mut slabbed = vec![PointRecord::NONE; pts.len()];
+        GpuBaker::new(&ctx, &md).unwrap().with_binding_limit(16 * 300).records(&md, &pts, &mut slabbed).unwrap();
+        assert!(slabbed == gpu, "{name}: slabs");
+    }
+}
+
+#[test]
 fn bake_in_slabs_equals_one_pass() {
     let Some(ctx) = gpu() else { return };
     let m = load("spot.ply");

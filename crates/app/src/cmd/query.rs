@@ -3,9 +3,10 @@
 //! instances (SPEC, Queries), streamed: the points are read, answered and written a chunk at a
 //! time, so memory is bounded by the chunk whatever the number of points.
 
-use crate::backend::Backend;
+use crate::backend::{Backend, Choice};
 use crate::output::{TempFile, emit_json, load_mesh, load_scene, ms_since, progress};
 use anyhow::{Context, Result, bail};
+use compute::bake::GpuBaker;
 use geometry::distance::record::{BLOCK, PointRecord};
 use geometry::io::{NpyPoints, NpyWriter, npz_from_files, read_points};
 use geometry::scene::Scene;
@@ -82,7 +83,8 @@ pub struct Args {
     /// auto (parity if closed, else winding), parity or winding, for every mesh.
     #[arg(long, default_value = "auto")]
     sign: SignMethod,
-    /// cpu or auto (the CPU: point queries do not run on the GPU yet); gpu is refused.
+    /// cpu, gpu or auto: on the GPU each mesh's search and sign run in WGSL (the bake's), the
+    /// records' other fields from the triangle found.
     #[arg(long, default_value = "auto")]
     backend: Backend,
     #[command(flatten)]
@@ -156,9 +158,6 @@ impl Source {
 
 pub fn run(a: Args) -> Result<()> {
     let target = Target::of(&a.output)?;
-    if a.backend == Backend::Gpu {
-        bail!("--backend gpu: point queries run on the CPU only for now (use cpu or auto)");
-    }
     let mut fields = a.fields.clone();
     fields.dedup();
     if fields.is_empty() {
@@ -168,10 +167,8 @@ pub fn run(a: Args) -> Result<()> {
     let n = source.len();
     let t0 = Instant::now();
     let (scene, signs) = build_scene(&a)?;
+    let mut gpu = gpu_bakers(&a, &scene)?;
     let build = ms_since(t0);
-    if !a.common.quiet && a.backend == Backend::Auto {
-        eprintln!("backend: CPU (point queries run on the CPU)");
-    }
 
     // Each field streams into a temporary file; nothing is in place until every chunk is done.
     let mut writers = Vec::with_capacity(fields.len());
@@ -192,7 +189,20 @@ pub fn run(a: Args) -> Result<()> {
     while first < n {
         let len = CHUNK.min(n - first);
         source.read(first, &mut pts[..len])?;
-        scene.records(&pts[..len], &mut recs[..len]);
+        if let Some((bakers, _)) = &gpu {
+            if let Err(e) = gpu_records(&scene, bakers, &pts[..len], &mut recs[..len]) {
+                if a.backend == Backend::Gpu {
+                    bail!("--backend gpu: {e}");
+                }
+                if !a.common.quiet {
+                    eprintln!("backend: the query failed on the GPU ({e}); running on the CPU");
+                }
+                gpu = None;
+            }
+        }
+        if gpu.is_none() {
+            scene.records(&pts[..len], &mut recs[..len]);
+        }
         for r in &recs[..len] {
             min = min.min(r.distance);
             max = max.max(r.distance);
@@ -243,7 +253,8 @@ pub fn run(a: Args) -> Result<()> {
         a.common.json,
         &json!({"points": n, "meshes": scene.meshes().len(), "instances": scene.instances().len(),
                 "fields": fields.iter().map(|f| f.name()).collect::<Vec<_>>(), "sign": signs,
-                "min": finite_or_null(min), "max": finite_or_null(max), "inside_points": inside, "backend": "cpu",
+                "min": finite_or_null(min), "max": finite_or_null(max), "inside_points": inside,
+                "backend": gpu.as_ref().map_or("cpu".to_string(), |(_, name)| name.clone()),
                 "chunk": CHUNK,
                 "ms": {"build": build, "query": query, "write": write, "total": total}}),
     );
@@ -252,6 +263,40 @@ pub fn run(a: Args) -> Result<()> {
 
 fn finite_or_null(v: f32) -> serde_json::Value {
     if v.is_finite() { json!(v) } else { serde_json::Value::Null }
+}
+
+/// The GPU's copy of every mesh of the scene and the adapter's name, when the backend asks for
+/// one and it has one (`auto` without a real GPU, or a mesh the GPU cannot take: the CPU).
+fn gpu_bakers(a: &Args, scene: &Scene) -> Result<Option<(Vec<GpuBaker>, String)>> {
+    let Choice::Gpu(ctx) = crate::backend::choose(a.backend, a.common.quiet)? else { return Ok(None) };
+    match scene.meshes().iter().map(|md| GpuBaker::new(&ctx, md)).collect::<Result<Vec<_>, _>>() {
+        Ok(b) => Ok(Some((b, ctx.info.name.clone()))),
+        Err(e) if a.backend == Backend::Gpu => bail!("--backend gpu: {e}"),
+        Err(e) => {
+            if !a.common.quiet {
+                eprintln!("backend: {e}; running on the CPU");
+            }
+            Ok(None)
+        }
+    }
+}
+
+/// A chunk's records on the GPU: each mesh's candidates through its baker, one at a time.
+fn gpu_records(scene: &Scene, bakers: &[GpuBaker], points: &[Vec3], out: &mut [PointRecord]) -> Result<()> {
+    let failed = std::sync::Mutex::new(None);
+    let one = std::sync::Mutex::new(());
+    scene.records_with(points, out, &|m, p, o| {
+        let _turn = one.lock();
+        if let Err(e) = bakers[m as usize].records(&scene.meshes()[m as usize], p, o)
+            && let Ok(mut f) = failed.lock()
+        {
+            *f = Some(e);
+        }
+    });
+    match failed.into_inner().ok().flatten() {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
 }
 
 /// Every mesh argument into one scene: a mesh file is one unmoved instance, a scene file its

@@ -87,6 +87,23 @@ impl MeshDistance {
         r
     }
 
+    /// The record of `p` whose nearest triangle another search (the GPU's) found: leaf-order
+    /// triangle `leaf` of the tree and the signed `distance` it measured. The closest point,
+    /// barycentrics and normal are this CPU's on that triangle. `NONE` for a leaf out of range.
+    pub fn record_at_leaf(&self, p: Vec3, leaf: u32, distance: f32) -> PointRecord {
+        let Some(t) = self.bvh.triangles.get(leaf as usize) else { return PointRecord::NONE };
+        let (q, feature) = closest_on_triangle(p.into(), t.a, t.b, t.c);
+        let hit = ClosestHit {
+            distance: q.distance(p.into()),
+            point: q.into(),
+            triangle: self.bvh.triangle_ids[leaf as usize],
+            feature,
+        };
+        let mut r = self.leaf_record(leaf, hit);
+        r.distance = distance;
+        r
+    }
+
     fn make_record(&self, f: Found, inside: bool) -> PointRecord {
         let t = &self.bvh.triangles[f.leaf as usize];
         // The packet's closest point is the scalar test's (the same operations): this recovers

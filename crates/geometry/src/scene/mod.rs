@@ -130,6 +130,21 @@ impl Scene {
     /// # Panics
     /// When `out` and `points` differ in length.
     pub fn records(&self, points: &[Vec3], out: &mut [PointRecord]) {
+        self.records_with(points, out, &|m, p, o| self.meshes[m as usize].records(p, o));
+    }
+
+    /// [`Scene::records`] with each mesh's records made by `per_mesh(mesh, points, out)` (points
+    /// in the mesh's frame; another device's search, for one): the instances' candidates,
+    /// frames and the nearest are chosen as [`Scene::records`] chooses them.
+    ///
+    /// # Panics
+    /// When `out` and `points` differ in length.
+    pub fn records_with(
+        &self,
+        points: &[Vec3],
+        out: &mut [PointRecord],
+        per_mesh: &(dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync),
+    ) {
         assert_eq!(points.len(), out.len(), "one output per point");
         if self.instances.is_empty() {
             out.fill(PointRecord::NONE);
@@ -139,14 +154,21 @@ impl Scene {
             && only.identity
         {
             // One unmoved mesh: its own records, its own bits.
-            return self.meshes[only.mesh as usize].records(points, out);
+            return per_mesh(only.mesh, points, out);
         }
-        out.par_chunks_mut(BLOCK).zip(points.par_chunks(BLOCK)).for_each(|(out, points)| self.block(points, out));
+        out.par_chunks_mut(BLOCK)
+            .zip(points.par_chunks(BLOCK))
+            .for_each(|(out, points)| self.block(points, out, per_mesh));
     }
 
     /// One block: each point's candidate instances from the top tree, each instance's records
     /// over its candidates in one batch, then the nearest per point.
-    fn block(&self, points: &[Vec3], out: &mut [PointRecord]) {
+    fn block(
+        &self,
+        points: &[Vec3],
+        out: &mut [PointRecord],
+        per_mesh: &(dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync),
+    ) {
         // (instance, point) for every instance whose box may hold a point's nearest surface or
         // contain it; sorted by instance, points in input order.
         let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(points.len() * 2);
@@ -164,7 +186,6 @@ impl Scene {
         let mut recs = Vec::new();
         for group in pairs.chunk_by(|a, b| a.0 == b.0) {
             let inst = &self.instances[group[0].0 as usize];
-            let md = &self.meshes[inst.mesh as usize];
             local.clear();
             local.extend(group.iter().map(|&(_, k)| {
                 let p = points[k as usize];
@@ -172,7 +193,7 @@ impl Scene {
             }));
             recs.clear();
             recs.resize(local.len(), PointRecord::NONE);
-            md.records(&local, &mut recs);
+            per_mesh(inst.mesh, &local, &mut recs);
             for (&(i, k), r) in group.iter().zip(&recs) {
                 let r = if inst.identity { *r } else { to_world(r, &inst.xf) };
                 let (o, k) = (&mut out[k as usize], k as usize);
