@@ -184,8 +184,8 @@ fn records_stream_in_chunks_to_the_one_shot_bits() {
     let dir = tempfile::tempdir().unwrap();
     let spot = asset("spot.ply");
     let m = geometry::io::read_mesh(&spot).unwrap();
-    // More than two chunks of points.
-    let p = points(&m, 600_000);
+    // More than one chunk of points.
+    let p = points(&m, geometry::distance::record::BLOCK + 50_000);
     let (p32, p64) = (dir.path().join("p.npy"), dir.path().join("p64.npy"));
     write_points(&p32, &p);
     write_points_f64(&p64, &p);
@@ -389,11 +389,11 @@ fn ten_million_points_in_bounded_memory() {
             }
         }
     }
-    // Whole, the points (120 MB) and their six fields (440 MB) exceed the 150 MB limit on the
+    // Whole, the points (120 MB) and their six fields (440 MB) exceed the 350 MB limit on the
     // address space's data (RLIMIT_DATA: heap and anonymous maps, not the binary's own pages).
     let out = dir.path().join("out.npz");
     let cmd = format!(
-        "ulimit -d 150000 && exec {} query {} --points {} -o {} --json",
+        "ulimit -d 350000 && exec {} query {} --points {} -o {} --json",
         env!("CARGO_BIN_EXE_levelsets"),
         s(&ball),
         s(&pts),

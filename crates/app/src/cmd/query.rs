@@ -18,10 +18,11 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Points answered per chunk: whole blocks, so the answers are the one-shot ones bit for bit
-/// ([`geometry::distance::record`]). With the records, the sort and the output buffers a chunk
-/// holds about 150 bytes a point: some 40 MB, whatever the input's size.
-pub const CHUNK: usize = 4 * BLOCK;
+/// Points answered per chunk: one block, so the answers are the one-shot ones bit for bit
+/// ([`geometry::distance::record`]). The points, their records, the search's sort and the
+/// output buffers of a chunk come to about 200 MB at peak (10^7 points against armadillo),
+/// whatever the input's size.
+pub const CHUNK: usize = BLOCK;
 
 /// One per-point output array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

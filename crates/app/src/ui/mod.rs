@@ -17,7 +17,6 @@ use anyhow::{Result, anyhow};
 use capture::Capture;
 use compute::render::Renderer;
 use geometry::Mesh;
-use geometry::io::read_mesh;
 use panels::collisions::CollisionsPanel;
 use panels::display::DisplayPanel;
 use panels::meshes::MeshesPanel;
@@ -57,7 +56,8 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let load = |p: &Option<PathBuf>, default: &str| -> Result<Mesh> {
         match p {
-            Some(p) => Ok(read_mesh(p)?),
+            // A mesh file, or a scene file's placed instances as one mesh.
+            Some(p) => crate::output::load_mesh(p, crate::output::Input::default(), true),
             None => builtin(default).ok_or_else(|| anyhow!("the built-in {default} does not parse")),
         }
     };

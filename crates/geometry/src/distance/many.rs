@@ -125,9 +125,13 @@ impl MeshDistance {
                 }
             }
         });
-        for (v, &i) in sorted.iter().zip(&order) {
-            out[i as usize] = *v;
+        // Back to input order by a parallel gather through the inverse permutation (a serial
+        // scatter of large records was a good part of a query's time).
+        let mut rank = vec![0u32; order.len()];
+        for (k, &i) in order.iter().enumerate() {
+            rank[i as usize] = k as u32;
         }
+        out.par_iter_mut().zip(rank.par_iter()).with_min_len(4096).for_each(|(o, &k)| *o = sorted[k as usize]);
     }
 }
 

@@ -10,14 +10,14 @@
 
 use super::MeshDistance;
 use super::many::Found;
-use crate::query::point_mesh::{ClosestHit, closest_leaf};
-use crate::query::point_triangle::{barycentric, closest_on_triangle};
+use crate::query::point_mesh::closest_leaf;
+use crate::query::point_triangle::closest_with_barycentric;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 /// Points answered together: one Morton sort, one sequence of packets (see the module's
 /// notes). A power of two, so that chunks of whole blocks are easy to size.
-pub const BLOCK: usize = 1 << 16;
+pub const BLOCK: usize = 1 << 20;
 
 /// What a query answers for one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,7 +30,7 @@ pub struct PointRecord {
     /// Its triangle, as an index into the mesh's triangles.
     pub triangle: u32,
     /// `point`'s barycentric coordinates (u, v, w) in that triangle's corners (a, b, c): each in
-    /// [0, 1], summing to 1 up to rounding ([`barycentric`]).
+    /// [0, 1], summing to 1 up to rounding ([`closest_with_barycentric`]).
     pub barycentric: Vec3,
     /// The triangle's unit normal, (b − a) × (c − a) normalised (zero for a degenerate one).
     pub normal: Vec3,
@@ -62,14 +62,25 @@ impl MeshDistance {
     pub fn records(&self, points: &[Vec3], out: &mut [PointRecord]) {
         assert_eq!(points.len(), out.len(), "one output per point");
         out.par_chunks_mut(BLOCK).zip(points.par_chunks(BLOCK)).for_each(|(out, points)| {
-            let make = |f: Found, inside: bool| self.make_record(f, inside);
-            self.for_each_point(points, out, true, make, |p| self.record(p));
-            for (o, p) in out.iter_mut().zip(points) {
-                if !p.is_finite() {
-                    *o = PointRecord::NONE;
-                }
-            }
+            // The Morton-ordered search keeps only the signed distance and the triangle (8
+            // bytes a point through its sort and gather); the records are then made in input
+            // order from the triangle, the same bits as from the search's own closest point.
+            let mut found = vec![(0.0f32, 0u32); points.len()];
+            let make = |f: Found, inside: bool| (if inside { -f.d } else { f.d }, f.leaf);
+            self.for_each_point(points, &mut found, true, make, |p| self.signed_leaf(p));
+            out.par_iter_mut().zip(points).zip(&found).with_min_len(4096).for_each(|((o, p), &(d, leaf))| {
+                *o = if p.is_finite() { self.on_leaf((*p).into(), leaf, d) } else { PointRecord::NONE };
+            });
         });
+    }
+
+    /// The scalar search's signed distance and leaf-order triangle at a finite point.
+    fn signed_leaf(&self, p: Vec3) -> (f32, u32) {
+        let Some(leaf) = closest_leaf(&self.bvh, p.into()) else { return (f32::NAN, 0) };
+        let d = leaf.hit(&self.bvh).distance;
+        // As `signed`: a point on the surface is outside.
+        let inside = d > 0.0 && self.inside(p);
+        (if inside { -d } else { d }, leaf.leaf_triangle)
     }
 
     /// One point's record (the scalar search): as [`MeshDistance::records`] but for the choice
@@ -78,54 +89,30 @@ impl MeshDistance {
         if !p.is_finite() {
             return PointRecord::NONE;
         }
-        let Some(leaf) = closest_leaf(&self.bvh, p.into()) else { return PointRecord::NONE };
-        let hit = leaf.hit(&self.bvh);
-        // As `signed`: a point on the surface is outside.
-        let inside = hit.distance > 0.0 && self.inside(p);
-        let mut r = self.leaf_record(leaf.leaf_triangle, hit);
-        r.distance = if inside { -hit.distance } else { hit.distance };
-        r
+        let (d, leaf) = self.signed_leaf(p);
+        self.on_leaf(p.into(), leaf, d)
     }
 
     /// The record of `p` whose nearest triangle another search (the GPU's) found: leaf-order
     /// triangle `leaf` of the tree and the signed `distance` it measured. The closest point,
     /// barycentrics and normal are this CPU's on that triangle. `NONE` for a leaf out of range.
     pub fn record_at_leaf(&self, p: Vec3, leaf: u32, distance: f32) -> PointRecord {
-        let Some(t) = self.bvh.triangles.get(leaf as usize) else { return PointRecord::NONE };
-        let (q, feature) = closest_on_triangle(p.into(), t.a, t.b, t.c);
-        let hit = ClosestHit {
-            distance: q.distance(p.into()),
+        if leaf as usize >= self.bvh.triangles.len() {
+            return PointRecord::NONE;
+        }
+        self.on_leaf(p.into(), leaf, distance)
+    }
+
+    /// The record of `p` on leaf-order triangle `leaf`, with `distance` for its distance.
+    fn on_leaf(&self, p: Vec3A, leaf: u32, distance: f32) -> PointRecord {
+        let t = &self.bvh.triangles[leaf as usize];
+        let (q, _, barycentric) = closest_with_barycentric(p, t.a, t.b, t.c);
+        PointRecord {
+            distance,
             point: q.into(),
             triangle: self.bvh.triangle_ids[leaf as usize],
-            feature,
-        };
-        let mut r = self.leaf_record(leaf, hit);
-        r.distance = distance;
-        r
-    }
-
-    fn make_record(&self, f: Found, inside: bool) -> PointRecord {
-        let t = &self.bvh.triangles[f.leaf as usize];
-        // The packet's closest point is the scalar test's (the same operations): this recovers
-        // the feature it lies on.
-        let (q, feature) = closest_on_triangle(f.p, t.a, t.b, t.c);
-        let hit =
-            ClosestHit { distance: f.d, point: q.into(), triangle: self.bvh.triangle_ids[f.leaf as usize], feature };
-        let mut r = self.leaf_record(f.leaf, hit);
-        r.distance = if inside { -f.d } else { f.d };
-        r
-    }
-
-    fn leaf_record(&self, leaf: u32, hit: ClosestHit) -> PointRecord {
-        let t = &self.bvh.triangles[leaf as usize];
-        let q = Vec3A::from(hit.point);
-        let normal = (t.b - t.a).cross(t.c - t.a).normalize_or_zero();
-        PointRecord {
-            distance: hit.distance,
-            point: hit.point,
-            triangle: hit.triangle,
-            barycentric: barycentric(q, t.a, t.b, t.c, hit.feature),
-            normal: normal.into(),
+            barycentric,
+            normal: (t.b - t.a).cross(t.c - t.a).normalize_or_zero().into(),
             mesh: 0,
         }
     }

@@ -18,50 +18,62 @@ pub enum Feature {
 /// triangles (segments, points) get the closest point on what they are.
 #[inline]
 pub fn closest_on_triangle(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feature) {
+    // Inlined, the unused coordinates cost nothing.
+    let (q, f, _) = closest_with_barycentric(p, a, b, c);
+    (q, f)
+}
+
+/// [`closest_on_triangle`] with the closest point's barycentric coordinates (u, v, w) in
+/// (a, b, c), as the region tests find them (Ericson's v and w): each in [0, 1], summing to 1
+/// up to one rounding; the point is the same bits. On a degenerate triangle, [`barycentric`]'s.
+#[inline]
+pub fn closest_with_barycentric(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feature, glam::Vec3) {
+    use glam::Vec3 as V;
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
     let d1 = ab.dot(ap);
     let d2 = ac.dot(ap);
     if d1 <= 0.0 && d2 <= 0.0 {
-        return (a, Feature::Vertex(0));
+        return (a, Feature::Vertex(0), V::X);
     }
     let bp = p - b;
     let d3 = ab.dot(bp);
     let d4 = ac.dot(bp);
     if d3 >= 0.0 && d4 <= d3 {
-        return (b, Feature::Vertex(1));
+        return (b, Feature::Vertex(1), V::Y);
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
         let v = d1 / (d1 - d3);
-        return (a + v * ab, Feature::Edge(0));
+        return (a + v * ab, Feature::Edge(0), V::new(1.0 - v, v, 0.0));
     }
     let cp = p - c;
     let d5 = ab.dot(cp);
     let d6 = ac.dot(cp);
     if d6 >= 0.0 && d5 <= d6 {
-        return (c, Feature::Vertex(2));
+        return (c, Feature::Vertex(2), V::Z);
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
         let w = d2 / (d2 - d6);
-        return (a + w * ac, Feature::Edge(2));
+        return (a + w * ac, Feature::Edge(2), V::new(1.0 - w, 0.0, w));
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
         let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (b + w * (c - b), Feature::Edge(1));
+        return (b + w * (c - b), Feature::Edge(1), V::new(0.0, 1.0 - w, w));
     }
     let denom = va + vb + vc;
     if denom.abs() <= f32::MIN_POSITIVE || !denom.is_finite() {
         // Collinear corners that passed the region tests: take the best of the three edges.
-        return closest_on_degenerate(p, a, b, c);
+        let (q, f) = closest_on_degenerate(p, a, b, c);
+        return (q, f, barycentric(q, a, b, c, f));
     }
     let inv = 1.0 / denom;
     let v = vb * inv;
     let w = vc * inv;
-    (a + ab * v + ac * w, Feature::Face)
+    (a + ab * v + ac * w, Feature::Face, V::new((1.0 - v - w).max(0.0), v, w))
 }
 
 fn closest_on_degenerate(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feature) {
@@ -155,6 +167,19 @@ mod tests {
     fn degenerate_triangle_is_a_segment() {
         let (q, _) = closest_on_triangle(Vec3A::new(0.5, 1.0, 0.0), Vec3A::ZERO, Vec3A::X, Vec3A::X * 2.0);
         assert!((q - Vec3A::new(0.5, 0.0, 0.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn the_region_coordinates_are_the_solved_ones() {
+        let (a, b, c) = (Vec3A::new(0.1, 0.2, 0.3), Vec3A::new(1.3, 0.1, -0.2), Vec3A::new(0.4, 1.1, 0.5));
+        for k in 0..500 {
+            let t = k as f32 * 0.37;
+            let p = Vec3A::new(t.sin() * 2.0, (1.7 * t).cos() * 2.0, (0.3 * t).cos());
+            let (q, f, w) = closest_with_barycentric(p, a, b, c);
+            assert_eq!((q, f), closest_on_triangle(p, a, b, c));
+            assert!((w - barycentric(q, a, b, c, f)).abs().max_element() < 1e-5, "{p}: {w}");
+            assert!(w.min_element() >= 0.0 && (w.element_sum() - 1.0).abs() < 1e-6, "{w}");
+        }
     }
 
     #[test]

@@ -4,7 +4,6 @@
 use super::{ERROR, Panel, Shared};
 use crate::view::builtin::builtin;
 use crate::view::scene::Scene;
-use geometry::io::read_mesh;
 use std::path::Path;
 
 /// The section's state: the path typed in and the last load's error.
@@ -19,12 +18,12 @@ pub struct MeshesPanel {
 impl MeshesPanel {
     /// Reads `path` as B (the error, naming the file, is shown in the section).
     pub fn load_b(&mut self, scene: &mut Scene, path: &Path) {
-        match read_mesh(path) {
+        match crate::output::load_mesh(path, crate::output::Input::default(), true) {
             Ok(m) => {
                 scene.set_b(m);
                 self.message = None;
             }
-            Err(e) => self.message = Some(e.to_string()),
+            Err(e) => self.message = Some(format!("{e:#}")),
         }
     }
 }
