@@ -3,7 +3,8 @@
 //!   tenth of its diagonal, the distance alone and the whole record (closest point, triangle,
 //!   barycentrics, normal) on the same points, on a closed mesh (parity) and open ones (winding);
 //! - `query/scene/records`: armadillo and eight placed spheres under the two-level tree, against
-//!   `query/scene/armadillo_alone` on the same points;
+//!   `query/scene/armadillo_alone` and `query/scene/flattened` (the nine as one mesh) on the
+//!   same points;
 //! - `refit/<mesh>`: `MeshBvh::refit` and `MeshDistance::refit` to moved vertices against the
 //!   fresh builds they replace, and the scene's `set_placement` (the top level only).
 //!
@@ -90,11 +91,17 @@ fn bench(c: &mut Criterion) {
     }
     let pts = points(lo, hi, count);
     let alone = MeshDistance::new(&arm, SignMethod::Auto);
+    // The same nine placed as one mesh (what a user without scenes would build, and rebuild
+    // whenever one moves).
+    let placed: Vec<(u32, Placement)> =
+        std::iter::once((0, Placement::default())).chain((0..8).map(|k| (1, place(k, 0.0)))).collect();
+    let flat = MeshDistance::new(&Scene::flatten(&[arm.clone(), ball.clone()], &placed), SignMethod::Auto);
     let mut recs = vec![PointRecord::NONE; pts.len()];
     let mut g = c.benchmark_group("query/scene");
     g.throughput(Throughput::Elements(pts.len() as u64));
     g.bench_function("records", |b| b.iter(|| scene.records(&pts, &mut recs)));
     g.bench_function("armadillo_alone", |b| b.iter(|| alone.records(&pts, &mut recs)));
+    g.bench_function("flattened", |b| b.iter(|| flat.records(&pts, &mut recs)));
     g.finish();
     let mut g = c.benchmark_group("refit/scene");
     let mut turn = 0.0;

@@ -26,7 +26,7 @@ pub fn closest_on_triangle(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Fe
 /// [`closest_on_triangle`] with the closest point's barycentric coordinates (u, v, w) in
 /// (a, b, c), as the region tests find them (Ericson's v and w): each in [0, 1], summing to 1
 /// up to one rounding; the point is the same bits. On a degenerate triangle, [`barycentric`]'s.
-#[inline]
+#[inline(always)]
 pub fn closest_with_barycentric(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feature, glam::Vec3) {
     use glam::Vec3 as V;
     let ab = b - a;

@@ -40,6 +40,8 @@ pub struct Scene {
     meshes: Vec<MeshDistance>,
     instances: Vec<Instance>,
     top: TopTree,
+    /// Each instance's world box, as the top tree holds it.
+    boxes: Vec<(Vec3A, Vec3A)>,
 }
 
 impl Scene {
@@ -63,7 +65,8 @@ impl Scene {
         assert!((mesh as usize) < self.meshes.len(), "mesh {mesh} is not in the scene");
         let inst = self.instance(mesh, placement);
         self.instances.push(inst);
-        self.top = TopTree::build(&self.world_boxes());
+        self.boxes = self.world_boxes();
+        self.top = TopTree::build(&self.boxes);
         (self.instances.len() - 1) as u32
     }
 
@@ -74,7 +77,8 @@ impl Scene {
     pub fn set_placement(&mut self, i: u32, placement: Placement) {
         let mesh = self.instances[i as usize].mesh;
         self.instances[i as usize] = self.instance(mesh, placement);
-        self.top.refit(&self.world_boxes());
+        self.boxes = self.world_boxes();
+        self.top.refit(&self.boxes);
     }
 
     /// Moves mesh `mesh`'s vertices ([`MeshDistance::refit`]: the same triangles) and refits
@@ -90,7 +94,8 @@ impl Scene {
                 self.instances[i] = self.instance(mesh, self.instances[i].placement);
             }
         }
-        self.top.refit(&self.world_boxes());
+        self.boxes = self.world_boxes();
+        self.top.refit(&self.boxes);
         Ok(r)
     }
 
@@ -161,52 +166,103 @@ impl Scene {
             .for_each(|(out, points)| self.block(points, out, per_mesh));
     }
 
-    /// One block: each point's candidate instances from the top tree, each instance's records
-    /// over its candidates in one batch, then the nearest per point.
+    /// One block, in two rounds of batches (each instance's points at once): first every
+    /// point against the instance whose box is nearest (the least farthest corner among boxes
+    /// that hold it), then against the other candidates whose box is no farther than that
+    /// first answer, keeping the nearest; every instance whose box holds the point is asked, so
+    /// the sign is "inside any".
     fn block(
         &self,
         points: &[Vec3],
         out: &mut [PointRecord],
         per_mesh: &(dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync),
     ) {
-        // (instance, point) for every instance whose box may hold a point's nearest surface or
-        // contain it; sorted by instance, points in input order.
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(points.len() * 2);
-        let (mut found, mut stack) = (Vec::new(), Vec::new());
-        for (k, p) in points.iter().enumerate() {
-            if p.is_finite() {
-                self.top.candidates(Vec3A::from(*p), &mut stack, &mut found);
-                pairs.extend(found.iter().map(|&i| (i, k as u32)));
-            }
-        }
-        pairs.sort_unstable();
+        // (instance, point, squared box distance) for every candidate, and the first round's
+        // pick per point: found in parallel a slice at a time, concatenated in point order.
+        let parts: Vec<(Vec<(u32, u32, f32)>, Vec<(u32, u32)>)> = points
+            .par_chunks(4096)
+            .enumerate()
+            .map(|(c, slice)| {
+                let (mut cands, mut first) = (Vec::with_capacity(2 * slice.len()), Vec::with_capacity(slice.len()));
+                let (mut found, mut stack) = (Vec::new(), Vec::new());
+                for (j, p) in slice.iter().enumerate() {
+                    if !p.is_finite() {
+                        continue;
+                    }
+                    let (k, p) = ((c * 4096 + j) as u32, Vec3A::from(*p));
+                    self.top.candidates(p, &mut stack, &mut found);
+                    let mut pick = (f32::INFINITY, f32::INFINITY, u32::MAX);
+                    for &i in &found {
+                        let (lo, hi) = self.boxes[i as usize];
+                        let near = (lo - p).max(p - hi).max(Vec3A::ZERO).length_squared();
+                        let far = (p - lo).abs().max((hi - p).abs()).length_squared();
+                        if (near, far, i) < pick {
+                            pick = (near, far, i);
+                        }
+                        cands.push((i, k, near));
+                    }
+                    if pick.2 != u32::MAX {
+                        first.push((pick.2, k));
+                    }
+                }
+                (cands, first)
+            })
+            .collect();
+        let cands: Vec<(u32, u32, f32)> = parts.iter().flat_map(|p| p.0.iter().copied()).collect();
+        let mut first: Vec<(u32, u32)> = parts.iter().flat_map(|p| p.1.iter().copied()).collect();
         out.fill(PointRecord::NONE);
         let mut inside = vec![false; points.len()];
-        let mut local = Vec::new();
-        let mut recs = Vec::new();
-        for group in pairs.chunk_by(|a, b| a.0 == b.0) {
-            let inst = &self.instances[group[0].0 as usize];
-            local.clear();
-            local.extend(group.iter().map(|&(_, k)| {
-                let p = points[k as usize];
-                if inst.identity { p } else { inst.xf.unapply(p) }
-            }));
-            recs.clear();
-            recs.resize(local.len(), PointRecord::NONE);
-            per_mesh(inst.mesh, &local, &mut recs);
-            for (&(i, k), r) in group.iter().zip(&recs) {
-                let r = if inst.identity { *r } else { to_world(r, &inst.xf) };
-                let (o, k) = (&mut out[k as usize], k as usize);
-                inside[k] |= r.distance < 0.0;
-                // Instances come in index order: a tie keeps the lower index.
-                if o.mesh == u32::MAX || r.distance.abs() < o.distance.abs() {
-                    *o = PointRecord { mesh: i, ..r };
-                }
-            }
-        }
+        let mut batch = Batch::default();
+        first.par_sort_unstable();
+        self.round(&first, points, out, &mut inside, &mut batch, per_mesh);
+        // The second round: candidates not yet asked whose box is within the first answer.
+        let mut second: Vec<(u32, u32)> = cands
+            .par_iter()
+            .filter(|&&(i, k, near)| {
+                let o = &out[k as usize];
+                // A few ulps over, against the box distance's rounding.
+                i != o.mesh && near <= o.distance * o.distance * (1.0 + 1e-5)
+            })
+            .map(|&(i, k, _)| (i, k))
+            .collect();
+        second.par_sort_unstable();
+        self.round(&second, points, out, &mut inside, &mut batch, per_mesh);
         for (o, inside) in out.iter_mut().zip(inside) {
             if o.mesh != u32::MAX && o.distance != 0.0 {
                 o.distance = if inside { -o.distance.abs() } else { o.distance.abs() };
+            }
+        }
+    }
+
+    /// One round: the (instance, point) pairs, sorted by instance, answered an instance at a time
+    /// and merged into `out` (the nearer wins; at a tie the lower instance).
+    fn round(
+        &self,
+        pairs: &[(u32, u32)],
+        points: &[Vec3],
+        out: &mut [PointRecord],
+        inside: &mut [bool],
+        batch: &mut Batch,
+        per_mesh: &(dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync),
+    ) {
+        for group in pairs.chunk_by(|a, b| a.0 == b.0) {
+            let inst = &self.instances[group[0].0 as usize];
+            batch.local.clear();
+            batch.local.extend(group.iter().map(|&(_, k)| {
+                let p = points[k as usize];
+                if inst.identity { p } else { inst.xf.unapply(p) }
+            }));
+            batch.recs.clear();
+            batch.recs.resize(batch.local.len(), PointRecord::NONE);
+            per_mesh(inst.mesh, &batch.local, &mut batch.recs);
+            for (&(i, k), r) in group.iter().zip(&batch.recs) {
+                let r = if inst.identity { *r } else { to_world(r, &inst.xf) };
+                let (o, k) = (&mut out[k as usize], k as usize);
+                inside[k] |= r.distance < 0.0;
+                let (d, best) = (r.distance.abs(), o.distance.abs());
+                if o.mesh == u32::MAX || d < best || (d == best && i < o.mesh) {
+                    *o = PointRecord { mesh: i, ..r };
+                }
             }
         }
     }
@@ -225,6 +281,13 @@ impl Scene {
         }
         out
     }
+}
+
+/// A round's buffers: an instance's points in its frame and their records.
+#[derive(Default)]
+struct Batch {
+    local: Vec<Vec3>,
+    recs: Vec<PointRecord>,
 }
 
 /// A record in an instance's frame taken to the world.
