@@ -51,6 +51,23 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
 
+    // Per-point records (`levelsets query --backend gpu`): 10^6 points, and 10^7 with the big
+    // settings, in armadillo's box padded by a tenth of its diagonal.
+    let mut g = c.benchmark_group(format!("gpu/{adapter}/query_armadillo"));
+    g.sample_size(10);
+    let counts: &[usize] = if big > 128 { &[1_000_000, 10_000_000] } else { &[1_000_000] };
+    for &n in counts {
+        let bx = a.bounds().padded(0.1 * a.bounds().diagonal());
+        let mut rng = geometry::mesh::sample::SplitMix64(7);
+        let mut r = || rng.next_f64() as f32;
+        let pts: Vec<Vec3> = (0..n).map(|_| bx.min + bx.size() * Vec3::new(r(), r(), r())).collect();
+        let mut recs = vec![geometry::distance::record::PointRecord::NONE; n];
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("gpu/{n}"), |b| b.iter(|| baker.records(&md, &pts, &mut recs).unwrap()));
+        g.bench_function(format!("cpu/{n}"), |b| b.iter(|| md.records(&pts, &mut recs)));
+    }
+    g.finish();
+
     // 1M vertices of a torus moved into armadillo's grid.
     let b = torus(1000);
     let grid = bake(&md, GridSpec::for_bounds(&a.bounds(), 128, None).unwrap(), true, &|_| {});

@@ -165,7 +165,7 @@ def main():
                     ref = d
                 elif ref is not None and len(d) == len(ref):
                     r[f"{key}_max_diff_over_diag"] = float(np.max(np.abs(d - ref)) / np.linalg.norm(hi - lo))
-        print(name, {k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()}, flush=True)
+        print(name, {k: (float(f"{v:.3g}") if isinstance(v, float) else v) for k, v in r.items()}, flush=True)
     print()
     print(f"10^{int(np.log10(a.points))} points, best of {a.rounds} rounds, {os.cpu_count()} threads (Warp: one)")
     print("| mesh | triangles | ours: records | ours: signed distance only | Open3D closest points | fcpw closest points | Warp (1 thread) |")

@@ -39,3 +39,44 @@ fn sigint_stops_a_long_bake_cleanly() {
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+#[test]
+fn sigint_stops_a_streamed_query_cleanly() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let pts = dir.path().join("p.npy");
+    // Five million points against armadillo: several chunks, some seconds.
+    let n = 5_000_000usize;
+    {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&pts).unwrap());
+        f.write_all(&geometry::io::npy_header("<f4", &[n, 3])).unwrap();
+        let mut x = 1u32;
+        for _ in 0..3 * n {
+            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            f.write_all(&((x >> 8) as f32 / (1 << 24) as f32 * 100.0 - 50.0).to_le_bytes()).unwrap();
+        }
+    }
+    let out = dir.path().join("q.npz");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_levelsets"))
+        .args(["query", &asset("armadillo.off"), "--points", pts.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--backend", "cpu"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    assert!(child.try_wait().unwrap().is_none(), "the query ended before the signal: make it longer");
+    // SAFETY: kill has no memory-safety preconditions; the pid is our live child's.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let sent = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(sent.elapsed() < Duration::from_secs(1), "still running a second after Ctrl-C");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert_eq!(status.code(), Some(130));
+    let left: Vec<_> =
+        std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).filter(|n| n != "p.npy").collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

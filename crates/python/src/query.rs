@@ -1,13 +1,12 @@
 //! Per-point records for Python: `MeshDistance.query` and `levelsets.Scene` (meshes placed as
 //! instances, the same records), each field an array as `levelsets query` writes it.
 
-use crate::arrays::rows3;
 use crate::mesh::{PyMesh, value_error};
 use geometry::MeshDistance;
 use geometry::distance::record::PointRecord;
 use geometry::scene::Scene;
 use geometry::scene::file::SceneFile;
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -28,19 +27,43 @@ pub fn fields(asked: Option<Vec<String>>) -> PyResult<Vec<String>> {
     Ok(asked)
 }
 
+/// One field of the records, flattened (made in parallel, without the GIL).
+enum Column {
+    F32(Vec<f32>, usize),
+    I32(Vec<i32>),
+}
+
 /// The records as a dict of arrays: `distance` float32 (n,), `closest`, `barycentric`,
 /// `normal` float32 (n, 3), `triangle`, `mesh` int32 (n,), as `levelsets query` writes them.
+/// The arrays take over buffers filled on all threads.
 pub fn records_to_dict<'py>(py: Python<'py>, recs: &[PointRecord], fields: &[String]) -> PyResult<Bound<'py, PyDict>> {
+    use rayon::prelude::*;
+    let columns: Vec<Column> = py.detach(|| {
+        fields
+            .iter()
+            .map(|f| {
+                let v3 = |get: fn(&PointRecord) -> glam::Vec3| {
+                    let mut out = vec![0.0f32; 3 * recs.len()];
+                    out.par_chunks_mut(3).zip(recs).for_each(|(o, r)| o.copy_from_slice(&get(r).to_array()));
+                    Column::F32(out, 3)
+                };
+                match f.as_str() {
+                    "distance" => Column::F32(recs.par_iter().map(|r| r.distance).collect(), 1),
+                    "closest" => v3(|r| r.point),
+                    "barycentric" => v3(|r| r.barycentric),
+                    "normal" => v3(|r| r.normal),
+                    "triangle" => Column::I32(recs.par_iter().map(|r| r.triangle as i32).collect()),
+                    _ => Column::I32(recs.par_iter().map(|r| r.mesh as i32).collect()),
+                }
+            })
+            .collect()
+    });
     let d = PyDict::new(py);
-    for f in fields {
-        let v3 = |get: fn(&PointRecord) -> glam::Vec3| rows3(py, &recs.iter().map(get).collect::<Vec<_>>());
-        match f.as_str() {
-            "distance" => d.set_item(f, PyArray1::from_vec(py, recs.iter().map(|r| r.distance).collect()))?,
-            "closest" => d.set_item(f, v3(|r| r.point)?)?,
-            "barycentric" => d.set_item(f, v3(|r| r.barycentric)?)?,
-            "normal" => d.set_item(f, v3(|r| r.normal)?)?,
-            "triangle" => d.set_item(f, PyArray1::from_vec(py, recs.iter().map(|r| r.triangle as i32).collect()))?,
-            _ => d.set_item(f, PyArray1::from_vec(py, recs.iter().map(|r| r.mesh as i32).collect()))?,
+    for (f, c) in fields.iter().zip(columns) {
+        match c {
+            Column::F32(v, 1) => d.set_item(f, PyArray1::from_vec(py, v))?,
+            Column::F32(v, w) => d.set_item(f, PyArray1::from_vec(py, v).reshape([recs.len(), w])?)?,
+            Column::I32(v) => d.set_item(f, PyArray1::from_vec(py, v))?,
         }
     }
     Ok(d)

@@ -190,16 +190,16 @@ pub fn run(a: Args) -> Result<()> {
     while first < n {
         let len = CHUNK.min(n - first);
         source.read(first, &mut pts[..len])?;
-        if let Some((bakers, _)) = &gpu {
-            if let Err(e) = gpu_records(&scene, bakers, &pts[..len], &mut recs[..len]) {
-                if a.backend == Backend::Gpu {
-                    bail!("--backend gpu: {e}");
-                }
-                if !a.common.quiet {
-                    eprintln!("backend: the query failed on the GPU ({e}); running on the CPU");
-                }
-                gpu = None;
+        if let Some((bakers, _)) = &gpu
+            && let Err(e) = gpu_records(&scene, bakers, &pts[..len], &mut recs[..len])
+        {
+            if a.backend == Backend::Gpu {
+                bail!("--backend gpu: {e}");
             }
+            if !a.common.quiet {
+                eprintln!("backend: the query failed on the GPU ({e}); running on the CPU");
+            }
+            gpu = None;
         }
         if gpu.is_none() {
             scene.records(&pts[..len], &mut recs[..len]);

@@ -21,6 +21,14 @@ use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 use top::TopTree;
 
+/// Records of one mesh's points in its own frame: `(mesh, points, out)` (the CPU's
+/// [`MeshDistance::records`], or another device's search).
+pub type PerMesh<'a> = dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync + 'a;
+
+/// A block's candidates: (instance, point, squared box distance) for each, and each point's
+/// first-round instance (instance, point).
+type Candidates = (Vec<(u32, u32, f32)>, Vec<(u32, u32)>);
+
 /// One placed copy of a mesh.
 #[derive(Debug, Clone, Copy)]
 pub struct Instance {
@@ -144,12 +152,7 @@ impl Scene {
     ///
     /// # Panics
     /// When `out` and `points` differ in length.
-    pub fn records_with(
-        &self,
-        points: &[Vec3],
-        out: &mut [PointRecord],
-        per_mesh: &(dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync),
-    ) {
+    pub fn records_with(&self, points: &[Vec3], out: &mut [PointRecord], per_mesh: &PerMesh<'_>) {
         assert_eq!(points.len(), out.len(), "one output per point");
         if self.instances.is_empty() {
             out.fill(PointRecord::NONE);
@@ -171,15 +174,10 @@ impl Scene {
     /// that hold it), then against the other candidates whose box is no farther than that
     /// first answer, keeping the nearest; every instance whose box holds the point is asked, so
     /// the sign is "inside any".
-    fn block(
-        &self,
-        points: &[Vec3],
-        out: &mut [PointRecord],
-        per_mesh: &(dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync),
-    ) {
+    fn block(&self, points: &[Vec3], out: &mut [PointRecord], per_mesh: &PerMesh<'_>) {
         // (instance, point, squared box distance) for every candidate, and the first round's
         // pick per point: found in parallel a slice at a time, concatenated in point order.
-        let parts: Vec<(Vec<(u32, u32, f32)>, Vec<(u32, u32)>)> = points
+        let parts: Vec<Candidates> = points
             .par_chunks(4096)
             .enumerate()
             .map(|(c, slice)| {
@@ -243,7 +241,7 @@ impl Scene {
         out: &mut [PointRecord],
         inside: &mut [bool],
         batch: &mut Batch,
-        per_mesh: &(dyn Fn(u32, &[Vec3], &mut [PointRecord]) + Sync),
+        per_mesh: &PerMesh<'_>,
     ) {
         for group in pairs.chunk_by(|a, b| a.0 == b.0) {
             let inst = &self.instances[group[0].0 as usize];
