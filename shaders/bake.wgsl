@@ -391,6 +391,13 @@ fn inside_winding(q: vec3<f32>) -> bool {
     return winding_number(q, false).x > 0.5;
 }
 
+// Whether p, at distance d from the surface, is inside (a point on the surface is outside).
+fn is_inside(p: vec3<f32>, d: f32) -> bool {
+    if (d <= 0.0) { return false; }
+    if (params.sign_mode == 0u) { return inside_parity(p); }
+    return inside_winding(p);
+}
+
 @compute @workgroup_size(64)
 fn bake(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let s = gid.x + gid.y * nwg.x * 64u;
@@ -404,13 +411,8 @@ fn bake(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     let p = params.origin + params.spacing * vec3<f32>(f32(i), f32(j), f32(k));
     let q = closest_point(p);
     let d = length(q - p);
-    var inside = false;
-    if (d > 0.0) {
-        if (params.sign_mode == 0u) { inside = inside_parity(p); } else { inside = inside_winding(p); }
-    }
-    var phi = d;
-    if (inside) { phi = -d; }
-    values[s] = phi;
+    let inside = is_inside(p, d);
+    values[s] = select(d, -d, inside);
     if (params.with_vff != 0u) {
         var dir = vec3<f32>(0.0);
         if (inside && d > 0.0) { dir = (q - p) / d; }
@@ -429,12 +431,6 @@ fn query(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     found_leaf = 0u;
     let q = closest_point(p);
     let d = length(q - p);
-    var inside = false;
-    if (d > 0.0) {
-        if (params.sign_mode == 0u) { inside = inside_parity(p); } else { inside = inside_winding(p); }
-    }
-    var phi = d;
-    if (inside) { phi = -d; }
-    values[s] = phi;
+    values[s] = select(d, -d, is_inside(p, d));
     vff[s] = vec4<f32>(q, bitcast<f32>(found_leaf));
 }

@@ -23,8 +23,16 @@ fn sigint_stops_a_long_bake_cleanly() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(800));
-    assert!(child.try_wait().unwrap().is_none(), "the bake ended before the signal: make it longer");
+    interrupt_after(&mut child, Duration::from_millis(800));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// Sends SIGINT to `child` after `wait` (it must still be running) and checks it exits with 130
+/// within a second.
+fn interrupt_after(child: &mut std::process::Child, wait: Duration) {
+    std::thread::sleep(wait);
+    assert!(child.try_wait().unwrap().is_none(), "the work ended before the signal: make it longer");
     // SAFETY: kill has no memory-safety preconditions; the pid is our live child's.
     assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
     let sent = Instant::now();
@@ -36,8 +44,6 @@ fn sigint_stops_a_long_bake_cleanly() {
         std::thread::sleep(Duration::from_millis(10));
     };
     assert_eq!(status.code(), Some(130));
-    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
-    assert!(left.is_empty(), "left behind: {left:?}");
 }
 
 #[test]
@@ -63,19 +69,7 @@ fn sigint_stops_a_streamed_query_cleanly() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(800));
-    assert!(child.try_wait().unwrap().is_none(), "the query ended before the signal: make it longer");
-    // SAFETY: kill has no memory-safety preconditions; the pid is our live child's.
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
-    let sent = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(sent.elapsed() < Duration::from_secs(1), "still running a second after Ctrl-C");
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    assert_eq!(status.code(), Some(130));
+    interrupt_after(&mut child, Duration::from_millis(800));
     let left: Vec<_> =
         std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).filter(|n| n != "p.npy").collect();
     assert!(left.is_empty(), "left behind: {left:?}");

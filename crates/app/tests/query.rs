@@ -67,25 +67,20 @@ fn write_points_f64(path: &Path, p: &[Vec3]) {
     std::fs::write(path, b).unwrap();
 }
 
+/// A .npy's header length and shape.
+fn npy_header_of(bytes: &[u8]) -> (usize, Vec<usize>) {
+    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = String::from_utf8_lossy(&bytes[10..10 + hlen]).into_owned();
+    let dims = header.split("'shape': (").nth(1).unwrap().split(')').next().unwrap();
+    (hlen, dims.split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect())
+}
+
 type Arrays = std::collections::HashMap<String, (Vec<usize>, Vec<u8>)>;
 
 /// Every array of an .npz or a folder of .npy files, as shape and raw data bytes.
 fn read_arrays(path: &Path) -> Arrays {
     let raw = |bytes: &[u8]| {
-        let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-        let header = String::from_utf8_lossy(&bytes[10..10 + hlen]).into_owned();
-        let shape: Vec<usize> = header
-            .split("'shape': (")
-            .nth(1)
-            .unwrap()
-            .split(')')
-            .next()
-            .unwrap()
-            .split(',')
-            .map(str::trim)
-            .filter(|s| !s.is_empty())
-            .map(|s| s.parse().unwrap())
-            .collect();
+        let (hlen, shape) = npy_header_of(bytes);
         (shape, bytes[10 + hlen..].to_vec())
     };
     let mut out = Arrays::new();
@@ -116,20 +111,7 @@ fn zip_entries(path: &Path) -> Vec<(String, Vec<u8>)> {
         let nlen = u16::from_le_bytes([bytes[sig + 26], bytes[sig + 27]]) as usize;
         let xlen = u16::from_le_bytes([bytes[sig + 28], bytes[sig + 29]]) as usize;
         let start = sig + 30 + nlen + xlen;
-        let hlen = u16::from_le_bytes([bytes[start + 8], bytes[start + 9]]) as usize;
-        let header = String::from_utf8_lossy(&bytes[start + 10..start + 10 + hlen]).into_owned();
-        let shape: Vec<usize> = header
-            .split("'shape': (")
-            .nth(1)
-            .unwrap()
-            .split(')')
-            .next()
-            .unwrap()
-            .split(',')
-            .map(str::trim)
-            .filter(|s| !s.is_empty())
-            .map(|s| s.parse().unwrap())
-            .collect();
+        let (hlen, shape) = npy_header_of(&bytes[start..]);
         let len = 10 + hlen + 4 * shape.iter().product::<usize>();
         out.push((name, bytes[start..start + len].to_vec()));
         at = start + len;

@@ -112,16 +112,8 @@ impl PyMeshDistance {
         points: &Bound<'py, PyAny>,
         fields: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
-        let fields = crate::query::fields(fields)?;
-        let pts = crate::arrays::points(points, "points")?;
-        let p = pts.as_slice();
         let md = &self.inner;
-        let recs = py.detach(|| {
-            let mut out = vec![geometry::distance::record::PointRecord::NONE; p.len()];
-            md.records(p, &mut out);
-            out
-        });
-        crate::query::records_to_dict(py, &recs, &fields)
+        crate::query::query_dict(py, points, fields, |p, out| md.records(p, out))
     }
 
     /// Moves the structure to new positions of the same mesh's vertices (float32/float64 (n, 3),

@@ -27,6 +27,25 @@ pub fn fields(asked: Option<Vec<String>>) -> PyResult<Vec<String>> {
     Ok(asked)
 }
 
+/// `fields` of the records `fill(points, out)` makes, as [`records_to_dict`] gives them; the
+/// points are checked as every query's, the work done without the GIL.
+pub fn query_dict<'py>(
+    py: Python<'py>,
+    points: &Bound<'py, PyAny>,
+    fields: Option<Vec<String>>,
+    fill: impl Fn(&[glam::Vec3], &mut [PointRecord]) + Send + Sync,
+) -> PyResult<Bound<'py, PyDict>> {
+    let fields = self::fields(fields)?;
+    let pts = crate::arrays::points(points, "points")?;
+    let p = pts.as_slice();
+    let recs = py.detach(|| {
+        let mut out = vec![PointRecord::NONE; p.len()];
+        fill(p, &mut out);
+        out
+    });
+    records_to_dict(py, &recs, &fields)
+}
+
 /// One field of the records, flattened (made in parallel, without the GIL).
 enum Column {
     F32(Vec<f32>, usize),
@@ -181,19 +200,11 @@ impl PyScene {
         points: &Bound<'py, PyAny>,
         fields: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let fields = self::fields(fields)?;
         if self.inner.instances().is_empty() {
             return Err(PyValueError::new_err("Scene.query: the scene has no instances (add a mesh first)"));
         }
-        let pts = crate::arrays::points(points, "points")?;
-        let p = pts.as_slice();
         let scene = &self.inner;
-        let recs = py.detach(|| {
-            let mut out = vec![PointRecord::NONE; p.len()];
-            scene.records(p, &mut out);
-            out
-        });
-        records_to_dict(py, &recs, &fields)
+        query_dict(py, points, fields, |p, out| scene.records(p, out))
     }
 
     fn __repr__(&self) -> String {

@@ -57,6 +57,13 @@ pub enum RefitError {
     },
 }
 
+impl RefitError {
+    /// [`RefitError::VertexCount`] unless the counts agree.
+    pub fn check_vertices(built: usize, given: usize) -> Result<(), RefitError> {
+        if built == given { Ok(()) } else { Err(RefitError::VertexCount { built, given }) }
+    }
+}
+
 /// The tree's surface-area heuristic cost relative to its root: Σ over inner nodes of
 /// area(node) plus Σ over leaves of area(leaf) × triangles, over area(root) (one unit per node
 /// visit and per triangle test; areas are half surface areas of the axis-aligned boxes). A

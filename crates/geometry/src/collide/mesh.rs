@@ -105,12 +105,7 @@ impl MeshCollider {
     /// grid and the tree of its vertices made again; its components are the same. Queries then
     /// answer as a new collider's would.
     pub fn refit_a(&mut self, a: &Mesh) -> Result<crate::bvh::refit::RefitReport, crate::bvh::refit::RefitError> {
-        if a.vertex_count() != self.a_tree.len() {
-            return Err(crate::bvh::refit::RefitError::VertexCount {
-                built: self.a_tree.len(),
-                given: a.vertex_count(),
-            });
-        }
+        crate::bvh::refit::RefitError::check_vertices(self.a_tree.len(), a.vertex_count())?;
         let report = self.a.refit(a)?;
         self.a_tree = PointTree::new(&a.positions);
         Ok(report)

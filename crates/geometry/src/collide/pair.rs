@@ -112,12 +112,7 @@ impl MeshPair {
     /// ([`MeshDistance::refit`]), the witnesses of the last query forgotten. Queries then answer
     /// as a new pair's would.
     pub fn refit_a(&mut self, a: &Mesh) -> Result<crate::bvh::refit::RefitReport, crate::bvh::refit::RefitError> {
-        if a.vertex_count() != self.a_mesh.vertex_count() {
-            return Err(crate::bvh::refit::RefitError::VertexCount {
-                built: self.a_mesh.vertex_count(),
-                given: a.vertex_count(),
-            });
-        }
+        crate::bvh::refit::RefitError::check_vertices(self.a_mesh.vertex_count(), a.vertex_count())?;
         let report = self.a.refit(a)?;
         self.a_mesh.positions.copy_from_slice(&a.positions);
         self.a_reps = representatives(a);

@@ -88,27 +88,27 @@ impl TopTree {
         // The least farthest-corner distance over the leaves bounds the nearest surface (a few
         // ulps over, against the two distances' roundings).
         let mut bound = f32::INFINITY;
+        self.walk(stack, &near, &mut bound, |n, bound| *bound = bound.min(far(n) * (1.0 + 1e-5)));
+        self.walk(stack, &near, &mut bound, |n, _| out.push(n.first));
+    }
+
+    /// Visits every leaf no farther than `bound` (by `near`, which `leaf` may lower as it goes).
+    fn walk(
+        &self,
+        stack: &mut Vec<usize>,
+        near: &impl Fn(&Node) -> f32,
+        bound: &mut f32,
+        mut leaf: impl FnMut(&Node, &mut f32),
+    ) {
         stack.clear();
         stack.push(0);
         while let Some(n) = stack.pop() {
             let node = &self.nodes[n];
-            if near(node) > bound {
+            if near(node) > *bound {
                 continue;
             }
             if node.leaf {
-                bound = bound.min(far(node) * (1.0 + 1e-5));
-            } else {
-                stack.extend([node.first as usize, node.first as usize + 1]);
-            }
-        }
-        stack.push(0);
-        while let Some(n) = stack.pop() {
-            let node = &self.nodes[n];
-            if near(node) > bound {
-                continue;
-            }
-            if node.leaf {
-                out.push(node.first);
+                leaf(node, bound);
             } else {
                 stack.extend([node.first as usize, node.first as usize + 1]);
             }
