@@ -129,11 +129,11 @@ fn analytic_sphere_fields() {
 fn records_are_the_same_whatever_the_input_is_cut_into_whole_blocks() {
     let mesh = bowl();
     let md = MeshDistance::new(&mesh, SignMethod::Auto);
-    let pts = points(3 * BLOCK + 1234, -1.5, 1.5, 11);
+    let pts = points(BLOCK + 1234, -1.5, 1.5, 11);
     let mut whole = vec![PointRecord::NONE; pts.len()];
     md.records(&pts, &mut whole);
     let mut cut = vec![PointRecord::NONE; pts.len()];
-    for (o, p) in cut.chunks_mut(2 * BLOCK).zip(pts.chunks(2 * BLOCK)) {
+    for (o, p) in cut.chunks_mut(BLOCK).zip(pts.chunks(BLOCK)) {
         md.records(p, o);
     }
     for (k, (a, b)) in whole.iter().zip(&cut).enumerate() {

@@ -138,19 +138,29 @@ impl PyScene {
         Ok(s)
     }
 
-    /// Places ``mesh``; returns the instance's index. ``sign`` applies when the mesh is new to
-    /// the scene.
-    #[pyo3(signature = (mesh, translate = [0.0; 3], rotate = [0.0; 3], scale = 1.0, sign = "auto"))]
+    /// Places ``mesh``; returns the instance's index. ``transform``, a 4×4 matrix (column
+    /// vectors: a uniform scale times a rotation, then a translation), places it instead of
+    /// ``translate``/``rotate``/``scale``. ``sign`` applies when the mesh is new to the scene.
+    #[pyo3(signature = (mesh, transform = None, translate = [0.0; 3], rotate = [0.0; 3], scale = 1.0, sign = "auto"))]
+    #[allow(clippy::too_many_arguments)]
     fn add(
         &mut self,
         py: Python<'_>,
         mesh: &PyMesh,
+        transform: Option<[[f32; 4]; 4]>,
         translate: [f32; 3],
         rotate: [f32; 3],
         scale: f32,
         sign: &str,
     ) -> PyResult<u32> {
-        let placement = crate::collide::placement(scale, rotate, translate)?;
+        let placement = match transform {
+            Some(rows) => {
+                let m = glam::Mat4::from_cols_array_2d(&rows).transpose();
+                geometry::Placement::from_matrix(m, mesh.inner.bounds().centre())
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?
+            }
+            None => crate::collide::placement(scale, rotate, translate)?,
+        };
         let method = crate::distance::sign_method(sign)?;
         let id = match self.meshes.iter().find(|(m, _)| Arc::ptr_eq(m, &mesh.inner)) {
             Some(&(_, id)) => id,

@@ -77,6 +77,23 @@ def test_scene_equals_cli_scene_file(cli, assets, tmp_path):
     fresh.add(ball, translate=[0.9, 0.2, 0.0], rotate=[0, 0, 30], scale=0.3)
     fresh.add(ball, translate=[0.0, 0.9, 0.0], scale=0.25)
     same_bits(scene.query(pts)["distance"], fresh.query(pts)["distance"])
+    # The same placement as a 4x4 matrix (column vectors): M p = c + s R (p - c) + t.
+    v = ball.vertices.astype(np.float64)
+    c = (v.min(0) + v.max(0)) / 2
+    a = np.radians(30.0)
+    sr = 0.3 * np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = sr, c + np.array([0.9, 0.2, 0.0]) - sr @ c
+    by_matrix = ls.Scene()
+    by_matrix.add(spot)
+    by_matrix.add(ball, transform=m)
+    keyword = ls.Scene()
+    keyword.add(spot)
+    keyword.add(ball, translate=[0.9, 0.2, 0.0], rotate=[0, 0, 30], scale=0.3)
+    assert np.allclose(by_matrix.query(pts)["distance"], keyword.query(pts)["distance"], atol=1e-5)
+    m[0, 1] += 0.2
+    with pytest.raises(ValueError, match="shear"):
+        by_matrix.add(ball, transform=m)
     with pytest.raises(ValueError, match="scale"):
         scene.add(ball, scale=-1.0)
     with pytest.raises(ValueError, match="no instance 7"):

@@ -87,6 +87,35 @@ impl Placement {
         Mat3A::from_quat(self.rotation)
     }
 
+    /// The placement whose map ([`Placement::transform`] for a mesh with box centre `centre`)
+    /// is the 4×4 matrix `m` (column vectors, p′ = M·p): a uniform scale times a rotation, then
+    /// a translation. Refused (naming `transform`) when `m` is not finite, its last row is not
+    /// (0, 0, 0, 1), or its 3×3 part is not a positive scale times a rotation within 10⁻⁴
+    /// (a shear, a non-uniform scale, a reflection).
+    pub fn from_matrix(m: glam::Mat4, centre: Vec3) -> Result<Placement, ArgumentError> {
+        let bad = |problem: &str| Err(ArgumentError { field: "transform", problem: problem.to_string() });
+        if !m.is_finite() {
+            return bad("must be finite");
+        }
+        if m.row(3) != glam::Vec4::W {
+            return bad("must have (0, 0, 0, 1) as its last row");
+        }
+        let l = glam::Mat3::from_mat4(m);
+        let det = l.determinant();
+        if det <= 0.0 {
+            return bad("must not reflect or collapse (its 3x3 part has a determinant <= 0)");
+        }
+        let scale = det.cbrt();
+        let r = l * (1.0 / scale);
+        if !(r.transpose() * r).abs_diff_eq(glam::Mat3::IDENTITY, 1e-4) {
+            return bad("must be a uniform scale times a rotation (no shear, no non-uniform scale)");
+        }
+        let rotation = Quat::from_mat3(&r).normalize();
+        // M·p + m_t = c + R·s·(p − c) + t  ⇒  t = m_t − c + s·R·c.
+        let translation = m.w_axis.truncate() - centre + l * centre;
+        Ok(Placement { scale, rotation, translation })
+    }
+
     /// The map and its inverse for a mesh whose box centre is `centre`.
     pub fn transform(&self, centre: Vec3) -> SimilarityTransform {
         let r = self.rotation();
@@ -138,6 +167,25 @@ impl SimilarityTransform {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_matrix_gives_the_placement_back() {
+        let c = Vec3::new(0.3, -1.0, 2.0);
+        let p = Placement::from_degrees(1.7, Vec3::new(20.0, -35.0, 110.0), Vec3::new(4.0, 5.0, -6.0));
+        let m = glam::Mat4::from(p.transform(c).forward);
+        let back = Placement::from_matrix(m, c).unwrap();
+        assert!((back.scale - p.scale).abs() < 1e-5 && back.rotation.angle_between(p.rotation) < 1e-4);
+        assert!((back.translation - p.translation).length() < 1e-4, "{}", back.translation);
+        let sheared = m * glam::Mat4::from_cols_array(&[
+            1.0, 0.0, 0.0, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ]);
+        assert!(Placement::from_matrix(sheared, c).unwrap_err().problem.contains("shear"));
+        let mirror = glam::Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0));
+        assert!(Placement::from_matrix(mirror, c).unwrap_err().problem.contains("reflect"));
+        let mut projective = glam::Mat4::IDENTITY;
+        projective.x_axis.w = 0.5;
+        assert!(Placement::from_matrix(projective, c).unwrap_err().problem.contains("last row"));
+    }
 
     #[test]
     fn order_of_operations_by_hand() {

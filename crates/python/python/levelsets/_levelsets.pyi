@@ -76,12 +76,14 @@ class Scene:
     def add(
         self,
         mesh: Mesh,
+        transform: Optional[ArrayLike] = None,
         translate: Sequence[float] = (0.0, 0.0, 0.0),
         rotate: Sequence[float] = (0.0, 0.0, 0.0),
         scale: float = 1.0,
         sign: str = "auto",
     ) -> int:
-        """Places ``mesh`` (collide's placement about its box centre); the instance's index."""
+        """Places ``mesh`` (collide's placement about its box centre, or ``transform``, a 4x4
+        uniform-scale-rotation-translation matrix); the instance's index."""
     def set_placement(
         self,
         index: int,
