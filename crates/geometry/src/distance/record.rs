@@ -6,7 +6,7 @@
 //! Points are answered in fixed blocks of [`BLOCK`] consecutive input points, each block sorted
 //! along its own Morton curve: the answer for a point depends only on its block, so a caller
 //! that streams the input in chunks of whole blocks (the CLI's `query`) gets the one-shot
-//! answers bit for bit, whatever the chunk size and the thread count.
+//! answers bit for bit, whatever the number of whole blocks a chunk holds and the thread count.
 
 use super::MeshDistance;
 use super::many::Found;
