@@ -197,7 +197,7 @@ fn records_stream_in_chunks_to_the_one_shot_bits() {
     write_points(&few, &p[..5000]);
     let (vals, q) = (dir.path().join("v.npy"), dir.path().join("q.npz"));
     ok_json(&["sdf", s(&spot), "--points", s(&few), "-o", s(&vals), "--json"]);
-    ok_json(&["query", s(&spot), "--points", s(&few), "-o", s(&q), "--fields", "distance", "--json"]);
+    ok_json(&["query", s(&spot), "--points", s(&few), "-o", s(&q), "--fields", "distance,distance", "--json"]);
     let (_, sdf) = geometry::io::parse_npy_f32(&std::fs::read(&vals).unwrap()).unwrap();
     let z = parse_npz_f32(&std::fs::read(&q).unwrap()).unwrap();
     assert_eq!(z.len(), 1, "only the field asked for");

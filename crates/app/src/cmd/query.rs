@@ -159,8 +159,13 @@ impl Source {
 
 pub fn run(a: Args) -> Result<()> {
     let target = Target::of(&a.output)?;
-    let mut fields = a.fields.clone();
-    fields.dedup();
+    // Each field once, in the order first named.
+    let mut fields: Vec<Field> = Vec::with_capacity(a.fields.len());
+    for f in &a.fields {
+        if !fields.contains(f) {
+            fields.push(*f);
+        }
+    }
     if fields.is_empty() {
         bail!("--fields: name at least one of {}", Field::ALL.map(Field::name).join(", "));
     }
