@@ -381,7 +381,9 @@ fn ten_million_points_in_bounded_memory() {
         s(&pts),
         s(&out)
     );
-    let o = Command::new("sh").args(["-c", &cmd]).output().unwrap();
+    // Two threads, so that thread stacks and per-thread buffers do not grow the data with the
+    // machine's core count.
+    let o = Command::new("sh").args(["-c", &cmd]).env("RAYON_NUM_THREADS", "2").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["points"], n);
