@@ -50,6 +50,9 @@ pub struct Scene {
     top: TopTree,
     /// Each instance's world box, as the top tree holds it.
     boxes: Vec<(Vec3A, Vec3A)>,
+    /// Each instance's world boxes of its tree's top subtrees (up to sixteen): a tighter lower
+    /// bound on the distance to its surface than the whole box.
+    parts: Vec<Vec<(Vec3A, Vec3A)>>,
 }
 
 impl Scene {
@@ -73,7 +76,7 @@ impl Scene {
         assert!((mesh as usize) < self.meshes.len(), "mesh {mesh} is not in the scene");
         let inst = self.instance(mesh, placement);
         self.instances.push(inst);
-        self.boxes = self.world_boxes();
+        (self.boxes, self.parts) = (self.world_boxes(), self.part_boxes());
         self.top = TopTree::build(&self.boxes);
         (self.instances.len() - 1) as u32
     }
@@ -85,7 +88,7 @@ impl Scene {
     pub fn set_placement(&mut self, i: u32, placement: Placement) {
         let mesh = self.instances[i as usize].mesh;
         self.instances[i as usize] = self.instance(mesh, placement);
-        self.boxes = self.world_boxes();
+        (self.boxes, self.parts) = (self.world_boxes(), self.part_boxes());
         self.top.refit(&self.boxes);
     }
 
@@ -102,7 +105,7 @@ impl Scene {
                 self.instances[i] = self.instance(mesh, self.instances[i].placement);
             }
         }
-        self.boxes = self.world_boxes();
+        (self.boxes, self.parts) = (self.world_boxes(), self.part_boxes());
         self.top.refit(&self.boxes);
         Ok(r)
     }
@@ -120,6 +123,39 @@ impl Scene {
     fn instance(&self, mesh: u32, placement: Placement) -> Instance {
         let centre = self.meshes[mesh as usize].bounds.centre();
         Instance { mesh, placement, xf: placement.transform(centre), identity: placement == Placement::default() }
+    }
+
+    /// Every instance's world boxes of its tree's top subtrees: the four-wide root's children,
+    /// an inner child replaced by its own children.
+    fn part_boxes(&self) -> Vec<Vec<(Vec3A, Vec3A)>> {
+        use crate::bvh::wide4::LEAF_BIT;
+        self.instances
+            .iter()
+            .zip(&self.world_boxes())
+            .map(|(inst, whole)| {
+                let wide = &self.meshes[inst.mesh as usize].bvh.wide;
+                if wide.root & LEAF_BIT != 0 || wide.nodes.is_empty() {
+                    return vec![*whole];
+                }
+                let lane = |n: &crate::bvh::wide4::Node4, l: usize| {
+                    let lo = Vec3A::new(n.min[0][l], n.min[1][l], n.min[2][l]);
+                    let hi = Vec3A::new(n.max[0][l], n.max[1][l], n.max[2][l]);
+                    if inst.identity { (lo, hi) } else { inst.xf.box_to_world(lo, hi) }
+                };
+                let root = &wide.nodes[wide.root as usize];
+                let mut out = Vec::with_capacity(16);
+                for l in (0..4).filter(|&l| root.child[l] != u32::MAX) {
+                    let c = root.child[l];
+                    if c & LEAF_BIT != 0 {
+                        out.push(lane(root, l));
+                    } else {
+                        let n = &wide.nodes[c as usize];
+                        out.extend((0..4).filter(|&m| n.child[m] != u32::MAX).map(|m| lane(n, m)));
+                    }
+                }
+                out
+            })
+            .collect()
     }
 
     /// Every instance's world box (min, max).
@@ -190,14 +226,18 @@ impl Scene {
                     let (k, p) = ((c * 4096 + j) as u32, Vec3A::from(*p));
                     self.top.candidates(p, &mut stack, &mut found);
                     let mut pick = (f32::INFINITY, f32::INFINITY, u32::MAX);
+                    let gap = |(lo, hi): (Vec3A, Vec3A)| (lo - p).max(p - hi).max(Vec3A::ZERO).length_squared();
                     for &i in &found {
                         let (lo, hi) = self.boxes[i as usize];
-                        let near = (lo - p).max(p - hi).max(Vec3A::ZERO).length_squared();
                         let far = (p - lo).abs().max((hi - p).abs()).length_squared();
+                        // The surface's lower bound from the subtrees' boxes; an instance whose
+                        // whole box holds the point is asked in any case (for the sign).
+                        let near = self.parts[i as usize].iter().map(|&b| gap(b)).fold(f32::INFINITY, f32::min);
+                        let holds = gap((lo, hi)) == 0.0;
                         if (near, far, i) < pick {
                             pick = (near, far, i);
                         }
-                        cands.push((i, k, near));
+                        cands.push((i, k, if holds { 0.0 } else { near }));
                     }
                     if pick.2 != u32::MAX {
                         first.push((pick.2, k));
