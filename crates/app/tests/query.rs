@@ -291,6 +291,15 @@ fn bad_scene_files_and_outputs_name_the_file_and_key() {
         fails(&["sdf", s(&bad), "-o", s(&dir.path().join("g.npy")), "--samples-x", "8"], &needles);
     }
     fails(&["query", s(&ball), "--points", s(&pts), "-o", s(&dir.path().join("out.npy"))], &["out.npy", ".npz"]);
+    fails(
+        &["query", s(&ball), "--points", s(&pts), "-o", &format!("{}/none/out.npz", s(dir.path()))],
+        &["out.npz", "no such folder"],
+    );
+    let taken = dir.path().join("taken.npz");
+    std::fs::create_dir(&taken).unwrap();
+    fails(&["query", s(&ball), "--points", s(&pts), "-o", s(&taken)], &["taken.npz", "is a folder"]);
+    assert_eq!(std::fs::read_dir(&taken).unwrap().count(), 0, "nothing written into the folder");
+    std::fs::remove_dir(&taken).unwrap();
     fails(&["query", s(&ball), "--points", s(&pts), "-o", &format!("{}/none/", s(dir.path()))], &["no such folder"]);
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()

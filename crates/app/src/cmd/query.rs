@@ -5,7 +5,7 @@
 
 use crate::backend::{Backend, Choice};
 use crate::output::{TempFile, emit_json, load_mesh, load_scene, ms_since, progress};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use compute::bake::GpuBaker;
 use geometry::distance::record::{BLOCK, PointRecord};
 use geometry::io::{NpyPoints, NpyWriter, npz_from_files, read_points};
@@ -101,16 +101,29 @@ enum Target {
 }
 
 impl Target {
+    /// The output named by `-o`: a folder when it ends in `/` (it must exist), else an `.npz`
+    /// in an existing folder. Checked before any work.
     fn of(path: &Path) -> Result<Target> {
-        let s = path.to_string_lossy();
-        if s.ends_with('/') || path.is_dir() {
+        if path.to_string_lossy().ends_with('/') {
             if !path.is_dir() {
                 bail!("{}: no such folder (create it first)", path.display());
             }
             return Ok(Target::Folder(path.to_path_buf()));
         }
-        crate::output::check_extension(path, &["npz"], "the output")
-            .context("(or name a folder ending in / for one .npy per field)")?;
+        let npz = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("npz"));
+        if !npz {
+            bail!(
+                "{}: the output must end in .npz, or name a folder ending in / for one .npy per field",
+                path.display()
+            );
+        }
+        if path.is_dir() {
+            bail!("{}: is a folder (name the .npz file, or end the path in / for one .npy per field)", path.display());
+        }
+        let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !parent.is_dir() {
+            bail!("{}: no such folder {}", path.display(), parent.display());
+        }
         Ok(Target::Npz(path.to_path_buf()))
     }
 
