@@ -38,7 +38,9 @@ pub const LANES: usize = 16;
 pub struct Packet {
     /// The query points' x, y and z.
     pub p: [Lanes16; 3],
-    /// Squared distance to the nearest surface point (+∞ for an empty mesh).
+    /// Squared distance to the nearest surface point (+∞ for an empty mesh). Set before the
+    /// search, it bounds it: only triangles no farther than that are looked for, and a lane with
+    /// none keeps its bound (with `q` its own point and `tri` 0).
     pub d2: Lanes16,
     /// The nearest surface point's x, y and z.
     pub q: [Lanes16; 3],
@@ -157,9 +159,10 @@ unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
         let m = pk.p[0].0[l].abs().max(pk.p[1].0[l].abs()).max(pk.p[2].0[l].abs());
         *f = Slack::floor(bvh, m);
     }
-    let inf = px.splat_like(f32::INFINITY);
-    let mut s =
-        State { p, best: inf, open: inf, floor: px.load_like(&floor), q: p, tri: px.splat_like(f32::from_bits(0)) };
+    let best = px.load_like(&pk.d2);
+    let floor = px.load_like(&floor);
+    let open = S::add(S::mul(best, px.splat_like(Slack::GROW)), floor);
+    let mut s = State { p, best, open, floor, q: p, tri: px.splat_like(f32::from_bits(0)) };
     if !bvh.triangles.is_empty() && bvh.wide.root != u32::MAX {
         // A handful of distinct seeds (neighbours mostly share theirs).
         let mut tried = [u32::MAX; 4];
