@@ -18,9 +18,9 @@ mod trajectory;
 
 pub use cloud::{parse_points, parse_xyz, xyz_string};
 pub use error::{IoResult, Location, MeshIoError};
-pub use npy::{npy_f32_bytes, parse_npy_f32};
+pub use npy::{NpyArray, npy_f32_bytes, parse_npy, parse_npy_f32};
 pub use npy_stream::{NpyPoints, NpyWriter, npy_header, npz_from_files};
-pub use npz::{npz_f32_bytes, parse_npz_f32};
+pub use npz::{NpzWriter, npz_f32_bytes, parse_npz_f32, read_npz};
 pub use obj::{obj_string, parse_obj};
 pub use off::parse_off;
 pub use ply::{PlyData, parse_ply, parse_ply_data, ply_bytes};
