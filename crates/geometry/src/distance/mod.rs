@@ -118,6 +118,12 @@ impl MeshDistance {
         self.winding.as_ref()
     }
 
+    /// The boundary edges (a, b, weight) the winding method bounds w's slope by (empty for
+    /// parity): see [`boundary_edges`].
+    pub fn boundary(&self) -> &[(Vec3A, Vec3A, f32)] {
+        &self.boundary
+    }
+
     /// The cap closing an open mesh (the winding method on a mesh with a boundary only).
     pub fn cap(&self) -> Option<&Cap> {
         self.cap.as_ref()

@@ -21,13 +21,13 @@ use rayon::prelude::*;
 use std::sync::LazyLock;
 
 /// Offset of cell corner `c` in samples: bit 0 along x, bit 1 along y, bit 2 along z.
-const fn corner_offset(c: usize) -> [usize; 3] {
+pub(crate) const fn corner_offset(c: usize) -> [usize; 3] {
     [c & 1, (c >> 1) & 1, (c >> 2) & 1]
 }
 
 /// The 12 cell edges as (lower corner, axis); the upper corner is the lower one with the axis's
 /// bit set.
-const EDGES: [(usize, usize); 12] = {
+pub(crate) const EDGES: [(usize, usize); 12] = {
     let mut e = [(0, 0); 12];
     let mut n = 0;
     let mut axis = 0;
@@ -113,6 +113,22 @@ fn triangulate_case(case: usize) -> Vec<[u8; 3]> {
 /// The 256-case table: for each corner case, its triangles as cell-edge triples.
 static TABLE: LazyLock<Vec<Vec<[u8; 3]>>> = LazyLock::new(|| (0..256).map(triangulate_case).collect());
 
+/// The triangles of corner case `case` (bit c set when corner c is inside), as [`EDGES`] triples.
+pub(crate) fn case_triangles(case: usize) -> &'static [[u8; 3]] {
+    &TABLE[case]
+}
+
+/// Where the level crosses the edge from sample `lo` (value `va`) along `axis` to the sample
+/// whose value is `vb`: the one interpolation every marching-cubes vertex uses.
+#[inline]
+pub(crate) fn crossing(spec: &GridSpec, lo: [u32; 3], axis: usize, va: f32, vb: f32, level: f32) -> Vec3 {
+    let t = (level - va) / (vb - va);
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.5 };
+    let mut p = spec.point(lo[0], lo[1], lo[2]);
+    p[axis] += t * spec.spacing;
+    p
+}
+
 /// The surface `value = level` of `values` sampled on `spec` (C order, as [`GridSpec::index`]),
 /// as a welded mesh in the grid's coordinates. Empty (no triangles) when the field does not cross
 /// the level; not validated with [`Mesh::new`], since zero-area triangles occur where the surface
@@ -149,12 +165,8 @@ pub fn marching_cubes(spec: &GridSpec, values: &[f32], level: f32) -> Mesh {
                         if inside(va) == inside(vb) {
                             continue;
                         }
-                        let t = (level - va) / (vb - va);
-                        let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.5 };
-                        let mut p = spec.point(i as u32, j as u32, k as u32);
-                        p[axis] += t * spec.spacing;
                         keys.push(a as u64 * 3 + axis as u64);
-                        points.push(p);
+                        points.push(crossing(spec, [i as u32, j as u32, k as u32], axis, va, vb, level));
                     }
                 }
             }

@@ -1,0 +1,192 @@
+//! Narrow-band sparse signed distance grids: the dense grid's samples cut into cubic bricks, only
+//! the bricks near the surface stored ([`bake`]), every other brick one sign; lookups and
+//! trilinear sampling as on the dense grid, a region made dense, the zero level set
+//! ([`SparseGrid::zero_level_set`]) and the `.npz` layout SPEC fixes ([`file`]).
+//!
+//! Layout: the full grid is a [`GridSpec`] (the one the dense `sdf` makes). Brick c (three brick
+//! indices) holds the dense samples c·brick + (i, j, l), 0 ≤ i, j, l < brick, in C order; samples
+//! past the grid's dims are padding (the nearest sample's value). `tile_sign` has one entry a
+//! brick, bricks along x, y, z in C order: −1 wholly inside, +1 wholly outside, 0 stored.
+
+pub mod bake;
+pub mod file;
+mod surface;
+
+use super::spec::GridSpec;
+use glam::{UVec3, Vec3};
+
+/// The brick edge the bake uses unless told otherwise (OpenVDB's leaf size).
+pub const BRICK: u32 = 8;
+
+/// A narrow-band sparse signed distance grid (negative inside).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SparseGrid {
+    /// The full grid the samples belong to.
+    pub spec: GridSpec,
+    /// Edge of a brick in samples.
+    pub brick: u32,
+    /// The band's half-width in mesh units: stored samples farther from the surface than this
+    /// hold ±band, every stored sample nearer holds the exact signed distance.
+    pub band: f32,
+    /// Bricks along x, y and z: ⌈dims / brick⌉.
+    pub tiles: UVec3,
+    /// Per brick, C order: −1 inside, +1 outside, 0 stored.
+    pub tile_sign: Vec<i8>,
+    /// The stored bricks' indices, in increasing linear order (x slowest).
+    pub coords: Vec<UVec3>,
+    /// brick³ values per stored brick, in `coords`' order, each brick in C order.
+    pub values: Vec<f32>,
+    /// Linear brick index of each stored brick (for lookups), `coords`' order.
+    keys: Vec<u64>,
+}
+
+/// Why the parts of a sparse grid do not make one.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SparseError {
+    /// A part's size disagrees with the others.
+    #[error("{0}")]
+    Shape(String),
+}
+
+impl SparseGrid {
+    /// The grid from its parts, checking that they agree: `tile_sign` has ⌈dims / brick⌉ entries
+    /// of −1, 0 or +1, `coords` are in range, distinct, and exactly the bricks marked 0, and
+    /// `values` holds brick³ values each. Coordinates may come in any order (they are sorted).
+    pub fn from_parts(
+        spec: GridSpec,
+        brick: u32,
+        band: f32,
+        tile_sign: Vec<i8>,
+        coords: Vec<UVec3>,
+        values: Vec<f32>,
+    ) -> Result<SparseGrid, SparseError> {
+        let bad = |m: String| Err(SparseError::Shape(m));
+        if brick == 0 || brick > 64 {
+            return bad(format!("brick must be between 1 and 64, got {brick}"));
+        }
+        if !(band.is_finite() && band >= 0.0) {
+            return bad(format!("band must be a finite number >= 0, got {band}"));
+        }
+        let tiles = tiles_for(spec.dims, brick);
+        let n_tiles = tiles.x as u64 * tiles.y as u64 * tiles.z as u64;
+        if tile_sign.len() as u64 != n_tiles {
+            return bad(format!("tile_sign has {} entries, the grid has {n_tiles} bricks ({tiles})", tile_sign.len()));
+        }
+        if let Some(s) = tile_sign.iter().find(|&&s| !(-1..=1).contains(&s)) {
+            return bad(format!("tile_sign holds {s}; only -1, 0 and 1 are allowed"));
+        }
+        let per = (brick as usize).pow(3);
+        if values.len() != coords.len() * per {
+            return bad(format!(
+                "values hold {} numbers, {} bricks of {brick}^3 need {}",
+                values.len(),
+                coords.len(),
+                coords.len() * per
+            ));
+        }
+        if let Some(c) = coords.iter().find(|c| c.cmpge(tiles).any()) {
+            return bad(format!("brick {c} lies outside the {tiles} bricks"));
+        }
+        let key = |c: UVec3| (c.x as u64 * tiles.y as u64 + c.y as u64) * tiles.z as u64 + c.z as u64;
+        let mut order: Vec<usize> = (0..coords.len()).collect();
+        order.sort_unstable_by_key(|&i| key(coords[i]));
+        let keys: Vec<u64> = order.iter().map(|&i| key(coords[i])).collect();
+        if keys.windows(2).any(|w| w[0] == w[1]) {
+            return bad("a brick is listed twice in coords".into());
+        }
+        let stored = tile_sign.iter().filter(|&&s| s == 0).count();
+        if stored != keys.len() || keys.iter().any(|&k| tile_sign[k as usize] != 0) {
+            return bad(format!("coords list {} bricks but tile_sign marks {stored} as stored", keys.len()));
+        }
+        let sorted = order.windows(2).all(|w| w[0] < w[1]);
+        let (coords, values) = if sorted {
+            (coords, values)
+        } else {
+            let c = order.iter().map(|&i| coords[i]).collect();
+            let v = order.iter().flat_map(|&i| values[i * per..(i + 1) * per].iter().copied()).collect();
+            (c, v)
+        };
+        Ok(SparseGrid { spec, brick, band, tiles, tile_sign, coords, values, keys })
+    }
+
+    /// Number of stored bricks.
+    pub fn stored(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Linear index of brick `c` (C order over [`SparseGrid::tiles`]).
+    #[inline]
+    pub fn tile_index(&self, c: UVec3) -> usize {
+        (c.x as usize * self.tiles.y as usize + c.y as usize) * self.tiles.z as usize + c.z as usize
+    }
+
+    /// The stored brick `c`'s values (brick³, C order), or `None` where it is not stored.
+    pub fn brick_values(&self, c: UVec3) -> Option<&[f32]> {
+        let k = self.keys.binary_search(&(self.tile_index(c) as u64)).ok()?;
+        let per = (self.brick as usize).pow(3);
+        Some(&self.values[k * per..(k + 1) * per])
+    }
+
+    /// The value of dense sample (i, j, k) (in range): the stored value, or ±band in a brick of
+    /// one sign.
+    #[inline]
+    pub fn value(&self, i: u32, j: u32, k: u32) -> f32 {
+        let b = self.brick;
+        let c = UVec3::new(i / b, j / b, k / b);
+        let s = self.tile_sign[self.tile_index(c)];
+        if s != 0 {
+            return s as f32 * self.band;
+        }
+        match self.brick_values(c) {
+            Some(v) => v[(((i % b) * b + j % b) * b + k % b) as usize],
+            // `from_parts` made every brick marked 0 a stored one.
+            None => self.band,
+        }
+    }
+
+    /// Trilinear φ at `p` (None outside the grid), by the dense grid's rule: the same cell, the
+    /// same seven lerps, so in the band the same bits as [`crate::SdfGrid::trilinear`] gives on
+    /// the dense bake.
+    pub fn sample(&self, p: Vec3) -> Option<f32> {
+        let lk = self.spec.lookup();
+        let (base, f) = lk.cell(p.into())?;
+        let (ny, nz) = (self.spec.dims.y as usize, self.spec.dims.z as usize);
+        let (i, j, k) = ((base / (ny * nz)) as u32, ((base / nz) % ny) as u32, (base % nz) as u32);
+        let at = |di: u32, dj: u32, dk: u32| self.value(i + di, j + dj, k + dk);
+        let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let c00 = l(at(0, 0, 0), at(0, 0, 1), f.z);
+        let c01 = l(at(0, 1, 0), at(0, 1, 1), f.z);
+        let c10 = l(at(1, 0, 0), at(1, 0, 1), f.z);
+        let c11 = l(at(1, 1, 0), at(1, 1, 1), f.z);
+        Some(l(l(c00, c01, f.y), l(c10, c11, f.y), f.x))
+    }
+
+    /// The samples `lo ..= hi` (inclusive, clamped to the grid) as a dense C-order array, with
+    /// their dims: φ exact in the band, ±band elsewhere.
+    pub fn to_dense(&self, lo: UVec3, hi: UVec3) -> (UVec3, Vec<f32>) {
+        let hi = hi.min(self.spec.dims - UVec3::ONE);
+        if lo.cmpgt(hi).any() {
+            return (UVec3::ZERO, Vec::new());
+        }
+        let dims = hi - lo + UVec3::ONE;
+        let mut out = Vec::with_capacity(dims.x as usize * dims.y as usize * dims.z as usize);
+        for i in lo.x..=hi.x {
+            for j in lo.y..=hi.y {
+                for k in lo.z..=hi.z {
+                    out.push(self.value(i, j, k));
+                }
+            }
+        }
+        (dims, out)
+    }
+
+    /// Bytes the grid holds in memory (and about what its `.npz` takes).
+    pub fn bytes(&self) -> usize {
+        self.values.len() * 4 + self.coords.len() * 20 + self.tile_sign.len()
+    }
+}
+
+/// Bricks along each axis for `dims` samples: ⌈dims / brick⌉.
+pub fn tiles_for(dims: UVec3, brick: u32) -> UVec3 {
+    (dims + UVec3::splat(brick - 1)) / brick
+}
