@@ -1,7 +1,9 @@
 //! `levelsets sdf MESH -o GRID.npy --samples-x N [--padding P] [--sign auto|parity|winding]
 //! [--method exact|nearest-vertex] [--vff VFF.npy] [--slice AXIS=T --png SLICE.png]
 //! [--mesh-out OUT.obj]`, or
-//! `levelsets sdf MESH --points POINTS.npy -o VALUES.npy`: φ at given points instead of a grid.
+//! `levelsets sdf MESH --points POINTS.npy -o VALUES.npy`: φ at given points instead of a grid, or
+//! `levelsets sdf MESH --samples-x N --narrow-band K -o OUT.npz [--brick B] [--mesh-out OUT.obj]`:
+//! a sparse grid, exact within K samples of the surface.
 
 use crate::backend::Backend;
 use crate::output::{check_extension, emit_json, load_mesh, ms_since, progress, write_mesh_output, write_output};
@@ -52,6 +54,13 @@ pub struct Args {
     /// Also write the grid's zero level set, welded, by marching cubes (OBJ or PLY).
     #[arg(long)]
     mesh_out: Option<PathBuf>,
+    /// A sparse grid instead of a dense one: exact within this many samples of the surface,
+    /// stored by bricks (OUT.npz, SPEC's sparse layout); at least 1.
+    #[arg(long)]
+    narrow_band: Option<f32>,
+    /// With --narrow-band: the brick's edge in samples (2 to 32).
+    #[arg(long, default_value_t = geometry::grid::sparse::BRICK)]
+    brick: u32,
     /// cpu, gpu or auto.
     #[arg(long, default_value = "auto")]
     backend: Backend,
@@ -66,6 +75,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    if let Some(k) = a.narrow_band {
+        return run_sparse(&a, k);
+    }
     check_extension(&a.output, &["npy"], "the grid")?;
     if let Some(v) = &a.vff {
         check_extension(v, &["npy"], "--vff")?;
@@ -232,6 +244,95 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
         &json!({"points": pts.len(), "sign": sign_name, "method": a.method.to_string(), "min": min, "max": max,
                 "inside_points": inside, "backend": "cpu", "ms": ms}),
     );
+    Ok(())
+}
+
+/// `--narrow-band K`: the sparse grid (SPEC, "Sparse grid") on the CPU, planned (which bricks
+/// hold the band), checked against the memory limit, filled, and written as one `.npz`.
+fn run_sparse(a: &Args, k: f32) -> Result<()> {
+    use geometry::grid::sparse::bake::{fill, plan, plan_bytes};
+    check_extension(&a.output, &["npz"], "the sparse grid (--narrow-band)")?;
+    if !(k.is_finite() && k >= 1.0) {
+        bail!("--narrow-band: the band's half-width must be at least 1 sample, got {k}");
+    }
+    if !(2..=32).contains(&a.brick) {
+        bail!("--brick: a brick's edge must be 2 to 32 samples, got {}", a.brick);
+    }
+    if a.points.is_some() || a.vff.is_some() || a.slice.is_some() || a.png.is_some() {
+        bail!("--narrow-band makes a sparse grid; --points, --vff, --slice and --png are for dense grids");
+    }
+    if a.method != DistanceMethod::Exact {
+        bail!("--narrow-band takes exact distances only (no --method {})", a.method);
+    }
+    if let Some(m) = &a.mesh_out {
+        check_extension(m, &["obj", "ply"], "--mesh-out")?;
+    }
+    match a.backend {
+        Backend::Gpu => bail!("--narrow-band runs on the CPU only for now (no --backend gpu)"),
+        Backend::Auto if !a.common.quiet => eprintln!("backend: cpu (the sparse bake runs on the CPU)"),
+        _ => {}
+    }
+    let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
+    let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
+    crate::memory::check_grid(&spec, plan_bytes(&spec, a.brick), a.max_memory.as_deref())?;
+    let t0 = Instant::now();
+    let topo = EdgeCounts::of(&mesh);
+    crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
+    let md = geometry::grid::sparse::bake::prepare(MeshDistance::with_edge_counts(&mesh, a.sign, &topo));
+    say_sign(&md, a.sign, a.common.quiet);
+    let t_build = ms_since(t0);
+    let band = k * spec.spacing;
+    let p = plan(&md, spec, a.brick, band);
+    let t_plan = ms_since(t0) - t_build;
+    let (stored, total) = (p.stored.len(), p.tile_sign.len());
+    crate::memory::check_bytes(
+        &format!("the sparse grid ({stored} of {total} bricks of {}^3 stored)", a.brick),
+        p.bytes_needed() + plan_bytes(&spec, a.brick),
+        a.max_memory.as_deref(),
+    )?;
+    let pb = progress(stored as u64, a.common.quiet, "sdf");
+    let tick = |n: usize| {
+        if n.is_multiple_of(256) {
+            pb.set_position(n as u64);
+        }
+    };
+    let grid = fill(&md, p, &tick);
+    pb.finish_and_clear();
+    let total_ms = ms_since(t0);
+    let (min, max) = grid.values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let active = grid.values.iter().filter(|v| v.abs() < band).count();
+    let t = Instant::now();
+    let tmp = crate::output::TempFile::for_target(&a.output);
+    grid.write_npz(tmp.path())?;
+    tmp.persist(&a.output)?;
+    let t_write = ms_since(t);
+    let mut surface = None;
+    if let Some(out) = &a.mesh_out {
+        let t = Instant::now();
+        let m = grid.zero_level_set(0.0);
+        let ms = ms_since(t);
+        write_mesh_output(out, &m)?;
+        surface = Some(json!({"vertices": m.positions.len(), "faces": m.triangles.len(), "ms": ms}));
+    }
+    if !a.common.quiet && !a.common.json {
+        eprintln!(
+            "{}x{}x{} samples, h = {}, band {band} ({k} samples): {stored} of {total} bricks stored, {active} samples in the band, {:.1} MiB, {total_ms:.1} ms on cpu",
+            spec.dims.x,
+            spec.dims.y,
+            spec.dims.z,
+            spec.spacing,
+            grid.bytes() as f64 / (1u64 << 20) as f64,
+        );
+    }
+    let ms = json!({"total": total_ms, "build": t_build, "plan": t_plan, "fill": total_ms - t_build - t_plan, "write": t_write});
+    let mut summary = json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
+        "sign": md.sign.to_string(), "method": "exact", "min": min, "max": max, "band": band, "band_samples": k,
+        "brick": a.brick, "bricks": total, "bricks_stored": stored, "active_samples": active,
+        "bytes": grid.bytes(), "backend": "cpu", "ms": ms});
+    if let Some(z) = surface {
+        summary["zero_level_set"] = z;
+    }
+    emit_json(a.common.json, &summary);
     Ok(())
 }
 
