@@ -249,6 +249,18 @@ pub fn check_memory(need: u128, max_memory: Option<u64>, what: &str) -> PyResult
     })
 }
 
+/// SPEC's grid on `m`'s padded box, the errors naming the argument at fault.
+pub fn grid_spec(m: &geometry::Mesh, samples_x: u32, padding: Option<f32>) -> PyResult<GridSpec> {
+    GridSpec::for_bounds(&m.bounds(), samples_x, padding).map_err(|e| {
+        use geometry::grid::GridError;
+        match e {
+            GridError::TooFewSamples(_) | GridError::Overflow => PyValueError::new_err(format!("samples_x: {e}")),
+            GridError::BadPadding(_) => PyValueError::new_err(format!("padding: {e}")),
+            GridError::Flat => PyValueError::new_err(format!("{e}; give a padding")),
+        }
+    })
+}
+
 /// Bakes the exact signed distance grid of ``mesh`` on its box padded by ``padding`` mesh units on
 /// every side (default 5 % of the largest side), ``samples_x`` samples along x and y, z in
 /// proportion: the grid of ``levelsets sdf MESH --samples-x N``, bit for bit (CPU). A grid
@@ -267,14 +279,7 @@ pub fn sdf_grid(
 ) -> PyResult<PySdfGrid> {
     let sign = sign_method(sign)?;
     let m = mesh.mesh();
-    let spec = GridSpec::for_bounds(&m.bounds(), samples_x, padding).map_err(|e| {
-        use geometry::grid::GridError;
-        match e {
-            GridError::TooFewSamples(_) | GridError::Overflow => PyValueError::new_err(format!("samples_x: {e}")),
-            GridError::BadPadding(_) => PyValueError::new_err(format!("padding: {e}")),
-            GridError::Flat => PyValueError::new_err(format!("{e}; give a padding")),
-        }
-    })?;
+    let spec = grid_spec(m, samples_x, padding)?;
     check_memory(spec.bytes_needed(vff), max_memory, "the grid")?;
     let (grid, sign) = py.detach(|| {
         let md = MeshDistance::new(m, sign);

@@ -10,6 +10,7 @@
 //! | `collide` | `MeshCollider`, `SdfCollider`; the placement's checks |
 //! | `query` | `Scene`; the per-point records as dicts of arrays (`MeshDistance.query`) |
 //! | `pair` | `MeshPair`, `mesh_distance` |
+//! | `sparse` | `SparseSdf`, `sparse_sdf` (narrow-band grids) |
 //! | `smooth` | `diffcoords`, `smooth` |
 //! | `samples` | `sample_points`, `sample_sdf` |
 //! | `arrays` | numpy in and out, JSON records to dicts |
@@ -22,6 +23,7 @@ mod pair;
 mod query;
 mod samples;
 mod smooth;
+mod sparse;
 
 use pyo3::prelude::*;
 
@@ -34,6 +36,8 @@ fn _levelsets(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<collide::PyMeshCollider>()?;
     m.add_class::<collide::PySdfCollider>()?;
     m.add_function(wrap_pyfunction!(distance::sdf_grid, m)?)?;
+    m.add_class::<sparse::PySparseSdf>()?;
+    m.add_function(wrap_pyfunction!(sparse::sparse_sdf, m)?)?;
     m.add_class::<query::PyScene>()?;
     m.add_class::<pair::PyMeshPair>()?;
     m.add_function(wrap_pyfunction!(pair::mesh_distance, m)?)?;

@@ -17,6 +17,7 @@ from ._levelsets import (
     Scene,
     SdfCollider,
     SdfGrid,
+    SparseSdf,
     __version__,
     diffcoords,
     mesh_distance,
@@ -24,7 +25,9 @@ from ._levelsets import (
     sample_sdf,
     sdf_grid,
     smooth,
+    sparse_sdf,
 )
+from .vdb import to_openvdb
 
 __all__ = [
     "Mesh",
@@ -34,6 +37,7 @@ __all__ = [
     "Scene",
     "SdfCollider",
     "SdfGrid",
+    "SparseSdf",
     "__version__",
     "diffcoords",
     "mesh_distance",
@@ -41,4 +45,6 @@ __all__ = [
     "sample_sdf",
     "sdf_grid",
     "smooth",
+    "sparse_sdf",
+    "to_openvdb",
 ]

@@ -134,6 +134,54 @@ def sdf_grid(
     units (default 5 % of the largest side); MemoryError above ``max_memory`` bytes (default a
     quarter of physical memory)."""
 
+class SparseSdf:
+    """A narrow-band sparse grid (SPEC's layout): bricks of ``brick`` samples near the surface
+    stored, every other brick one sign. Stored samples within ``band`` of the surface are exact,
+    farther ones ±band."""
+
+    @staticmethod
+    def load(path: Path) -> "SparseSdf":
+        """Reads ``levelsets sdf --narrow-band``'s ``.npz``."""
+    def save(self, path: Path) -> None: ...
+    def sample(self, points: ArrayLike) -> F32:
+        """float32 (n,): trilinear φ, NaN outside the grid (the dense grid's bits in the band)."""
+    def to_dense(
+        self,
+        region: Optional[Tuple[Tuple[int, int, int], Tuple[int, int, int]]] = None,
+        max_memory: Optional[int] = None,
+    ) -> F32:
+        """float32 samples ``lo ..= hi`` (inclusive; all by default): exact in the band, ±band elsewhere."""
+    def zero_level_set(self) -> Mesh:
+        """Marching cubes over the stored bricks, welded (the dense grid's ``--mesh-out``)."""
+    @property
+    def origin(self) -> F32: ...
+    @property
+    def spacing(self) -> float: ...
+    @property
+    def dims(self) -> Tuple[int, int, int]: ...
+    @property
+    def brick(self) -> int: ...
+    @property
+    def band(self) -> float: ...
+    @property
+    def coords(self) -> npt.NDArray[np.int32]: ...
+    @property
+    def values(self) -> F32: ...
+    @property
+    def tile_sign(self) -> npt.NDArray[np.int8]: ...
+
+def sparse_sdf(
+    mesh: Mesh,
+    samples_x: int = 256,
+    narrow_band: float = 3.0,
+    padding: Optional[float] = None,
+    sign: str = "auto",
+    brick: int = 8,
+    max_memory: Optional[int] = None,
+) -> SparseSdf:
+    """The grid of ``levelsets sdf --samples-x N --narrow-band K``: exact within ``narrow_band``
+    samples of the surface; MemoryError above ``max_memory`` bytes."""
+
 class MeshPair:
     """Two meshes prepared once (trees and sign structures) for many placements of B; each
     distance starts from the last query's witness triangles, as physics steps need."""
