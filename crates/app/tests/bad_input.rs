@@ -28,6 +28,7 @@ const MESH_COMMANDS: &[&str] = &[
     "smooth {in} -o {out}/s.obj --mode taubin --lambda 0.5 --mu 0.53 --iterations 2 --backend cpu",
     "sdf {in} -o {out}/g.npy --samples-x 8 --backend cpu",
     "sdf {in} -o {out}/g.npy --samples-x 8 --method nearest-vertex",
+    "sdf {in} -o {out}/g.npz --samples-x 16 --narrow-band 2 --backend cpu",
     "collide {in} {cube} --samples-x 8 --backend cpu --json",
     "collide {cube} {in} --samples-x 8 --backend cpu --json",
     "distance {in} {cube} --json",

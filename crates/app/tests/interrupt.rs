@@ -47,6 +47,30 @@ fn interrupt_after(child: &mut std::process::Child, wait: Duration) {
 }
 
 #[test]
+fn sigint_stops_a_sparse_bake_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.npz");
+    // Armadillo at 1024 samples: several seconds of bricks.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_levelsets"))
+        .args([
+            "sdf",
+            &asset("armadillo.off"),
+            "--samples-x",
+            "1024",
+            "--narrow-band",
+            "3",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .args(["--backend", "cpu", "--quiet"])
+        .spawn()
+        .unwrap();
+    interrupt_after(&mut child, Duration::from_millis(1500));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+#[test]
 fn sigint_stops_a_streamed_query_cleanly() {
     use std::io::Write;
     let dir = tempfile::tempdir().unwrap();

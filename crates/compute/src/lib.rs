@@ -11,6 +11,7 @@
 //! | [`context`] | the device and queue, headless or a window's; the adapter policy | — |
 //! | [`shaders`] | the WGSL sources, with the constants generated from the CPU code | — |
 //! | [`bake`] | the exact SDF grid (and VFF) per sample, in slabs | `geometry::grid::bake` |
+//! | [`sparse`] | the narrow-band sparse grid's stored bricks, from the CPU's plan | `geometry::grid::sparse::bake` |
 //! | [`collide`] | B moved, φ and the VFF looked up in A's grid, flags, forces, reductions | `geometry::collide::sdf` |
 //! | [`taubin`] | Taubin passes over the CSR one-ring | `geometry::smooth::taubin` |
 //! | [`siren`] | SIREN queries and training steps | `neural::pass`, `neural::train` |
@@ -24,6 +25,7 @@ pub mod context;
 pub mod render;
 pub mod shaders;
 pub mod siren;
+pub mod sparse;
 pub mod taubin;
 mod util;
 

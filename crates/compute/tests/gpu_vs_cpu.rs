@@ -50,6 +50,30 @@ fn bake_matches_the_cpu() {
 }
 
 #[test]
+fn sparse_bricks_match_the_cpu() {
+    use geometry::grid::sparse::bake::{fill_values, plan, prepare};
+    let Some(ctx) = gpu() else { return };
+    for (name, n) in [("armadillo.off", 64), ("teapot_open.obj", 48), ("bunny_scan_res4_open.ply", 40)] {
+        let m = load(name);
+        let md = prepare(MeshDistance::new(&m, SignMethod::Auto));
+        let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
+        let p = plan(&md, spec, 8, 3.0 * spec.spacing);
+        let cpu = fill_values(&md, &p, &|_| {});
+        let gpu = GpuBaker::new(&ctx, &md).unwrap().sparse_values(&p, &|_| {}).unwrap();
+        assert_eq!(cpu.len(), gpu.len());
+        let tol = 1e-5 * m.bounds().diagonal();
+        for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+            assert!((c - g).abs() <= tol, "{name} value {i}: cpu {c} gpu {g}");
+            if c.abs() > tol {
+                assert_eq!(*c < 0.0, *g < 0.0, "{name} value {i}: sign (cpu {c}, gpu {g})");
+            }
+        }
+        // Beyond the band both hold it.
+        assert!(gpu.iter().all(|v| v.abs() <= p.band), "{name}");
+    }
+}
+
+#[test]
 fn point_records_match_the_cpu() {
     use geometry::distance::record::PointRecord;
     use geometry::query::point_triangle::closest_on_triangle;

@@ -247,10 +247,11 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// `--narrow-band K`: the sparse grid (SPEC, "Sparse grid") on the CPU, planned (which bricks
-/// hold the band), checked against the memory limit, filled, and written as one `.npz`.
+/// `--narrow-band K`: the sparse grid (SPEC, "Sparse grid"), planned on the CPU (which bricks
+/// hold the band), checked against the memory limit, its bricks filled on the CPU or the GPU,
+/// and written as one `.npz`.
 fn run_sparse(a: &Args, k: f32) -> Result<()> {
-    use geometry::grid::sparse::bake::{fill, plan, plan_bytes};
+    use geometry::grid::sparse::bake::{fill_values, plan, plan_bytes};
     check_extension(&a.output, &["npz"], "the sparse grid (--narrow-band)")?;
     if !(k.is_finite() && k >= 1.0) {
         bail!("--narrow-band: the band's half-width must be at least 1 sample, got {k}");
@@ -267,11 +268,6 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     if let Some(m) = &a.mesh_out {
         check_extension(m, &["obj", "ply"], "--mesh-out")?;
     }
-    match a.backend {
-        Backend::Gpu => bail!("--narrow-band runs on the CPU only for now (no --backend gpu)"),
-        Backend::Auto if !a.common.quiet => eprintln!("backend: cpu (the sparse bake runs on the CPU)"),
-        _ => {}
-    }
     let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
     crate::memory::check_grid(&spec, plan_bytes(&spec, a.brick), a.max_memory.as_deref())?;
@@ -281,7 +277,9 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     let md = geometry::grid::sparse::bake::prepare(MeshDistance::with_edge_counts(&mesh, a.sign, &topo));
     say_sign(&md, a.sign, a.common.quiet);
     let t_build = ms_since(t0);
+    let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let band = k * spec.spacing;
+    // The plan runs on the CPU either way: which bricks hold the band, the sign of the rest.
     let p = plan(&md, spec, a.brick, band);
     let t_plan = ms_since(t0) - t_build;
     let (stored, total) = (p.stored.len(), p.tile_sign.len());
@@ -296,7 +294,18 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
             pb.set_position(n as u64);
         }
     };
-    let grid = fill(&md, p, &tick);
+    let (values, backend_name) = crate::backend::run_with_fallback(
+        &choice,
+        a.backend,
+        a.common.quiet,
+        "the sparse bake",
+        |ctx| {
+            let baker = compute::bake::GpuBaker::new(ctx, &md)?;
+            Ok(baker.sparse_values(&p, &tick)?)
+        },
+        || fill_values(&md, &p, &tick),
+    )?;
+    let grid = p.into_grid(values);
     pb.finish_and_clear();
     let total_ms = ms_since(t0);
     let (min, max) = grid.values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
@@ -316,7 +325,7 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     }
     if !a.common.quiet && !a.common.json {
         eprintln!(
-            "{}x{}x{} samples, h = {}, band {band} ({k} samples): {stored} of {total} bricks stored, {active} samples in the band, {:.1} MiB, {total_ms:.1} ms on cpu",
+            "{}x{}x{} samples, h = {}, band {band} ({k} samples): {stored} of {total} bricks stored, {active} samples in the band, {:.1} MiB, {total_ms:.1} ms on {backend_name}",
             spec.dims.x,
             spec.dims.y,
             spec.dims.z,
@@ -328,7 +337,7 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     let mut summary = json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
         "sign": md.sign.to_string(), "method": "exact", "min": min, "max": max, "band": band, "band_samples": k,
         "brick": a.brick, "bricks": total, "bricks_stored": stored, "active_samples": active,
-        "bytes": grid.bytes(), "backend": "cpu", "ms": ms});
+        "bytes": grid.bytes(), "backend": backend_name, "ms": ms});
     if let Some(z) = surface {
         summary["zero_level_set"] = z;
     }

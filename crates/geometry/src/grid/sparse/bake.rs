@@ -45,7 +45,8 @@ pub struct Plan {
     pub tile_sign: Vec<i8>,
     /// The stored bricks' linear indices, increasing.
     pub stored: Vec<u64>,
-    /// Per stored brick, its octants' signs where they hold no sample of the band (0: baked).
+    /// Per stored brick, its octants where they hold no sample of the band: −1 or +1 their
+    /// sign, 2 a sign the fill finds; 0 where they are baked.
     pub octants: Vec<[i8; 8]>,
 }
 
@@ -56,9 +57,52 @@ impl Plan {
     }
 
     /// The brick of linear index `t`.
-    fn coord(&self, t: u64) -> UVec3 {
+    pub fn coord(&self, t: u64) -> UVec3 {
         let (ny, nz) = (self.tiles.y as u64, self.tiles.z as u64);
         UVec3::new((t / (ny * nz)) as u32, ((t / nz) % ny) as u32, (t % nz) as u32)
+    }
+
+    /// The samples of stored brick `k` in its C order: the position (padding repeats the nearest
+    /// sample) and the octant's code: −1 or +1 a sample beyond the band of that sign, 2 one
+    /// beyond the band whose sign is to be found, 0 one to bake.
+    pub fn brick_points(&self, k: usize) -> Vec<(Vec3, i8)> {
+        let (b, c, last) = (self.brick, self.coord(self.stored[k]), self.spec.dims - UVec3::ONE);
+        let half = (b / 2).max(1);
+        let oct = &self.octants[k];
+        let mut out = Vec::with_capacity((b as usize).pow(3));
+        for x in 0..b {
+            for y in 0..b {
+                for z in 0..b {
+                    let s = (c * b + UVec3::new(x, y, z)).min(last);
+                    let code = if oct.iter().all(|&o| o == 0) {
+                        0
+                    } else {
+                        oct[(((x / half) << 2) | ((y / half) << 1) | (z / half)) as usize]
+                    };
+                    out.push((self.spec.point(s.x, s.y, s.z), code));
+                }
+            }
+        }
+        out
+    }
+
+    /// The grid of this plan with the stored bricks' `values` (brick³ each, in `stored`'s order).
+    ///
+    /// # Panics
+    /// When `values` does not hold brick³ values for each stored brick.
+    pub fn into_grid(self, values: Vec<f32>) -> SparseGrid {
+        assert_eq!(values.len(), self.stored.len() * (self.brick as usize).pow(3), "brick³ values per stored brick");
+        let coords = self.stored.iter().map(|&t| self.coord(t)).collect();
+        SparseGrid {
+            spec: self.spec,
+            brick: self.brick,
+            band: self.band,
+            tiles: self.tiles,
+            tile_sign: self.tile_sign,
+            coords,
+            values,
+            keys: self.stored,
+        }
     }
 }
 
@@ -115,7 +159,10 @@ pub fn plan(md: &MeshDistance, spec: GridSpec, brick: u32, band: f32) -> Plan {
     Plan { spec, brick, band, tiles, tile_sign, stored, octants }
 }
 
-/// A brick to store: its linear index and its octants' signs (0: baked).
+/// An octant of a stored brick with no sample in the band whose sign the fill finds.
+const FREE: i8 = 2;
+
+/// A brick to store: its linear index and its octants' codes (0: baked; ±1: its sign; [`FREE`]).
 type StoredBrick = (u64, [i8; 8]);
 
 /// A cube of bricks of one sign.
@@ -152,7 +199,7 @@ impl Classify<'_> {
         }
         if side == 1 {
             let oct = self.octants(lo);
-            if oct[0] != 0 && oct.iter().all(|&s| s == oct[0]) {
+            if oct[0] != 0 && oct[0] != FREE && oct.iter().all(|&s| s == oct[0]) {
                 free.push(Region { lo, side, sign: oct[0] });
             } else {
                 let t = (lo.x as u64 * self.tiles.y as u64 + lo.y as u64) * self.tiles.z as u64 + lo.z as u64;
@@ -167,9 +214,11 @@ impl Classify<'_> {
         }
     }
 
-    /// Per octant of brick `c` (bit 2 of the index along x, bit 1 y, bit 0 z): the sign it
-    /// takes when none of its samples lies in the band, 0 otherwise (all 0 where the brick
-    /// cannot be halved into whole packets).
+    /// Per octant of brick `c` (bit 2 of the index along x, bit 1 y, bit 0 z), when none of its
+    /// samples lies in the band: with parity its sign (the centre's, one cheap test), with winding
+    /// numbers [`FREE`] (its samples' signs are carried by the fill's walk, far cheaper than a
+    /// certified w at the centre so near the surface); 0 otherwise (all 0 where the brick cannot
+    /// be halved into whole packets).
     fn octants(&self, c: UVec3) -> [i8; 8] {
         let half = self.brick / 2;
         if !self.brick.is_multiple_of(2) || !half.is_multiple_of(4) {
@@ -179,22 +228,30 @@ impl Classify<'_> {
         std::array::from_fn(|o| {
             let o = o as u32;
             let lo = c * self.brick + UVec3::new(o >> 2, (o >> 1) & 1, o & 1) * half;
-            self.free_sign(lo.min(last), (lo + UVec3::splat(half - 1)).min(last)).unwrap_or(0)
+            let (s_lo, s_hi) = (lo.min(last), (lo + UVec3::splat(half - 1)).min(last));
+            match self.clear(s_lo, s_hi) {
+                None => 0,
+                Some(_) if self.md.sign == SignMethod::Winding => FREE,
+                Some((c, r)) => self.uniform_sign(c, r).unwrap_or(FREE),
+            }
         })
     }
 
-    /// The one sign of the samples `s_lo ..= s_hi` when none lies within the band and the sign
-    /// is certain (see [`Classify::uniform_sign`]).
-    fn free_sign(&self, s_lo: UVec3, s_hi: UVec3) -> Option<i8> {
+    /// The centre and radius of the samples `s_lo ..= s_hi` when none lies within the band.
+    fn clear(&self, s_lo: UVec3, s_hi: UVec3) -> Option<(Vec3, f32)> {
         let h = self.spec.spacing;
         let c = self.spec.origin + h * (s_lo + s_hi).as_vec3() * 0.5;
         // Margins for the f32 rounding of the centre, the radius and the search's distances.
         let scale = self.md.bounds.diagonal() + c.abs().max_element() + h;
         let r = 0.5 * h * (s_hi - s_lo).as_vec3().length() * (1.0 + 1e-5) + 1e-6 * scale;
         let reach = (r + self.band) * (1.0 + 1e-5) + 1e-6 * scale;
-        if closest_point(&self.md.bvh, c, reach).is_some() {
-            return None;
-        }
+        closest_point(&self.md.bvh, c, reach).is_none().then_some((c, r))
+    }
+
+    /// The one sign of the samples `s_lo ..= s_hi` when none lies within the band and the sign
+    /// is certain (see [`Classify::uniform_sign`]).
+    fn free_sign(&self, s_lo: UVec3, s_hi: UVec3) -> Option<i8> {
+        let (c, r) = self.clear(s_lo, s_hi)?;
         self.uniform_sign(c, r)
     }
 
@@ -230,30 +287,27 @@ impl Classify<'_> {
 
 /// Bakes the stored bricks of `plan` on all threads; `progress` gets the number of bricks done.
 pub fn fill(md: &MeshDistance, plan: Plan, progress: Progress) -> SparseGrid {
+    let values = fill_values(md, &plan, progress);
+    plan.into_grid(values)
+}
+
+/// The stored bricks' values of `plan` (brick³ each, in `stored`'s order), on all threads.
+pub fn fill_values(md: &MeshDistance, plan: &Plan, progress: Progress) -> Vec<f32> {
     let per = (plan.brick as usize).pow(3);
     let mut values = vec![0.0f32; plan.stored.len() * per];
     let done = AtomicUsize::new(0);
     let lanes = crate::query::point_mesh_packet::width().unwrap_or(0);
     let h = plan.spec.spacing;
     values.par_chunks_mut(per).zip(plan.stored.par_iter().zip(&plan.octants)).for_each_init(
-        || Walk::new(2.0 * h, md.bounds.diagonal()),
+        // Steps long enough to carry n from the last brick: each starts beside earlier ones.
+        || Walk::new(2.0 * plan.brick as f32 * h, md.bounds.diagonal()),
         |walk, (out, (&t, oct))| {
-            fill_brick(md, &plan, plan.coord(t), oct, lanes, walk, out);
+            fill_brick(md, plan, plan.coord(t), oct, lanes, walk, out);
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(n);
         },
     );
-    let coords = plan.stored.iter().map(|&t| plan.coord(t)).collect();
-    SparseGrid {
-        spec: plan.spec,
-        brick: plan.brick,
-        band: plan.band,
-        tiles: plan.tiles,
-        tile_sign: plan.tile_sign,
-        coords,
-        values,
-        keys: plan.stored,
-    }
+    values
 }
 
 /// [`plan`] then [`fill`]: the sparse grid of `spec` with a band of `band_voxels` samples.
@@ -280,7 +334,8 @@ fn fill_brick(
     let sample = |x: u32, y: u32, z: u32| (c * b + UVec3::new(x, y, z)).min(last);
     let at = |x: u32, y: u32, z: u32| ((x * b + y) * b + z) as usize;
     let half = b / 2;
-    // The sign fixed by planning for sample (x, y, z) of the brick, 0 where it is baked.
+    // Planning's code for sample (x, y, z)'s octant: 0 baked, else no sample within the band
+    // (±1 its sign, FREE a sign found below).
     let fixed = |x: u32, y: u32, z: u32| {
         if octants.iter().all(|&s| s == 0) {
             0
@@ -363,7 +418,7 @@ fn fill_brick(
                 let k = at(x, y, z);
                 let d = out[k];
                 let f = fixed(x, y, z);
-                let inside = if f != 0 {
+                let inside = if f == 1 || f == -1 {
                     f < 0
                 } else if d == 0.0 {
                     false
