@@ -184,3 +184,36 @@ fn refusals_name_the_flag_and_write_nothing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("npz"));
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+#[test]
+fn collide_on_a_sparse_grid_finds_the_dense_grids_vertices() {
+    let (a, b) = (asset("armadillo.off"), asset("sphere_642.obj"));
+    let common =
+        ["collide", s(&a), s(&b), "--translate", "0,20,0", "--scale", "30", "--method", "sdf", "--samples-x", "80"];
+    let mut dense = common.to_vec();
+    dense.extend(["--backend", "cpu", "--no-cache", "--indices", "--json"]);
+    let mut sparse = common.to_vec();
+    sparse.extend(["--narrow-band", "3", "--backend", "cpu", "--indices", "--json"]);
+    let (d, sp) = (ok_json(&dense), ok_json(&sparse));
+    assert!(d["sdf"]["b_in_a"].as_u64().unwrap() > 10);
+    assert_eq!(sp["sdf"]["b_in_a_indices"], d["sdf"]["b_in_a_indices"]);
+    assert_eq!(sp["sdf"]["narrow_band"], 3.0);
+    assert_eq!(sp["sdf"]["dims"], d["sdf"]["dims"]);
+    // The totals point the same way (the gradient and the exact direction against the VFF).
+    let v = |j: &Value| -> Vec<f64> {
+        j["force"]["total"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let (fd, fs) = (v(&d), v(&sp));
+    let dot: f64 = fd.iter().zip(&fs).map(|(x, y)| x * y).sum();
+    let n = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(dot / (n(&fd) * n(&fs)) > 0.95, "{fd:?} vs {fs:?}");
+    for (extra, needle) in
+        [(&["--narrow-band", "1"][..], "--narrow-band"), (&["--narrow-band", "3", "--interp", "idw"][..], "idw")]
+    {
+        let mut args = common.to_vec();
+        args.extend(extra);
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains(needle));
+    }
+}

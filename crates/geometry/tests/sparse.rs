@@ -208,3 +208,67 @@ fn the_npz_round_trips_and_bad_parts_are_refused() {
     let e = SparseGrid::read_npz(&path).unwrap_err().to_string();
     assert!(e.contains("g.npz"), "{e}");
 }
+
+#[test]
+fn the_sparse_collider_finds_the_dense_ones_contacts() {
+    use geometry::Placement;
+    use geometry::collide::sdf::{SdfCollider, SdfContact};
+    use geometry::collide::sparse::SparseSdfCollider;
+    use geometry::grid::Interp;
+    let a = load("armadillo.off");
+    let b = icosphere(0.2 * a.bounds().diagonal(), 3);
+    let md = MeshDistance::new(&a, SignMethod::Auto);
+    let spec = GridSpec::for_bounds(&a.bounds(), 96, None).unwrap();
+    let mut dense = SdfCollider::new(bake(&md, spec, true, &no_progress), a.bounds(), &b);
+    let sparse = bake_sparse(&md, spec, 8, 3.0, &no_progress);
+    let md = std::sync::Arc::new(md);
+    let sc_md = &*md.clone();
+    let mut sc = SparseSdfCollider::new(std::sync::Arc::new(sparse), md.clone(), &b);
+    let (mut cd, mut cs) = (SdfContact::default(), SdfContact::default());
+    let mut hits = 0;
+    let mut cos_sum = 0.0;
+    for step in 0..12 {
+        let t = step as f32 / 11.0;
+        let c = a.bounds().centre() + (t - 0.5) * a.bounds().size() * Vec3::new(1.2, 0.3, 0.2);
+        let placement = Placement { translation: c - b.bounds().centre(), ..Placement::default() };
+        dense.query(&placement, Interp::Trilinear, 1.0, &mut cd);
+        sc.query(&placement, 1.0, &mut cs);
+        // A band of 3 samples holds every corner of a cell the surface crosses: the same φ
+        // there, the same sign elsewhere, so the same vertices inside.
+        assert_eq!(cs.b_in_a, cd.b_in_a, "step {step}");
+        assert_eq!(cs.aabb_overlap, cd.aabb_overlap);
+        for (n, (&ps, &pd)) in cs.phi.iter().zip(&cd.phi).enumerate() {
+            if pd > -(3.0 - 3f32.sqrt()) * spec.spacing {
+                // The dense collider's corner table interpolates in its own order.
+                assert!(
+                    (ps - pd).abs() <= 1e-5 * a.bounds().diagonal(),
+                    "step {step} vertex {}: {ps} vs {pd}",
+                    cs.b_in_a[n]
+                );
+                let (fs, fd) = (cs.forces[n], cd.forces[n]);
+                if fd.length() > 0.0 && fs.length() > 0.0 {
+                    cos_sum += fs.normalize().dot(fd.normalize());
+                    hits += 1;
+                }
+            }
+        }
+        // Deep vertices take the exact φ: near the dense grid's interpolation of it.
+        for (n, (&ps, &pd)) in cs.phi.iter().zip(&cd.phi).enumerate() {
+            assert!((ps - pd).abs() <= 2.0 * spec.spacing, "step {step} vertex {}: {ps} vs {pd}", cs.b_in_a[n]);
+        }
+        // The total against the exact penalty on the same vertices (φ and the direction to the
+        // closest point by A's exact distance), relative to the size of what it sums.
+        let b_world: Vec<Vec3> = sc.b_world().collect();
+        let exact = geometry::collide::force::exact_penalty(sc_md, &b_world, &cs.b_in_a, 1.0, &b, &placement);
+        let scale: f32 = cs.forces.iter().map(|f| f.length()).sum();
+        assert!(
+            (cs.total - exact.total).length() <= 0.05 * scale + 1e-6,
+            "step {step}: {} vs {}",
+            cs.total,
+            exact.total
+        );
+    }
+    assert!(hits > 100, "{hits} shallow contacts");
+    // The gradient's direction is the VFF's, up to interpolation.
+    assert!(cos_sum / hits as f32 > 0.97, "mean cosine {}", cos_sum / hits as f32);
+}

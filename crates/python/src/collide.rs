@@ -90,20 +90,31 @@ impl PyMeshCollider {
 }
 
 /// Contact of B with A by A's signed distance grid (baked once, with its force field): B's
-/// vertices where the interpolated φ is negative, and the penalty force F = −k·φ·VFF.
+/// vertices where the interpolated φ is negative, and the penalty force F = −k·φ·VFF. With
+/// ``narrow_band=K`` A's grid is sparse (``collide --narrow-band K``): exact within K samples of
+/// the surface, so ``samples_x`` can reach 1024 and more; the force's direction is φ's gradient
+/// (the exact one deeper than the band).
 #[pyclass(name = "SdfCollider", module = "levelsets")]
 pub struct PySdfCollider {
-    inner: SdfCollider,
+    inner: Grid,
     bake_ms: f64,
     dims: [u32; 3],
+    narrow_band: Option<f32>,
+}
+
+/// A's grid as the collider holds it.
+enum Grid {
+    Dense(Box<SdfCollider>),
+    Sparse(Box<geometry::collide::sparse::SparseSdfCollider>),
 }
 
 #[pymethods]
 impl PySdfCollider {
     /// Bakes A's grid as ``collide --method sdf`` does (``samples_x``, ``padding`` in mesh units,
-    /// default 5 % of the largest side; ``sign``), on the CPU.
+    /// default 5 % of the largest side; ``sign``; ``narrow_band`` as ``--narrow-band``), on the CPU.
     #[new]
-    #[pyo3(signature = (a, b, samples_x = 64, padding = None, sign = "auto", max_memory = None))]
+    #[pyo3(signature = (a, b, samples_x = 64, padding = None, sign = "auto", max_memory = None, narrow_band = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         a: &PyMesh,
@@ -112,18 +123,40 @@ impl PySdfCollider {
         padding: Option<f32>,
         sign: &str,
         max_memory: Option<u64>,
+        narrow_band: Option<f32>,
     ) -> PyResult<Self> {
+        use geometry::grid::sparse::bake::{fill, plan, plan_bytes, prepare};
         let sign = sign_method(sign)?;
         let ma = a.mesh();
         let spec = GridSpec::for_bounds(&ma.bounds(), samples_x, padding)
             .map_err(|e| PyValueError::new_err(format!("samples_x/padding: {e}")))?;
-        check_memory(spec.bytes_needed(true) + CornerTable::bytes_for(&spec), max_memory, "A's grid")?;
         let t = Instant::now();
-        let inner = py.detach(|| {
-            let md = MeshDistance::new(ma, sign);
-            SdfCollider::new(bake(&md, spec, true, &|_| {}), ma.bounds(), b.mesh())
-        });
-        Ok(PySdfCollider { inner, bake_ms: ms_since(t), dims: spec.dims.to_array() })
+        let inner = match narrow_band {
+            Some(k) => {
+                if !(k.is_finite() && k >= 2.0) {
+                    return Err(PyValueError::new_err(format!("narrow_band: at least 2 samples, got {k}")));
+                }
+                check_memory(plan_bytes(&spec, geometry::grid::sparse::BRICK), max_memory, "A's brick signs")?;
+                let (md, p) = py.detach(|| {
+                    let md = prepare(MeshDistance::new(ma, sign));
+                    let p = plan(&md, spec, geometry::grid::sparse::BRICK, k * spec.spacing);
+                    (md, p)
+                });
+                check_memory(p.bytes_needed(), max_memory, "A's stored bricks")?;
+                Grid::Sparse(Box::new(py.detach(|| {
+                    let g = std::sync::Arc::new(fill(&md, p, &|_| {}));
+                    geometry::collide::sparse::SparseSdfCollider::new(g, std::sync::Arc::new(md), b.mesh())
+                })))
+            }
+            None => {
+                check_memory(spec.bytes_needed(true) + CornerTable::bytes_for(&spec), max_memory, "A's grid")?;
+                Grid::Dense(Box::new(py.detach(|| {
+                    let md = MeshDistance::new(ma, sign);
+                    SdfCollider::new(bake(&md, spec, true, &|_| {}), ma.bounds(), b.mesh())
+                })))
+            }
+        };
+        Ok(PySdfCollider { inner, bake_ms: ms_since(t), dims: spec.dims.to_array(), narrow_band })
     }
 
     /// The dict of ``collide A B --method sdf --json --backend cpu`` (keys ``sdf``,
@@ -143,13 +176,28 @@ impl PySdfCollider {
         let p = placement(scale, rotate, translate)?;
         check_k(k)?;
         let interp: Interp = interp.parse().map_err(|e| PyValueError::new_err(format!("interp: {e}")))?;
-        let (sc, bake_ms, dims) = (&mut self.inner, self.bake_ms, self.dims);
+        if self.narrow_band.is_some() && interp != Interp::Trilinear {
+            return Err(PyValueError::new_err("interp: a sparse grid (narrow_band) is looked up trilinearly only"));
+        }
+        let (sc, bake_ms, dims, narrow_band) = (&mut self.inner, self.bake_ms, self.dims, self.narrow_band);
         let v = py.detach(|| {
             let t0 = Instant::now();
             let mut c = SdfContact::default();
-            sc.query(&p, interp, k, &mut c);
+            match sc {
+                Grid::Dense(sc) => sc.query(&p, interp, k, &mut c),
+                Grid::Sparse(sc) => sc.query(&p, k, &mut c),
+            }
             let ms = ms_since(t0);
-            let run = SdfRun { ms, bake_ms, cached: false, gpu_setup_ms: 0.0, interp, backend: "cpu".into(), dims };
+            let run = SdfRun {
+                ms,
+                bake_ms,
+                cached: false,
+                gpu_setup_ms: 0.0,
+                interp,
+                backend: "cpu".into(),
+                dims,
+                narrow_band,
+            };
             CollideRecord {
                 mesh: None,
                 distance: None,

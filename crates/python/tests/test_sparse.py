@@ -79,6 +79,20 @@ def test_zero_level_set_and_errors(tmp_path, assets):
     same_bits(ls.SparseSdf.load(tmp_path / "again.npz").values, s.values)
 
 
+def test_sdf_collider_on_a_sparse_grid_equals_the_cli(cli, assets):
+    a, b = assets / "armadillo.off", assets / "sphere_642.obj"
+    place = dict(scale=30.0, translate=[0.0, 20.0, 0.0])
+    sc = ls.SdfCollider(ls.Mesh.load(a), ls.Mesh.load(b), samples_x=80, narrow_band=3.0)
+    got = sc.query(**place, indices=True)
+    want = cli("collide", a, b, "--scale", 30, "--translate", "0,20,0", "--method", "sdf", "--samples-x", 80,
+               "--narrow-band", 3, "--backend", "cpu", "--indices", "--json", "--quiet")
+    assert got["sdf"]["b_in_a_indices"] == want["sdf"]["b_in_a_indices"] and got["sdf"]["b_in_a"] > 10
+    assert got["force"]["total"] == pytest.approx(want["force"]["total"], rel=1e-5)
+    assert got["sdf"]["narrow_band"] == 3.0
+    with pytest.raises(ValueError, match="trilinear"):
+        sc.query(**place, interp="idw")
+
+
 def _openvdb():
     for name in ("openvdb", "pyopenvdb"):
         try:

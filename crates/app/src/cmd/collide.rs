@@ -10,6 +10,7 @@ use geometry::collide::mesh::{MeshCollider, MeshContact};
 use geometry::collide::placement::checked_k;
 use geometry::collide::record::{CollideRecord, DistanceRecord, ForceRecord, SdfRun, Total};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
+use geometry::collide::sparse::SparseSdfCollider;
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
 use geometry::grid::corner_table::CornerTable;
@@ -40,6 +41,11 @@ pub struct Args {
     /// Samples along x of A's grid (SDF method).
     #[arg(long, default_value_t = 64)]
     samples_x: u32,
+    /// The SDF method on a sparse grid of A, exact within this many samples of the surface (at
+    /// least 2): --samples-x can then reach 1024 and more. The force's direction is φ's
+    /// gradient (a sparse grid has no VFF); trilinear only.
+    #[arg(long)]
+    narrow_band: Option<f32>,
     /// Padding of A's grid in mesh units (default 5 % of the box's largest side).
     #[arg(long)]
     padding: Option<f32>,
@@ -79,9 +85,21 @@ pub fn run(a: Args) -> Result<()> {
     crate::output::warn_degenerate(&a.mesh_a, &geometry::EdgeCounts::of(&mesh_a), a.common.quiet);
     crate::output::warn_degenerate(&a.mesh_b, &geometry::EdgeCounts::of(&mesh_b), a.common.quiet);
     if a.method != Method::Mesh {
-        // Checked before any work: the bake (φ, VFF, the cache file) and the collider's table.
+        // Checked before any work: the bake (φ, VFF, the cache file) and the collider's table,
+        // or a sparse grid's brick signs (its bricks are checked once planned).
         let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
-        let need = spec.bytes_needed(true) + CornerTable::bytes_for(&spec);
+        let need = match a.narrow_band {
+            Some(k) => {
+                if !(k.is_finite() && k >= 2.0) {
+                    anyhow::bail!("--narrow-band: the band's half-width must be at least 2 samples, got {k}");
+                }
+                if a.interp != Interp::Trilinear {
+                    anyhow::bail!("--narrow-band looks φ up trilinearly only (no --interp {})", a.interp);
+                }
+                geometry::grid::sparse::bake::plan_bytes(&spec, geometry::grid::sparse::BRICK)
+            }
+            None => spec.bytes_needed(true) + CornerTable::bytes_for(&spec),
+        };
         crate::memory::check_grid(&spec, need, a.max_memory.as_deref())?;
     }
     let t0 = Instant::now();
@@ -114,7 +132,14 @@ pub fn run(a: Args) -> Result<()> {
             out.force = Some(ForceRecord::new(&f, a.k, "exact"));
         }
     }
-    if a.method != Method::Mesh {
+    if a.method != Method::Mesh
+        && let Some(k) = a.narrow_band
+    {
+        let (sdf, force, overlap) = sparse_sdf(&a, k, &mesh_a, &mesh_b, &placement)?;
+        out.aabb_overlap = overlap;
+        out.sdf = Some(sdf);
+        out.force = Some(force);
+    } else if a.method != Method::Mesh {
         let tb = Instant::now();
         let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
         let topo = geometry::EdgeCounts::of(&mesh_a);
@@ -196,6 +221,7 @@ pub fn run(a: Args) -> Result<()> {
             interp: a.interp,
             backend,
             dims: spec.dims.to_array(),
+            narrow_band: None,
         };
         out.sdf = Some(c.record(a.indices, run));
         out.force = Some(ForceRecord::new(&c.summary(), a.k, "sdf"));
@@ -207,4 +233,60 @@ pub fn run(a: Args) -> Result<()> {
     }
     emit_json(a.common.json, &v);
     Ok(())
+}
+
+/// `--narrow-band K`: A's sparse grid (planned on the CPU, its bricks on the CPU or the GPU),
+/// then B's vertices looked up in it on the CPU ([`SparseSdfCollider`]). Returns the `sdf` and
+/// `force` records and whether the boxes overlap.
+fn sparse_sdf(
+    a: &Args,
+    k: f32,
+    mesh_a: &geometry::Mesh,
+    mesh_b: &geometry::Mesh,
+    placement: &geometry::Placement,
+) -> Result<(geometry::collide::record::SdfRecord, ForceRecord, bool)> {
+    use geometry::grid::sparse::bake::{fill_values, plan, prepare};
+    let tb = Instant::now();
+    let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
+    let topo = geometry::EdgeCounts::of(mesh_a);
+    let md = prepare(MeshDistance::with_edge_counts(mesh_a, a.sign, &topo));
+    let choice = crate::backend::choose(a.backend, a.common.quiet)?;
+    let p = plan(&md, spec, geometry::grid::sparse::BRICK, k * spec.spacing);
+    crate::memory::check_bytes(
+        &format!("A's sparse grid ({} bricks stored)", p.stored.len()),
+        p.bytes_needed(),
+        a.max_memory.as_deref(),
+    )?;
+    let pb = crate::output::progress(p.stored.len() as u64, a.common.quiet, "bake A");
+    let tick = |n: usize| {
+        if n.is_multiple_of(256) {
+            pb.set_position(n as u64);
+        }
+    };
+    let (values, _) = crate::backend::run_with_fallback(
+        &choice,
+        a.backend,
+        a.common.quiet,
+        "the sparse bake",
+        |ctx| Ok(compute::bake::GpuBaker::new(ctx, &md)?.sparse_values(&p, &tick)?),
+        || fill_values(&md, &p, &tick),
+    )?;
+    pb.finish_and_clear();
+    let grid = std::sync::Arc::new(p.into_grid(values));
+    let bake_ms = ms_since(tb);
+    let mut sc = SparseSdfCollider::new(grid, std::sync::Arc::new(md), mesh_b);
+    let mut c = SdfContact::default();
+    let tq = Instant::now();
+    sc.query(placement, a.k, &mut c);
+    let run = SdfRun {
+        ms: ms_since(tq),
+        bake_ms,
+        cached: false,
+        gpu_setup_ms: 0.0,
+        interp: Interp::Trilinear,
+        backend: "cpu".into(),
+        dims: spec.dims.to_array(),
+        narrow_band: Some(k),
+    };
+    Ok((c.record(a.indices, run), ForceRecord::new(&c.summary(), a.k, "sdf"), c.aabb_overlap))
 }

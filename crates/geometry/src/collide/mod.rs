@@ -7,6 +7,7 @@ pub mod pair;
 pub mod placement;
 pub mod record;
 pub mod sdf;
+pub mod sparse;
 
 use crate::collide::placement::SimilarityTransform;
 use crate::mesh::Bounds;

@@ -148,6 +148,9 @@ pub struct SdfRun {
     pub backend: String,
     /// The grid's samples along x, y, z.
     pub dims: [u32; 3],
+    /// With a sparse grid (`collide --narrow-band K`): the band's half-width in samples.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub narrow_band: Option<f32>,
 }
 
 fn as_text<S: serde::Serializer>(i: &Interp, s: S) -> Result<S::Ok, S::Error> {

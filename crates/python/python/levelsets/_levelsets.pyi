@@ -252,7 +252,8 @@ class MeshCollider:
         """The dict of ``collide --method mesh --json``: ``mesh``, ``aabb_overlap``, ``distance`` (the surfaces' exact distance and witnesses), ``force``, ``ms``."""
 
 class SdfCollider:
-    """Contact of B with A by A's baked grid and force field."""
+    """Contact of B with A by A's baked grid and force field; with ``narrow_band`` a sparse grid
+    (``collide --narrow-band``), the force along φ's gradient."""
 
     def __init__(
         self,
@@ -262,6 +263,7 @@ class SdfCollider:
         padding: Optional[float] = None,
         sign: str = "auto",
         max_memory: Optional[int] = None,
+        narrow_band: Optional[float] = None,
     ) -> None: ...
     def query(
         self,

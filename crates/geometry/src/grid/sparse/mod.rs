@@ -148,17 +148,74 @@ impl SparseGrid {
     /// same seven lerps, so in the band the same bits as [`crate::SdfGrid::trilinear`] gives on
     /// the dense bake.
     pub fn sample(&self, p: Vec3) -> Option<f32> {
+        let (c, f) = self.cell(p)?;
+        let v = self.corners(c.x, c.y, c.z);
+        let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let c00 = l(v[0], v[1], f.z);
+        let c01 = l(v[2], v[3], f.z);
+        let c10 = l(v[4], v[5], f.z);
+        let c11 = l(v[6], v[7], f.z);
+        Some(l(l(c00, c01, f.y), l(c10, c11, f.y), f.x))
+    }
+
+    /// The eight corners of the cell at (i, j, k) (order 000, 001, …, 111 in (di, dj, dk)): one
+    /// brick lookup when the cell lies in one brick, as 7 in 8 do.
+    #[inline]
+    fn corners(&self, i: u32, j: u32, k: u32) -> [f32; 8] {
+        let b = self.brick;
+        let (li, lj, lk) = (i % b, j % b, k % b);
+        if li + 1 < b && lj + 1 < b && lk + 1 < b {
+            let c = UVec3::new(i / b, j / b, k / b);
+            let s = self.tile_sign[self.tile_index(c)];
+            if s != 0 {
+                return [s as f32 * self.band; 8];
+            }
+            if let Some(v) = self.brick_values(c) {
+                let at = |di: u32, dj: u32, dk: u32| v[(((li + di) * b + lj + dj) * b + lk + dk) as usize];
+                return [
+                    at(0, 0, 0),
+                    at(0, 0, 1),
+                    at(0, 1, 0),
+                    at(0, 1, 1),
+                    at(1, 0, 0),
+                    at(1, 0, 1),
+                    at(1, 1, 0),
+                    at(1, 1, 1),
+                ];
+            }
+        }
+        std::array::from_fn(|n| {
+            let n = n as u32;
+            self.value(i + (n >> 2), j + ((n >> 1) & 1), k + (n & 1))
+        })
+    }
+
+    /// The cell of `p`: its lowest sample and the fractions within it (None outside the grid).
+    #[inline]
+    fn cell(&self, p: Vec3) -> Option<(UVec3, Vec3)> {
         let lk = self.spec.lookup();
         let (base, f) = lk.cell(p.into())?;
         let (ny, nz) = (self.spec.dims.y as usize, self.spec.dims.z as usize);
-        let (i, j, k) = ((base / (ny * nz)) as u32, ((base / nz) % ny) as u32, (base % nz) as u32);
-        let at = |di: u32, dj: u32, dk: u32| self.value(i + di, j + dj, k + dk);
+        Some((UVec3::new((base / (ny * nz)) as u32, ((base / nz) % ny) as u32, (base % nz) as u32), f.into()))
+    }
+
+    /// Trilinear φ at `p` and its gradient (per mesh unit) within the cell, None outside the
+    /// grid; φ is [`SparseGrid::sample`]'s, bit for bit.
+    pub fn sample_gradient(&self, p: Vec3) -> Option<(f32, Vec3)> {
+        let (c, f) = self.cell(p)?;
+        let v = self.corners(c.x, c.y, c.z);
         let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let c00 = l(at(0, 0, 0), at(0, 0, 1), f.z);
-        let c01 = l(at(0, 1, 0), at(0, 1, 1), f.z);
-        let c10 = l(at(1, 0, 0), at(1, 0, 1), f.z);
-        let c11 = l(at(1, 1, 0), at(1, 1, 1), f.z);
-        Some(l(l(c00, c01, f.y), l(c10, c11, f.y), f.x))
+        let c00 = l(v[0], v[1], f.z);
+        let c01 = l(v[2], v[3], f.z);
+        let c10 = l(v[4], v[5], f.z);
+        let c11 = l(v[6], v[7], f.z);
+        let phi = l(l(c00, c01, f.y), l(c10, c11, f.y), f.x);
+        let inv = 1.0 / self.spec.spacing;
+        let gx = l(c10, c11, f.y) - l(c00, c01, f.y);
+        let gy = l(c01 - c00, c11 - c10, f.x);
+        let (d00, d01, d10, d11) = (v[1] - v[0], v[3] - v[2], v[5] - v[4], v[7] - v[6]);
+        let gz = l(l(d00, d01, f.y), l(d10, d11, f.y), f.x);
+        Some((phi, Vec3::new(gx, gy, gz) * inv))
     }
 
     /// The samples `lo ..= hi` (inclusive, clamped to the grid) as a dense C-order array, with
