@@ -53,6 +53,10 @@ pub struct Args {
     /// Samples along x of A's grid (for --slice, --arrows, --color sdf|contact).
     #[arg(long, default_value_t = 64)]
     samples_x: u32,
+    /// A's grid sparse, exact within this many samples of the surface (as `sdf --narrow-band`;
+    /// at least 2): --samples-x then up to 2048.
+    #[arg(long)]
+    narrow_band: Option<f32>,
     /// Turn about the vertical axis, degrees.
     #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     yaw: f32,
@@ -78,8 +82,14 @@ pub fn run(a: Args) -> Result<()> {
         bail!("--yaw and --pitch must be finite");
     }
     let placement = a.place.placement()?;
-    if !(16..=512).contains(&a.samples_x) {
-        bail!("--samples-x must be between 16 and 512 for a picture, got {}", a.samples_x);
+    if let Some(k) = a.narrow_band
+        && !(k.is_finite() && k >= 2.0)
+    {
+        bail!("--narrow-band: the band's half-width must be at least 2 samples, got {k}");
+    }
+    let most = if a.narrow_band.is_some() { 2048 } else { 512 };
+    if !(16..=most).contains(&a.samples_x) {
+        bail!("--samples-x must be between 16 and {most} for a picture, got {}", a.samples_x);
     }
     let needs_b = a.arrows || matches!(a.color, Color::Sdf | Color::Contact);
     if needs_b && a.mesh_b.is_none() {
@@ -106,6 +116,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut scene = Scene::new(mesh_a.clone(), b_or_dot);
     scene.placement = placement;
     scene.samples_x = a.samples_x;
+    scene.narrow_band = a.narrow_band;
     scene.method = Method::Both;
     scene.slice = a.slice;
     scene.show_vff = a.slice.is_some();
@@ -129,9 +140,8 @@ pub fn run(a: Args) -> Result<()> {
     if a.color == Color::Sdf
         && let Some(built) = &scene.built
     {
-        let g = built.sdf.grid();
         let world = scene.b_world();
-        let phis: Vec<f32> = world.iter().map(|p| g.trilinear(*p).unwrap_or(f32::INFINITY)).collect();
+        let phis: Vec<f32> = world.iter().map(|p| built.sdf.sample(*p).unwrap_or(f32::INFINITY)).collect();
         let (max_out, max_in) = phis
             .iter()
             .filter(|x| x.is_finite())
@@ -152,7 +162,7 @@ pub fn run(a: Args) -> Result<()> {
     });
     let slice_gpu = match (a.slice, &scene.built) {
         (Some(at), Some(built)) => {
-            let (v, t) = slice_plane(built.sdf.grid(), at);
+            let (v, t) = built.sdf.with_slice(at, |g| slice_plane(g, at));
             Some(r.upload(&v, &t, MeshStyle { unlit: true, ..Default::default() }))
         }
         _ => None,

@@ -133,7 +133,7 @@ impl Viewport {
             (Some(at), Some(b)) => {
                 let key = SliceKey::new(b, at, false);
                 if self.slice_gpu.as_ref().is_none_or(|(k, _)| *k != key) {
-                    let (v, t) = slice_plane(b.sdf.grid(), at);
+                    let (v, t) = b.sdf.with_slice(at, |g| slice_plane(g, at));
                     self.slice_gpu =
                         Some((key, renderer.upload(&v, &t, MeshStyle { unlit: true, ..Default::default() })));
                 }

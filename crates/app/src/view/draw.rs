@@ -75,7 +75,7 @@ pub fn overlay(scene: &Scene, arrow_scale: f32, show_forces: bool, show_total: b
         }
     }
     if let (Some(at), true, Some(b)) = (scene.slice, scene.show_vff, &scene.built) {
-        arrows.extend(vff_arrows(b.sdf.grid(), at));
+        arrows.extend(b.sdf.with_slice(at, |g| vff_arrows(g, at)));
     }
     if let Some(r) = scene.pair.as_ref().filter(|_| scene.show_distance) {
         pair_overlay(r, diag, &mut lines, &mut arrows);

@@ -9,7 +9,6 @@ use geometry::collide::mesh::MeshContact;
 use geometry::collide::pair::PairReport;
 use geometry::collide::placement::SimilarityTransform;
 use geometry::collide::sdf::SdfContact;
-use geometry::grid::Interp;
 use geometry::smooth::taubin::{Mode, Smoother};
 use geometry::{Adjacency, GridSpec, Mesh, Placement};
 use glam::Vec3;
@@ -82,6 +81,8 @@ pub struct Scene {
     pub k: f32,
     /// Samples along x of A's grid.
     pub samples_x: u32,
+    /// A sparse grid exact within this many samples of the surface, instead of a dense one.
+    pub narrow_band: Option<f32>,
     /// Smoothing settings.
     pub smoothing: Smoothing,
     /// Smoothing steps taken since the last reset.
@@ -147,6 +148,7 @@ impl Scene {
             method: Method::Sdf,
             k: 1.0,
             samples_x: 64,
+            narrow_band: None,
             smoothing: Smoothing::default(),
             iterations: 0,
             delta_quantile: None,
@@ -180,14 +182,18 @@ impl Scene {
     /// Starts building A's structures for the current A in a background thread (a build already
     /// running finishes first and is then superseded).
     pub fn rebuild(&mut self) {
-        let (a, b, version, samples_x) = (self.a.clone(), self.b.clone(), self.version, self.samples_x);
+        let (a, b, version, grid) = (self.a.clone(), self.b.clone(), self.version, (self.samples_x, self.narrow_band));
         let (tx, rx) = channel();
         let gpu = self.gpu.clone();
         let done = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
-        let rows = GridSpec::for_bounds(&a.bounds(), samples_x, None).map_or(1, |g| (g.dims.x * g.dims.y) as usize);
+        let rows = match grid {
+            // The sparse bake counts its bricks in thousandths.
+            (_, Some(_)) => 1000,
+            (n, None) => GridSpec::for_bounds(&a.bounds(), n, None).map_or(1, |g| (g.dims.x * g.dims.y) as usize),
+        };
         self.progress = (done.clone(), rows);
         std::thread::spawn(move || {
-            if let Some(built) = Built::build(&a, &b, version, samples_x, gpu.as_ref(), &done) {
+            if let Some(built) = Built::build(&a, &b, version, grid, gpu.as_ref(), &done) {
                 let _ = tx.send(built);
             }
         });
@@ -351,7 +357,7 @@ impl Scene {
         }
         if self.method != Method::Mesh {
             let t = Instant::now();
-            b.sdf.query(&self.placement, Interp::Trilinear, self.k, &mut self.sdf_contact);
+            b.sdf.query(&self.placement, self.k, &mut self.sdf_contact);
             self.timings.sdf = t.elapsed().as_secs_f64() * 1e3;
         } else {
             self.sdf_contact = SdfContact::default();
@@ -393,6 +399,45 @@ mod tests {
         s.rebuild();
         s.wait_rebuild();
         s
+    }
+
+    #[test]
+    fn a_sparse_grid_finds_the_dense_grids_contacts_and_slices() {
+        let a = crate::view::builtin::builtin("armadillo").unwrap();
+        let b = crate::view::builtin::builtin("sphere").unwrap();
+        let place = |s: &mut Scene| {
+            s.method = Method::Sdf;
+            s.placement.translation = s.a.bounds().centre() - s.b.bounds().centre();
+            s.placement.scale = 0.3 * s.a.bounds().diagonal() / s.b.bounds().diagonal();
+        };
+        let mut dense = Scene::new(a.clone(), b.clone());
+        dense.samples_x = 48;
+        dense.rebuild();
+        dense.wait_rebuild();
+        place(&mut dense);
+        dense.query();
+        let mut sparse = Scene::new(a, b);
+        sparse.samples_x = 48;
+        sparse.narrow_band = Some(3.0);
+        sparse.rebuild();
+        sparse.wait_rebuild();
+        place(&mut sparse);
+        sparse.query();
+        assert!(!dense.sdf_contact.b_in_a.is_empty());
+        assert_eq!(sparse.sdf_contact.b_in_a, dense.sdf_contact.b_in_a);
+        let built = sparse.built.as_ref().unwrap();
+        assert!(built.sdf.describe().contains("bricks stored"));
+        let at = crate::slice::SliceAt { axis: 2, t: 0.5 };
+        let (dims, inside) = built.sdf.with_slice(at, |g| (g.spec.dims, g.values.iter().filter(|v| **v < 0.0).count()));
+        assert_eq!(dims.z, 1);
+        let want = dense.built.as_ref().unwrap().sdf.with_slice(at, |g| {
+            let layer = ((g.spec.dims.z - 1) as f32 * 0.5).round() as u32;
+            (0..g.spec.dims.x)
+                .flat_map(|i| (0..g.spec.dims.y).map(move |j| (i, j)))
+                .filter(|&(i, j)| g.values[g.spec.index(i, j, layer)] < 0.0)
+                .count()
+        });
+        assert_eq!(inside, want, "the same inside samples in the slice");
     }
 
     #[test]

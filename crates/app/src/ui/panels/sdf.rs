@@ -35,16 +35,30 @@ impl Panel for SdfPanel {
 
     fn ui(&mut self, ui: &mut egui::Ui, shared: &mut Shared<'_>) {
         let scene = &mut *shared.scene;
-        let mut n = scene.samples_x;
-        let r = ui.add(egui::Slider::new(&mut n, 16..=256).text("samples along x"));
+        let mut sparse = scene.narrow_band.is_some();
+        let most = if sparse { 1024 } else { 256 };
+        let mut n = scene.samples_x.min(most);
+        let r = ui.add(egui::Slider::new(&mut n, 16..=most).text("samples along x"));
         if r.drag_stopped() || (r.changed() && !r.dragged()) {
             scene.samples_x = n;
+            scene.grid_changed();
+        }
+        if ui
+            .checkbox(&mut sparse, "narrow band (sparse, exact within 3 samples)")
+            .on_hover_text("A sparse grid: up to 1024 samples along x; the force follows φ's gradient")
+            .changed()
+        {
+            scene.narrow_band = sparse.then_some(3.0);
+            scene.samples_x = scene.samples_x.min(if sparse { 1024 } else { 256 });
             scene.grid_changed();
         }
         let mut on_gpu = scene.gpu.is_some();
         if ui.add_enabled(shared.gpu.is_some(), egui::Checkbox::new(&mut on_gpu, "bake on the GPU")).changed() {
             scene.gpu = shared.gpu.filter(|_| on_gpu).cloned();
             scene.grid_changed();
+        }
+        if let Some(b) = &scene.built {
+            ui.label(b.sdf.describe());
         }
         if scene.rebuilding() {
             let (done, rows) = &scene.progress;
@@ -67,7 +81,7 @@ impl Panel for SdfPanel {
         let (Some(at), Some(b)) = (scene.slice, &scene.built) else { return };
         let key = SliceKey::new(b, at, scene.show_vff);
         if self.picture.as_ref().is_none_or(|(k, _)| *k != key) {
-            let img = render_slice(b.sdf.grid(), at, 256);
+            let img = b.sdf.with_slice(at, |g| render_slice(g, at, 256));
             let (w, h) = img.dimensions();
             let rgba: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
             let color = egui::ColorImage::from_rgba_unmultiplied([w as usize, h as usize], &rgba);

@@ -237,6 +237,45 @@ impl SparseGrid {
         (dims, out)
     }
 
+    /// The layer `index` across `axis` (0 x, 1 y, 2 z) as a dense grid one sample thick, every
+    /// `stride`-th sample along the other two axes, with the VFF from φ's gradient (its unit
+    /// vector at inside samples, 0 elsewhere): what a slice view draws of a grid too large to
+    /// hold densely.
+    pub fn layer(&self, axis: usize, index: u32, stride: u32) -> crate::SdfGrid {
+        let stride = stride.max(1);
+        let d = self.spec.dims.to_array();
+        let index = index.min(d[axis] - 1);
+        let mut dims = d.map(|n| (n - 1) / stride + 1);
+        dims[axis] = 1;
+        let mut o = [0u32; 3];
+        o[axis] = index;
+        let spec = GridSpec {
+            origin: self.spec.point(o[0], o[1], o[2]),
+            spacing: self.spec.spacing * stride as f32,
+            dims: UVec3::from_array(dims),
+        };
+        let n = dims.iter().map(|&v| v as usize).product();
+        let (mut values, mut vff) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for i in 0..dims[0] {
+            for j in 0..dims[1] {
+                for k in 0..dims[2] {
+                    let mut c = [i * stride, j * stride, k * stride];
+                    c[axis] = index;
+                    let v = self.value(c[0], c[1], c[2]);
+                    values.push(v);
+                    let p = self.spec.point(c[0], c[1], c[2]);
+                    let g = if v < 0.0 {
+                        self.sample_gradient(p).map_or(Vec3::ZERO, |(_, g)| g.normalize_or_zero())
+                    } else {
+                        Vec3::ZERO
+                    };
+                    vff.push(g);
+                }
+            }
+        }
+        crate::SdfGrid { spec, values, vff: Some(vff) }
+    }
+
     /// Bytes the grid holds in memory (and about what its `.npz` takes).
     pub fn bytes(&self) -> usize {
         self.values.len() * 4 + self.coords.len() * 20 + self.tile_sign.len()
