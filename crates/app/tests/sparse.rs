@@ -88,6 +88,37 @@ fn the_npz_is_the_library_bake_in_spec_layout() {
 }
 
 #[test]
+fn a_slice_picture_of_a_sparse_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("s.png");
+    let a = asset("armadillo.off");
+    ok_json(&[
+        "sdf",
+        s(&a),
+        "--samples-x",
+        "96",
+        "--narrow-band",
+        "3",
+        "-o",
+        s(&dir.path().join("s.npz")),
+        "--slice",
+        "z=0.5",
+        "--png",
+        s(&png),
+        "--json",
+    ]);
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert!(img.width().max(img.height()) >= 256);
+    // Inside (red) and outside (blue) both show.
+    let (mut red, mut blue) = (0, 0);
+    for p in img.pixels() {
+        red += usize::from(p[0] > 150 && p[2] < 100);
+        blue += usize::from(p[2] > 150 && p[0] < 100);
+    }
+    assert!(red > 1000 && blue > 1000, "red {red} blue {blue}");
+}
+
+#[test]
 fn mesh_out_is_the_dense_grids() {
     let dir = tempfile::tempdir().unwrap();
     let a = asset("spot.ply");
@@ -162,10 +193,11 @@ fn refusals_name_the_flag_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let cube = asset("cube.off");
     let o = dir.path().join("g.npz");
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["--narrow-band", "0.5"], "--narrow-band"),
         (&["--narrow-band", "3", "--brick", "1"], "--brick"),
         (&["--narrow-band", "3", "--vff", "v.npy"], "--vff"),
+        (&["--narrow-band", "3", "--slice", "z=0.5"], "--png"),
         (&["--narrow-band", "3", "--method", "nearest-vertex"], "nearest-vertex"),
         (&["--narrow-band", "3", "--samples-x", "100000"], "--max-memory"),
         (&["--narrow-band", "3", "--samples-x", "256", "--max-memory", "64K"], "limit is"),

@@ -259,8 +259,14 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     if !(2..=32).contains(&a.brick) {
         bail!("--brick: a brick's edge must be 2 to 32 samples, got {}", a.brick);
     }
-    if a.points.is_some() || a.vff.is_some() || a.slice.is_some() || a.png.is_some() {
-        bail!("--narrow-band makes a sparse grid; --points, --vff, --slice and --png are for dense grids");
+    if a.points.is_some() || a.vff.is_some() {
+        bail!("--narrow-band makes a sparse grid; --points and --vff are for dense grids");
+    }
+    if a.png.is_some() != a.slice.is_some() {
+        bail!("--slice and --png go together");
+    }
+    if let Some(p) = &a.png {
+        check_extension(p, &["png"], "--png")?;
     }
     if a.method != DistanceMethod::Exact {
         bail!("--narrow-band takes exact distances only (no --method {})", a.method);
@@ -315,6 +321,17 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     grid.write_npz(tmp.path())?;
     tmp.persist(&a.output)?;
     let t_write = ms_since(t);
+    if let (Some(at), Some(png)) = (a.slice, &a.png) {
+        // The layer as a dense grid, every few samples past 1024 a side.
+        let d = spec.dims.to_array();
+        let layer = ((d[at.axis] - 1) as f32 * at.t).round() as u32;
+        let side = (0..3).filter(|&k| k != at.axis).map(|k| d[k]).max().unwrap_or(1);
+        let slab = grid.layer(at.axis, layer, side.div_ceil(1024));
+        let img = render_slice(&slab, SliceAt { axis: at.axis, t: 0.0 }, 512);
+        let mut bytes = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+        write_output(png, &bytes)?;
+    }
     let mut surface = None;
     if let Some(out) = &a.mesh_out {
         let t = Instant::now();
