@@ -1,4 +1,4 @@
-//! GPU against CPU for the three operations and SIREN training, labelled with the adapter's name. On lavapipe the
+//! GPU against CPU for the three operations, per-point records, sparse grids and SIREN training, labelled with the adapter's name. On lavapipe the
 //! figures only show that it runs and how it scales; on a real GPU they are the targets' figures.
 
 use compute::GpuContext;
@@ -65,6 +65,23 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(format!("gpu/{n}"), |b| b.iter(|| baker.records(&md, &pts, &mut recs).unwrap()));
         g.bench_function(format!("cpu/{n}"), |b| b.iter(|| md.records(&pts, &mut recs)));
+    }
+    g.finish();
+
+    // Narrow-band sparse grids (`sdf --narrow-band 3`): the stored bricks' samples on the GPU
+    // against the CPU, the plan (on the CPU in both) made once. 512, and 1024 and 2048 with the
+    // big settings.
+    let mut g = c.benchmark_group(format!("gpu/{adapter}/sparse_armadillo"));
+    g.sample_size(10);
+    let sparse_md = geometry::grid::sparse::bake::prepare(MeshDistance::new(&a, SignMethod::Parity));
+    let sizes: &[u32] = if big > 128 { &[512, 1024, 2048] } else { &[512] };
+    for &n in sizes {
+        use geometry::grid::sparse::bake::{fill_values, plan};
+        let spec = GridSpec::for_bounds(&a.bounds(), n, None).unwrap();
+        let p = plan(&sparse_md, spec, 8, 3.0 * spec.spacing);
+        g.throughput(Throughput::Elements(p.stored.len() as u64 * 512));
+        g.bench_function(format!("gpu/{n}"), |b| b.iter(|| black_box(baker.sparse_values(&p, &|_| {}).unwrap())));
+        g.bench_function(format!("cpu/{n}"), |b| b.iter(|| black_box(fill_values(&sparse_md, &p, &|_| {}))));
     }
     g.finish();
 

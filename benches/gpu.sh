@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The GPU section of the report: on a machine with a real GPU, the gpu criterion bench (the bake
-# at samples-x 64, 128 and 256, per-point records at 10^6 and 10^7 points, collision of 1M vertices, 20 Taubin iterations on 1M vertices,
+# at samples-x 64, 128 and 256, per-point records at 10^6 and 10^7 points, narrow-band sparse
+# grids' bricks at samples-x 512, 1024 and 2048, collision of 1M vertices, 20 Taubin iterations on 1M vertices,
 # SIREN training steps at widths 64/128/256, each beside the CPU on the same machine), then
 # benches/RESULTS-gpu.md with the card and driver named. A few minutes on an H100.
 # A software adapter (lavapipe) is refused unless ALLOW_SOFTWARE=1: its figures are no GPU's.
@@ -32,6 +33,8 @@ for n in (64, 128, 256):
     rows.append((f"bake armadillo, samples-x {n}", med("bake_armadillo", f"gpu_{n}"), med("bake_armadillo", f"cpu_{n}")))
 for n in (1_000_000, 10_000_000):
     rows.append((f"per-point records, armadillo, {n:,} points", med("query_armadillo", f"gpu_{n}"), med("query_armadillo", f"cpu_{n}")))
+for n in (512, 1024, 2048):
+    rows.append((f"sparse grid's bricks, armadillo, samples-x {n}, band 3", med("sparse_armadillo", f"gpu_{n}"), med("sparse_armadillo", f"cpu_{n}")))
 for st in ("Buffer", "Texture"):
     rows.append((f"SDF collision, 1M vertices ({st.lower()} grid)", med("collide_1M_vertices", f"gpu_{st}_totals"), med("collide_1M_vertices", "cpu")))
 rows.append(("20 Taubin iterations, 1M vertices", med("taubin_1M_vertices_x20", "gpu"), med("taubin_1M_vertices_x20", "cpu")))
