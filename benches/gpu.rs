@@ -73,12 +73,12 @@ fn bench(c: &mut Criterion) {
     // big settings.
     let mut g = c.benchmark_group(format!("gpu/{adapter}/sparse_armadillo"));
     g.sample_size(10);
-    let sparse_md = geometry::grid::sparse::bake::prepare(MeshDistance::new(&a, SignMethod::Parity));
     let sizes: &[u32] = if big > 128 { &[512, 1024, 2048] } else { &[512] };
     for &n in sizes {
-        use geometry::grid::sparse::bake::{fill_values, plan};
+        use geometry::grid::sparse::bake::{fill_values, plan, prepare};
         let spec = GridSpec::for_bounds(&a.bounds(), n, None).unwrap();
-        let p = plan(&sparse_md, spec, 8, 3.0 * spec.spacing);
+        let p = plan(&md, spec, 8, 3.0 * spec.spacing);
+        let sparse_md = prepare(MeshDistance::new(&a, SignMethod::Parity), &p);
         g.throughput(Throughput::Elements(p.stored.len() as u64 * 512));
         g.bench_function(format!("gpu/{n}"), |b| b.iter(|| black_box(baker.sparse_values(&p, &|_| {}).unwrap())));
         g.bench_function(format!("cpu/{n}"), |b| b.iter(|| black_box(fill_values(&sparse_md, &p, &|_| {}))));

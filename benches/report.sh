@@ -37,6 +37,17 @@ case " $* " in
     TORCH_ARGS=(--torch-venv "$TORCH_VENV")
     ;;
 esac
+# The sparse part's OpenVDB peer: Debian's bindings are built for the system Python.
+VDB_ARGS=()
+if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+  apt-get install -y -qq --no-install-recommends python3-openvdb python3-numpy python3-venv time >/dev/null
+fi
+if /usr/bin/python3 -c "import pyopenvdb" 2>/dev/null; then
+  VDB_VENV="${VDB_VENV:-target/vdb-venv}"
+  [ -x "$VDB_VENV/bin/python" ] || /usr/bin/python3 -m venv --system-site-packages "$VDB_VENV"
+  "$VDB_VENV/bin/pip" install -q --disable-pip-version-check ./crates/python
+  VDB_ARGS=(--vdb-python "$VDB_VENV/bin/python")
+fi
 cargo build --release -q -p levelsets --bin levelsets
 cargo bench -q -p levelsets-bench --no-run 2>/dev/null
-"$VENV/bin/python" benches/report.py --dragon "$PWD/$DRAGON/models" "${TORCH_ARGS[@]}" "$@"
+"$VENV/bin/python" benches/report.py --dragon "$PWD/$DRAGON/models" "${TORCH_ARGS[@]}" "${VDB_ARGS[@]}" "$@"

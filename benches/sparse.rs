@@ -15,16 +15,19 @@ use std::hint::black_box;
 fn bench(c: &mut Criterion) {
     for name in ["armadillo.off", "teapot_open.obj"] {
         let m = asset(name);
-        let md = prepare(MeshDistance::new(&m, SignMethod::Auto));
+        let md = MeshDistance::new(&m, SignMethod::Auto);
         let mut g = c.benchmark_group(format!("sparse/{name}"));
         for n in [256, 512] {
             let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
             let band = 3.0 * spec.spacing;
             let p = plan(&md, spec, 8, band);
+            // As the CLI fills it on the CPU (with the occupancy grid from enough bricks).
+            let md = prepare(MeshDistance::new(&m, SignMethod::Auto), &p);
             g.throughput(Throughput::Elements(p.stored.len() as u64 * 512));
             g.bench_function(format!("plan/{n}"), |b| b.iter(|| black_box(plan(&md, spec, 8, band))));
             g.bench_function(format!("fill/{n}"), |b| b.iter(|| black_box(fill_values(&md, &p, &|_| {}))));
         }
+        let md = MeshDistance::new(&m, SignMethod::Auto);
         let spec = GridSpec::for_bounds(&m.bounds(), 256, None).unwrap();
         g.throughput(Throughput::Elements(spec.len().unwrap() as u64));
         g.bench_function("dense/256", |b| b.iter(|| black_box(bake(&md, spec, false, &|_| {}))));

@@ -81,8 +81,9 @@ def exactness(mesh, sparse, vdb_grid, n, rng):
     verts, faces = mesh.vertices.astype(np.float64), mesh.faces
     a, bb, c = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
     want = np.empty(len(p))
-    for i in range(0, len(p), 16):
-        want[i : i + 16] = point_triangle_distance(p[i : i + 16], a, bb, c).min(1)
+    step = max(1, 2_000_000 // len(faces))
+    for i in range(0, len(p), step):
+        want[i : i + step] = point_triangle_distance(p[i : i + step], a, bb, c).min(1)
     diag = float(np.linalg.norm(verts.max(0) - verts.min(0)))
     acc = vdb_grid.getConstAccessor()
     theirs = np.array([acc.getValue(tuple(int(x) for x in q)) for q in ijk])

@@ -3,7 +3,7 @@
 
 use geometry::grid::bake::bake;
 use geometry::grid::sparse::SparseGrid;
-use geometry::grid::sparse::bake::{bake_sparse, prepare};
+use geometry::grid::sparse::bake::{fill, plan, prepare};
 use geometry::io::{read_mesh, read_npz};
 use geometry::sign::SignMethod;
 use geometry::{GridSpec, MeshDistance};
@@ -49,9 +49,11 @@ fn the_npz_is_the_library_bake_in_spec_layout() {
             "cpu",
         ]);
         let mesh = read_mesh(&path).unwrap();
-        let md = prepare(MeshDistance::new(&mesh, SignMethod::Auto));
+        let md = MeshDistance::new(&mesh, SignMethod::Auto);
         let spec = GridSpec::for_bounds(&mesh.bounds(), 60, None).unwrap();
-        let want = bake_sparse(&md, spec, 8, 2.5, &|_| {});
+        let p = plan(&md, spec, 8, 2.5 * spec.spacing);
+        let md = prepare(md, &p);
+        let want = fill(&md, p, &|_| {});
         let got = SparseGrid::read_npz(&out).unwrap();
         assert_eq!(got, want, "{name}");
         assert_eq!(v["bricks_stored"], want.stored());

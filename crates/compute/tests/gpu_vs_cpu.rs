@@ -55,9 +55,10 @@ fn sparse_bricks_match_the_cpu() {
     let Some(ctx) = gpu() else { return };
     for (name, n) in [("armadillo.off", 64), ("teapot_open.obj", 48), ("bunny_scan_res4_open.ply", 40)] {
         let m = load(name);
-        let md = prepare(MeshDistance::new(&m, SignMethod::Auto));
+        let md = MeshDistance::new(&m, SignMethod::Auto);
         let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
         let p = plan(&md, spec, 8, 3.0 * spec.spacing);
+        let md = prepare(md, &p);
         let cpu = fill_values(&md, &p, &|_| {});
         let gpu = GpuBaker::new(&ctx, &md).unwrap().sparse_values(&p, &|_| {}).unwrap();
         assert_eq!(cpu.len(), gpu.len());

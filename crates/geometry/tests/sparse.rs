@@ -272,3 +272,39 @@ fn the_sparse_collider_finds_the_dense_ones_contacts() {
     // The gradient's direction is the VFF's, up to interpolation.
     assert!(cos_sum / hits as f32 > 0.97, "mean cosine {}", cos_sum / hits as f32);
 }
+
+#[test]
+fn the_walk_decides_with_a_margin_only_where_w_misses_a_half_by_it() {
+    use geometry::sign::walk::Walk;
+    use geometry::sign::winding::winding_number_brute;
+    let mesh = load("teapot_open.obj");
+    let md = MeshDistance::new(&mesh, SignMethod::Winding);
+    let wm = md.walk_mesh().unwrap();
+    let b = mesh.bounds();
+    let mut walk = Walk::new(0.05 * b.diagonal(), b.diagonal());
+    let mut rng = Rng::new(3);
+    let (mut decided, mut refused) = (0, 0);
+    // Points along a path (each near the last, as the plan visits nodes), margins up to 0.4.
+    let mut p = b.centre();
+    for k in 0..3000 {
+        p = (p + (rng.in_box(Vec3::splat(-1.0), Vec3::ONE) * 0.02 * b.diagonal())).clamp(b.min, b.max);
+        let d = md.closest(p).distance;
+        if d <= 0.0 {
+            continue;
+        }
+        let margin = 0.4 * (k % 5) as f64 / 4.0;
+        let w = winding_number_brute(&mesh, p);
+        match walk.inside_by(wm, p.into(), d, margin) {
+            Some(inside) => {
+                decided += 1;
+                assert_eq!(inside, w > 0.5, "{p}: w {w}");
+                assert!((w - 0.5).abs() > margin - 1e-6, "{p}: w {w} within {margin} of ½ but decided");
+            }
+            None => {
+                refused += 1;
+                assert!(margin > 0.0, "{p}: no margin, yet undecided");
+            }
+        }
+    }
+    assert!(decided > 1000 && refused > 0, "{decided} decided, {refused} refused");
+}

@@ -138,9 +138,9 @@ impl PySdfCollider {
                 }
                 check_memory(plan_bytes(&spec, geometry::grid::sparse::BRICK), max_memory, "A's brick signs")?;
                 let (md, p) = py.detach(|| {
-                    let md = prepare(MeshDistance::new(ma, sign));
+                    let md = MeshDistance::new(ma, sign);
                     let p = plan(&md, spec, geometry::grid::sparse::BRICK, k * spec.spacing);
-                    (md, p)
+                    (prepare(md, &p), p)
                 });
                 check_memory(p.bytes_needed(), max_memory, "A's stored bricks")?;
                 Grid::Sparse(Box::new(py.detach(|| {

@@ -194,9 +194,9 @@ pub fn sparse_sdf(
     let spec = grid_spec(m, samples_x, padding)?;
     check_memory(plan_bytes(&spec, brick), max_memory, "the brick signs")?;
     let (md, p) = py.detach(|| {
-        let md = prepare(MeshDistance::new(m, sign));
+        let md = MeshDistance::new(m, sign);
         let p = plan(&md, spec, brick, narrow_band * spec.spacing);
-        (md, p)
+        (prepare(md, &p), p)
     });
     check_memory(p.bytes_needed(), max_memory, "the stored bricks")?;
     let g = py.detach(|| fill(&md, p, &|_| {}));

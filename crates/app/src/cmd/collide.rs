@@ -249,9 +249,13 @@ fn sparse_sdf(
     let tb = Instant::now();
     let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
     let topo = geometry::EdgeCounts::of(mesh_a);
-    let md = prepare(MeshDistance::with_edge_counts(mesh_a, a.sign, &topo));
+    let md = MeshDistance::with_edge_counts(mesh_a, a.sign, &topo);
     let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let p = plan(&md, spec, geometry::grid::sparse::BRICK, k * spec.spacing);
+    let md = match choice {
+        crate::backend::Choice::Cpu => prepare(md, &p),
+        _ => md,
+    };
     crate::memory::check_bytes(
         &format!("A's sparse grid ({} bricks stored)", p.stored.len()),
         p.bytes_needed(),

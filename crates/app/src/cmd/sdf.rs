@@ -280,7 +280,7 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     let t0 = Instant::now();
     let topo = EdgeCounts::of(&mesh);
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
-    let md = geometry::grid::sparse::bake::prepare(MeshDistance::with_edge_counts(&mesh, a.sign, &topo));
+    let md = MeshDistance::with_edge_counts(&mesh, a.sign, &topo);
     say_sign(&md, a.sign, a.common.quiet);
     let t_build = ms_since(t0);
     let choice = crate::backend::choose(a.backend, a.common.quiet)?;
@@ -294,6 +294,10 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
         p.bytes_needed() + plan_bytes(&spec, a.brick),
         a.max_memory.as_deref(),
     )?;
+    let md = match choice {
+        crate::backend::Choice::Cpu => geometry::grid::sparse::bake::prepare(md, &p),
+        _ => md,
+    };
     let pb = progress(stored as u64, a.common.quiet, "sdf");
     let tick = |n: usize| {
         if n.is_multiple_of(256) {

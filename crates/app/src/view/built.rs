@@ -129,8 +129,8 @@ impl Built {
         let sdf = match narrow_band {
             Some(k) => {
                 use geometry::grid::sparse::bake::{fill_values, plan, prepare};
-                let md = prepare(md);
                 let p = plan(&md, spec, geometry::grid::sparse::BRICK, k * spec.spacing);
+                let md = if gpu.is_some() { md } else { prepare(md, &p) };
                 let n = p.stored.len().max(1);
                 let tick = |k: usize| done.store(k * 1000 / n, Ordering::Relaxed);
                 let on_gpu =

@@ -108,15 +108,33 @@ impl Walk {
         if d == 0.0 {
             return false;
         }
+        // With no margin every point is decided.
+        self.decide(mesh, p, d, 0.0).unwrap_or(false)
+    }
+
+    /// Whether w(p) > ½, decided only where w's interval misses ½ by more than `margin` (else
+    /// `None`); `d` is a lower bound on p's distance to the surface (> 0). What a ball about p
+    /// of a radius over which w changes by at most `margin` needs to take p's sign whole.
+    pub fn inside_by(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64) -> Option<bool> {
+        if d <= 0.0 || margin.is_nan() || margin >= 0.5 {
+            return None;
+        }
+        self.decide(mesh, p, d, margin)
+    }
+
+    /// [`Walk::inside`] and [`Walk::inside_by`]: carried from a reference where one is near,
+    /// else evaluated afresh.
+    fn decide(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64) -> Option<bool> {
         if d > self.near
             && let Some(r) = self.nearest(p)
-            && let Some(next) = self.carry(mesh, &r, p, d)
+            && let Some(next) = self.carry(mesh, &r, p, d, margin)
         {
             self.keep(next);
-            return next.n as f64 - next.wc.w > 0.5;
+            return Some(next.n as f64 - next.wc.w > 0.5);
         }
         self.evaluated += 1;
-        let ws = mesh.tree.certified_at(mesh.bvh, p.into(), Goal::decide(0.5).and_within(FRESH_ERR));
+        let goal = Goal::decide(0.5).with_margin(margin).and_within(FRESH_ERR);
+        let ws = mesh.tree.certified_at(mesh.bvh, p.into(), goal);
         let wc = match mesh.cap {
             Some(cap) => cap.winding(p, Goal::within(FRESH_ERR)),
             None => Winding { w: 0.0, err: 0.0 },
@@ -125,7 +143,7 @@ impl Walk {
             self.kept = KEEP_EVERY - 1;
             self.keep(Reference { p, d, n: (ws.w + wc.w).round() as i32, wc });
         }
-        ws.inside()
+        (margin == 0.0 || goal.reached(ws)).then(|| ws.inside())
     }
 
     /// The hashed slot of the cell holding `p`.
@@ -189,8 +207,9 @@ impl Walk {
         }
     }
 
-    /// n and w_C at `p` from reference `r`, when they decide p.
-    fn carry(&mut self, mesh: WalkMesh, r: &Reference, p: Vec3A, d: f32) -> Option<Reference> {
+    /// n and w_C at `p` from reference `r`, when they decide p with w_S's interval missing ½ by
+    /// more than `margin`.
+    fn carry(&mut self, mesh: WalkMesh, r: &Reference, p: Vec3A, d: f32, margin: f64) -> Option<Reference> {
         let step = (p - r.p).length();
         // The margin covers the rounding of the step's length and of the distances.
         let free = step * (1.0 + 1e-5) < r.d.max(d) * (1.0 - 1e-5);
@@ -199,6 +218,7 @@ impl Walk {
             n += winding_jump(mesh.bvh, r.p.into(), p.into());
         }
         let Some(cap) = mesh.cap else {
+            // w_S = n exactly: it misses ½ by ½.
             self.carried += 1;
             return Some(Reference { p, d, n, wc: Winding { w: 0.0, err: 0.0 } });
         };
@@ -208,12 +228,12 @@ impl Walk {
         let t = n as f64 - 0.5;
         // Far from the cap, its area alone bounds w_C.
         let far = cap.far_bound(p);
-        if far.misses(t) {
+        if (far.w - t).abs() > far.err + margin {
             self.carried += 1;
             return Some(Reference { p, d, n, wc: far });
         }
         let w = r.wc.w + jump as f64;
-        let room = (w - t).abs() - r.wc.err;
+        let room = (w - t).abs() - r.wc.err - margin;
         if room > 0.0
             && let Some(s) = self.slope(cap, r.p, p, step, room)
         {
@@ -222,7 +242,7 @@ impl Walk {
             return Some(Reference { p, d, n, wc });
         }
         self.cap_evaluated += 1;
-        let wc = cap.winding(p, Goal::decide(t).and_within(CAP_ERR));
-        wc.misses(t).then_some(Reference { p, d, n, wc })
+        let wc = cap.winding(p, Goal::decide(t).with_margin(margin).and_within(CAP_ERR));
+        ((wc.w - t).abs() > wc.err + margin).then_some(Reference { p, d, n, wc })
     }
 }

@@ -25,7 +25,6 @@ use crate::sign::SignMethod;
 use crate::sign::boundary::BoundaryTree;
 use crate::sign::parity::inside_by_parity;
 use crate::sign::walk::Walk;
-use crate::sign::winding::Goal;
 use glam::{UVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -106,10 +105,14 @@ impl Plan {
     }
 }
 
-/// `md` made ready for a sparse bake: with parity signs it gets its occupancy grid, whose cells
-/// answer the near-surface samples' signs locally rather than by rays (the same answers).
-pub fn prepare(md: MeshDistance) -> MeshDistance {
-    if md.sign == SignMethod::Parity { md.with_occupancy() } else { md }
+/// Stored bricks from which the occupancy grid's build pays for itself in the fill.
+const OCCUPANCY_FROM: usize = 8192;
+
+/// `md` made ready to fill `plan` on the CPU: with parity signs and enough bricks it gets its
+/// occupancy grid, whose cells answer the near-surface samples' signs locally rather than by
+/// rays (the same answers on a closed mesh, for a build whose cost does not depend on the grid).
+pub fn prepare(md: MeshDistance, plan: &Plan) -> MeshDistance {
+    if md.sign == SignMethod::Parity && plan.stored.len() >= OCCUPANCY_FROM { md.with_occupancy() } else { md }
 }
 
 /// Bytes [`plan`] needs before it can say how many bricks are stored: one sign a brick.
@@ -135,7 +138,9 @@ pub fn plan(md: &MeshDistance, spec: GridSpec, brick: u32, band: f32) -> Plan {
             let (ry, rz) = (roots.y as usize, roots.z as usize);
             let at = UVec3::new((r / (ry * rz)) as u32, ((r / rz) % ry) as u32, (r % rz) as u32) * ROOT;
             let (mut free, mut stored) = (Vec::new(), Vec::new());
-            ctx.classify(at, ROOT, &mut free, &mut stored);
+            // The winding walk carries w from node to node (the octree visits neighbours in turn).
+            let mut walk = Walk::new(2.0 * brick as f32 * spec.spacing, md.bounds.diagonal());
+            ctx.classify(at, ROOT, &mut free, &mut stored, &mut walk);
             (free, stored)
         })
         .collect();
@@ -186,19 +191,19 @@ impl Classify<'_> {
     /// Classifies the bricks `lo .. lo + side` (clipped to the grid): one region of one sign,
     /// or split in eight, down to bricks; a brick whose octants are all free of the band takes
     /// their sign, else it is stored with the octants that are.
-    fn classify(&self, lo: UVec3, side: u32, free: &mut Vec<Region>, stored: &mut Vec<StoredBrick>) {
+    fn classify(&self, lo: UVec3, side: u32, free: &mut Vec<Region>, stored: &mut Vec<StoredBrick>, walk: &mut Walk) {
         if lo.cmpge(self.tiles).any() {
             return;
         }
         let hi = (lo + UVec3::splat(side)).min(self.tiles);
         // The samples these bricks hold (padding takes the nearest sample's value).
         let last = self.spec.dims - UVec3::ONE;
-        if let Some(sign) = self.free_sign(lo * self.brick, (hi * self.brick - UVec3::ONE).min(last)) {
+        if let Some(sign) = self.free_sign(lo * self.brick, (hi * self.brick - UVec3::ONE).min(last), walk) {
             free.push(Region { lo, side, sign });
             return;
         }
         if side == 1 {
-            let oct = self.octants(lo);
+            let oct = self.octants(lo, walk);
             if oct[0] != 0 && oct[0] != FREE && oct.iter().all(|&s| s == oct[0]) {
                 free.push(Region { lo, side, sign: oct[0] });
             } else {
@@ -210,7 +215,7 @@ impl Classify<'_> {
         let half = side / 2;
         for o in 0..8u32 {
             let d = UVec3::new(o >> 2, (o >> 1) & 1, o & 1) * half;
-            self.classify(lo + d, half, free, stored);
+            self.classify(lo + d, half, free, stored, walk);
         }
     }
 
@@ -219,7 +224,7 @@ impl Classify<'_> {
     /// numbers [`FREE`] (its samples' signs are carried by the fill's walk, far cheaper than a
     /// certified w at the centre so near the surface); 0 otherwise (all 0 where the brick cannot
     /// be halved into whole packets).
-    fn octants(&self, c: UVec3) -> [i8; 8] {
+    fn octants(&self, c: UVec3, walk: &mut Walk) -> [i8; 8] {
         let half = self.brick / 2;
         if !self.brick.is_multiple_of(2) || !half.is_multiple_of(4) {
             return [0; 8];
@@ -232,7 +237,7 @@ impl Classify<'_> {
             match self.clear(s_lo, s_hi) {
                 None => 0,
                 Some(_) if self.md.sign == SignMethod::Winding => FREE,
-                Some((c, r)) => self.uniform_sign(c, r).unwrap_or(FREE),
+                Some((c, r)) => self.uniform_sign(c, r, walk).unwrap_or(FREE),
             }
         })
     }
@@ -250,17 +255,18 @@ impl Classify<'_> {
 
     /// The one sign of the samples `s_lo ..= s_hi` when none lies within the band and the sign
     /// is certain (see [`Classify::uniform_sign`]).
-    fn free_sign(&self, s_lo: UVec3, s_hi: UVec3) -> Option<i8> {
+    fn free_sign(&self, s_lo: UVec3, s_hi: UVec3, walk: &mut Walk) -> Option<i8> {
         let (c, r) = self.clear(s_lo, s_hi)?;
-        self.uniform_sign(c, r)
+        self.uniform_sign(c, r, walk)
     }
 
-    /// The sign every point within `r` of `c` has, the ball being free of the surface, or
-    /// `None` where the winding number could reach ½ in it.
-    fn uniform_sign(&self, c: Vec3, r: f32) -> Option<i8> {
+    /// The sign every point within `r` of `c` has, no surface lying within `r` + band of `c`,
+    /// or `None` where the winding number could reach ½ in that ball (w at `c` from the walk,
+    /// carried from a neighbouring node where it can be, with its certified interval).
+    fn uniform_sign(&self, c: Vec3, r: f32, walk: &mut Walk) -> Option<i8> {
         let md = self.md;
-        let inside = match (md.sign, md.winding_tree()) {
-            (SignMethod::Winding, Some(tree)) => {
+        let inside = match (md.sign, md.walk_mesh()) {
+            (SignMethod::Winding, Some(wm)) => {
                 let slope = match self.boundary {
                     Some(b) => {
                         let limit = 0.5 / r.max(f32::MIN_POSITIVE);
@@ -273,11 +279,8 @@ impl Classify<'_> {
                     None => 0.0,
                 };
                 let margin = (r as f64 * slope as f64) * (1.0 + 1e-6);
-                let w = tree.certified_at(&md.bvh, c, Goal::decide(0.5).with_margin(margin));
-                if !Goal::decide(0.5).with_margin(margin).reached(w) {
-                    return None;
-                }
-                w.w > 0.5
+                // No surface within r + band of c: a lower bound on its distance.
+                walk.inside_by(wm, c.into(), r + self.band, margin)?
             }
             _ => md.bounds.contains(c) && inside_by_parity(&md.bvh, c),
         };
