@@ -160,3 +160,35 @@ fn uid() -> u32 {
     #[cfg(not(unix))]
     0
 }
+
+/// The stored bricks of sparse plan `p` filled on `choice` (the GPU's bake shader, or the CPU's
+/// threads with `md` prepared for it), with a progress bar labelled `label`; with `auto`, a
+/// failure on the GPU runs the CPU. Returns the values, `md` (as prepared) and where they ran.
+pub fn fill_sparse(
+    md: geometry::MeshDistance,
+    p: &geometry::grid::sparse::bake::Plan,
+    choice: &Choice,
+    asked: Backend,
+    quiet: bool,
+    label: &'static str,
+) -> Result<(Vec<f32>, geometry::MeshDistance, String)> {
+    use geometry::grid::sparse::bake::{fill_values, prepare};
+    // The occupancy grid serves the CPU's fill only.
+    let md = if matches!(choice, Choice::Cpu) { prepare(md, p) } else { md };
+    let pb = crate::output::progress(p.stored.len() as u64, quiet, label);
+    let tick = |n: usize| {
+        if n.is_multiple_of(256) {
+            pb.set_position(n as u64);
+        }
+    };
+    let (values, name) = run_with_fallback(
+        choice,
+        asked,
+        quiet,
+        "the sparse bake",
+        |ctx| Ok(compute::bake::GpuBaker::new(ctx, &md)?.sparse_values(p, &tick)?),
+        || fill_values(&md, p, &tick),
+    )?;
+    pb.finish_and_clear();
+    Ok((values, md, name))
+}

@@ -245,37 +245,19 @@ fn sparse_sdf(
     mesh_b: &geometry::Mesh,
     placement: &geometry::Placement,
 ) -> Result<(geometry::collide::record::SdfRecord, ForceRecord, bool)> {
-    use geometry::grid::sparse::bake::{fill_values, plan, prepare};
+    use geometry::grid::sparse::bake::plan;
     let tb = Instant::now();
     let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
     let topo = geometry::EdgeCounts::of(mesh_a);
     let md = MeshDistance::with_edge_counts(mesh_a, a.sign, &topo);
     let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let p = plan(&md, spec, geometry::grid::sparse::BRICK, k * spec.spacing);
-    let md = match choice {
-        crate::backend::Choice::Cpu => prepare(md, &p),
-        _ => md,
-    };
     crate::memory::check_bytes(
         &format!("A's sparse grid ({} bricks stored)", p.stored.len()),
         p.bytes_needed(),
         a.max_memory.as_deref(),
     )?;
-    let pb = crate::output::progress(p.stored.len() as u64, a.common.quiet, "bake A");
-    let tick = |n: usize| {
-        if n.is_multiple_of(256) {
-            pb.set_position(n as u64);
-        }
-    };
-    let (values, _) = crate::backend::run_with_fallback(
-        &choice,
-        a.backend,
-        a.common.quiet,
-        "the sparse bake",
-        |ctx| Ok(compute::bake::GpuBaker::new(ctx, &md)?.sparse_values(&p, &tick)?),
-        || fill_values(&md, &p, &tick),
-    )?;
-    pb.finish_and_clear();
+    let (values, md, _) = crate::backend::fill_sparse(md, &p, &choice, a.backend, a.common.quiet, "bake A")?;
     let grid = std::sync::Arc::new(p.into_grid(values));
     let bake_ms = ms_since(tb);
     let mut sc = SparseSdfCollider::new(grid, std::sync::Arc::new(md), mesh_b);

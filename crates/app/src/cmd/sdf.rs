@@ -148,10 +148,7 @@ pub fn run(a: Args) -> Result<()> {
         write_output(v, &npy_f32_bytes(&flat, &[d.x as usize, d.y as usize, d.z as usize, 3]))?;
     }
     if let (Some(at), Some(png)) = (a.slice, &a.png) {
-        let img = render_slice(&grid, at, 512);
-        let mut bytes = Vec::new();
-        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
-        write_output(png, &bytes)?;
+        write_png(png, &render_slice(&grid, at, 512))?;
     }
     let mut surface = None;
     if let Some(out) = &a.mesh_out {
@@ -251,7 +248,7 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
 /// hold the band), checked against the memory limit, its bricks filled on the CPU or the GPU,
 /// and written as one `.npz`.
 fn run_sparse(a: &Args, k: f32) -> Result<()> {
-    use geometry::grid::sparse::bake::{fill_values, plan, plan_bytes};
+    use geometry::grid::sparse::bake::{plan, plan_bytes};
     check_extension(&a.output, &["npz"], "the sparse grid (--narrow-band)")?;
     if !(k.is_finite() && k >= 1.0) {
         bail!("--narrow-band: the band's half-width must be at least 1 sample, got {k}");
@@ -294,29 +291,8 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
         p.bytes_needed() + plan_bytes(&spec, a.brick),
         a.max_memory.as_deref(),
     )?;
-    let md = match choice {
-        crate::backend::Choice::Cpu => geometry::grid::sparse::bake::prepare(md, &p),
-        _ => md,
-    };
-    let pb = progress(stored as u64, a.common.quiet, "sdf");
-    let tick = |n: usize| {
-        if n.is_multiple_of(256) {
-            pb.set_position(n as u64);
-        }
-    };
-    let (values, backend_name) = crate::backend::run_with_fallback(
-        &choice,
-        a.backend,
-        a.common.quiet,
-        "the sparse bake",
-        |ctx| {
-            let baker = compute::bake::GpuBaker::new(ctx, &md)?;
-            Ok(baker.sparse_values(&p, &tick)?)
-        },
-        || fill_values(&md, &p, &tick),
-    )?;
+    let (values, md, backend_name) = crate::backend::fill_sparse(md, &p, &choice, a.backend, a.common.quiet, "sdf")?;
     let grid = p.into_grid(values);
-    pb.finish_and_clear();
     let total_ms = ms_since(t0);
     let (min, max) = grid.values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     let active = grid.values.iter().filter(|v| v.abs() < band).count();
@@ -331,10 +307,7 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
         let layer = ((d[at.axis] - 1) as f32 * at.t).round() as u32;
         let side = (0..3).filter(|&k| k != at.axis).map(|k| d[k]).max().unwrap_or(1);
         let slab = grid.layer(at.axis, layer, side.div_ceil(1024));
-        let img = render_slice(&slab, SliceAt { axis: at.axis, t: 0.0 }, 512);
-        let mut bytes = Vec::new();
-        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
-        write_output(png, &bytes)?;
+        write_png(png, &render_slice(&slab, SliceAt { axis: at.axis, t: 0.0 }, 512))?;
     }
     let mut surface = None;
     if let Some(out) = &a.mesh_out {
@@ -372,6 +345,13 @@ fn say_sign(md: &MeshDistance, asked: SignMethod, quiet: bool) {
         let why = if asked == SignMethod::Auto { format!(" (auto: {})", md.facts.reason()) } else { String::new() };
         eprintln!("sign: {}{why}", md.sign);
     }
+}
+
+/// Writes a picture as PNG (atomically).
+fn write_png(path: &Path, img: &image::RgbImage) -> Result<()> {
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+    write_output(path, &bytes)
 }
 
 /// Writes GRID.npy and GRID.json beside it.

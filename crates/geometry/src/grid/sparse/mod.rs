@@ -149,13 +149,7 @@ impl SparseGrid {
     /// the dense bake.
     pub fn sample(&self, p: Vec3) -> Option<f32> {
         let (c, f) = self.cell(p)?;
-        let v = self.corners(c.x, c.y, c.z);
-        let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let c00 = l(v[0], v[1], f.z);
-        let c01 = l(v[2], v[3], f.z);
-        let c10 = l(v[4], v[5], f.z);
-        let c11 = l(v[6], v[7], f.z);
-        Some(l(l(c00, c01, f.y), l(c10, c11, f.y), f.x))
+        Some(lerp7(&self.corners(c.x, c.y, c.z), f).0)
     }
 
     /// The eight corners of the cell at (i, j, k) (order 000, 001, …, 111 in (di, dj, dk)): one
@@ -204,12 +198,8 @@ impl SparseGrid {
     pub fn sample_gradient(&self, p: Vec3) -> Option<(f32, Vec3)> {
         let (c, f) = self.cell(p)?;
         let v = self.corners(c.x, c.y, c.z);
+        let (phi, [c00, c01, c10, c11]) = lerp7(&v, f);
         let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let c00 = l(v[0], v[1], f.z);
-        let c01 = l(v[2], v[3], f.z);
-        let c10 = l(v[4], v[5], f.z);
-        let c11 = l(v[6], v[7], f.z);
-        let phi = l(l(c00, c01, f.y), l(c10, c11, f.y), f.x);
         let inv = 1.0 / self.spec.spacing;
         let gx = l(c10, c11, f.y) - l(c00, c01, f.y);
         let gy = l(c01 - c00, c11 - c10, f.x);
@@ -280,6 +270,16 @@ impl SparseGrid {
     pub fn bytes(&self) -> usize {
         self.values.len() * 4 + self.coords.len() * 20 + self.tile_sign.len()
     }
+}
+
+/// The dense grid's trilinear rule ([`crate::grid::CellLookup::lerp`]'s seven lerps, z then y then
+/// x) over corners `v` (order 000, 001, …, 111 in (di, dj, dk)) at fractions `f`, with the four
+/// z-lerps it passed through.
+#[inline]
+fn lerp7(v: &[f32; 8], f: Vec3) -> (f32, [f32; 4]) {
+    let l = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    let c = [l(v[0], v[1], f.z), l(v[2], v[3], f.z), l(v[4], v[5], f.z), l(v[6], v[7], f.z)];
+    (l(l(c[0], c[1], f.y), l(c[2], c[3], f.y), f.x), c)
 }
 
 /// Bricks along each axis for `dims` samples: ⌈dims / brick⌉.
