@@ -161,6 +161,19 @@ impl Drop for TempFile {
     }
 }
 
+/// Refuses an output path before any work: one that names a folder, or lies in a folder that
+/// does not exist (the write would fail only at the end, after the work).
+pub fn check_writable(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        bail!("{}: is a folder (name the file to write)", path.display());
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        bail!("{}: no such folder {}", path.display(), parent.display());
+    }
+    Ok(())
+}
+
 /// Writes bytes atomically (temporary file, then rename). An interrupt while it writes removes
 /// the temporary file ([`on_interrupt`]).
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {

@@ -212,6 +212,22 @@ fn refusals_name_the_flag_and_write_nothing() {
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: no '{needle}' in {err}");
     }
+    // Outputs that cannot be written are refused before any work, naming them.
+    let missing = dir.path().join("no/such/g.npz");
+    let sub = dir.path().join("sub.npz");
+    std::fs::create_dir(&sub).unwrap();
+    for args in [
+        vec!["sdf", s(&cube), "-o", s(&missing), "--narrow-band", "3"],
+        vec!["sdf", s(&cube), "-o", s(&o), "--narrow-band", "3", "--mesh-out", "/no/such/folder/m.obj"],
+        vec!["sdf", s(&cube), "-o", s(&sub), "--narrow-band", "3"],
+    ] {
+        let out = run(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("no such folder") || err.contains("is a folder"), "{args:?}: {err}");
+        assert!(!err.contains("cannot write"), "{args:?} failed only at the write: {err}");
+    }
+    std::fs::remove_dir(&sub).unwrap();
     let npy = dir.path().join("g.npy");
     let out = run(&["sdf", s(&cube), "-o", s(&npy), "--narrow-band", "3"]);
     assert_eq!(out.status.code(), Some(1));

@@ -120,10 +120,7 @@ impl Target {
         if path.is_dir() {
             bail!("{}: is a folder (name the .npz file, or end the path in / for one .npy per field)", path.display());
         }
-        let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        if !parent.is_dir() {
-            bail!("{}: no such folder {}", path.display(), parent.display());
-        }
+        crate::output::check_writable(path)?;
         Ok(Target::Npz(path.to_path_buf()))
     }
 

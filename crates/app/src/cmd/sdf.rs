@@ -91,6 +91,10 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(m) = &a.mesh_out {
         check_extension(m, &["obj", "ply"], "--mesh-out")?;
     }
+    // Every output writable before any work: a late failure would leave the others behind.
+    for p in [Some(&a.output), a.vff.as_ref(), a.png.as_ref(), a.mesh_out.as_ref()].into_iter().flatten() {
+        crate::output::check_writable(p)?;
+    }
     if let Some(points) = &a.points {
         return run_points(&a, points);
     }
@@ -270,6 +274,10 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     }
     if let Some(m) = &a.mesh_out {
         check_extension(m, &["obj", "ply"], "--mesh-out")?;
+    }
+    // Every output writable before any work: a late failure would leave the others behind.
+    for p in [Some(&a.output), a.png.as_ref(), a.mesh_out.as_ref()].into_iter().flatten() {
+        crate::output::check_writable(p)?;
     }
     let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
