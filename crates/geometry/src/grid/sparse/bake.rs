@@ -6,8 +6,10 @@
 //! whole node, the centre's. With winding numbers w varies off an open surface, but within that
 //! ball by at most R times the bound on |∇w| from the boundary (Biot–Savart,
 //! [`BoundaryTree::slope`]): the node takes the centre's sign when the certified w(c) misses ½
-//! by more than that, and is split otherwise. Nodes near the surface are split down to single
-//! bricks, which are stored. The work grows with the surface, not the box.
+//! by more than that (w carried by the winding walk from node to node, [`Walk::inside_by`]), and
+//! is split otherwise. Nodes near the surface are split down to single bricks, which are stored,
+//! with their octants that hold no sample of the band marked. The work grows with the surface,
+//! not the box.
 //!
 //! Filling a stored brick is the dense bake's work on its samples: the exact distance by the
 //! packet search (bounded by the band: a sample with nothing within it holds ±band), then the
@@ -66,19 +68,13 @@ impl Plan {
     /// beyond the band whose sign is to be found, 0 one to bake.
     pub fn brick_points(&self, k: usize) -> Vec<(Vec3, i8)> {
         let (b, c, last) = (self.brick, self.coord(self.stored[k]), self.spec.dims - UVec3::ONE);
-        let half = (b / 2).max(1);
         let oct = &self.octants[k];
         let mut out = Vec::with_capacity((b as usize).pow(3));
         for x in 0..b {
             for y in 0..b {
                 for z in 0..b {
                     let s = (c * b + UVec3::new(x, y, z)).min(last);
-                    let code = if oct.iter().all(|&o| o == 0) {
-                        0
-                    } else {
-                        oct[(((x / half) << 2) | ((y / half) << 1) | (z / half)) as usize]
-                    };
-                    out.push((self.spec.point(s.x, s.y, s.z), code));
+                    out.push((self.spec.point(s.x, s.y, s.z), octant_code(oct, b, x, y, z)));
                 }
             }
         }
@@ -162,6 +158,17 @@ pub fn plan(md: &MeshDistance, spec: GridSpec, brick: u32, band: f32) -> Plan {
     stored.sort_unstable_by_key(|s| s.0);
     let (stored, octants) = stored.into_iter().unzip();
     Plan { spec, brick, band, tiles, tile_sign, stored, octants }
+}
+
+/// The code of the octant of a brick of edge `b` holding its sample (x, y, z) (octant index: bit 2
+/// along x, bit 1 y, bit 0 z); 0 for every sample of a brick planned without octants.
+#[inline]
+fn octant_code(octants: &[i8; 8], b: u32, x: u32, y: u32, z: u32) -> i8 {
+    if octants.iter().all(|&o| o == 0) {
+        return 0;
+    }
+    let half = b / 2;
+    octants[(((x / half) << 2) | ((y / half) << 1) | (z / half)) as usize]
 }
 
 /// An octant of a stored brick with no sample in the band whose sign the fill finds.
@@ -336,16 +343,9 @@ fn fill_brick(
     // Padding samples repeat the nearest sample of the grid.
     let sample = |x: u32, y: u32, z: u32| (c * b + UVec3::new(x, y, z)).min(last);
     let at = |x: u32, y: u32, z: u32| ((x * b + y) * b + z) as usize;
-    let half = b / 2;
     // Planning's code for sample (x, y, z)'s octant: 0 baked, else no sample within the band
     // (±1 its sign, FREE a sign found below).
-    let fixed = |x: u32, y: u32, z: u32| {
-        if octants.iter().all(|&s| s == 0) {
-            0
-        } else {
-            octants[(((x / half) << 2) | ((y / half) << 1) | (z / half)) as usize]
-        }
-    };
+    let fixed = |x: u32, y: u32, z: u32| octant_code(octants, b, x, y, z);
     // Nothing farther than this is looked for: a sample beyond it holds the band.
     let bound = band * (1.0 + 1e-5);
     let bound2 = bound * bound;
