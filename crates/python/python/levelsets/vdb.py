@@ -71,5 +71,13 @@ def to_openvdb(
         block = np.ascontiguousarray(v[: ext[0], : ext[1], : ext[2]])
         grid.copyFromArray(block, ijk=tuple(int(x) for x in lo), tolerance=0.0)
     if path is not None:
-        vdb.write(os.fspath(path), grids=[grid])
+        # Written beside and renamed into place: no reader sees a partial file.
+        final = os.fspath(path)
+        tmp = os.path.join(os.path.dirname(final) or ".", "." + os.path.basename(final) + ".tmp")
+        try:
+            vdb.write(tmp, grids=[grid])
+            os.replace(tmp, final)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
     return grid
