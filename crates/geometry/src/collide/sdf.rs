@@ -152,9 +152,7 @@ impl SdfCollider {
     pub fn query(&mut self, placement: &Placement, interp: Interp, k: f32, out: &mut SdfContact) {
         let xf = placement.transform(self.b_centre);
         self.xf = xf;
-        out.b_in_a.clear();
-        out.phi.clear();
-        out.forces.clear();
+        out.clear_hits();
         let mut sum = ForceSum::default();
         let bp = match interp {
             Interp::Trilinear => {
@@ -183,9 +181,7 @@ impl SdfCollider {
         out.centroid = xf.apply(self.b_centroid);
         if !bp.overlap {
             // No contact without overlapping boxes, whatever φ interpolates to near A's box.
-            out.b_in_a.clear();
-            out.phi.clear();
-            out.forces.clear();
+            out.clear_hits();
             sum = ForceSum::default();
         } else {
             match interp {
@@ -213,6 +209,13 @@ impl SdfCollider {
 }
 
 impl SdfContact {
+    /// Empties the per-vertex lists (keeping their capacity: queries allocate nothing once warm).
+    pub(crate) fn clear_hits(&mut self) {
+        self.b_in_a.clear();
+        self.phi.clear();
+        self.forces.clear();
+    }
+
     /// Sets the total force and the torques about `point` and `centroid` (set first) from the
     /// sums ΣF and Σ p × F: Σ (p − c) × F = Σ p × F − c × ΣF, in f64. The CPU and GPU
     /// colliders both end here.

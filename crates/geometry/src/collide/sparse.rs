@@ -59,9 +59,7 @@ impl SparseSdfCollider {
     pub fn query(&mut self, placement: &Placement, k: f32, out: &mut SdfContact) {
         let xf = placement.transform(self.b_centre);
         self.xf = xf;
-        out.b_in_a.clear();
-        out.phi.clear();
-        out.forces.clear();
+        out.clear_hits();
         let mut sum = ForceSum::default();
         let (g, a) = (&self.grid, &self.a);
         // Below this a corner of the cell may hold −band rather than φ.
@@ -88,9 +86,7 @@ impl SparseSdfCollider {
         out.point = bp.b_world.centre();
         out.centroid = xf.apply(self.b_centroid);
         if !bp.overlap {
-            out.b_in_a.clear();
-            out.phi.clear();
-            out.forces.clear();
+            out.clear_hits();
             sum = ForceSum::default();
         }
         out.set_totals(&sum);
