@@ -308,3 +308,35 @@ fn the_walk_decides_with_a_margin_only_where_w_misses_a_half_by_it() {
     }
     assert!(decided > 1000 && refused > 0, "{decided} decided, {refused} refused");
 }
+
+#[test]
+fn a_walk_with_no_reference_carries_n_from_outside_the_box() {
+    // A fresh walk for every point: no earlier point to carry from, so n comes along a segment
+    // from outside the mesh's box (w_C evaluated at the point), and a certified w_S only where
+    // that cannot decide. Signs are the exact sum's on an open mesh with a cap (the teapot), one
+    // whose boundary cancels (no cap: the bunny scan's seams) and a closed one forced to winding.
+    use geometry::sign::walk::Walk;
+    use geometry::sign::winding::winding_number_brute;
+    for name in ["teapot_open.obj", "bunny_scan_res4_open.ply", "spot.ply"] {
+        let mesh = load(name);
+        let md = MeshDistance::new(&mesh, SignMethod::Winding);
+        let wm = md.walk_mesh().unwrap();
+        let b = mesh.bounds().padded(0.05 * mesh.bounds().diagonal());
+        let mut rng = Rng::new(11);
+        let (mut fresh, mut n) = (0, 0);
+        for _ in 0..1500 {
+            let p = rng.in_box(b.min, b.max);
+            let d = md.closest(p).distance;
+            let w = winding_number_brute(&mesh, p);
+            if d <= 1e-5 * b.diagonal() || (w - 0.5).abs() < 1e-6 {
+                continue;
+            }
+            let mut walk = Walk::new(0.01 * b.diagonal(), b.diagonal());
+            assert_eq!(walk.inside(wm, p.into(), d), w > 0.5, "{name}: {p}: w {w}");
+            fresh += walk.evaluated;
+            n += 1;
+        }
+        // The carry from outside decides nearly every point without a certified w_S.
+        assert!(fresh * 20 < n, "{name}: {fresh} of {n} points needed w_S evaluated");
+    }
+}

@@ -10,10 +10,12 @@
 //! w_S(p′) = n(p′) − w_C(p′), and p′ is decided where w_C's interval misses n(p′) − ½; where it
 //! does not, w_C alone is evaluated (the cap is small, and away from the holes its few subtrees
 //! decide at once), and only where that cannot decide either is w_S evaluated (with its
-//! certified bound). A fresh evaluation of w_S starts the walk, and starts it again after a
-//! long step, next to the surface, or where w_C cannot be bounded (a point within rounding of
-//! the cap). On a mesh without boundary (closed but self-intersecting, or forced to winding
-//! numbers) there is no cap and one evaluation serves a whole sequence.
+//! certified bound). With no reference within a step, n is carried from outside the mesh's
+//! box, where it is 0, along one axis-parallel segment (its crossings cost far less than a
+//! certified w_S near the surface, which opens much of the tree). A fresh evaluation of w_S is
+//! left for points next to the surface and those the carry from outside cannot decide (w_C's
+//! interval too near n − ½). On a mesh without boundary (closed but self-intersecting, or
+//! forced to winding numbers) there is no cap and n alone is w_S.
 
 use crate::bvh::MeshBvh;
 use crate::query::segment_mesh::winding_jump;
@@ -132,6 +134,12 @@ impl Walk {
             self.keep(next);
             return Some(next.n as f64 - next.wc.w > 0.5);
         }
+        if d > self.near
+            && let Some(next) = self.from_outside(mesh, p, d, margin)
+        {
+            self.keep(next);
+            return Some(next.n as f64 - next.wc.w > 0.5);
+        }
         self.evaluated += 1;
         let goal = Goal::decide(0.5).with_margin(margin).and_within(FRESH_ERR);
         let ws = mesh.tree.certified_at(mesh.bvh, p.into(), goal);
@@ -144,6 +152,31 @@ impl Walk {
             self.keep(Reference { p, d, n: (ws.w + wc.w).round() as i32, wc });
         }
         (margin == 0.0 || goal.reached(ws)).then(|| ws.inside())
+    }
+
+    /// n and w_C at `p` carried from outside the mesh's box, where n = 0 (S and its cap C,
+    /// whose corners are S's boundary vertices, lie inside the box; S + C is closed, so n is 0
+    /// there), along the axis to the box's nearest face: one segment's crossings instead of a
+    /// certified w_S, which so near the surface opens much of the tree. w_C is evaluated at `p`
+    /// (nothing is known of it outside). `None` where that does not decide p.
+    fn from_outside(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64) -> Option<Reference> {
+        let root = mesh.bvh.bvh.nodes.first()?;
+        let (lo, hi) = (Vec3A::from(root.aabb.min), Vec3A::from(root.aabb.max));
+        // Far enough out that rounding cannot put the point back on the box.
+        let pad = 1e-3 * (hi - lo).max_element() + 1e-5 * lo.abs().max(hi.abs()).max_element();
+        let (below, above) = (p - lo, hi - p);
+        let (axis, low) = (0..3)
+            .flat_map(|a| [(a, true), (a, false)])
+            .min_by(|x, y| {
+                let gap = |(a, l): &(usize, bool)| if *l { below[*a] } else { above[*a] };
+                gap(x).total_cmp(&gap(y))
+            })
+            .expect("six faces");
+        let mut q = p;
+        q[axis] = if low { lo[axis] - pad } else { hi[axis] + pad };
+        // The box is at least `pad` from q, and nothing is known of w_C there.
+        let start = Reference { p: q, d: pad, n: 0, wc: Winding { w: 0.0, err: f64::INFINITY } };
+        self.carry(mesh, &start, p, d, margin)
     }
 
     /// The hashed slot of the cell holding `p`.
