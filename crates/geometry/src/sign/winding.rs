@@ -487,7 +487,9 @@ impl WindingTree {
             }
             // The far sums lose a little to the subtractions below: a relative margin.
             let w = Winding { w: near + far, err: (near_err + far_err.max(0.0)) * (1.0 + 1e-6) + 1e-12 };
-            if goal.reached(w) {
+            // A near triangle f32 cannot bound (the point within its rounding) keeps the bound
+            // infinite however far the f32 sum goes: the f64 pass is the only way on.
+            if goal.reached(w) || (!F64 && near_err == f64::INFINITY) {
                 return w;
             }
             let Some(top) = pop(heap) else { return w };
