@@ -32,7 +32,6 @@
 use crate::bvh::{MeshBvh, NodeStack, Stack};
 use crate::mesh::Mesh;
 use glam::{DMat3, DVec3, Vec3, Vec3A};
-use rayon::prelude::*;
 
 /// Accuracy β of [`WindingTree::bounded`]: a subtree is expanded when the query is farther than
 /// β times its radius. The bound's relative size per subtree is 3/β² · (1 − 1/β)⁻⁴ (0.59 at
@@ -199,101 +198,10 @@ impl WindingTree {
         if n == 0 {
             return WindingTree { nodes: Vec::new(), beta, extent };
         }
-        // A centroid rounded to f32, the point every stored quantity refers to.
-        let rounded = |c: DVec3| Vec3::new(c.x as f32, c.y as f32, c.z as f32).as_dvec3();
-        // f64 working values per node, leaves first (independent: all threads), then the inner
-        // nodes children before parents.
-        let mut work: Vec<Work> = bvh
-            .bvh
-            .nodes
-            .par_iter()
-            .with_min_len(1024)
-            .map(|node| {
-                if node.prim_count == 0 {
-                    return Work::default();
-                }
-                let s = node.first_index as usize;
-                let tris = &bvh.triangles[s..s + node.prim_count as usize];
-                let corners = |t: &crate::bvh::LeafTriangle| [t.a, t.b, t.c].map(|v| Vec3::from(v).as_dvec3());
-                let (mut nsum, mut csum, mut asum) = (DVec3::ZERO, DVec3::ZERO, 0.0);
-                for t in tris {
-                    let [a, b, c] = corners(t);
-                    let nt = 0.5 * (b - a).cross(c - a);
-                    let at = nt.length();
-                    nsum += nt;
-                    csum += at * (a + b + c) / 3.0;
-                    asum += at;
-                }
-                let c = rounded(if asum > 0.0 { csum / asum } else { corners(&tris[0])[0] });
-                let (mut r2, mut inertia) = (0.0f64, 0.0f64);
-                let mut m = DMat3::ZERO;
-                for t in tris {
-                    let [a, b, cc] = corners(t);
-                    for v in [a, b, cc] {
-                        r2 = r2.max((v - c).length_squared());
-                    }
-                    let nt = 0.5 * (b - a).cross(cc - a);
-                    let ct = (a + b + cc) / 3.0;
-                    m += outer(nt, ct - c);
-                    // ∫_T |x − c|² dA = a (|c_t − c|² + Σ|v − c_t|² / 12).
-                    let spread = (a - ct).length_squared() + (b - ct).length_squared() + (cc - ct).length_squared();
-                    inertia += nt.length() * ((ct - c).length_squared() + spread / 12.0);
-                }
-                Work { n: nsum, a: asum, c, r: r2.sqrt(), m, i: inertia }
-            })
-            .collect();
-        let mut order = Vec::with_capacity(n);
-        let mut stack = vec![0u32];
-        while let Some(i) = stack.pop() {
-            let node = &bvh.bvh.nodes[i as usize];
-            if node.prim_count == 0 {
-                order.push(i);
-                stack.push(node.first_index);
-                stack.push(node.first_index + 1);
-            }
-        }
-        for &i in order.iter().rev() {
-            let first = bvh.bvh.nodes[i as usize].first_index as usize;
-            let (l, r) = (&work[first], &work[first + 1]);
-            let asum = l.a + r.a;
-            let c = rounded(if asum > 0.0 { (l.c * l.a + r.c * r.a) / asum } else { l.c });
-            work[i as usize] = Work {
-                n: l.n + r.n,
-                m: l.m + outer(l.n, l.c - c) + r.m + outer(r.n, r.c - c),
-                c,
-                a: asum,
-                // The parallel-axis theorem moves each child's polar moment to c.
-                i: l.i + l.a * (l.c - c).length_squared() + r.i + r.a * (r.c - c).length_squared(),
-                // A ball around c holding both children's balls.
-                r: ((l.c - c).length() + l.r).max((r.c - c).length() + r.r),
-            };
-        }
-        let up = |x: f64| {
-            let f = x as f32;
-            if (f as f64) < x { f.next_up() } else { f }
-        };
-        let f3 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-        let nodes = (work.par_iter().zip(&bvh.bvh.nodes))
-            .map(|(w, node)| {
-                let radius = up(w.r);
-                let m = w.m;
-                // Column j of M holds the (c − p̃)_j weights: M[a][b] is column b's a.
-                let sym = |a: usize, b: usize| ((m.col(b)[a] + m.col(a)[b]) * 0.5) as f32;
-                NodeData {
-                    normal: f3(w.n),
-                    far2: (beta * radius).powi(2),
-                    center: f3(w.c),
-                    radius,
-                    moment: [sym(0, 0), sym(1, 1), sym(2, 2), sym(0, 1), sym(0, 2), sym(1, 2)],
-                    area: up(w.a),
-                    first: node.first_index,
-                    count: node.prim_count,
-                    min: node.aabb.min.to_array(),
-                    max: node.aabb.max.to_array(),
-                    inertia: up(w.i * (1.0 + 1e-9)).min(up(w.a) * radius * radius),
-                }
-            })
-            .collect();
+        let mut nodes = vec![NodeData::default(); n];
+        let out = Slots(nodes.as_mut_ptr(), n);
+        let build = Build { bvh, beta, out: &out };
+        build.subtree(0, 0);
         WindingTree { nodes, beta, extent }
     }
 
@@ -497,6 +405,127 @@ impl WindingTree {
             far_err -= top.err as f64;
             open.push((top.first, top.count));
         }
+    }
+}
+
+/// Where [`WindingTree::new`] writes each node's data: the nodes' array, written from several
+/// threads at once, each node once.
+struct Slots(*mut NodeData, usize);
+
+// SAFETY: `Build::subtree` writes slot i only while visiting node i, and each node is visited
+// once (the tree is a tree); nothing reads the slots until every write is done.
+unsafe impl Sync for Slots {}
+
+/// Building the node data bottom-up: each subtree returns its f64 working values to its parent
+/// and writes its own node's f32 data, so only a path's worth of working values is alive at once
+/// (an array of them for every node would be larger than the tree itself).
+struct Build<'a> {
+    bvh: &'a MeshBvh,
+    beta: f32,
+    out: &'a Slots,
+}
+
+/// Subtrees above this depth are built in parallel.
+const PARALLEL_DEPTH: u32 = 10;
+
+impl Build<'_> {
+    fn subtree(&self, i: u32, depth: u32) -> Work {
+        let node = &self.bvh.bvh.nodes[i as usize];
+        let w = if node.prim_count > 0 {
+            let s = node.first_index as usize;
+            leaf_work(&self.bvh.triangles[s..s + node.prim_count as usize])
+        } else {
+            let (l, r) = if depth < PARALLEL_DEPTH {
+                rayon::join(
+                    || self.subtree(node.first_index, depth + 1),
+                    || self.subtree(node.first_index + 1, depth + 1),
+                )
+            } else {
+                (self.subtree(node.first_index, depth + 1), self.subtree(node.first_index + 1, depth + 1))
+            };
+            combine(&l, &r)
+        };
+        assert!((i as usize) < self.out.1, "a node index within the tree");
+        // SAFETY: in bounds (above), and node i is visited, so written, once (see `Slots`).
+        unsafe { self.out.0.add(i as usize).write(node_data(&w, node, self.beta)) };
+        w
+    }
+}
+
+/// A centroid rounded to f32, the point every stored quantity refers to.
+fn rounded(c: DVec3) -> DVec3 {
+    Vec3::new(c.x as f32, c.y as f32, c.z as f32).as_dvec3()
+}
+
+/// A leaf's working values from its triangles, in f64.
+fn leaf_work(tris: &[crate::bvh::LeafTriangle]) -> Work {
+    let corners = |t: &crate::bvh::LeafTriangle| [t.a, t.b, t.c].map(|v| Vec3::from(v).as_dvec3());
+    let (mut nsum, mut csum, mut asum) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+    for t in tris {
+        let [a, b, c] = corners(t);
+        let nt = 0.5 * (b - a).cross(c - a);
+        let at = nt.length();
+        nsum += nt;
+        csum += at * (a + b + c) / 3.0;
+        asum += at;
+    }
+    let c = rounded(if asum > 0.0 { csum / asum } else { corners(&tris[0])[0] });
+    let (mut r2, mut inertia) = (0.0f64, 0.0f64);
+    let mut m = DMat3::ZERO;
+    for t in tris {
+        let [a, b, cc] = corners(t);
+        for v in [a, b, cc] {
+            r2 = r2.max((v - c).length_squared());
+        }
+        let nt = 0.5 * (b - a).cross(cc - a);
+        let ct = (a + b + cc) / 3.0;
+        m += outer(nt, ct - c);
+        // ∫_T |x − c|² dA = a (|c_t − c|² + Σ|v − c_t|² / 12).
+        let spread = (a - ct).length_squared() + (b - ct).length_squared() + (cc - ct).length_squared();
+        inertia += nt.length() * ((ct - c).length_squared() + spread / 12.0);
+    }
+    Work { n: nsum, a: asum, c, r: r2.sqrt(), m, i: inertia }
+}
+
+/// An inner node's working values from its two children's.
+fn combine(l: &Work, r: &Work) -> Work {
+    let asum = l.a + r.a;
+    let c = rounded(if asum > 0.0 { (l.c * l.a + r.c * r.a) / asum } else { l.c });
+    Work {
+        n: l.n + r.n,
+        m: l.m + outer(l.n, l.c - c) + r.m + outer(r.n, r.c - c),
+        c,
+        a: asum,
+        // The parallel-axis theorem moves each child's polar moment to c.
+        i: l.i + l.a * (l.c - c).length_squared() + r.i + r.a * (r.c - c).length_squared(),
+        // A ball around c holding both children's balls.
+        r: ((l.c - c).length() + l.r).max((r.c - c).length() + r.r),
+    }
+}
+
+/// The stored f32 data of a node from its working values: every bound rounded up.
+fn node_data(w: &Work, node: &obvhs::bvh2::node::Bvh2Node, beta: f32) -> NodeData {
+    let up = |x: f64| {
+        let f = x as f32;
+        if (f as f64) < x { f.next_up() } else { f }
+    };
+    let f3 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
+    let radius = up(w.r);
+    let m = w.m;
+    // Column j of M holds the (c − p̃)_j weights: M[a][b] is column b's a.
+    let sym = |a: usize, b: usize| ((m.col(b)[a] + m.col(a)[b]) * 0.5) as f32;
+    NodeData {
+        normal: f3(w.n),
+        far2: (beta * radius).powi(2),
+        center: f3(w.c),
+        radius,
+        moment: [sym(0, 0), sym(1, 1), sym(2, 2), sym(0, 1), sym(0, 2), sym(1, 2)],
+        area: up(w.a),
+        first: node.first_index,
+        count: node.prim_count,
+        min: node.aabb.min.to_array(),
+        max: node.aabb.max.to_array(),
+        inertia: up(w.i * (1.0 + 1e-9)).min(up(w.a) * radius * radius),
     }
 }
 
