@@ -17,10 +17,21 @@ use rayon::prelude::*;
 /// Most triangles in one leaf: small leaves prune closest-point searches well.
 const MAX_LEAF: u32 = 4;
 
+/// Most triangles in one leaf of the Morton-code tree: the large meshes it is built for get half
+/// the nodes of [`MAX_LEAF`]'s tree (the binary and four-wide trees and the winding numbers'
+/// expansions are per node), for packet searches that cost about the same.
+const MORTON_LEAF: u32 = 8;
+
 /// From this many triangles on the tree is built from Morton codes: a looser tree, but one
 /// built in a fraction of PLOC's time, which on such meshes is most of a bake's or a query
 /// batch's cost (`benches/open.rs`).
 pub const MORTON_FROM: usize = 200_000;
+
+/// Meshes of fewer triangles get the sixteen-wide view (where the CPU has AVX-512F). It serves
+/// single-point searches only (packets walk the four-wide tree) and costs about 115 bytes a
+/// triangle, more than the four-wide tree and the triangles together: on larger meshes, whose
+/// bulk work goes through packets, its memory outweighs its gain.
+pub const WIDE16_BELOW: usize = MORTON_FROM;
 
 impl MeshBvh {
     /// Builds the tree (O(F log F), all threads): PLOC below [`MORTON_FROM`] triangles, Morton
@@ -48,7 +59,7 @@ impl MeshBvh {
     }
 
     /// Builds the tree from the triangles' Morton codes ([`super::morton_build`], leaves of at
-    /// most [`MAX_LEAF`]): the faster build.
+    /// most [`MORTON_LEAF`]): the faster build.
     pub fn morton(mesh: &Mesh) -> MeshBvh {
         let boxes: Vec<Aabb> = (0..mesh.triangle_count())
             .into_par_iter()
@@ -57,7 +68,7 @@ impl MeshBvh {
                 Aabb::new(a.min(b).min(c), a.max(b).max(c))
             })
             .collect();
-        let (bvh, spans, depth) = super::morton_build::build(&boxes, MAX_LEAF);
+        let (bvh, spans, depth) = super::morton_build::build(&boxes, MORTON_LEAF);
         let triangle_ids = bvh.primitive_indices.clone();
         Self::finish(mesh, bvh, triangle_ids, &spans, depth + 1)
     }
@@ -78,7 +89,7 @@ impl MeshBvh {
             })
             .collect();
         let wide = Bvh4::from_bvh2(&bvh, |k| oriented_box(spans[k as usize], &triangles));
-        let wide16 = Bvh16::from_bvh4(&wide);
+        let wide16 = (triangles.len() < WIDE16_BELOW).then(|| Bvh16::from_bvh4(&wide)).flatten();
         let extent = triangles
             .par_iter()
             .map(|t| t.a.abs().max(t.b.abs()).max(t.c.abs()).max_element())

@@ -54,8 +54,8 @@ pub struct MeshBvh {
     /// The four-wide view the closest-point search walks, with oriented boxes (aligned with the
     /// triangles' mean normal) around every subtree of at most 1,024 triangles.
     pub wide: Bvh4,
-    /// Its sixteen-wide view, present only where the CPU has AVX-512F (the search then walks
-    /// it). Private: the search runs AVX-512 instructions on it, so it must never exist on a CPU
+    /// Its sixteen-wide view, present only where the CPU has AVX-512F and the mesh has fewer
+    /// than [`build::WIDE16_BELOW`] triangles (single-point searches then walk it). Private: the search runs AVX-512 instructions on it, so it must never exist on a CPU
     /// without them.
     wide16: Option<Bvh16>,
     /// The largest |coordinate| of any triangle corner: the scale of the rounding in the
@@ -72,7 +72,8 @@ impl MeshBvh {
         self.bvh.nodes.len()
     }
 
-    /// The sixteen-wide view, where this CPU has AVX-512F and the tree has more than one leaf.
+    /// The sixteen-wide view, where this CPU has AVX-512F, the mesh has fewer than
+    /// [`build::WIDE16_BELOW`] triangles and the tree has more than one leaf.
     pub fn wide16(&self) -> Option<&Bvh16> {
         self.wide16.as_ref()
     }
