@@ -287,6 +287,8 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
     let md = MeshDistance::with_edge_counts(&mesh, a.sign, &topo);
     say_sign(&md, a.sign, a.common.quiet);
+    // The mesh is in the tree now; on large meshes it is a good part of the peak memory.
+    drop((mesh, topo));
     let t_build = ms_since(t0);
     let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let band = k * spec.spacing;
@@ -302,6 +304,9 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     let (values, md, backend_name) = crate::backend::fill_sparse(md, &p, &choice, a.backend, a.common.quiet, "sdf")?;
     let grid = p.into_grid(values);
     let total_ms = ms_since(t0);
+    // Nothing below needs the tree: the grid's memory alone is held while it is written.
+    let sign = md.sign;
+    drop(md);
     let (min, max) = grid.values.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     let active = grid.values.iter().filter(|v| v.abs() < band).count();
     let t = Instant::now();
@@ -337,7 +342,7 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     }
     let ms = json!({"total": total_ms, "build": t_build, "plan": t_plan, "fill": total_ms - t_build - t_plan, "write": t_write});
     let mut summary = json!({"dims": spec.dims.to_array(), "origin": spec.origin.to_array(), "spacing": spec.spacing,
-        "sign": md.sign.to_string(), "method": "exact", "min": min, "max": max, "band": band, "band_samples": k,
+        "sign": sign.to_string(), "method": "exact", "min": min, "max": max, "band": band, "band_samples": k,
         "brick": a.brick, "bricks": total, "bricks_stored": stored, "active_samples": active,
         "bytes": grid.bytes(), "backend": backend_name, "ms": ms});
     if let Some(z) = surface {
