@@ -52,8 +52,8 @@ const SPAN: u32 = 16;
 /// One reference in this many is written to the table.
 const KEEP_EVERY: usize = 8;
 
-/// The bound a fresh evaluation is refined to: w_S and w_C each within it, so that their sum
-/// rounds to the integer n.
+/// The bound a fresh evaluation is refined to where the mesh has a cap: w_S and w_C each within
+/// it, so that their sum rounds to the integer n.
 const FRESH_ERR: f64 = 0.2;
 
 /// w_C's interval is refined to this when w_C is evaluated during the walk (room for the
@@ -141,13 +141,19 @@ impl Walk {
             return Some(next.n as f64 - next.wc.w > 0.5);
         }
         self.evaluated += 1;
-        let goal = Goal::decide(0.5).with_margin(margin).and_within(FRESH_ERR);
+        // A tighter bound than deciding p needs is asked only for a reference's sake, and only
+        // where the cap's w_C is part of it: without a cap w_S is the integer n itself, which any
+        // interval of half-width under ½ rounds to (the reference is kept only then), and points
+        // next to the surface make no reference.
+        let keeps = d > self.near;
+        let goal = Goal::decide(0.5).with_margin(margin);
+        let goal = if keeps && mesh.cap.is_some() { goal.and_within(FRESH_ERR) } else { goal };
         let ws = mesh.tree.certified_at(mesh.bvh, p.into(), goal);
         let wc = match mesh.cap {
-            Some(cap) => cap.winding(p, Goal::within(FRESH_ERR)),
-            None => Winding { w: 0.0, err: 0.0 },
+            Some(cap) if keeps => cap.winding(p, Goal::within(FRESH_ERR)),
+            _ => Winding { w: 0.0, err: 0.0 },
         };
-        if d > self.near && ws.err + wc.err < 0.5 {
+        if keeps && ws.err + wc.err < 0.5 {
             self.kept = KEEP_EVERY - 1;
             self.keep(Reference { p, d, n: (ws.w + wc.w).round() as i32, wc });
         }
