@@ -135,7 +135,7 @@ impl Walk {
             return Some(next.n as f64 - next.wc.w > 0.5);
         }
         if d > self.near
-            && let Some(next) = self.from_outside(mesh, p, d, margin)
+            && let Some(next) = self.carry_from_outside(mesh, p, d, margin)
         {
             self.keep(next);
             return Some(next.n as f64 - next.wc.w > 0.5);
@@ -165,9 +165,9 @@ impl Walk {
     /// there), along the axis to the box's nearest face: one segment's crossings instead of a
     /// certified w_S, which so near the surface opens much of the tree. w_C is evaluated at `p`
     /// (nothing is known of it outside). `None` where that does not decide p.
-    fn from_outside(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64) -> Option<Reference> {
+    fn carry_from_outside(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64) -> Option<Reference> {
         let root = mesh.bvh.bvh.nodes.first()?;
-        let (lo, hi) = (Vec3A::from(root.aabb.min), Vec3A::from(root.aabb.max));
+        let (lo, hi) = (root.aabb.min, root.aabb.max);
         // Far enough out that rounding cannot put the point back on the box.
         let pad = 1e-3 * (hi - lo).max_element() + 1e-5 * lo.abs().max(hi.abs()).max_element();
         let (below, above) = (p - lo, hi - p);
