@@ -169,3 +169,52 @@ fn occupancy_cells_change_no_answer() {
         }
     }
 }
+
+#[test]
+fn time_of_impact_of_a_turning_body() {
+    // A rod turning a quarter turn about z sweeps its tip through a block that it never reaches
+    // without turning: the turning advancement stops it within the gap, no later than the first
+    // instant of the turn (sampled finely, brute force) within half the gap (each step leaves at
+    // least that), and no sooner than the first within the gap.
+    use glam::Quat;
+    let a = box_mesh(Vec3::new(-0.1, 0.8, -0.1), Vec3::new(0.1, 1.2, 0.1));
+    let b = box_mesh(Vec3::new(-1.0, -0.02, -0.02), Vec3::new(1.0, 0.02, 0.02));
+    let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+    let start = Placement::default();
+    let gap = 1e-3;
+    for turn in [Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2), Vec3::new(0.0, 0.0, 3.0)] {
+        assert!(pair.time_to_gap(&start, Vec3::ZERO, gap as f64).is_none());
+        let (t, hit) =
+            pair.time_to_gap_turning(&start, Vec3::ZERO, turn, gap as f64).expect("the tip reaches the block");
+        assert!(hit.distance <= gap as f64 && hit.distance > 0.0, "{}", hit.distance);
+        let at = |u: f32| Placement { rotation: Quat::from_scaled_axis(turn * u), ..start };
+        let mut first = |within: f32| {
+            (0..=8000)
+                .map(|k| k as f32 / 8000.0)
+                .find(|&u| pair.distance(&at(u)).distance <= within as f64)
+                .expect("the turn reaches the block")
+        };
+        let (first, half) = (first(gap), first(0.5 * gap));
+        assert!(
+            t <= half + 1e-6 && t > first - 2e-4,
+            "turn {turn}: t {t}, first sampled within the gap {first}, half {half}"
+        );
+        // Spinning about its own axis the rod never reaches the block.
+        let spin = Vec3::new(turn.length(), 0.0, 0.0);
+        assert!(pair.time_to_gap_turning(&start, Vec3::ZERO, spin, gap as f64).is_none());
+    }
+    // Turning and moving together: the moving tip's speed bound still holds.
+    let (t, _) = pair
+        .time_to_gap_turning(&start, Vec3::new(0.0, 0.3, 0.0), Vec3::new(0.0, 0.0, 1.5), gap as f64)
+        .expect("the tip reaches the block");
+    let at = |u: f32| Placement {
+        rotation: Quat::from_scaled_axis(Vec3::new(0.0, 0.0, 1.5) * u),
+        translation: Vec3::new(0.0, 0.3, 0.0) * u,
+        ..start
+    };
+    let mut first = |within: f32| {
+        (0..=8000).map(|k| k as f32 / 8000.0).find(|&u| pair.distance(&at(u)).distance <= within as f64).unwrap()
+    };
+    let (first, half) = (first(gap), first(0.5 * gap));
+    assert!(t <= half + 1e-6 && t > first - 2e-4, "t {t}, first sampled within the gap {first}, half {half}");
+}

@@ -15,7 +15,7 @@ use crate::mesh::Mesh;
 use crate::mesh::components::Components;
 use crate::query::mesh_mesh::{MeshPairHit, PairScratch, mesh_distance};
 use crate::sign::SignMethod;
-use glam::{Vec3, Vec3A};
+use glam::{Quat, Vec3, Vec3A};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashSet};
 
@@ -71,6 +71,8 @@ pub struct MeshPair {
     a_mesh: Mesh,
     b_mesh: Mesh,
     b_centre: Vec3,
+    /// The largest distance of B's vertices from its pivot, in B's frame (rounded up).
+    b_reach: f32,
     /// One used vertex of each connected component of A and of B.
     a_reps: Vec<Vec3>,
     b_reps: Vec<Vec3>,
@@ -91,6 +93,10 @@ impl MeshPair {
             a_mesh: a.clone(),
             b_mesh: b.clone(),
             b_centre: b.bounds().centre(),
+            b_reach: {
+                let c = b.bounds().centre();
+                b.positions.iter().map(|p| (*p - c).length()).fold(0.0f32, f32::max) * (1.0 + 1e-6)
+            },
             scratch: PairScratch::default(),
             relative_tolerance: 1e-4,
         }
@@ -231,12 +237,34 @@ impl MeshPair {
     /// (world units, > 0): where a physics step keeps a skin between the bodies, so that the
     /// witnesses there still give the contact's normal.
     pub fn time_to_gap(&mut self, placement: &Placement, sweep: Vec3, gap: f64) -> Option<(f32, MeshPairHit)> {
+        self.time_to_gap_turning(placement, sweep, Vec3::ZERO, gap)
+    }
+
+    /// As [`MeshPair::time_to_gap`] with B also turning about its pivot by `turn` (a rotation
+    /// vector in the world: axis times angle in radians) over the same t ∈ [0, 1]: at t, B's
+    /// rotation is exp(t·turn)·R and its translation T + t·sweep, as a physics step with
+    /// angular velocity ω moves it (turn = ω·h). A point of B at r from the pivot then moves at
+    /// most |sweep| + |turn|·s·r per unit of t, so with r B's largest the distance d allows a
+    /// step of d over that speed, which cannot pass through A.
+    pub fn time_to_gap_turning(
+        &mut self,
+        placement: &Placement,
+        sweep: Vec3,
+        turn: Vec3,
+        gap: f64,
+    ) -> Option<(f32, MeshPairHit)> {
         let stop = gap.max(1e-9 * self.a_mesh.bounds().diagonal() as f64);
-        let speed = sweep.length() as f64;
+        let speed =
+            (sweep.length() as f64 + turn.length() as f64 * (placement.scale * self.b_reach) as f64) * (1.0 + 1e-6);
         let mut t = 0.0f64;
         // Each step closes at least half of `stop`; the cap only guards against rounding.
         for _ in 0..10_000 {
-            let at = Placement { translation: placement.translation + sweep * t as f32, ..*placement };
+            let rotation = if turn == Vec3::ZERO {
+                placement.rotation
+            } else {
+                (Quat::from_scaled_axis(turn * t as f32) * placement.rotation).normalize()
+            };
+            let at = Placement { translation: placement.translation + sweep * t as f32, rotation, ..*placement };
             let hit = self.distance(&at);
             if hit.distance <= stop {
                 return Some((t as f32, hit));
