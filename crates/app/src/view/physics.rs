@@ -128,20 +128,27 @@ pub fn contact_step(
         }
         let keep = (-body.damping * h).exp();
         let mut v = (body.velocity + body.gravity * h) * keep;
-        let at = Placement { translation: start + body.position, ..*placement };
-        let mut moved = v * h;
-        if let Some((t, hit)) = pair.time_to_gap(&at, moved, 0.5 * skin as f64) {
+        body.angular *= keep;
+        let at = Placement { translation: start + body.position, rotation: body.rotation, ..*placement };
+        let (mut moved, mut turn) = (v * h, body.angular * h);
+        // The step's turn is swept with its translation: a spinning B stops at the skin too.
+        if let Some((t, hit)) = pair.time_to_gap_turning(&at, moved, turn, 0.5 * skin as f64) {
             moved *= t;
+            turn *= t;
             let n = away(&hit);
             let into = v.dot(n);
             if into < 0.0 {
                 v -= (1.0 + restitution) * into * n;
             }
+            // Where the spin alone drives B's witness point into A, it is turned back (scaled
+            // by the restitution): the body has no inertia tensor to share the impulse with.
+            let arm = hit.b - pair.transform(&at).apply(pair.b_centre());
+            if body.angular.cross(arm).dot(n) < 0.0 {
+                body.angular *= -restitution;
+            }
         }
         body.position += moved;
         body.velocity = v;
-        body.angular *= keep;
-        let turn = body.angular * h;
         if turn.length_squared() > 0.0 {
             body.rotation = (Quat::from_scaled_axis(turn) * body.rotation).normalize();
         }

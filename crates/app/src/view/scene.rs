@@ -611,6 +611,46 @@ mod tests {
         }
     }
 
+    /// A rod above the thin slab spinning so fast that a substep's turn swings its ends through
+    /// the slab: with contacts the turn is swept with the translation, and at no frame does the
+    /// rod cross the slab, at either frame rate; it does come up against it.
+    #[test]
+    fn a_spinning_rod_stops_at_the_slab_with_contacts() {
+        let mut slab = crate::view::builtin::builtin("cube").unwrap();
+        for p in &mut slab.positions {
+            p.z *= 0.02;
+        }
+        let mut rod = crate::view::builtin::builtin("cube").unwrap();
+        for p in &mut rod.positions {
+            (p.y, p.z) = (p.y * 0.05, p.z * 0.05);
+        }
+        for dt in [1.0 / 20.0, 1.0 / 240.0] {
+            let mut s = Scene::new(slab.clone(), rod.clone());
+            s.samples_x = 24;
+            s.rebuild();
+            s.wait_rebuild();
+            let (ab, bb) = (s.a.bounds(), s.b.bounds());
+            s.placement.scale = 0.5 * ab.size().x / bb.size().x;
+            // The rod's centre a fifth of its length above the slab: half a turn's swing reaches far below.
+            let length = s.placement.scale * bb.size().x;
+            s.placement.translation = Vec3::new(ab.centre().x, ab.centre().y, ab.max.z + 0.2 * length) - bb.centre();
+            s.push = Push::Contacts;
+            s.show_distance = true;
+            s.set_physics(true);
+            let body = s.physics.as_mut().unwrap();
+            body.angular = Vec3::new(0.0, 60.0, 0.0);
+            body.damping = 0.0;
+            let mut closest = f64::INFINITY;
+            for frame in 0..(0.5 / dt) as usize {
+                s.update(dt);
+                let r = s.pair.clone().expect("a report every frame");
+                assert!(!r.intersecting, "dt {dt}, frame {frame}: the rod crosses the slab");
+                closest = closest.min(r.closest.distance);
+            }
+            assert!(closest < 0.01 * ab.diagonal() as f64, "dt {dt}: the rod never came near ({closest})");
+        }
+    }
+
     #[test]
     fn the_distance_option_reports_witnesses_apart_and_contacts_crossing() {
         let mut s = scene();
