@@ -259,6 +259,31 @@ fn distance_json_apart_crossing_and_swept() {
     assert!((0.49..0.52).contains(&toi), "{toi}");
     let miss = json("distance {} {} --translate 3,0,0 --sweep 0,4,0 --json", &[&s162, &s162]);
     assert!(miss["toi"].is_null());
+    // A rod beside a block it reaches only by turning (a quarter turn about z brings its tips up
+    // through the block's corner at about 0.9 of the turn): --sweep-turn alone, and with a
+    // sweep away from the block that outruns the turn.
+    let dir = tempfile::tempdir().unwrap();
+    let cuboid = |name: &str, lo: [f32; 3], hi: [f32; 3]| {
+        let path = dir.path().join(name);
+        let mut text = String::new();
+        for k in 0..8 {
+            let c = |a: usize| if k >> a & 1 == 1 { hi[a] } else { lo[a] };
+            text += &format!("v {} {} {}\n", c(0), c(1), c(2));
+        }
+        for f in [[1, 3, 4, 2], [5, 6, 8, 7], [1, 2, 6, 5], [3, 7, 8, 4], [1, 5, 7, 3], [2, 4, 8, 6]] {
+            text += &format!("f {} {} {} {}\n", f[0], f[1], f[2], f[3]);
+        }
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let block = cuboid("block.obj", [-0.1, 0.8, -0.1], [0.1, 1.2, 0.1]);
+    let rod = cuboid("rod.obj", [-1.0, -0.02, -0.02], [1.0, 0.02, 0.02]);
+    let (block, rod) = (s(&block), s(&rod));
+    let turned = json("distance {} {} --sweep-turn 0,0,90 --json", &[block, rod]);
+    let toi = turned["toi"].as_f64().expect("the turn reaches the block");
+    assert!((0.85..0.95).contains(&toi), "{toi}");
+    let fled = json("distance {} {} --sweep 0,-3,0 --sweep-turn 0,0,90 --json", &[block, rod]);
+    assert!(fled["toi"].is_null(), "{}", fled["toi"]);
 }
 
 #[test]

@@ -1,12 +1,12 @@
 //! `levelsets distance MESH_A MESH_B [--translate X,Y,Z] [--rotate RX,RY,RZ] [--scale S]
-//! [--sweep X,Y,Z] [--sign auto|parity|winding] [--json]`: the exact distance between the two
+//! [--sweep X,Y,Z] [--sweep-turn RX,RY,RZ] [--sign auto|parity|winding] [--json]`: the exact distance between the two
 //! surfaces with its witnesses, and where the solids overlap the certified depth, the deepest
 //! point and a reduced set of contacts (SPEC, Distance).
 
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::Result;
 use geometry::collide::pair::MeshPair;
-use geometry::collide::placement::checked_sweep;
+use geometry::collide::placement::{checked_sweep, checked_sweep_turn};
 use geometry::collide::record::PairMs;
 use geometry::sign::SignMethod;
 use glam::Vec3;
@@ -24,6 +24,10 @@ pub struct Args {
     /// B moving by this vector (mesh units) from its placement: also the time of impact in [0, 1].
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     sweep: Option<Vec3>,
+    /// B also turning by this over the sweep: a rotation vector in degrees (axis times angle, in
+    /// the world) about B's box centre, as a physics step turns it; with or without --sweep.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    sweep_turn: Option<Vec3>,
     /// How inside is decided for the depth: auto (parity if closed, else winding), parity or winding.
     #[arg(long, default_value = "auto")]
     sign: SignMethod,
@@ -38,6 +42,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(s) = a.sweep {
         checked_sweep(s).map_err(|e| anyhow::anyhow!("--{e}"))?;
     }
+    let turn = a.sweep_turn.map(checked_sweep_turn).transpose().map_err(|e| anyhow::anyhow!("--{e}"))?;
     let mesh_a = load_mesh(&a.mesh_a, a.input, a.common.quiet)?;
     let mesh_b = load_mesh(&a.mesh_b, a.input, a.common.quiet)?;
     let t0 = Instant::now();
@@ -45,7 +50,10 @@ pub fn run(a: Args) -> Result<()> {
     let build = ms_since(t0);
     let tq = Instant::now();
     let r = pair.query(&placement);
-    let toi = a.sweep.map(|s| pair.time_of_impact(&placement, s));
+    let toi = (a.sweep.is_some() || turn.is_some()).then(|| {
+        let (sweep, turn) = (a.sweep.unwrap_or(Vec3::ZERO), turn.unwrap_or(Vec3::ZERO));
+        pair.time_of_impact_turning(&placement, sweep, turn)
+    });
     let query = ms_since(tq);
     let c = &r.closest;
     let ms = PairMs { build: Some(build), query, total: Some(ms_since(t0)) };

@@ -233,6 +233,18 @@ impl MeshPair {
         self.time_to_gap(placement, sweep, stop)
     }
 
+    /// As [`MeshPair::time_of_impact`] with B also turning about its pivot by `turn` (a rotation
+    /// vector in the world, radians) over t ∈ [0, 1]: see [`MeshPair::time_to_gap_turning`].
+    pub fn time_of_impact_turning(
+        &mut self,
+        placement: &Placement,
+        sweep: Vec3,
+        turn: Vec3,
+    ) -> Option<(f32, MeshPairHit)> {
+        let stop = 1e-6 * self.a_mesh.bounds().diagonal() as f64;
+        self.time_to_gap_turning(placement, sweep, turn, stop)
+    }
+
     /// As [`MeshPair::time_of_impact`], the first t at which the surfaces come within `gap`
     /// (world units, > 0): where a physics step keeps a skin between the bodies, so that the
     /// witnesses there still give the contact's normal.

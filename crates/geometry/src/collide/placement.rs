@@ -53,6 +53,16 @@ pub fn checked_sweep(sweep: Vec3) -> Result<Vec3, ArgumentError> {
     }
 }
 
+/// A sweep's turn given in degrees (a rotation vector about B's pivot: axis times angle), checked
+/// finite, in radians as [`crate::collide::pair::MeshPair::time_of_impact_turning`] takes it.
+pub fn checked_sweep_turn(degrees: Vec3) -> Result<Vec3, ArgumentError> {
+    if degrees.is_finite() {
+        Ok(degrees * (std::f32::consts::PI / 180.0))
+    } else {
+        Err(ArgumentError { field: "sweep_turn", problem: format!("must be finite, got {degrees}") })
+    }
+}
+
 impl Placement {
     /// The placement after checking it: a finite positive scale, finite angles and translation.
     pub fn checked(scale: f32, rotation_deg: Vec3, translation: Vec3) -> Result<Placement, ArgumentError> {
