@@ -21,11 +21,20 @@ fn check_sweep(sweep: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
         .map_err(|e| PyValueError::new_err(format!("{}: {}", e.field, e.problem)))
 }
 
-/// The record of one query, with its `toi` when swept, `sign`, and `ms.query`.
-fn query_record(pair: &mut MeshPair, p: &Placement, sweep: Option<Vec3>) -> PairRecord {
+/// `sweep_turn` (degrees) checked and in radians.
+fn check_turn(turn: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
+    turn.map(|t| geometry::collide::placement::checked_sweep_turn(Vec3::from(t)))
+        .transpose()
+        .map_err(|e| PyValueError::new_err(format!("{}: {}", e.field, e.problem)))
+}
+
+/// The record of one query, with its `toi` when swept (moved by `sweep`, turned by `turn`, either
+/// or both), `sign`, and `ms.query`.
+fn query_record(pair: &mut MeshPair, p: &Placement, sweep: Option<Vec3>, turn: Option<Vec3>) -> PairRecord {
     let tq = Instant::now();
     let report = pair.query(p);
-    let toi = sweep.map(|s| pair.time_of_impact(p, s));
+    let toi = (sweep.is_some() || turn.is_some())
+        .then(|| pair.time_of_impact_turning(p, sweep.unwrap_or(Vec3::ZERO), turn.unwrap_or(Vec3::ZERO)));
     report.record(pair.a().sign, toi, PairMs { build: None, query: ms_since(tq), total: None })
 }
 
@@ -62,7 +71,7 @@ impl PyMeshPair {
     }
 
     /// The dict of ``distance A B --json`` for B placed so (``ms`` holds ``query`` only).
-    #[pyo3(signature = (scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], sweep = None))]
+    #[pyo3(signature = (scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], sweep = None, sweep_turn = None))]
     fn query<'py>(
         &mut self,
         py: Python<'py>,
@@ -70,11 +79,12 @@ impl PyMeshPair {
         rotate: [f32; 3],
         translate: [f32; 3],
         sweep: Option<[f32; 3]>,
+        sweep_turn: Option<[f32; 3]>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let p = placement(scale, rotate, translate)?;
-        let sweep = check_sweep(sweep)?;
+        let (sweep, turn) = (check_sweep(sweep)?, check_turn(sweep_turn)?);
         let pair = &mut self.inner;
-        let v = py.detach(|| query_record(pair, &p, sweep));
+        let v = py.detach(|| query_record(pair, &p, sweep, turn));
         record_to_py(py, &v)
     }
 
@@ -102,9 +112,11 @@ impl PyMeshPair {
 
 /// B scaled about its box centre, rotated (degrees about X, then Y, then Z, about that centre)
 /// and translated; ``sweep`` (x, y, z) also gives the time of impact ``toi`` of B moving by it
-/// (``None`` when it never touches). Returns the dict of ``distance A B --json``.
+/// (``None`` when it never touches), ``sweep_turn`` (a rotation vector in degrees: axis times
+/// angle, in the world, about B's box centre) that of B turning so over the same sweep, with or
+/// without ``sweep``. Returns the dict of ``distance A B --json``.
 #[pyfunction]
-#[pyo3(signature = (a, b, scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], sweep = None, sign = "auto"))]
+#[pyo3(signature = (a, b, scale = 1.0, rotate = [0.0; 3], translate = [0.0; 3], sweep = None, sign = "auto", sweep_turn = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn mesh_distance<'py>(
     py: Python<'py>,
@@ -115,16 +127,17 @@ pub fn mesh_distance<'py>(
     translate: [f32; 3],
     sweep: Option<[f32; 3]>,
     sign: &str,
+    sweep_turn: Option<[f32; 3]>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let p = placement(scale, rotate, translate)?;
     let sign = sign_method(sign)?;
-    let sweep = check_sweep(sweep)?;
+    let (sweep, turn) = (check_sweep(sweep)?, check_turn(sweep_turn)?);
     let (ma, mb) = (a.mesh(), b.mesh());
     let v = py.detach(|| {
         let t0 = Instant::now();
         let mut pair = MeshPair::new(ma, mb, sign);
         let build = ms_since(t0);
-        let mut r = query_record(&mut pair, &p, sweep);
+        let mut r = query_record(&mut pair, &p, sweep, turn);
         r.ms = PairMs { build: Some(build), total: Some(ms_since(t0)), ..r.ms };
         r
     });

@@ -198,8 +198,10 @@ class MeshPair:
         rotate: Sequence[float] = (0.0, 0.0, 0.0),
         translate: Sequence[float] = (0.0, 0.0, 0.0),
         sweep: Optional[Sequence[float]] = None,
+        sweep_turn: Optional[Sequence[float]] = None,
     ) -> Dict[str, Any]:
-        """The record of ``distance A B --json`` for B placed so (``ms`` holds ``query``)."""
+        """The record of ``distance A B --json`` for B placed so (``ms`` holds ``query``);
+        ``toi`` with ``sweep`` and/or ``sweep_turn`` (degrees, a rotation vector about B's centre)."""
     def distance(
         self,
         scale: float = 1.0,
@@ -218,10 +220,12 @@ def mesh_distance(
     translate: Sequence[float] = (0.0, 0.0, 0.0),
     sweep: Optional[Sequence[float]] = None,
     sign: str = "auto",
+    sweep_turn: Optional[Sequence[float]] = None,
 ) -> Dict[str, Any]:
     """The record of ``levelsets distance A B --json``: the exact distance between the surfaces
     (B placed as ``collide`` places it) with its witnesses, and where the solids overlap the
-    certified depth, the deepest point and contacts; ``toi`` with ``sweep``."""
+    certified depth, the deepest point and contacts; ``toi`` with ``sweep`` (B moving by it)
+    and/or ``sweep_turn`` (B turning by that rotation vector in degrees about its box centre)."""
 
 def diffcoords(mesh: Mesh) -> F32:
     """float32 (n, 3): δ_i = v_i − the mean of its one-ring."""
