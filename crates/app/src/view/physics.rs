@@ -87,10 +87,11 @@ impl RigidBody {
 /// scaled as `placement` says) against A by the pair's exact distance, writing B's new
 /// placement into `placement`; returns the pair's report at the start of the step.
 ///
-/// Apart, B keeps a skin of `skin` world units from A: the step's sweep v·h is cut at the time
-/// the surfaces come within half the skin (conservative advancement on the exact distance, so
-/// no speed or frame rate carries B through A), and there the velocity's part into A (along
-/// the witnesses' direction) is taken away, a fraction `restitution` of it given back.
+/// Apart, B keeps a skin of `skin` world units from A: the step's sweep v·h and turn ω·h are
+/// cut at the time the surfaces come within half the skin (conservative advancement on the
+/// exact distance, so no speed, spin or frame rate carries B through A), and there the
+/// velocity's part into A (along the witnesses' direction) is taken away, a fraction
+/// `restitution` of it given back, and a spin driving the witness point into A turned back.
 /// Crossing (after a turn, or when the mode starts in contact), each contact pushes B out along
 /// its normal by a spring of period 0.2 s for the whole body, k·depth, with its torque.
 pub fn contact_step(
@@ -142,7 +143,8 @@ pub fn contact_step(
             }
             // Where the spin alone drives B's witness point into A, it is turned back (scaled
             // by the restitution): the body has no inertia tensor to share the impulse with.
-            let arm = hit.b - pair.transform(&at).apply(pair.b_centre());
+            // B's centre at the cut: the turn moves no point of the pivot.
+            let arm = hit.b - (pair.transform(&at).apply(pair.b_centre()) + moved);
             if body.angular.cross(arm).dot(n) < 0.0 {
                 body.angular *= -restitution;
             }
