@@ -14,18 +14,15 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::time::Instant;
 
-fn check_sweep(sweep: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
-    sweep
-        .map(|s| geometry::collide::placement::checked_sweep(Vec3::from(s)))
-        .transpose()
-        .map_err(|e| PyValueError::new_err(format!("{}: {}", e.field, e.problem)))
-}
-
-/// `sweep_turn` (degrees) checked and in radians.
-fn check_turn(turn: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
-    turn.map(|t| geometry::collide::placement::checked_sweep_turn(Vec3::from(t)))
-        .transpose()
-        .map_err(|e| PyValueError::new_err(format!("{}: {}", e.field, e.problem)))
+/// `sweep` and `sweep_turn` (degrees, returned in radians) checked: a ValueError naming the one
+/// that is not finite.
+fn check_sweep(sweep: Option<[f32; 3]>, turn: Option<[f32; 3]>) -> PyResult<(Option<Vec3>, Option<Vec3>)> {
+    use geometry::collide::placement::{checked_sweep, checked_sweep_turn};
+    let py_err =
+        |e: geometry::collide::placement::ArgumentError| PyValueError::new_err(format!("{}: {}", e.field, e.problem));
+    let sweep = sweep.map(|s| checked_sweep(Vec3::from(s))).transpose().map_err(py_err)?;
+    let turn = turn.map(|t| checked_sweep_turn(Vec3::from(t))).transpose().map_err(py_err)?;
+    Ok((sweep, turn))
 }
 
 /// The record of one query, with its `toi` when swept (moved by `sweep`, turned by `turn`, either
@@ -33,8 +30,7 @@ fn check_turn(turn: Option<[f32; 3]>) -> PyResult<Option<Vec3>> {
 fn query_record(pair: &mut MeshPair, p: &Placement, sweep: Option<Vec3>, turn: Option<Vec3>) -> PairRecord {
     let tq = Instant::now();
     let report = pair.query(p);
-    let toi = (sweep.is_some() || turn.is_some())
-        .then(|| pair.time_of_impact_turning(p, sweep.unwrap_or(Vec3::ZERO), turn.unwrap_or(Vec3::ZERO)));
+    let toi = pair.swept(p, sweep, turn);
     report.record(pair.a().sign, toi, PairMs { build: None, query: ms_since(tq), total: None })
 }
 
@@ -82,7 +78,7 @@ impl PyMeshPair {
         sweep_turn: Option<[f32; 3]>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let p = placement(scale, rotate, translate)?;
-        let (sweep, turn) = (check_sweep(sweep)?, check_turn(sweep_turn)?);
+        let (sweep, turn) = check_sweep(sweep, sweep_turn)?;
         let pair = &mut self.inner;
         let v = py.detach(|| query_record(pair, &p, sweep, turn));
         record_to_py(py, &v)
@@ -131,7 +127,7 @@ pub fn mesh_distance<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let p = placement(scale, rotate, translate)?;
     let sign = sign_method(sign)?;
-    let (sweep, turn) = (check_sweep(sweep)?, check_turn(sweep_turn)?);
+    let (sweep, turn) = check_sweep(sweep, sweep_turn)?;
     let (ma, mb) = (a.mesh(), b.mesh());
     let v = py.detach(|| {
         let t0 = Instant::now();

@@ -1,7 +1,7 @@
 //! `levelsets distance MESH_A MESH_B [--translate X,Y,Z] [--rotate RX,RY,RZ] [--scale S]
-//! [--sweep X,Y,Z] [--sweep-turn RX,RY,RZ] [--sign auto|parity|winding] [--json]`: the exact distance between the two
-//! surfaces with its witnesses, and where the solids overlap the certified depth, the deepest
-//! point and a reduced set of contacts (SPEC, Distance).
+//! [--sweep X,Y,Z] [--sweep-turn RX,RY,RZ] [--sign auto|parity|winding] [--json]`: the exact
+//! distance between the two surfaces with its witnesses, and where the solids overlap the
+//! certified depth, the deepest point and a reduced set of contacts (SPEC, Distance).
 
 use crate::output::{emit_json, load_mesh, ms_since, parse_vec3};
 use anyhow::Result;
@@ -50,10 +50,7 @@ pub fn run(a: Args) -> Result<()> {
     let build = ms_since(t0);
     let tq = Instant::now();
     let r = pair.query(&placement);
-    let toi = (a.sweep.is_some() || turn.is_some()).then(|| {
-        let (sweep, turn) = (a.sweep.unwrap_or(Vec3::ZERO), turn.unwrap_or(Vec3::ZERO));
-        pair.time_of_impact_turning(&placement, sweep, turn)
-    });
+    let toi = pair.swept(&placement, a.sweep, turn);
     let query = ms_since(tq);
     let c = &r.closest;
     let ms = PairMs { build: Some(build), query, total: Some(ms_since(t0)) };

@@ -55,8 +55,8 @@ pub struct MeshBvh {
     /// triangles' mean normal) around every subtree of at most 1,024 triangles.
     pub wide: Bvh4,
     /// Its sixteen-wide view, present only where the CPU has AVX-512F and the mesh has fewer
-    /// than [`build::WIDE16_BELOW`] triangles (single-point searches then walk it). Private: the search runs AVX-512 instructions on it, so it must never exist on a CPU
-    /// without them.
+    /// than [`build::WIDE16_BELOW`] triangles (single-point searches then walk it). Private:
+    /// the search runs AVX-512 instructions on it, so it must never exist on a CPU without them.
     wide16: Option<Bvh16>,
     /// The largest |coordinate| of any triangle corner: the scale of the rounding in the
     /// closest-point search's distances (see [`crate::query::slack::Slack`]).

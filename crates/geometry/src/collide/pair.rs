@@ -229,8 +229,7 @@ impl MeshPair {
     /// so the distance d allows a step of d / |sweep| that cannot pass through A), with the
     /// closest points there. `None` when B does not reach A by t = 1.
     pub fn time_of_impact(&mut self, placement: &Placement, sweep: Vec3) -> Option<(f32, MeshPairHit)> {
-        let stop = 1e-6 * self.a_mesh.bounds().diagonal() as f64;
-        self.time_to_gap(placement, sweep, stop)
+        self.time_of_impact_turning(placement, sweep, Vec3::ZERO)
     }
 
     /// As [`MeshPair::time_of_impact`] with B also turning about its pivot by `turn` (a rotation
@@ -243,6 +242,19 @@ impl MeshPair {
     ) -> Option<(f32, MeshPairHit)> {
         let stop = 1e-6 * self.a_mesh.bounds().diagonal() as f64;
         self.time_to_gap_turning(placement, sweep, turn, stop)
+    }
+
+    /// The `toi` a front end reports: `None` when neither a sweep nor a turn is asked, else the
+    /// time of impact of B moving by `sweep` and turning by `turn` (radians), each zero when
+    /// not given.
+    pub fn swept(
+        &mut self,
+        placement: &Placement,
+        sweep: Option<Vec3>,
+        turn: Option<Vec3>,
+    ) -> Option<Option<(f32, MeshPairHit)>> {
+        (sweep.is_some() || turn.is_some())
+            .then(|| self.time_of_impact_turning(placement, sweep.unwrap_or(Vec3::ZERO), turn.unwrap_or(Vec3::ZERO)))
     }
 
     /// As [`MeshPair::time_of_impact`], the first t at which the surfaces come within `gap`
