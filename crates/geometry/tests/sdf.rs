@@ -460,7 +460,7 @@ fn winding_bakes_keep_every_sign() {
     // The bake carries w along rows and from row to row: every sample's sign must be the
     // per-sample certified answer.
     use rayon::prelude::*;
-    for name in ["teapot_open.obj", "bunny_scan_res4_open.ply", "spot.ply"] {
+    for name in ["teapot_open.obj", "suzanne.obj", "bunny_scan_res4_open.ply", "spot.ply"] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);
         let spec = GridSpec::for_bounds(&m.bounds(), 96, None).unwrap();
@@ -474,5 +474,50 @@ fn winding_bakes_keep_every_sign() {
             });
             assert_eq!(wrong.count(), 0, "{name} {search:?}");
         }
+    }
+}
+
+#[test]
+fn the_cap_lattice_interpolates_w_c_within_its_bound() {
+    // Between its corners the lattice's w_C is interpolated with a certified bound: it must hold
+    // against w_C evaluated at the sample itself, on the finest lattice and on the coarsest one
+    // that serves, and the bound must be tight enough to serve most samples away from the caps.
+    use geometry::sign::cap_lattice::CapLattice;
+    use geometry::sign::winding::Goal;
+    for (name, n) in [("teapot_open.obj", 40), ("suzanne.obj", 36)] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Winding);
+        let cap = md.cap().expect("an open mesh has a cap");
+        let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
+        let lattice = CapLattice::new(cap, spec);
+        let (mut checked, mut served) = (0, 0);
+        for i in 0..spec.dims.x {
+            for j in 0..spec.dims.y {
+                for k in 0..spec.dims.z {
+                    let want = cap.winding(spec.point(i, j, k).into(), Goal::within(1e-6));
+                    for (level, decides) in
+                        [("finest", &|_| false), ("coarsest", &|_| true)] as [(&str, &dyn Fn(_) -> bool); 2]
+                    {
+                        let Some(got) = lattice.at(i, j, k, decides) else { continue };
+                        checked += 1;
+                        assert!(
+                            (got.w - want.w).abs() <= got.err + want.err,
+                            "{name} ({i}, {j}, {k}) {level}: {} ± {} against {} ± {}",
+                            got.w,
+                            got.err,
+                            want.w,
+                            want.err
+                        );
+                        if level == "finest" && got.err < 0.02 {
+                            served += 1;
+                        }
+                    }
+                }
+            }
+        }
+        let samples = spec.len().unwrap();
+        assert!(served * 3 > samples, "{name}: the finest lattice serves {served} of {samples} samples");
+        assert!(checked > served, "{name}");
+        assert!(lattice.at(spec.dims.x, 0, 0, &|_| true).is_none(), "{name}: a sample past the grid");
     }
 }

@@ -14,12 +14,15 @@
 //! carried from sample to sample along the rows and from row to row ([`Walk`]): across a step
 //! no surface can cross it changes by at most the step times the slope bound near the boundary,
 //! elsewhere also by the crossings counted on the segment, so w is evaluated (with its
-//! certified bound) only where that interval reaches ½. The values stay exact.
+//! certified bound) only where that interval reaches ½; before the cap's w_C is evaluated at a
+//! sample, its certified interpolation from a coarser lattice ([`CapLattice`]) is tried. The
+//! values stay exact.
 
 use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid};
 use crate::query::point_mesh::closest_point_from;
 use crate::sign::SignMethod;
+use crate::sign::cap_lattice::CapLattice;
 use crate::sign::parity::inside_by_parity;
 use crate::sign::walk::Walk;
 use glam::Vec3;
@@ -93,7 +96,14 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
     // the closest points, visited from its far end when `backward`: the VFF becomes their unit
     // vectors at inside samples. `walk` carries winding numbers from sample to sample (and from
     // row to row: the caller visits rows so that each starts next to where the last ended).
-    let signs = |i: u32, j: u32, vals: &mut [f32], mut dirs: Option<&mut [Vec3]>, walk: &mut Walk, backward: bool| {
+    // `lattice` (open meshes with a cap) interpolates w_C between coarser samples.
+    let signs = |i: u32,
+                 j: u32,
+                 vals: &mut [f32],
+                 mut dirs: Option<&mut [Vec3]>,
+                 walk: &mut Walk,
+                 backward: bool,
+                 lattice: Option<&CapLattice>| {
         let mut prev: Option<(f32, bool)> = None;
         let n = vals.len();
         for s in 0..n {
@@ -105,7 +115,10 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
                 match (md.sign, prev, walk_mesh) {
                     (SignMethod::Parity, Some((pd, pin)), _) if pd.max(d) > h + slack => pin,
                     (SignMethod::Parity, _, _) => md.bounds.contains(p) && inside_by_parity(&md.bvh, p),
-                    (_, _, Some(wm)) => walk.inside(wm, p.into(), d),
+                    (_, _, Some(wm)) => match lattice {
+                        Some(l) => walk.inside_given(wm, p.into(), d, &mut |decides| l.at(i, j, k as u32, decides)),
+                        None => walk.inside(wm, p.into(), d),
+                    },
                     _ => md.inside(p),
                 }
             };
@@ -121,6 +134,11 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
         Search::Packets(n) if crate::query::point_mesh_packet::width().is_some_and(|w| n == 8 || n == w) => n,
         _ => 0,
     };
+    // w_C on coarse lattices, where the walk carries it past a cap.
+    let lattice = match (md.sign, walk_mesh) {
+        (SignMethod::Parity, _) | (_, None) => None,
+        (_, Some(wm)) => wm.cap.map(|c| CapLattice::new(c, spec)),
+    };
     if lanes > 0 {
         return for_each_slab(spec, with_vff, |i0, vals, mut dirs| {
             slab_distances(md, spec, lanes, i0, vals, dirs.as_deref_mut());
@@ -134,7 +152,7 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
                 let r = if s < ny { s } else { ny + (rows - 1 - s) };
                 let v = &mut vals[r * nz..(r + 1) * nz];
                 let d = dirs.as_deref_mut().map(|d| &mut d[r * nz..(r + 1) * nz]);
-                signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d, &mut walk, at_end);
+                signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d, &mut walk, at_end, lattice.as_ref());
                 at_end = !at_end;
             }
             progress(done.fetch_add(rows, Ordering::Relaxed) + rows);
@@ -155,7 +173,7 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
                 dv[k] = hit.point - p;
             }
         }
-        signs(i, j, vals, dirs, &mut new_walk(), false);
+        signs(i, j, vals, dirs, &mut new_walk(), false, lattice.as_ref());
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
     for_each_row(spec, with_vff, row)

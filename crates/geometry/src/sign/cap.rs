@@ -51,6 +51,8 @@ struct Lanes {
     /// Each block's unsigned area over 4π, rounded up: |w| of the block ≤ this / g², g the
     /// distance to its box.
     reach: Vec<f64>,
+    /// Each triangle's box and its area over 4π (rounded up), in the blocks' order.
+    triangles: Vec<(Vec3A, Vec3A, f64)>,
 }
 
 /// A block whose bound on |w| at the point is at most this is bounded, not summed, when
@@ -126,7 +128,15 @@ impl Cap {
                     area / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5)
                 })
                 .collect();
-            Lanes { blocks, boxes, reach }
+            let triangles = bvh
+                .triangles
+                .iter()
+                .map(|t| {
+                    let area = 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64;
+                    (t.a.min(t.b).min(t.c), t.a.max(t.b).max(t.c), area / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5))
+                })
+                .collect();
+            Lanes { blocks, boxes, reach, triangles }
         });
         let area = bvh.triangles.iter().map(|t| 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64).sum::<f64>()
             * (1.0 + 1e-5);
@@ -168,6 +178,42 @@ impl Cap {
         }
         let area = self.tree.gradient_bound(centre, radius, limit, usize::MAX);
         area.min(self.boundary.slope(centre, radius, limit.min(area), usize::MAX))
+    }
+
+    /// Bounds on |∇w_C| and on |∂²w_C/∂u²| along any unit direction u over the box `lo`..`hi`,
+    /// or `None` where the box reaches a triangle's box, or the cap is too large to be summed
+    /// whole. Per triangle of area A at distance g the kernel n·y/|y|³ changes w_C by at most
+    /// 2 A / (4π g³) per unit length ([`Cap::slope`]); it is a derivative of 1/|y| along n, and
+    /// the third derivatives of 1/|y| are at most 3!/|y|⁴ along any directions (the Legendre
+    /// expansion bounds the directional one; a symmetric form's norm is its polynomial's), so
+    /// it bends w_C by at most 6 A / (4π g⁴). Blocks far from the box are bounded whole, near
+    /// ones triangle by triangle.
+    pub fn bends(&self, lo: Vec3A, hi: Vec3A) -> Option<(f64, f64)> {
+        let lanes = self.lanes.as_ref()?;
+        let gap = |blo: Vec3A, bhi: Vec3A| Vec3A::ZERO.max(blo - hi).max(lo - bhi).length() as f64 * (1.0 - 1e-5);
+        let size = (hi - lo).length() as f64;
+        let (mut slope, mut bend) = (0.0f64, 0.0f64);
+        let mut add = |reach: f64, g: f64| {
+            let g2 = g * g;
+            slope += 2.0 * reach / (g2 * g);
+            bend += 6.0 * reach / (g2 * g2);
+        };
+        let blocks = lanes.boxes.iter().zip(&lanes.reach).zip(lanes.triangles.chunks(WIDTH));
+        for (((blo, bhi), reach), triangles) in blocks {
+            let g = gap(*blo, *bhi);
+            if g > size + (*bhi - *blo).length() as f64 {
+                add(*reach, g);
+                continue;
+            }
+            for &(tlo, thi, reach) in triangles.iter().filter(|t| t.2 > 0.0) {
+                let g = gap(tlo, thi);
+                if g <= 0.0 {
+                    return None;
+                }
+                add(reach, g);
+            }
+        }
+        Some((slope * (1.0 + 1e-5), bend * (1.0 + 1e-5)))
     }
 
     /// w_C(p) refined until `goal` is reached (where it can be): for a small cap, with a

@@ -5,6 +5,7 @@
 
 pub mod boundary;
 pub mod cap;
+pub mod cap_lattice;
 pub mod parity;
 pub mod walk;
 pub mod winding;

@@ -9,7 +9,8 @@
 //! the step times the bound on its gradient from the boundary edges ([`Cap::slope`]). Then
 //! w_S(p′) = n(p′) − w_C(p′), and p′ is decided where w_C's interval misses n(p′) − ½; where it
 //! does not, w_C alone is evaluated (the cap is small, and away from the holes its few subtrees
-//! decide at once), and only where that cannot decide either is w_S evaluated (with its
+//! decide at once; a grid bake first offers w_C interpolated from a coarser lattice,
+//! [`super::cap_lattice`]), and only where that cannot decide either is w_S evaluated (with its
 //! certified bound). With no reference within a step, n is carried from outside the mesh's
 //! box, where it is 0, along one axis-parallel segment (its crossings cost far less than a
 //! certified w_S near the surface, which opens much of the tree). A fresh evaluation of w_S is
@@ -22,6 +23,10 @@ use crate::query::segment_mesh::winding_jump;
 use crate::sign::cap::Cap;
 use crate::sign::winding::{Goal, Winding, WindingTree};
 use glam::Vec3A;
+
+/// A source of certified intervals for w_C at the point being decided, asked with a test of
+/// whether an interval decides it (see [`Walk::inside_given`]); `None` where it has none.
+pub type CapAt<'a> = &'a mut dyn FnMut(&dyn Fn(Winding) -> bool) -> Option<Winding>;
 
 /// What a [`Walk`] needs of the mesh.
 #[derive(Clone, Copy)]
@@ -111,7 +116,17 @@ impl Walk {
             return false;
         }
         // With no margin every point is decided.
-        self.decide(mesh, p, d, 0.0).unwrap_or(false)
+        self.decide(mesh, p, d, 0.0, &mut |_| None).unwrap_or(false)
+    }
+
+    /// [`Walk::inside`] where `cap_at(decides)` may give a certified interval for w_C(p) from
+    /// elsewhere (the bake's [`super::cap_lattice::CapLattice`]), one that `decides` p if it can:
+    /// asked only where carrying w_C over the step cannot decide p, before w_C is evaluated at p.
+    pub fn inside_given(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, cap_at: CapAt) -> bool {
+        if d == 0.0 {
+            return false;
+        }
+        self.decide(mesh, p, d, 0.0, cap_at).unwrap_or(false)
     }
 
     /// Whether w(p) > ½, decided only where w's interval misses ½ by more than `margin` (else
@@ -121,21 +136,21 @@ impl Walk {
         if d <= 0.0 || margin.is_nan() || margin >= 0.5 {
             return None;
         }
-        self.decide(mesh, p, d, margin)
+        self.decide(mesh, p, d, margin, &mut |_| None)
     }
 
     /// [`Walk::inside`] and [`Walk::inside_by`]: carried from a reference where one is near,
     /// else evaluated afresh.
-    fn decide(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64) -> Option<bool> {
+    fn decide(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64, cap_at: CapAt) -> Option<bool> {
         if d > self.near
             && let Some(r) = self.nearest(p)
-            && let Some(next) = self.carry(mesh, &r, p, d, margin)
+            && let Some(next) = self.carry(mesh, &r, p, d, margin, cap_at)
         {
             self.keep(next);
             return Some(next.n as f64 - next.wc.w > 0.5);
         }
         if d > self.near
-            && let Some(next) = self.carry_from_outside(mesh, p, d, margin)
+            && let Some(next) = self.carry_from_outside(mesh, p, d, margin, cap_at)
         {
             self.keep(next);
             return Some(next.n as f64 - next.wc.w > 0.5);
@@ -165,7 +180,14 @@ impl Walk {
     /// there), along the axis to the box's nearest face: one segment's crossings instead of a
     /// certified w_S, which so near the surface opens much of the tree. w_C is evaluated at `p`
     /// (nothing is known of it outside). `None` where that does not decide p.
-    fn carry_from_outside(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, margin: f64) -> Option<Reference> {
+    fn carry_from_outside(
+        &mut self,
+        mesh: WalkMesh,
+        p: Vec3A,
+        d: f32,
+        margin: f64,
+        cap_at: CapAt,
+    ) -> Option<Reference> {
         let root = mesh.bvh.bvh.nodes.first()?;
         let (lo, hi) = (root.aabb.min, root.aabb.max);
         // Far enough out that rounding cannot put the point back on the box.
@@ -182,7 +204,7 @@ impl Walk {
         q[axis] = if low { lo[axis] - pad } else { hi[axis] + pad };
         // The box is at least `pad` from q, and nothing is known of w_C there.
         let start = Reference { p: q, d: pad, n: 0, wc: Winding { w: 0.0, err: f64::INFINITY } };
-        self.carry(mesh, &start, p, d, margin)
+        self.carry(mesh, &start, p, d, margin, cap_at)
     }
 
     /// The hashed slot of the cell holding `p`.
@@ -209,6 +231,13 @@ impl Walk {
             let s = self.slot(r.p);
             self.table[s] = Some(r);
         }
+    }
+
+    /// The last slope bound when its ball holds the segment from `a` to `b` and it lets a step
+    /// of length `step` through with room `room`.
+    fn slope_cached(&self, a: Vec3A, b: Vec3A, step: f32, room: f64) -> Option<f32> {
+        let (c, r, s) = self.slope?;
+        ((a - c).length() <= r && (b - c).length() <= r && (s as f64) * (step as f64) < room).then_some(s)
     }
 
     /// A bound on |∇w_C| over the segment from `a` to `b` that lets a step of length `step`
@@ -248,7 +277,15 @@ impl Walk {
 
     /// n and w_C at `p` from reference `r`, when they decide p with w_S's interval missing ½ by
     /// more than `margin`.
-    fn carry(&mut self, mesh: WalkMesh, r: &Reference, p: Vec3A, d: f32, margin: f64) -> Option<Reference> {
+    fn carry(
+        &mut self,
+        mesh: WalkMesh,
+        r: &Reference,
+        p: Vec3A,
+        d: f32,
+        margin: f64,
+        cap_at: CapAt,
+    ) -> Option<Reference> {
         let step = (p - r.p).length();
         // The margin covers the rounding of the step's length and of the distances.
         let free = step * (1.0 + 1e-5) < r.d.max(d) * (1.0 - 1e-5);
@@ -273,6 +310,21 @@ impl Walk {
         }
         let w = r.wc.w + jump as f64;
         let room = (w - t).abs() - r.wc.err - margin;
+        // The last slope bound, where its ball holds the step.
+        if room > 0.0
+            && let Some(s) = self.slope_cached(r.p, p, step, room)
+        {
+            self.carried += 1;
+            let wc = Winding { w, err: r.wc.err + (s as f64 * step as f64) * (1.0 + 1e-6) };
+            return Some(Reference { p, d, n, wc });
+        }
+        let decides = |wc: Winding| (wc.w - t).abs() > wc.err + margin;
+        if let Some(wc) = cap_at(&decides)
+            && decides(wc)
+        {
+            self.carried += 1;
+            return Some(Reference { p, d, n, wc });
+        }
         if room > 0.0
             && let Some(s) = self.slope(cap, r.p, p, step, room)
         {
