@@ -19,10 +19,22 @@ pub(crate) fn box_distance_squared<S: Arith>(
     axes: &[[S; 3]; 3],
     half: &[S; 3],
 ) -> S {
+    S::max(aabb_distance_squared(p, min, max), obb_distance_squared(p, centre, axes, half))
+}
+
+/// The axis-aligned part of [`box_distance_squared`].
+#[inline(always)]
+pub(crate) fn aabb_distance_squared<S: Arith>(p: &[S; 3], min: &[S; 3], max: &[S; 3]) -> S {
     let zero = p[0].splat_like(0.0);
     let gap = |a: usize| S::max(S::max(S::sub(min[a], p[a]), S::sub(p[a], max[a])), zero);
     let (ax, ay, az) = (gap(0), gap(1), gap(2));
-    let aabb = S::add(S::add(S::mul(ax, ax), S::mul(ay, ay)), S::mul(az, az));
+    S::add(S::add(S::mul(ax, ax), S::mul(ay, ay)), S::mul(az, az))
+}
+
+/// The oriented part of [`box_distance_squared`].
+#[inline(always)]
+pub(crate) fn obb_distance_squared<S: Arith>(p: &[S; 3], centre: &[S; 3], axes: &[[S; 3]; 3], half: &[S; 3]) -> S {
+    let zero = p[0].splat_like(0.0);
     let d = [S::sub(p[0], centre[0]), S::sub(p[1], centre[1]), S::sub(p[2], centre[2])];
     let mut obb = zero;
     for (row, h) in axes.iter().zip(half) {
@@ -30,5 +42,5 @@ pub(crate) fn box_distance_squared<S: Arith>(
         let q = S::max(S::sub(S::abs(q), *h), zero);
         obb = S::add(obb, S::mul(q, q));
     }
-    S::max(aabb, obb)
+    obb
 }

@@ -15,7 +15,7 @@
 //! of an exact tie may differ).
 
 #[cfg(target_arch = "x86_64")]
-use super::point_box::box_distance_squared;
+use super::point_box::{aabb_distance_squared, obb_distance_squared};
 #[cfg(target_arch = "x86_64")]
 use super::point_triangle::closest_on_triangle;
 #[cfg(target_arch = "x86_64")]
@@ -215,7 +215,7 @@ fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
             if node.child[c] == u32::MAX {
                 continue;
             }
-            let dc = child_distances(node, c, &s.p);
+            let dc = child_distances(node, c, &s.p, s.open);
             let m = S::le(dc, s.open);
             if S::bits(m) == 0 {
                 continue;
@@ -238,15 +238,20 @@ fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
     }
 }
 
-/// Squared distance from every lane's point to child `c`'s boxes ([`box_distance_squared`],
-/// lanes being points here).
+/// Squared distance from every lane's point to child `c`'s boxes ([`super::point_box::box_distance_squared`],
+/// lanes being points here), or its axis-aligned box's alone where that puts every lane
+/// beyond `open` (the oriented box would only put them farther).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn child_distances<S: Simd>(n: &Node4, c: usize, p: &[S; 3]) -> S {
+fn child_distances<S: Simd>(n: &Node4, c: usize, p: &[S; 3], open: S) -> S {
     let b = |x: f32| p[0].splat_like(x);
     let lanes = |v: &[glam::Vec4; 3]| [b(v[0][c]), b(v[1][c]), b(v[2][c])];
+    let aabb = aabb_distance_squared(p, &lanes(&n.min), &lanes(&n.max));
+    if S::bits(S::le(aabb, open)) == 0 {
+        return aabb;
+    }
     let axes = [lanes(&n.axes[0]), lanes(&n.axes[1]), lanes(&n.axes[2])];
-    box_distance_squared(p, &lanes(&n.min), &lanes(&n.max), &lanes(&n.centre), &axes, &lanes(&n.half))
+    S::max(aabb, obb_distance_squared(p, &lanes(&n.centre), &axes, &lanes(&n.half)))
 }
 
 /// Ericson's closest point on triangle `t` (leaf-order index `k`) for every lane, keeping it
