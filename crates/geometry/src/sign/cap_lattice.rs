@@ -80,8 +80,9 @@ impl<'a> CapLattice<'a> {
         }
         let mut finest = None;
         for level in &self.levels {
-            let cell = s / level.step;
-            let off = s % level.step;
+            // Steps are powers of two.
+            let bits = level.step.trailing_zeros();
+            let (cell, off) = (s >> bits, s & UVec3::splat(level.step - 1));
             if off == UVec3::ZERO {
                 // A corner of this lattice is one of every finer one.
                 return Some(self.corner(level, cell));
@@ -91,15 +92,18 @@ impl<'a> CapLattice<'a> {
             let h = level.step as f64 * self.spec.spacing as f64 * (1.0 + 1e-6);
             let interp = (t * (1.0 - t)).element_sum() / 2.0 * h * h * bend;
             let (mut w, mut err) = (0.0f64, interp + slope * self.shift);
-            for c in 0..8u32 {
-                let corner = UVec3::new(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-                let weight = (0..3).fold(1.0, |acc, a| acc * if corner[a] == 1 { t[a] } else { 1.0 - t[a] });
-                if weight == 0.0 {
-                    continue;
+            // Only the corners of the axes the sample lies between.
+            let (wx, wy, wz) = ([1.0 - t.x, t.x], [1.0 - t.y, t.y], [1.0 - t.z, t.z]);
+            let reach = off.min(UVec3::ONE);
+            for a in 0..=reach.x {
+                for b in 0..=reach.y {
+                    for c in 0..=reach.z {
+                        let weight = wx[a as usize] * wy[b as usize] * wz[c as usize];
+                        let cw = self.corner(level, cell + UVec3::new(a, b, c));
+                        w += weight * cw.w;
+                        err += weight * cw.err;
+                    }
                 }
-                let cw = self.corner(level, cell + corner);
-                w += weight * cw.w;
-                err += weight * cw.err;
             }
             let err = (err + 1e-12 * (w.abs() + 1.0)) * (1.0 + 1e-9);
             let wc = Winding { w, err: if err.is_nan() { f64::INFINITY } else { err } };
