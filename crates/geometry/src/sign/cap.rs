@@ -51,7 +51,7 @@ struct Lanes {
     /// Each block's unsigned area over 4π, rounded up: |w| of the block ≤ this / g², g the
     /// distance to its box.
     reach: Vec<f64>,
-    /// Each triangle's box and its area over 4π (rounded up), in the blocks' order.
+    /// Each triangle's box and its unsigned area, in the blocks' order.
     triangles: Vec<(Vec3A, Vec3A, f64)>,
 }
 
@@ -113,28 +113,24 @@ impl Cap {
                     }
                 }
             }
-            let chunks = bvh.triangles.chunks(WIDTH);
+            let triangles: Vec<(Vec3A, Vec3A, f64)> = bvh
+                .triangles
+                .iter()
+                .map(|t| {
+                    (t.a.min(t.b).min(t.c), t.a.max(t.b).max(t.c), 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64)
+                })
+                .collect();
+            let chunks = triangles.chunks(WIDTH);
             let boxes = chunks
                 .clone()
                 .map(|c| {
                     c.iter().fold((Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)), |(lo, hi), t| {
-                        (lo.min(t.a).min(t.b).min(t.c), hi.max(t.a).max(t.b).max(t.c))
+                        (lo.min(t.0), hi.max(t.1))
                     })
                 })
                 .collect();
             let reach = chunks
-                .map(|c| {
-                    let area: f64 = c.iter().map(|t| 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64).sum();
-                    area / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5)
-                })
-                .collect();
-            let triangles = bvh
-                .triangles
-                .iter()
-                .map(|t| {
-                    let area = 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64;
-                    (t.a.min(t.b).min(t.c), t.a.max(t.b).max(t.c), area / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5))
-                })
+                .map(|c| c.iter().map(|t| t.2).sum::<f64>() / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5))
                 .collect();
             Lanes { blocks, boxes, reach, triangles }
         });
@@ -205,12 +201,12 @@ impl Cap {
                 add(*reach, g);
                 continue;
             }
-            for &(tlo, thi, reach) in triangles.iter().filter(|t| t.2 > 0.0) {
+            for &(tlo, thi, area) in triangles.iter().filter(|t| t.2 > 0.0) {
                 let g = gap(tlo, thi);
                 if g <= 0.0 {
                     return None;
                 }
-                add(reach, g);
+                add(area / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5), g);
             }
         }
         Some((slope * (1.0 + 1e-5), bend * (1.0 + 1e-5)))

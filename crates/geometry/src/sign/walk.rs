@@ -112,11 +112,7 @@ impl Walk {
     /// search gives it), has w(p) > ½. A point on the surface (`d == 0`) is not inside and
     /// leaves the references as they were.
     pub fn inside(&mut self, mesh: WalkMesh, p: Vec3A, d: f32) -> bool {
-        if d == 0.0 {
-            return false;
-        }
-        // With no margin every point is decided.
-        self.decide(mesh, p, d, 0.0, &mut |_| None).unwrap_or(false)
+        self.inside_given(mesh, p, d, &mut |_| None)
     }
 
     /// [`Walk::inside`] where `cap_at(decides)` may give a certified interval for w_C(p) from
@@ -126,6 +122,7 @@ impl Walk {
         if d == 0.0 {
             return false;
         }
+        // With no margin every point is decided.
         self.decide(mesh, p, d, 0.0, cap_at).unwrap_or(false)
     }
 
@@ -236,8 +233,13 @@ impl Walk {
     /// The last slope bound when its ball holds the segment from `a` to `b` and it lets a step
     /// of length `step` through with room `room`.
     fn slope_cached(&self, a: Vec3A, b: Vec3A, step: f32, room: f64) -> Option<f32> {
+        self.slope_holding(a, b).filter(|&s| (s as f64) * (step as f64) < room)
+    }
+
+    /// The last slope bound when its ball holds the segment from `a` to `b`.
+    fn slope_holding(&self, a: Vec3A, b: Vec3A) -> Option<f32> {
         let (c, r, s) = self.slope?;
-        ((a - c).length() <= r && (b - c).length() <= r && (s as f64) * (step as f64) < room).then_some(s)
+        ((a - c).length() <= r && (b - c).length() <= r).then_some(s)
     }
 
     /// A bound on |∇w_C| over the segment from `a` to `b` that lets a step of length `step`
@@ -248,10 +250,7 @@ impl Walk {
     /// does not). `None` when none is small enough.
     fn slope(&mut self, cap: &Cap, a: Vec3A, b: Vec3A, step: f32, room: f64) -> Option<f32> {
         let fits = |s: f32, steps: f64| (s as f64) * step as f64 * steps < room;
-        if let Some((c, r, s)) = self.slope
-            && (a - c).length() <= r
-            && (b - c).length() <= r
-        {
+        if let Some(s) = self.slope_holding(a, b) {
             return fits(s, 1.0).then_some(s);
         }
         let c = (a + b) * 0.5;
@@ -310,13 +309,15 @@ impl Walk {
         }
         let w = r.wc.w + jump as f64;
         let room = (w - t).abs() - r.wc.err - margin;
+        // w_C carried over the step by slope bound s.
+        let by_slope =
+            |s: f32| Reference { p, d, n, wc: Winding { w, err: r.wc.err + (s as f64 * step as f64) * (1.0 + 1e-6) } };
         // The last slope bound, where its ball holds the step.
         if room > 0.0
             && let Some(s) = self.slope_cached(r.p, p, step, room)
         {
             self.carried += 1;
-            let wc = Winding { w, err: r.wc.err + (s as f64 * step as f64) * (1.0 + 1e-6) };
-            return Some(Reference { p, d, n, wc });
+            return Some(by_slope(s));
         }
         let decides = |wc: Winding| (wc.w - t).abs() > wc.err + margin;
         if let Some(wc) = cap_at(&decides)
@@ -329,8 +330,7 @@ impl Walk {
             && let Some(s) = self.slope(cap, r.p, p, step, room)
         {
             self.carried += 1;
-            let wc = Winding { w, err: r.wc.err + (s as f64 * step as f64) * (1.0 + 1e-6) };
-            return Some(Reference { p, d, n, wc });
+            return Some(by_slope(s));
         }
         self.cap_evaluated += 1;
         let wc = cap.winding(p, Goal::decide(t).with_margin(margin).and_within(CAP_ERR));
