@@ -218,3 +218,60 @@ fn time_of_impact_of_a_turning_body() {
     let (first, half) = (first(gap), first(0.5 * gap));
     assert!(t <= half + 1e-6 && t > first - 2e-4, "t {t}, first sampled within the gap {first}, half {half}");
 }
+
+#[test]
+fn depth_and_contacts_hold_against_brute_force_on_crossing_meshes() {
+    // spot crossed by a sphere a fifth of its size centred on three of its vertices. The
+    // independent answer: φ by brute force (the nearest of every triangle, the sign by the
+    // exact winding number) at the reported points, and at every vertex of either surface
+    // and every centroid, none of which may lie deeper than the certified depth.
+    let (a, b) = (load("spot.ply"), load("sphere_162.off"));
+    let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+    let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
+    let phi = |m: &geometry::Mesh, p: Vec3| {
+        let d = geometry::query::point_mesh::closest_point_brute(m, p).distance;
+        if geometry::sign::winding::winding_number_brute(m, p) > 0.5 { -d } else { d }
+    };
+    let samples = |m: &geometry::Mesh| -> Vec<Vec3> {
+        let mut s = m.positions.clone();
+        s.extend((0..m.triangle_count()).map(|t| {
+            let [x, y, z] = m.corners(t);
+            (x + y + z) / 3.0
+        }));
+        s
+    };
+    for v in [10, 1000, 2500] {
+        let pl = placement(a.positions[v] - b.bounds().centre(), Vec3::new(20.0, 30.0, 40.0), scale);
+        let r = pair.query(&pl);
+        let xf = pair.transform(&pl);
+        assert!(r.intersecting && r.depth > 0.0, "vertex {v}");
+        // The depth of a point of `on`'s surface, in world units.
+        let depth_of = |p: Vec3, on: Side| match on {
+            Side::B => -phi(&a, p),
+            Side::A => -phi(&b, xf.unapply(p)) * xf.scale,
+        };
+        let deepest = r.deepest.unwrap();
+        assert!((depth_of(deepest.point, deepest.on) - r.depth).abs() <= 1e-4 * r.depth, "vertex {v}: {deepest:?}");
+        for c in &r.contacts {
+            assert!(c.depth > 0.0 && c.depth <= r.depth);
+            assert!((depth_of(c.point, c.on) - c.depth).abs() <= 1e-4 * r.depth, "vertex {v}: {c:?}");
+        }
+        let b_world: Vec<Vec3> = samples(&b).into_iter().map(|p| xf.apply(p)).collect();
+        let deepest_sampled = b_world
+            .iter()
+            .map(|&p| depth_of(p, Side::B))
+            .chain(
+                samples(&a)
+                    .into_iter()
+                    .filter(|p| (*p - a.positions[v]).length() < 0.2 * a.bounds().diagonal())
+                    .map(|p| depth_of(p, Side::A)),
+            )
+            .fold(f32::MIN, f32::max);
+        assert!(
+            deepest_sampled <= r.depth + r.tolerance + 1e-5,
+            "vertex {v}: a sample at {deepest_sampled} > {}",
+            r.depth
+        );
+        assert!(deepest_sampled > 0.5 * r.depth, "vertex {v}: the samples reach {deepest_sampled} of {}", r.depth);
+    }
+}

@@ -3,13 +3,15 @@
 //! penetration depth, the deepest point with its normal and a reduced set of contacts.
 //!
 //! Depth is the largest distance of a point of either surface inside the other solid: max over
-//! x on B of −φ_A(x), and the same with A and B swapped. φ is 1-Lipschitz, so on a triangle
-//! whose centroid c is farthest r from its corners, −φ ≤ −φ(c) + r; branch and bound splits
-//! the triangles whose bound exceeds the best value found by more than the tolerance into four,
-//! until none does: the depth is then certified within it. Signs are A's and B's own (parity
+//! x on B of −φ_A(x), and the same with A and B swapped. φ is 1-Lipschitz, so on a ball of
+//! radius r about c (around a subtree's box, or a triangle's centroid and corners)
+//! −φ ≤ −φ(c) + r; branch and bound opens the subtrees and splits the triangles whose bound
+//! exceeds the best value found by more than the tolerance (a triangle into four), until none
+//! does: the depth is then certified within it. Signs are A's and B's own (parity
 //! for closed meshes, winding numbers for open ones).
 
 use super::placement::{Placement, SimilarityTransform};
+use crate::bvh::MeshBvh;
 use crate::distance::MeshDistance;
 use crate::mesh::Mesh;
 use crate::mesh::components::Components;
@@ -164,8 +166,16 @@ impl MeshPair {
             };
         }
         // B's surface in A, then A's surface in B (in B's frame, depths scaled back to world).
-        let b_in_a = deepest_inside(&self.b_mesh, |p| xf.apply(p), &self.a, tolerance);
-        let a_in_b = deepest_inside(&self.a_mesh, |p| xf.unapply(p), &self.b, tolerance / xf.scale);
+        let cell = diag / 16.0;
+        let b_in_a = deepest_inside(&self.b.bvh, |p| xf.apply(p), xf.scale, &self.a, tolerance, cell);
+        let a_in_b = deepest_inside(
+            &self.a.bvh,
+            |p| xf.unapply(p),
+            1.0 / xf.scale,
+            &self.b,
+            tolerance / xf.scale,
+            cell / xf.scale,
+        );
         let mut found: Vec<(Vec3, f32, Side)> = b_in_a.into_iter().map(|(p, d)| (p, d, Side::B)).collect();
         found.extend(a_in_b.into_iter().map(|(p, d)| (p, d * xf.scale, Side::A)));
         found.sort_by(|x, y| y.1.total_cmp(&x.1));
@@ -319,68 +329,188 @@ fn representatives(mesh: &Mesh) -> Vec<Vec3> {
     out
 }
 
-/// The points of `surface` (its triangles mapped by `to_solid` into `solid`'s frame) inside
-/// `solid`, with their depths, in `solid`'s frame: the deepest (certified within `tol`) first,
-/// then each triangle's centroid that is inside. Empty when no point found is inside.
+/// The points of `surface` (its tree's triangles mapped by `to_solid`, a similarity scaling
+/// lengths by `scale`, into `solid`'s frame) inside `solid`, with their depths, in `solid`'s
+/// frame: the deepest (certified within `tol`) first, then contact candidates, one for each
+/// subtree of the surface about `cell` across (or each triangle of a larger leaf) whose point
+/// is inside. Empty when no point found is inside.
+///
+/// Both passes bound a subtree by the ball around its box: φ is 1-Lipschitz, so on a ball of
+/// radius r about c, φ ≥ φ(c) − r (nothing inside when φ(c) ≥ r) and −φ ≤ −φ(c) + r. The first
+/// pass descends level by level (one batched signed query a level) to subtrees `cell` across,
+/// dropping those wholly outside; the branch and bound then opens subtrees, triangles and
+/// triangles' quarters, largest bound first, until no bound exceeds the best depth by `tol`.
+/// The cost follows the part of the surface near or inside the solid, not the whole surface.
 fn deepest_inside(
-    surface: &Mesh,
+    surface: &MeshBvh,
     to_solid: impl Fn(Vec3) -> Vec3 + Sync,
+    scale: f32,
     solid: &MeshDistance,
     tol: f32,
+    cell: f32,
 ) -> Vec<(Vec3, f32)> {
     // Evaluations at most: beyond this the depth is reported with the bound reached.
     const BUDGET: usize = 200_000;
+    let nodes = &surface.bvh.nodes;
+    if nodes.is_empty() || surface.triangles.is_empty() {
+        return Vec::new();
+    }
     let (lo, hi) = (Vec3A::from(solid.bounds.min), Vec3A::from(solid.bounds.max));
-    // The triangles that reach the solid's box, placed, with their centroids.
-    let tris: Vec<[Vec3; 3]> = (0..surface.triangle_count())
-        .map(|t| surface.corners(t).map(&to_solid))
-        .filter(|w| {
-            let (tlo, thi) = (Vec3A::from(w[0].min(w[1]).min(w[2])), Vec3A::from(w[0].max(w[1]).max(w[2])));
-            // With occupancy cells, a triangle whose box lies in outside cells holds no point inside.
-            let outside =
-                solid.occupancy().is_some_and(|o| o.classify_box((tlo + thi) * 0.5, (thi - tlo) * 0.5) == Some(false));
-            !(thi.cmplt(lo) | tlo.cmpgt(hi)).any() && !outside
-        })
-        .collect();
+    // A node's ball in the solid's frame, or `None` when it cannot hold a point inside the
+    // solid: it misses the solid's box, or lies in the occupancy grid's outside cells.
+    let ball = |i: u32| {
+        let n = &nodes[i as usize];
+        let c = Vec3A::from(to_solid(Vec3::from((n.aabb.min + n.aabb.max) * 0.5)));
+        let r = ((n.aabb.max - n.aabb.min) * 0.5).length() * scale * (1.0 + 1e-6);
+        let h = Vec3A::splat(r);
+        let outside = solid.occupancy().is_some_and(|o| o.classify_box(c, h) == Some(false));
+        (!((c + h).cmplt(lo) | (c - h).cmpgt(hi)).any() && !outside).then_some((Vec3::from(c), r))
+    };
+    let corners = |t: u32| {
+        let t = &surface.triangles[t as usize];
+        [t.a, t.b, t.c].map(|v| to_solid(Vec3::from(v)))
+    };
     let centroid = |t: &[Vec3; 3]| (t[0] + t[1] + t[2]) / 3.0;
     let spread = |t: &[Vec3; 3], c: Vec3| t.iter().map(|v| (*v - c).length()).fold(0.0f32, f32::max) * (1.0 + 1e-6);
-    let centres: Vec<Vec3> = tris.iter().map(centroid).collect();
-    let mut phi = vec![0.0f32; centres.len()];
+    let range = |i: u32| {
+        let n = &nodes[i as usize];
+        n.first_index..n.first_index + n.prim_count
+    };
+
+    // First pass: the subtrees `cell` across (or leaves) that may hold a point inside.
+    let mut units: Vec<(u32, Vec3, f32, f32)> = Vec::new(); // node, centre, radius, φ(centre)
+    let mut level: Vec<(u32, Vec3, f32)> = ball(0).map(|(c, r)| (0, c, r)).into_iter().collect();
+    let mut phi: Vec<f32> = Vec::new();
+    let mut evals = 0;
+    while !level.is_empty() {
+        let centres: Vec<Vec3> = level.iter().map(|l| l.1).collect();
+        phi.resize(centres.len(), 0.0);
+        solid.signed_distances(&centres, &mut phi);
+        evals += centres.len();
+        let mut next = Vec::new();
+        for (&(i, c, r), &d) in level.iter().zip(&phi) {
+            if d >= r {
+                continue;
+            }
+            let n = &nodes[i as usize];
+            if n.prim_count > 0 || r <= 0.5 * cell {
+                units.push((i, c, r, d));
+            } else {
+                for child in [n.first_index, n.first_index + 1] {
+                    next.extend(ball(child).map(|(c, r)| (child, c, r)));
+                }
+            }
+        }
+        level = next;
+    }
+    // Each unit's candidate points: every triangle of a leaf (which then stand for the leaf in
+    // the branch and bound), the first triangle of a subtree.
+    let mut points: Vec<(Vec3, [Vec3; 3])> = Vec::new();
+    let mut of_leaf: Vec<bool> = Vec::new();
+    for &(i, ..) in &units {
+        let n = &nodes[i as usize];
+        if n.prim_count > 0 {
+            for t in range(i) {
+                let w = corners(t);
+                points.push((centroid(&w), w));
+                of_leaf.push(true);
+            }
+        } else {
+            let mut t = i;
+            while nodes[t as usize].prim_count == 0 {
+                t = nodes[t as usize].first_index;
+            }
+            let w = corners(nodes[t as usize].first_index);
+            points.push((centroid(&w), w));
+            of_leaf.push(false);
+        }
+    }
+    let centres: Vec<Vec3> = points.iter().map(|p| p.0).collect();
+    phi.resize(centres.len(), 0.0);
     solid.signed_distances(&centres, &mut phi);
+    evals += centres.len();
     let mut found: Vec<(Vec3, f32)> =
         centres.iter().zip(&phi).filter(|(_, d)| **d < 0.0).map(|(c, d)| (*c, -d)).collect();
     found.sort_by(|x, y| y.1.total_cmp(&x.1));
     let mut best = found.first().copied();
-    // Triangles (and their pieces) whose bound on −φ exceeds the best by more than `tol`,
-    // largest bound first (non-negative floats order as their bits).
+
+    // Branch and bound: subtrees and triangles (and their pieces) whose bound on −φ exceeds the
+    // best by more than `tol`, largest bound first (non-negative floats order as their bits).
+    // Each item keeps a point where φ is known: with parity signs a sign changes only across the
+    // surface, so a point nearer to it than its distance to the surface has its sign, and only
+    // the unsigned distance is searched for.
+    enum Item {
+        Node(u32, (Vec3, f32)),
+        Piece([Vec3; 3], (Vec3, f32)),
+    }
+    let parity = solid.sign == SignMethod::Parity;
+    let eval = |c: Vec3, (q, phi_q): (Vec3, f32)| {
+        if parity && (c - q).length() < 0.99 * phi_q.abs() {
+            let d = solid.closest(c).distance;
+            if phi_q < 0.0 { -d } else { d }
+        } else {
+            solid.signed(c).distance
+        }
+    };
     let floor = |best: &Option<(Vec3, f32)>| best.map_or(0.0, |b| b.1);
     let mut heap: BinaryHeap<(u32, Reverse<u32>)> = BinaryHeap::new();
-    let mut pieces: Vec<[Vec3; 3]> = Vec::new();
-    for ((t, c), d) in tris.iter().zip(&centres).zip(&phi) {
-        let upper = -d + spread(t, *c);
-        if upper > 0.0 && upper > floor(&best) + tol {
-            heap.push((upper.to_bits(), Reverse(pieces.len() as u32)));
-            pieces.push(*t);
+    let mut items: Vec<Item> = Vec::new();
+    let push = |heap: &mut BinaryHeap<_>, items: &mut Vec<Item>, upper: f32, item: Item, best: &Option<(Vec3, f32)>| {
+        if upper > 0.0 && upper > floor(best) + tol {
+            heap.push((upper.to_bits(), Reverse(items.len() as u32)));
+            items.push(item);
+        }
+    };
+    for &(i, c, r, d) in &units {
+        if nodes[i as usize].prim_count == 0 {
+            push(&mut heap, &mut items, -d + r, Item::Node(i, (c, d)), &best);
         }
     }
-    let mut evals = centres.len();
+    for ((p, w), (&d, &leaf)) in points.iter().zip(phi.iter().zip(&of_leaf)) {
+        if leaf {
+            push(&mut heap, &mut items, -d + spread(w, *p), Item::Piece(*w, (*p, d)), &best);
+        }
+    }
+    let consider = |c: Vec3, d: f32, best: &mut Option<(Vec3, f32)>| {
+        if d < 0.0 && best.is_none_or(|b| -d > b.1) {
+            *best = Some((c, -d));
+        }
+    };
     while let Some((u, Reverse(id))) = heap.pop() {
         if f32::from_bits(u) <= floor(&best) + tol || evals >= BUDGET {
             break;
         }
-        let t = pieces[id as usize];
-        let m = [(t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5];
-        for child in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
-            let c = centroid(&child);
-            let d = solid.signed(c).distance;
-            evals += 1;
-            if d < 0.0 && best.is_none_or(|b| -d > b.1) {
-                best = Some((c, -d));
+        match items[id as usize] {
+            Item::Node(i, known) => {
+                let n = &nodes[i as usize];
+                if n.prim_count > 0 {
+                    for t in range(i) {
+                        let w = corners(t);
+                        let c = centroid(&w);
+                        let d = eval(c, known);
+                        evals += 1;
+                        consider(c, d, &mut best);
+                        push(&mut heap, &mut items, -d + spread(&w, c), Item::Piece(w, (c, d)), &best);
+                    }
+                } else {
+                    for child in [n.first_index, n.first_index + 1] {
+                        if let Some((c, r)) = ball(child) {
+                            let d = eval(c, known);
+                            evals += 1;
+                            push(&mut heap, &mut items, -d + r, Item::Node(child, (c, d)), &best);
+                        }
+                    }
+                }
             }
-            let upper = -d + spread(&child, c);
-            if upper > 0.0 && upper > floor(&best) + tol {
-                heap.push((upper.to_bits(), Reverse(pieces.len() as u32)));
-                pieces.push(child);
+            Item::Piece(t, known) => {
+                let m = [(t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5];
+                for child in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
+                    let c = centroid(&child);
+                    let d = eval(c, known);
+                    evals += 1;
+                    consider(c, d, &mut best);
+                    push(&mut heap, &mut items, -d + spread(&child, c), Item::Piece(child, (c, d)), &best);
+                }
             }
         }
     }
