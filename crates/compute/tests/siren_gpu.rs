@@ -40,16 +40,19 @@ fn queries_match_the_cpu_within_1e_5() {
 fn loss_gradient_and_steps_match_the_cpu() {
     let Some(ctx) = gpu() else { return };
     let cloud = cloud();
+    // Several workgroups of 256 points and a partial last one (on lavapipe every pass costs in
+    // proportion to the batch).
+    const BATCH: usize = 1500;
     for width in [32, 128] {
         let net = Siren::new(SirenConfig { width, ..SirenConfig::default() }, 7);
         // The default (robust) loss: the sign term is on, and the batch carries known signs.
         let mut cpu =
-            Trainer::new(net.clone(), cloud.clone(), TrainOptions { batch: 5000, seed: 2, ..TrainOptions::default() });
+            Trainer::new(net.clone(), cloud.clone(), TrainOptions { batch: BATCH, seed: 2, ..TrainOptions::default() });
         let batch = cpu.batch();
         assert!(batch.signs.contains(&1.0) && batch.signs.contains(&-1.0), "the prior knows signs both ways");
         let ct = cpu.loss_gradient(&batch);
         assert!(ct.sign > 0.0, "the untrained field contradicts some known signs");
-        let mut g = GpuSiren::new(&ctx, &net, 5000, 1e-4).unwrap();
+        let mut g = GpuSiren::new(&ctx, &net, BATCH, 1e-4).unwrap();
         let gt = g.loss_gradient(&batch).unwrap();
         assert!((ct.total() - gt.total()).abs() < 1e-4 * ct.total(), "{ct:?} vs {gt:?}");
         let gg = g.gradient().unwrap();
@@ -59,7 +62,7 @@ fn loss_gradient_and_steps_match_the_cpu() {
         assert!(worst < 1e-3 * max, "width {width}: worst |Δ∇| {worst} of {max}");
 
         // Five steps each: the losses track each other and the parameters stay close.
-        let mut g = GpuSiren::new(&ctx, &net, 5000, 1e-4).unwrap();
+        let mut g = GpuSiren::new(&ctx, &net, BATCH, 1e-4).unwrap();
         for step in 0..5 {
             let b = cpu.batch();
             let c = cpu.step().total();
