@@ -16,8 +16,11 @@ use crate::distance::MeshDistance;
 use crate::mesh::Mesh;
 use crate::mesh::components::Components;
 use crate::query::mesh_mesh::{MeshPairHit, PairScratch, mesh_distance};
+use crate::query::point_mesh::{closest_point, closest_point_from};
+use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
 use glam::{Quat, Vec3, Vec3A};
+use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashSet};
 
@@ -332,15 +335,19 @@ fn representatives(mesh: &Mesh) -> Vec<Vec3> {
 /// The points of `surface` (its tree's triangles mapped by `to_solid`, a similarity scaling
 /// lengths by `scale`, into `solid`'s frame) inside `solid`, with their depths, in `solid`'s
 /// frame: the deepest (certified within `tol`) first, then contact candidates, one for each
-/// subtree of the surface about `cell` across (or each triangle of a larger leaf) whose point
-/// is inside. Empty when no point found is inside.
+/// subtree of the surface about `cell` across (or leaf) whose first triangle's centroid is
+/// inside. Empty when no point found is inside.
 ///
-/// Both passes bound a subtree by the ball around its box: φ is 1-Lipschitz, so on a ball of
-/// radius r about c, φ ≥ φ(c) − r (nothing inside when φ(c) ≥ r) and −φ ≤ −φ(c) + r. The first
-/// pass descends level by level (one batched signed query a level) to subtrees `cell` across,
-/// dropping those wholly outside; the branch and bound then opens subtrees, triangles and
-/// triangles' quarters, largest bound first, until no bound exceeds the best depth by `tol`.
-/// The cost follows the part of the surface near or inside the solid, not the whole surface.
+/// Both passes bound a subtree by a ball around its box: φ is 1-Lipschitz, so on a ball of
+/// radius r about c, −φ ≤ −φ(c) + r, and nothing in it is inside when c is outside with no
+/// surface within r. The first pass descends to subtrees `cell` across, dropping those wholly
+/// outside by a search bounded by r (short from centres far from the surface) and the sign,
+/// never a full distance; each survivor's candidate is evaluated in one batch. The branch and
+/// bound then opens subtrees, triangles and triangles' quarters, largest bound first, until no
+/// bound exceeds the best depth by `tol`. A child is evaluated only as far as it must be: the
+/// distance from its centre to the triangle nearest its parent's point bounds −φ for one
+/// triangle test, the search (started from that triangle) next, the sign last. The cost
+/// follows the part of the surface near or inside the solid, not the whole surface.
 fn deepest_inside(
     surface: &MeshBvh,
     to_solid: impl Fn(Vec3) -> Vec3 + Sync,
@@ -377,24 +384,20 @@ fn deepest_inside(
         n.first_index..n.first_index + n.prim_count
     };
 
-    // First pass: the subtrees `cell` across (or leaves) that may hold a point inside.
-    let mut units: Vec<(u32, Vec3, f32, f32)> = Vec::new(); // node, centre, radius, φ(centre)
+    // First pass: the subtrees `cell` across (or leaves) that may hold a point inside. A ball
+    // is kept by a surface point within r of its centre or by an inside centre.
+    let mut units: Vec<(u32, Vec3, f32)> = Vec::new(); // node, centre, radius
     let mut level: Vec<(u32, Vec3, f32)> = ball(0).map(|(c, r)| (0, c, r)).into_iter().collect();
-    let mut phi: Vec<f32> = Vec::new();
     let mut evals = 0;
     while !level.is_empty() {
-        let centres: Vec<Vec3> = level.iter().map(|l| l.1).collect();
-        phi.resize(centres.len(), 0.0);
-        solid.signed_distances(&centres, &mut phi);
-        evals += centres.len();
+        let keep: Vec<bool> =
+            level.par_iter().map(|&(_, c, r)| closest_point(&solid.bvh, c, r).is_some() || solid.inside(c)).collect();
+        evals += level.len();
         let mut next = Vec::new();
-        for (&(i, c, r), &d) in level.iter().zip(&phi) {
-            if d >= r {
-                continue;
-            }
+        for (&(i, c, r), _) in level.iter().zip(&keep).filter(|(_, k)| **k) {
             let n = &nodes[i as usize];
             if n.prim_count > 0 || r <= 0.5 * cell {
-                units.push((i, c, r, d));
+                units.push((i, c, r));
             } else {
                 for child in [n.first_index, n.first_index + 1] {
                     next.extend(ball(child).map(|(c, r)| (child, c, r)));
@@ -403,56 +406,61 @@ fn deepest_inside(
         }
         level = next;
     }
-    // Each unit's candidate points: every triangle of a leaf (which then stand for the leaf in
-    // the branch and bound), the first triangle of a subtree.
-    let mut points: Vec<(Vec3, [Vec3; 3])> = Vec::new();
-    let mut of_leaf: Vec<bool> = Vec::new();
-    for &(i, ..) in &units {
-        let n = &nodes[i as usize];
-        if n.prim_count > 0 {
-            for t in range(i) {
-                let w = corners(t);
-                points.push((centroid(&w), w));
-                of_leaf.push(true);
-            }
-        } else {
+    // Each unit's candidate point, the centroid of its first triangle, evaluated in one batch.
+    // The unit's ball lies in the ball about that point reaching `r + |c − p|`, which bounds it
+    // in the branch and bound.
+    let points: Vec<Vec3> = units
+        .iter()
+        .map(|&(i, ..)| {
             let mut t = i;
             while nodes[t as usize].prim_count == 0 {
                 t = nodes[t as usize].first_index;
             }
-            let w = corners(nodes[t as usize].first_index);
-            points.push((centroid(&w), w));
-            of_leaf.push(false);
-        }
-    }
-    let centres: Vec<Vec3> = points.iter().map(|p| p.0).collect();
-    phi.resize(centres.len(), 0.0);
-    solid.signed_distances(&centres, &mut phi);
-    evals += centres.len();
+            centroid(&corners(nodes[t as usize].first_index))
+        })
+        .collect();
+    let mut phi = vec![(0.0, 0); points.len()];
+    solid.signed_leaves(&points, &mut phi);
+    evals += points.len();
     let mut found: Vec<(Vec3, f32)> =
-        centres.iter().zip(&phi).filter(|(_, d)| **d < 0.0).map(|(c, d)| (*c, -d)).collect();
+        points.iter().zip(&phi).filter(|(_, d)| d.0 < 0.0).map(|(c, d)| (*c, -d.0)).collect();
     found.sort_by(|x, y| y.1.total_cmp(&x.1));
     let mut best = found.first().copied();
 
     // Branch and bound: subtrees and triangles (and their pieces) whose bound on −φ exceeds the
     // best by more than `tol`, largest bound first (non-negative floats order as their bits).
-    // Each item keeps a point where φ is known: with parity signs a sign changes only across the
-    // surface, so a point nearer to it than its distance to the surface has its sign, and only
-    // the unsigned distance is searched for.
     enum Item {
-        Node(u32, (Vec3, f32)),
-        Piece([Vec3; 3], (Vec3, f32)),
+        Node(u32, Known),
+        Piece([Vec3; 3], Known),
     }
     let parity = solid.sign == SignMethod::Parity;
-    let eval = |c: Vec3, (q, phi_q): (Vec3, f32)| {
-        if parity && (c - q).length() < 0.99 * phi_q.abs() {
-            let d = solid.closest(c).distance;
-            if phi_q < 0.0 { -d } else { d }
-        } else {
-            solid.signed(c).distance
-        }
-    };
     let floor = |best: &Option<(Vec3, f32)>| best.map_or(0.0, |b| b.1);
+    // A ball about `c` of radius `r` under an item known by `k`, evaluated only as far as it
+    // needs to be: −φ(c) is at most c's distance to k's nearest triangle, then at most its
+    // distance to the surface (searched from that triangle), so the ball is dropped as soon as
+    // one of them plus `r` is no deeper than the best plus `tol`; the sign comes last. With
+    // parity signs a sign changes only across the surface, so a point nearer to k than k's
+    // distance to the surface has k's sign.
+    let child = |c: Vec3, r: f32, k: &Known, best: &Option<(Vec3, f32)>, evals: &mut usize| {
+        let room = floor(best) + tol - r;
+        let t = &solid.bvh.triangles[k.leaf as usize];
+        let x = Vec3A::from(c);
+        if (closest_on_triangle(x, t.a, t.b, t.c).0 - x).length() <= room {
+            return None;
+        }
+        *evals += 1;
+        let hit = closest_point_from(&solid.bvh, c, k.leaf);
+        let d = hit.distance();
+        if d <= room {
+            return None;
+        }
+        let inside = if parity && (c - k.point).length() < 0.99 * k.phi.abs() {
+            k.phi < 0.0
+        } else {
+            d > 0.0 && solid.inside(c)
+        };
+        Some(Known { point: c, phi: if inside { -d } else { d }, leaf: hit.leaf_triangle })
+    };
     let mut heap: BinaryHeap<(u32, Reverse<u32>)> = BinaryHeap::new();
     let mut items: Vec<Item> = Vec::new();
     let push = |heap: &mut BinaryHeap<_>, items: &mut Vec<Item>, upper: f32, item: Item, best: &Option<(Vec3, f32)>| {
@@ -461,14 +469,10 @@ fn deepest_inside(
             items.push(item);
         }
     };
-    for &(i, c, r, d) in &units {
-        if nodes[i as usize].prim_count == 0 {
-            push(&mut heap, &mut items, -d + r, Item::Node(i, (c, d)), &best);
-        }
-    }
-    for ((p, w), (&d, &leaf)) in points.iter().zip(phi.iter().zip(&of_leaf)) {
-        if leaf {
-            push(&mut heap, &mut items, -d + spread(w, *p), Item::Piece(*w, (*p, d)), &best);
+    for (&(i, c, r), (&p, &(d, leaf))) in units.iter().zip(points.iter().zip(&phi)) {
+        let reach = r + (c - p).length();
+        if d < reach {
+            push(&mut heap, &mut items, -d + reach, Item::Node(i, Known { point: p, phi: d, leaf }), &best);
         }
     }
     let consider = |c: Vec3, d: f32, best: &mut Option<(Vec3, f32)>| {
@@ -481,35 +485,35 @@ fn deepest_inside(
             break;
         }
         match items[id as usize] {
-            Item::Node(i, known) => {
+            Item::Node(i, k) => {
                 let n = &nodes[i as usize];
                 if n.prim_count > 0 {
                     for t in range(i) {
                         let w = corners(t);
-                        let c = centroid(&w);
-                        let d = eval(c, known);
-                        evals += 1;
-                        consider(c, d, &mut best);
-                        push(&mut heap, &mut items, -d + spread(&w, c), Item::Piece(w, (c, d)), &best);
+                        let (c, s) = (centroid(&w), spread(&w, centroid(&w)));
+                        if let Some(kc) = child(c, s, &k, &best, &mut evals) {
+                            consider(c, kc.phi, &mut best);
+                            push(&mut heap, &mut items, -kc.phi + s, Item::Piece(w, kc), &best);
+                        }
                     }
                 } else {
-                    for child in [n.first_index, n.first_index + 1] {
-                        if let Some((c, r)) = ball(child) {
-                            let d = eval(c, known);
-                            evals += 1;
-                            push(&mut heap, &mut items, -d + r, Item::Node(child, (c, d)), &best);
+                    for node in [n.first_index, n.first_index + 1] {
+                        if let Some((c, r)) = ball(node)
+                            && let Some(kc) = child(c, r, &k, &best, &mut evals)
+                        {
+                            push(&mut heap, &mut items, -kc.phi + r, Item::Node(node, kc), &best);
                         }
                     }
                 }
             }
-            Item::Piece(t, known) => {
+            Item::Piece(t, k) => {
                 let m = [(t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5];
-                for child in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
-                    let c = centroid(&child);
-                    let d = eval(c, known);
-                    evals += 1;
-                    consider(c, d, &mut best);
-                    push(&mut heap, &mut items, -d + spread(&child, c), Item::Piece(child, (c, d)), &best);
+                for w in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
+                    let (c, s) = (centroid(&w), spread(&w, centroid(&w)));
+                    if let Some(kc) = child(c, s, &k, &best, &mut evals) {
+                        consider(c, kc.phi, &mut best);
+                        push(&mut heap, &mut items, -kc.phi + s, Item::Piece(w, kc), &best);
+                    }
                 }
             }
         }
@@ -520,6 +524,14 @@ fn deepest_inside(
         found.insert(0, b);
     }
     found
+}
+
+/// A point where φ is known, with the leaf-order triangle its search ended on.
+#[derive(Debug, Clone, Copy)]
+struct Known {
+    point: Vec3,
+    phi: f32,
+    leaf: u32,
 }
 
 /// At most [`MAX_CONTACTS`] of `contacts` (sorted deepest first), one per cell of a grid a

@@ -66,16 +66,23 @@ impl MeshDistance {
             // bytes a point through its sort and gather); the records are then made in input
             // order from the triangle, the same bits as from the search's own closest point.
             let mut found = vec![(0.0f32, 0u32); points.len()];
-            let make = |f: Found, inside: bool| (if inside { -f.d } else { f.d }, f.leaf);
-            self.for_each_point(points, &mut found, true, make, |p| self.signed_leaf(p));
+            self.signed_leaves(points, &mut found);
             out.par_iter_mut().zip(points).zip(&found).with_min_len(4096).for_each(|((o, p), &(d, leaf))| {
                 *o = if p.is_finite() { self.on_leaf((*p).into(), leaf, d) } else { PointRecord::NONE };
             });
         });
     }
 
+    /// φ at every point of `points` (the bits of [`MeshDistance::signed_distances`]) with the
+    /// leaf-order triangle its search ended on, into `out`; non-finite points' entries are left
+    /// as they were. One Morton sort and packet loop over all the points.
+    pub(crate) fn signed_leaves(&self, points: &[Vec3], out: &mut [(f32, u32)]) {
+        let make = |f: Found, inside: bool| (if inside { -f.d } else { f.d }, f.leaf);
+        self.for_each_point(points, out, true, make, |p| self.signed_leaf(p));
+    }
+
     /// The scalar search's signed distance and leaf-order triangle at a finite point.
-    fn signed_leaf(&self, p: Vec3) -> (f32, u32) {
+    pub(crate) fn signed_leaf(&self, p: Vec3) -> (f32, u32) {
         let Some(leaf) = closest_leaf(&self.bvh, p.into()) else { return (f32::NAN, 0) };
         let d = leaf.hit(&self.bvh).distance;
         // As `signed`: a point on the surface is outside.

@@ -58,6 +58,11 @@ impl LeafHit {
         self.point
     }
 
+    /// The distance from the query point.
+    pub fn distance(&self) -> f32 {
+        self.d2.sqrt()
+    }
+
     /// The public answer (the triangle in mesh order).
     pub fn hit(&self, bvh: &MeshBvh) -> ClosestHit {
         ClosestHit {
