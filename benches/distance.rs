@@ -85,6 +85,13 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("crossing_depth_contacts/{b_name}"), |bch| {
             bch.iter(|| black_box(pair.query(&crossing).depth))
         });
+        // Shallow, as a physics step meets it: the apart placement moved 3 % of A's diagonal
+        // back towards A's centre, through the 2 % gap into a shallow overlap.
+        let inward = (a.bounds().centre() - a.positions[1000]).normalize() * 0.03 * a.bounds().diagonal();
+        let shallow = Placement { translation: apart.translation + inward, ..apart };
+        g.bench_function(format!("shallow_depth_contacts/{b_name}"), |bch| {
+            bch.iter(|| black_box(pair.query(&shallow).depth))
+        });
     }
     g.finish();
 }
