@@ -1,8 +1,8 @@
 //! The robust defaults: a sphere's and a torus's cloud fit with the default network and loss in
-//! a hundred steps reach an inside IoU of 0.95 against the
-//! analytic shape with no ghosts; the ghost check, which needs no mesh, fires on a fit with the
-//! paper's loss of a shape with thin parts (the triceratops' horns) that really has ghosts, and
-//! stays quiet on the robust fit of the same cloud.
+//! a hundred steps reach an inside IoU of 0.95 against the analytic shape with no ghosts; the
+//! ghost check, which needs no mesh, fires on a fit with the paper's loss of a shape with thin
+//! parts (the triceratops' horns) that really has ghosts, and stays quiet on the robust fit of
+//! the same cloud.
 
 use geometry::io::read_mesh;
 use geometry::mesh::sample::{SplitMix64, sample_surface};

@@ -475,9 +475,21 @@ fn deepest_inside(
             push(&mut heap, &mut items, -d + reach, Item::Node(i, Known { point: p, phi: d, leaf }), &best);
         }
     }
-    let consider = |c: Vec3, d: f32, best: &mut Option<(Vec3, f32)>| {
-        if d < 0.0 && best.is_none_or(|b| -d > b.1) {
-            *best = Some((c, -d));
+    // A triangle (or a piece of one) under an item known by `k`: its centroid, a surface point,
+    // may become the best; it is queued while its ball may beat the best.
+    let piece = |w: [Vec3; 3],
+                 k: &Known,
+                 heap: &mut BinaryHeap<_>,
+                 items: &mut Vec<Item>,
+                 best: &mut Option<(Vec3, f32)>,
+                 evals: &mut usize| {
+        let c = centroid(&w);
+        let s = spread(&w, c);
+        if let Some(kc) = child(c, s, k, best, evals) {
+            if kc.phi < 0.0 && best.is_none_or(|b| -kc.phi > b.1) {
+                *best = Some((c, -kc.phi));
+            }
+            push(heap, items, -kc.phi + s, Item::Piece(w, kc), best);
         }
     };
     while let Some((u, Reverse(id))) = heap.pop() {
@@ -489,12 +501,7 @@ fn deepest_inside(
                 let n = &nodes[i as usize];
                 if n.prim_count > 0 {
                     for t in range(i) {
-                        let w = corners(t);
-                        let (c, s) = (centroid(&w), spread(&w, centroid(&w)));
-                        if let Some(kc) = child(c, s, &k, &best, &mut evals) {
-                            consider(c, kc.phi, &mut best);
-                            push(&mut heap, &mut items, -kc.phi + s, Item::Piece(w, kc), &best);
-                        }
+                        piece(corners(t), &k, &mut heap, &mut items, &mut best, &mut evals);
                     }
                 } else {
                     for node in [n.first_index, n.first_index + 1] {
@@ -509,11 +516,7 @@ fn deepest_inside(
             Item::Piece(t, k) => {
                 let m = [(t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5];
                 for w in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
-                    let (c, s) = (centroid(&w), spread(&w, centroid(&w)));
-                    if let Some(kc) = child(c, s, &k, &best, &mut evals) {
-                        consider(c, kc.phi, &mut best);
-                        push(&mut heap, &mut items, -kc.phi + s, Item::Piece(w, kc), &best);
-                    }
+                    piece(w, &k, &mut heap, &mut items, &mut best, &mut evals);
                 }
             }
         }

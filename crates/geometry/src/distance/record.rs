@@ -82,7 +82,7 @@ impl MeshDistance {
     }
 
     /// The scalar search's signed distance and leaf-order triangle at a finite point.
-    pub(crate) fn signed_leaf(&self, p: Vec3) -> (f32, u32) {
+    fn signed_leaf(&self, p: Vec3) -> (f32, u32) {
         let Some(leaf) = closest_leaf(&self.bvh, p.into()) else { return (f32::NAN, 0) };
         let d = leaf.hit(&self.bvh).distance;
         // As `signed`: a point on the surface is outside.
