@@ -30,7 +30,24 @@ fn tree_search_equals_brute_force() {
             let reach = if k % 2 == 0 { 1.2 } else { 0.4 };
             let t = (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 2.0 * reach * d + a.bounds().centre()
                 - b.bounds().centre();
-            let p = placement(t, Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 360.0, 0.5 + rng.f32());
+            let mut p = placement(t, Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 360.0, 0.5 + rng.f32());
+            if k % 4 == 3 {
+                // Grazing: B slid along its offset until the surfaces are a thousandth of A's
+                // diagonal apart, where box bounds prune closest to the answer.
+                let (centre, dir) =
+                    (a.bounds().centre() - b.bounds().centre(), t - (a.bounds().centre() - b.bounds().centre()));
+                let (mut lo, mut hi) = (0.0f32, 4.0f32);
+                for _ in 0..30 {
+                    let mid = 0.5 * (lo + hi);
+                    let q = Placement { translation: centre + dir * mid, ..p };
+                    if pair.distance(&q).distance < 1e-3 * d as f64 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                p.translation = centre + dir * hi;
+            }
             let xf = pair.transform(&p);
             let fast = mesh_distance(&pair.a().bvh, &pair.b().bvh, &xf, &mut scratch).unwrap();
             let slow = mesh_distance_brute(&a, &b, &xf);
