@@ -240,8 +240,9 @@ fn time_of_impact_of_a_turning_body() {
 fn depth_and_contacts_hold_against_brute_force_on_crossing_meshes() {
     // spot crossed by a sphere a fifth of its size centred on three of its vertices. The
     // independent answer: φ by brute force (the nearest of every triangle, the sign by the
-    // exact winding number) at the reported points, and at every vertex of either surface
-    // and every centroid, none of which may lie deeper than the certified depth.
+    // exact winding number) at the reported points, and at every vertex of either surface,
+    // every centroid and random points on every triangle, none of which may lie deeper than
+    // the certified depth.
     let (a, b) = (load("spot.ply"), load("sphere_162.off"));
     let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
     let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
@@ -249,12 +250,20 @@ fn depth_and_contacts_hold_against_brute_force_on_crossing_meshes() {
         let d = geometry::query::point_mesh::closest_point_brute(m, p).distance;
         if geometry::sign::winding::winding_number_brute(m, p) > 0.5 { -d } else { d }
     };
-    let samples = |m: &geometry::Mesh| -> Vec<Vec3> {
+    // Vertices, centroids and random points inside every triangle: the certified depth
+    // bounds the depth everywhere on the surfaces, not only where the search looked.
+    let mut rng = Rng::new(17);
+    let mut samples = |m: &geometry::Mesh| -> Vec<Vec3> {
         let mut s = m.positions.clone();
-        s.extend((0..m.triangle_count()).map(|t| {
+        for t in 0..m.triangle_count() {
             let [x, y, z] = m.corners(t);
-            (x + y + z) / 3.0
-        }));
+            s.push((x + y + z) / 3.0);
+            for _ in 0..3 {
+                let (u, v) = (rng.f32(), rng.f32());
+                let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
+                s.push(x + (y - x) * u + (z - x) * v);
+            }
+        }
         s
     };
     for v in [10, 1000, 2500] {

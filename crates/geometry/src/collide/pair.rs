@@ -5,9 +5,11 @@
 //! Depth is the largest distance of a point of either surface inside the other solid: max over
 //! x on B of −φ_A(x), and the same with A and B swapped. φ is 1-Lipschitz, so on a ball of
 //! radius r about c (around a subtree's box, or a triangle's centroid and corners)
-//! −φ ≤ −φ(c) + r; branch and bound opens the subtrees and splits the triangles whose bound
-//! exceeds the best value found by more than the tolerance (a triangle into four), until none
-//! does: the depth is then certified within it. Signs are A's and B's own (parity
+//! −φ ≤ −φ(c) + r, and inside the other solid a point's depth is at most its distance to any
+//! one of that solid's triangles, whose largest over a box or triangle is at a corner; branch
+//! and bound opens the subtrees and splits the triangles whose bound exceeds the best value
+//! found by more than the tolerance (a triangle into four), until none does: the depth is then
+//! certified within it. Signs are A's and B's own (parity
 //! for closed meshes, winding numbers for open ones).
 
 use super::placement::{Placement, SimilarityTransform};
@@ -170,14 +172,20 @@ impl MeshPair {
         }
         // B's surface in A, then A's surface in B (in B's frame, depths scaled back to world).
         let cell = diag / 16.0;
-        let b_in_a = deepest_inside(&self.b.bvh, |p| xf.apply(p), xf.scale, &self.a, tolerance, cell);
-        let a_in_b = deepest_inside(
-            &self.a.bvh,
-            |p| xf.unapply(p),
-            1.0 / xf.scale,
-            &self.b,
-            tolerance / xf.scale,
-            cell / xf.scale,
+        // Side by side, and so inside the thread pool: the passes' batches are small, and each
+        // sent to the pool from outside it would wait for a worker to wake.
+        let (b_in_a, a_in_b) = rayon::join(
+            || deepest_inside(&self.b.bvh, |p| xf.apply(p), xf.scale, &self.a, tolerance, cell),
+            || {
+                deepest_inside(
+                    &self.a.bvh,
+                    |p| xf.unapply(p),
+                    1.0 / xf.scale,
+                    &self.b,
+                    tolerance / xf.scale,
+                    cell / xf.scale,
+                )
+            },
         );
         let mut found: Vec<(Vec3, f32, Side)> = b_in_a.into_iter().map(|(p, d)| (p, d, Side::B)).collect();
         found.extend(a_in_b.into_iter().map(|(p, d)| (p, d * xf.scale, Side::A)));
@@ -344,10 +352,13 @@ fn representatives(mesh: &Mesh) -> Vec<Vec3> {
 /// outside by a search bounded by r (short from centres far from the surface) and the sign,
 /// never a full distance; each survivor's candidate is evaluated in one batch. The branch and
 /// bound then opens subtrees, triangles and triangles' quarters, largest bound first, until no
-/// bound exceeds the best depth by `tol`. A child is evaluated only as far as it must be: the
-/// distance from its centre to the triangle nearest its parent's point bounds −φ for one
-/// triangle test, the search (started from that triangle) next, the sign last. The cost
-/// follows the part of the surface near or inside the solid, not the whole surface.
+/// bound exceeds the best depth by `tol`. A region's bound is also the largest distance of its
+/// corners to a triangle of the solid near it (a point's depth is at most its distance to any
+/// triangle, a convex function): near the deepest point it shrinks with the square of the
+/// region's size, so the refinement there stops after a few levels. A child is evaluated only
+/// as far as it must be: its corners against the triangle nearest its parent's point, the
+/// search (started from that triangle) next, the sign last. The cost follows the part of the
+/// surface near or inside the solid, not the whole surface.
 fn deepest_inside(
     surface: &MeshBvh,
     to_solid: impl Fn(Vec3) -> Vec3 + Sync,
@@ -435,23 +446,46 @@ fn deepest_inside(
     }
     let parity = solid.sign == SignMethod::Parity;
     let floor = |best: &Option<(Vec3, f32)>| best.map_or(0.0, |b| b.1);
-    // A ball about `c` of radius `r` under an item known by `k`, evaluated only as far as it
-    // needs to be: −φ(c) is at most c's distance to k's nearest triangle, then at most its
-    // distance to the surface (searched from that triangle), so the ball is dropped as soon as
-    // one of them plus `r` is no deeper than the best plus `tol`; the sign comes last. With
-    // parity signs a sign changes only across the surface, so a point nearer to k than k's
-    // distance to the surface has k's sign.
-    let child = |c: Vec3, r: f32, k: &Known, best: &Option<(Vec3, f32)>, evals: &mut usize| {
-        let room = floor(best) + tol - r;
-        let t = &solid.bvh.triangles[k.leaf as usize];
-        let x = Vec3A::from(c);
-        if (closest_on_triangle(x, t.a, t.b, t.c).0 - x).length() <= room {
+    // Inside the solid a point's depth is at most its distance to any one of the solid's
+    // triangles, and that distance is convex, so over a region (a subtree's box, a piece of a
+    // triangle) it is largest at one of the region's corners `w`. With the triangle nearest
+    // the region's centre that bound shrinks with the square of the region's size where the
+    // region faces the triangle (about the deepest point), where the Lipschitz bound −φ(c) + r
+    // shrinks only with its size.
+    // f32 rounding of a point–triangle distance, at the scale of the solid's coordinates.
+    let rounding = 1e-6 * solid.bvh.extent;
+    let corner_bound = |w: &[Vec3], leaf: u32| {
+        let t = &solid.bvh.triangles[leaf as usize];
+        w.iter()
+            .map(|v| {
+                let x = Vec3A::from(*v);
+                (closest_on_triangle(x, t.a, t.b, t.c).0 - x).length()
+            })
+            .fold(0.0f32, f32::max)
+            * (1.0 + 1e-6)
+            + rounding
+    };
+    // A region with corners `w`, all of it within `r` of `c`, under an item known by `k`:
+    // what is known at `c` and the bound on the depth of its points, or `None` when that
+    // bound is no deeper than the best plus `tol`. Evaluated only as far as it must be: the
+    // corners against k's nearest triangle (no search), then the search from that triangle
+    // and its answer's triangle, the sign last (outside, the bound is r less the distance).
+    // With parity signs a sign changes only across the surface, so a point nearer to k than
+    // k's distance to the surface has k's sign.
+    let region = |c: Vec3, r: f32, w: &[Vec3], k: &Known, best: &Option<(Vec3, f32)>, evals: &mut usize| {
+        let room = floor(best) + tol;
+        let upper = corner_bound(w, k.leaf);
+        if upper <= room {
             return None;
         }
         *evals += 1;
         let hit = closest_point_from(&solid.bvh, c, k.leaf);
         let d = hit.distance();
-        if d <= room {
+        let mut upper = upper.min(d + r);
+        if hit.leaf_triangle != k.leaf {
+            upper = upper.min(corner_bound(w, hit.leaf_triangle));
+        }
+        if upper <= room {
             return None;
         }
         let inside = if parity && (c - k.point).length() < 0.99 * k.phi.abs() {
@@ -459,7 +493,21 @@ fn deepest_inside(
         } else {
             d > 0.0 && solid.inside(c)
         };
-        Some(Known { point: c, phi: if inside { -d } else { d }, leaf: hit.leaf_triangle })
+        if !inside {
+            upper = upper.min(r - d);
+            if upper <= room {
+                return None;
+            }
+        }
+        Some((Known { point: c, phi: if inside { -d } else { d }, leaf: hit.leaf_triangle }, upper))
+    };
+    // A subtree's box corners in the solid's frame (its triangles lie in their hull).
+    let box_corners = |i: u32| {
+        let b = &nodes[i as usize].aabb;
+        std::array::from_fn::<Vec3, 8, _>(|j| {
+            let pick = |bit: usize, axis: usize| if j & bit == 0 { b.min[axis] } else { b.max[axis] };
+            to_solid(Vec3::new(pick(1, 0), pick(2, 1), pick(4, 2)))
+        })
     };
     let mut heap: BinaryHeap<(u32, Reverse<u32>)> = BinaryHeap::new();
     let mut items: Vec<Item> = Vec::new();
@@ -472,11 +520,12 @@ fn deepest_inside(
     for (&(i, c, r), (&p, &(d, leaf))) in units.iter().zip(points.iter().zip(&phi)) {
         let reach = r + (c - p).length();
         if d < reach {
-            push(&mut heap, &mut items, -d + reach, Item::Node(i, Known { point: p, phi: d, leaf }), &best);
+            let upper = (-d + reach).min(corner_bound(&box_corners(i), leaf));
+            push(&mut heap, &mut items, upper, Item::Node(i, Known { point: p, phi: d, leaf }), &best);
         }
     }
     // A triangle (or a piece of one) under an item known by `k`: its centroid, a surface point,
-    // may become the best; it is queued while its ball may beat the best.
+    // may become the best; it is queued while it may hold a point deeper than the best.
     let piece = |w: [Vec3; 3],
                  k: &Known,
                  heap: &mut BinaryHeap<_>,
@@ -484,12 +533,11 @@ fn deepest_inside(
                  best: &mut Option<(Vec3, f32)>,
                  evals: &mut usize| {
         let c = centroid(&w);
-        let s = spread(&w, c);
-        if let Some(kc) = child(c, s, k, best, evals) {
+        if let Some((kc, upper)) = region(c, spread(&w, c), &w, k, best, evals) {
             if kc.phi < 0.0 && best.is_none_or(|b| -kc.phi > b.1) {
                 *best = Some((c, -kc.phi));
             }
-            push(heap, items, -kc.phi + s, Item::Piece(w, kc), best);
+            push(heap, items, upper, Item::Piece(w, kc), best);
         }
     };
     while let Some((u, Reverse(id))) = heap.pop() {
@@ -506,9 +554,9 @@ fn deepest_inside(
                 } else {
                     for node in [n.first_index, n.first_index + 1] {
                         if let Some((c, r)) = ball(node)
-                            && let Some(kc) = child(c, r, &k, &best, &mut evals)
+                            && let Some((kc, upper)) = region(c, r, &box_corners(node), &k, &best, &mut evals)
                         {
-                            push(&mut heap, &mut items, -kc.phi + r, Item::Node(node, kc), &best);
+                            push(&mut heap, &mut items, upper, Item::Node(node, kc), &best);
                         }
                     }
                 }
