@@ -2,8 +2,9 @@
 //! depth and contacts, B against armadillo: B scaled to a fifth of A's diagonal, apart from A
 //! by 2 % of A's diagonal or crossing its surface; cold (no witnesses kept) and warm (a
 //! physics-like walk of small steps, each query starting from the last one's witnesses).
-//! coal's OBBRSS distance is timed on the same placements by `benches/peers/peers.py --only
-//! distance` (Python, both libraries in one process).
+//! coal's and python-fcl's OBBRSS distance are timed on the same placements by
+//! `benches/peers/distance_peers.py` (Python, every library in one process; the report's
+//! `distance` part).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use geometry::collide::pair::MeshPair;
