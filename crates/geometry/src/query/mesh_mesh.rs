@@ -143,6 +143,18 @@ fn lane_bounds_squared(node: &Node4, o: &Boxes) -> Vec4 {
     aabb.max(child_frame).max(o_frame)
 }
 
+/// Squared distance from each child's axis-aligned box centre to that of `o` (the walk's visit
+/// order; +∞ bounds nothing here).
+#[inline(always)]
+fn centre_gaps_squared(node: &Node4, o: &Boxes) -> Vec4 {
+    let mut c = Vec4::ZERO;
+    for k in 0..3 {
+        let g = (node.min[k] + node.max[k]) * 0.5 - Vec4::splat(o.centre[k]);
+        c += g * g;
+    }
+    c
+}
+
 /// The distance between the surfaces of A (world frame) and B placed by `xf` (B-local to
 /// world), with the witnesses; `None` when either tree is empty. Stops at the first pair at
 /// distance 0 (touching or crossing surfaces).
@@ -153,8 +165,9 @@ fn lane_bounds_squared(node: &Node4, o: &Boxes) -> Vec4 {
 /// against the other's boxes, taken into the opened tree's frame (A's boxes into B's by the
 /// inverse placement, the bound then times the scale): the largest of the axis-aligned gap and
 /// the gaps in either box's oriented frame ([`lane_bounds_squared`]), less a margin for f32
-/// rounding. Nearer children first; leaf pairs are settled triangle by triangle by
-/// [`triangle_distance`] in f64 after box, ball and projection tests. The search starts from
+/// rounding. Children whose box centres are nearest the other's go first; leaf pairs are
+/// settled triangle by triangle by [`triangle_distance`] in f64 after box, ball and
+/// projection tests. The search starts from
 /// the distance of the last query's witness triangles when `scratch` holds them, else from the
 /// triangles of A's closest point to B's centre and of B's closest point to that.
 pub fn mesh_distance(
@@ -247,20 +260,24 @@ pub fn mesh_distance(
             let to_b = box_a.map(|x| x.mapped(inv, &inv_abs, &rot, 1.0 / xf.scale));
             (&bw.nodes[rb as usize], to_b, xf.scale)
         };
-        let d2 = other.map_or(Vec4::ZERO, |o| lane_bounds_squared(node, &o));
-        let mut kids = [(f32::INFINITY, 0u32); 4];
+        let (d2, near) =
+            other.map_or((Vec4::ZERO, Vec4::ZERO), |o| (lane_bounds_squared(node, &o), centre_gaps_squared(node, &o)));
+        let mut kids = [(f32::INFINITY, 0u32, 0.0f32); 4];
         let mut n = 0;
         for lane in 0..4 {
             let bound = d2[lane].sqrt() * scale - slack;
             if node.child[lane] != u32::MAX && (bound as f64) < best.distance {
-                kids[n] = (bound, lane as u32);
+                kids[n] = (bound, lane as u32, near[lane]);
                 n += 1;
             }
         }
-        // Nearest last on the stack, so first off it.
-        kids[..n].sort_unstable_by(|x, y| y.0.total_cmp(&x.0));
+        // Nearest centres last on the stack, so first off it: where boxes overlap (touching and
+        // crossing surfaces) the lower bounds are all about 0 and order nothing, while the
+        // subtrees nearest the other's middle hold its closest (or crossing) triangles most
+        // often, and the sooner those are met the more the bound prunes.
+        kids[..n].sort_unstable_by(|x, y| y.2.total_cmp(&x.2));
         let opened = if open_a { ra } else { rb };
-        for &(bound, lane) in &kids[..n] {
+        for &(bound, lane, _) in &kids[..n] {
             let slot = opened << 2 | lane;
             stack.push(if open_a { (slot, sb, bound) } else { (sa, slot, bound) });
         }
