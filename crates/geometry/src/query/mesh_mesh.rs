@@ -167,9 +167,9 @@ fn centre_gaps_squared(node: &Node4, o: &Boxes) -> Vec4 {
 /// the gaps in either box's oriented frame ([`lane_bounds_squared`]), less a margin for f32
 /// rounding. Children whose box centres are nearest the other's go first; leaf pairs are
 /// settled triangle by triangle by [`triangle_distance`] in f64 after box, ball and
-/// projection tests. The search starts from
-/// the distance of the last query's witness triangles when `scratch` holds them, else from the
-/// triangles of A's closest point to B's centre and of B's closest point to that.
+/// projection tests. The search starts from the distance of the last query's witness triangles
+/// when `scratch` holds them, else from the triangles of A's closest point to B's centre and of
+/// B's closest point to that, improved by alternating projections between the surfaces.
 pub fn mesh_distance(
     a: &MeshBvh,
     b: &MeshBvh,
@@ -209,13 +209,28 @@ pub fn mesh_distance(
         settle(ta, tb, &mut best);
     } else {
         // Cold: the closest point of A to B's box centre and B's closest point to that: their
-        // triangles bound the answer from above before the walk starts.
+        // triangles bound the answer from above before the walk starts. Then projections from
+        // one surface onto the other in turn, while each round brings the pair nearer by a
+        // tenth: apart they soon settle on a locally closest pair, and where the surfaces cross
+        // they walk to the crossing, whose pair at distance 0 ends the search before any node
+        // is opened (otherwise, with every box overlapping, the walk has no bound to steer by).
+        const ROUNDS: usize = 8;
         let root = &b.bvh.nodes[0];
         let q = xf.forward.transform_point3a((root.aabb.min + root.aabb.max) * 0.5);
         if let Some(on_a) = closest_leaf(a, q)
-            && let Some(on_b) = closest_leaf(b, xf.inverse.transform_point3a(on_a.point()))
+            && let Some(mut on_b) = closest_leaf(b, xf.inverse.transform_point3a(on_a.point()))
         {
             settle(on_a.leaf_triangle, on_b.leaf_triangle, &mut best);
+            for _ in 0..ROUNDS {
+                let before = best.distance;
+                let Some(next_a) = closest_leaf(a, xf.forward.transform_point3a(on_b.point())) else { break };
+                let Some(next_b) = closest_leaf(b, xf.inverse.transform_point3a(next_a.point())) else { break };
+                settle(next_a.leaf_triangle, next_b.leaf_triangle, &mut best);
+                on_b = next_b;
+                if best.distance == 0.0 || best.distance > 0.9 * before {
+                    break;
+                }
+            }
         }
     }
     let (fwd, inv) = (&xf.forward, &xf.inverse);
