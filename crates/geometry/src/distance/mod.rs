@@ -169,7 +169,13 @@ impl MeshDistance {
     fn inside_near_surface(&self, p: Vec3) -> bool {
         match &self.occupancy {
             Some(o) => o.decide(&self.bvh, p).unwrap_or_else(|| self.inside_by_mesh(p)),
-            None if self.winding.is_none() => self.bounds.contains(p) && inside_by_parity(&self.bvh, p),
+            // Every ray from p crosses a closed surface the same number of times mod 2 (the
+            // watertight test counts a shared edge once), so one ray is exact; an open mesh
+            // signed by parity takes the vote of three.
+            None if self.winding.is_none() => {
+                self.bounds.contains(p)
+                    && if self.closed { inside_by_one_ray(&self.bvh, p) } else { inside_by_parity(&self.bvh, p) }
+            }
             None => self.inside_by_mesh(p),
         }
     }
