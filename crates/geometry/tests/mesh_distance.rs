@@ -238,12 +238,19 @@ fn time_of_impact_of_a_turning_body() {
 
 #[test]
 fn depth_and_contacts_hold_against_brute_force_on_crossing_meshes() {
-    // spot crossed by a sphere a fifth of its size centred on three of its vertices. The
-    // independent answer: φ by brute force (the nearest of every triangle, the sign by the
-    // exact winding number) at the reported points, and at every vertex of either surface,
-    // every centroid and random points on every triangle, none of which may lie deeper than
-    // the certified depth.
-    let (a, b) = (load("spot.ply"), load("sphere_162.off"));
+    // spot crossed by a sphere (closed: parity signs) and by the open suzanne (winding
+    // numbers, carried between the search's points) a fifth of its size centred on three of
+    // its vertices. The independent answer: φ by brute force (the nearest of every triangle,
+    // the sign by the exact winding number) at the reported points, and at every vertex of
+    // either surface, every centroid and random points on every triangle, none of which may
+    // lie deeper than the certified depth.
+    for nb in ["sphere_162.off", "suzanne.obj"] {
+        crossing_depth_against_brute_force(nb);
+    }
+}
+
+fn crossing_depth_against_brute_force(nb: &str) {
+    let (a, b) = (load("spot.ply"), load(nb));
     let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
     let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
     let phi = |m: &geometry::Mesh, p: Vec3| {
@@ -270,17 +277,20 @@ fn depth_and_contacts_hold_against_brute_force_on_crossing_meshes() {
         let pl = placement(a.positions[v] - b.bounds().centre(), Vec3::new(20.0, 30.0, 40.0), scale);
         let r = pair.query(&pl);
         let xf = pair.transform(&pl);
-        assert!(r.intersecting && r.depth > 0.0, "vertex {v}");
+        assert!(r.intersecting && r.depth > 0.0, "{nb} at vertex {v}");
         // The depth of a point of `on`'s surface, in world units.
         let depth_of = |p: Vec3, on: Side| match on {
             Side::B => -phi(&a, p),
             Side::A => -phi(&b, xf.unapply(p)) * xf.scale,
         };
         let deepest = r.deepest.unwrap();
-        assert!((depth_of(deepest.point, deepest.on) - r.depth).abs() <= 1e-4 * r.depth, "vertex {v}: {deepest:?}");
+        assert!(
+            (depth_of(deepest.point, deepest.on) - r.depth).abs() <= 1e-4 * r.depth,
+            "{nb} at vertex {v}: {deepest:?}"
+        );
         for c in &r.contacts {
             assert!(c.depth > 0.0 && c.depth <= r.depth);
-            assert!((depth_of(c.point, c.on) - c.depth).abs() <= 1e-4 * r.depth, "vertex {v}: {c:?}");
+            assert!((depth_of(c.point, c.on) - c.depth).abs() <= 1e-4 * r.depth, "{nb} at vertex {v}: {c:?}");
         }
         let b_world: Vec<Vec3> = samples(&b).into_iter().map(|p| xf.apply(p)).collect();
         let deepest_sampled = b_world
@@ -295,9 +305,13 @@ fn depth_and_contacts_hold_against_brute_force_on_crossing_meshes() {
             .fold(f32::MIN, f32::max);
         assert!(
             deepest_sampled <= r.depth + r.tolerance + 1e-5,
-            "vertex {v}: a sample at {deepest_sampled} > {}",
+            "{nb} at vertex {v}: a sample at {deepest_sampled} > {}",
             r.depth
         );
-        assert!(deepest_sampled > 0.5 * r.depth, "vertex {v}: the samples reach {deepest_sampled} of {}", r.depth);
+        assert!(
+            deepest_sampled > 0.5 * r.depth,
+            "{nb} at vertex {v}: the samples reach {deepest_sampled} of {}",
+            r.depth
+        );
     }
 }

@@ -21,6 +21,7 @@ use crate::query::mesh_mesh::{MeshPairHit, PairScratch, mesh_distance};
 use crate::query::point_mesh::{closest_point, closest_point_from};
 use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
+use crate::sign::walk::{Walk, WalkMesh};
 use glam::{Quat, Vec3, Vec3A};
 use rayon::prelude::*;
 use std::cmp::Reverse;
@@ -350,15 +351,18 @@ fn representatives(mesh: &Mesh) -> Vec<Vec3> {
 /// radius r about c, −φ ≤ −φ(c) + r, and nothing in it is inside when c is outside with no
 /// surface within r. The first pass descends to subtrees `cell` across, dropping those wholly
 /// outside by a search bounded by r (short from centres far from the surface) and the sign,
-/// never a full distance; each survivor's candidate is evaluated in one batch. The branch and
+/// never a full distance; a ball with no surface within r and an inside centre holds its whole
+/// subtree inside, whose descendants are then kept unevaluated. Each survivor's candidate is
+/// evaluated in one batch. The branch and
 /// bound then opens subtrees, triangles and triangles' quarters, largest bound first, until no
 /// bound exceeds the best depth by `tol`. A region's bound is also the largest distance of its
 /// corners to a triangle of the solid near it (a point's depth is at most its distance to any
 /// triangle, a convex function): near the deepest point it shrinks with the square of the
 /// region's size, so the refinement there stops after a few levels. A child is evaluated only
 /// as far as it must be: its corners against the triangle nearest its parent's point, the
-/// search (started from that triangle) next, the sign last. The cost follows the part of the
-/// surface near or inside the solid, not the whole surface.
+/// search (started from that triangle) next, the sign last: for winding numbers carried from
+/// the pass's earlier points ([`Walk`]), as nearby as a branch and bound's are. The cost
+/// follows the part of the surface near or inside the solid, not the whole surface.
 fn deepest_inside(
     surface: &MeshBvh,
     to_solid: impl Fn(Vec3) -> Vec3 + Sync,
@@ -396,22 +400,39 @@ fn deepest_inside(
     };
 
     // First pass: the subtrees `cell` across (or leaves) that may hold a point inside. A ball
-    // is kept by a surface point within r of its centre or by an inside centre.
+    // is kept by a surface point within r of its centre or by an inside centre; one with no
+    // surface within r and an inside centre is wholly inside, and so are its subtree's boxes,
+    // which are kept without evaluation.
     let mut units: Vec<(u32, Vec3, f32)> = Vec::new(); // node, centre, radius
-    let mut level: Vec<(u32, Vec3, f32)> = ball(0).map(|(c, r)| (0, c, r)).into_iter().collect();
+    let mut level: Vec<(u32, Vec3, f32, bool)> = ball(0).map(|(c, r)| (0, c, r, false)).into_iter().collect();
     let mut evals = 0;
     while !level.is_empty() {
-        let keep: Vec<bool> =
-            level.par_iter().map(|&(_, c, r)| closest_point(&solid.bvh, c, r).is_some() || solid.inside(c)).collect();
-        evals += level.len();
+        // (kept, wholly inside)
+        let keep: Vec<(bool, bool)> = level
+            .par_iter()
+            .map_init(
+                || solid.sign_walk(),
+                |walk, &(_, c, r, clear)| {
+                    if clear {
+                        (true, true)
+                    } else if closest_point(&solid.bvh, c, r).is_some() {
+                        (true, false)
+                    } else {
+                        let inside = inside_beyond(solid, walk, c, r);
+                        (inside, inside)
+                    }
+                },
+            )
+            .collect();
+        evals += level.iter().filter(|l| !l.3).count();
         let mut next = Vec::new();
-        for (&(i, c, r), _) in level.iter().zip(&keep).filter(|(_, k)| **k) {
+        for (&(i, c, r, _), &(_, clear)) in level.iter().zip(&keep).filter(|(_, k)| k.0) {
             let n = &nodes[i as usize];
             if n.prim_count > 0 || r <= 0.5 * cell {
                 units.push((i, c, r));
             } else {
                 for child in [n.first_index, n.first_index + 1] {
-                    next.extend(ball(child).map(|(c, r)| (child, c, r)));
+                    next.extend(ball(child).map(|(c, r)| (child, c, r, clear)));
                 }
             }
         }
@@ -472,7 +493,13 @@ fn deepest_inside(
     // and its answer's triangle, the sign last (outside, the bound is r less the distance).
     // With parity signs a sign changes only across the surface, so a point nearer to k than
     // k's distance to the surface has k's sign.
-    let region = |c: Vec3, r: f32, w: &[Vec3], k: &Known, best: &Option<(Vec3, f32)>, evals: &mut usize| {
+    let region = |c: Vec3,
+                  r: f32,
+                  w: &[Vec3],
+                  k: &Known,
+                  best: &Option<(Vec3, f32)>,
+                  evals: &mut usize,
+                  walk: &mut Option<(WalkMesh, Walk)>| {
         let room = floor(best) + tol;
         let upper = corner_bound(w, k.leaf);
         if upper <= room {
@@ -491,7 +518,7 @@ fn deepest_inside(
         let inside = if parity && (c - k.point).length() < 0.99 * k.phi.abs() {
             k.phi < 0.0
         } else {
-            d > 0.0 && solid.inside(c)
+            d > 0.0 && inside_beyond(solid, walk, c, d)
         };
         if !inside {
             upper = upper.min(r - d);
@@ -531,15 +558,19 @@ fn deepest_inside(
                  heap: &mut BinaryHeap<_>,
                  items: &mut Vec<Item>,
                  best: &mut Option<(Vec3, f32)>,
-                 evals: &mut usize| {
+                 evals: &mut usize,
+                 walk: &mut Option<(WalkMesh, Walk)>| {
         let c = centroid(&w);
-        if let Some((kc, upper)) = region(c, spread(&w, c), &w, k, best, evals) {
+        if let Some((kc, upper)) = region(c, spread(&w, c), &w, k, best, evals, walk) {
             if kc.phi < 0.0 && best.is_none_or(|b| -kc.phi > b.1) {
                 *best = Some((c, -kc.phi));
             }
             push(heap, items, upper, Item::Piece(w, kc), best);
         }
     };
+    // The branch and bound's points come in clusters about the deepest ones: winding signs are
+    // carried between them.
+    let mut walk = solid.sign_walk();
     while let Some((u, Reverse(id))) = heap.pop() {
         if f32::from_bits(u) <= floor(&best) + tol || evals >= BUDGET {
             break;
@@ -549,12 +580,13 @@ fn deepest_inside(
                 let n = &nodes[i as usize];
                 if n.prim_count > 0 {
                     for t in range(i) {
-                        piece(corners(t), &k, &mut heap, &mut items, &mut best, &mut evals);
+                        piece(corners(t), &k, &mut heap, &mut items, &mut best, &mut evals, &mut walk);
                     }
                 } else {
                     for node in [n.first_index, n.first_index + 1] {
                         if let Some((c, r)) = ball(node)
-                            && let Some((kc, upper)) = region(c, r, &box_corners(node), &k, &best, &mut evals)
+                            && let Some((kc, upper)) =
+                                region(c, r, &box_corners(node), &k, &best, &mut evals, &mut walk)
                         {
                             push(&mut heap, &mut items, upper, Item::Node(node, kc), &best);
                         }
@@ -564,7 +596,7 @@ fn deepest_inside(
             Item::Piece(t, k) => {
                 let m = [(t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5];
                 for w in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
-                    piece(w, &k, &mut heap, &mut items, &mut best, &mut evals);
+                    piece(w, &k, &mut heap, &mut items, &mut best, &mut evals, &mut walk);
                 }
             }
         }
@@ -575,6 +607,18 @@ fn deepest_inside(
         found.insert(0, b);
     }
     found
+}
+
+/// Whether `p`, at least `d` (> 0) from `solid`'s surface, is inside it: winding signs through
+/// `walk` (carried from the walk's earlier points, certified either way) unless the solid has
+/// an occupancy grid, whose free cells answer at once.
+fn inside_beyond(solid: &MeshDistance, walk: &mut Option<(WalkMesh, Walk)>, p: Vec3, d: f32) -> bool {
+    match walk {
+        Some((wm, w)) if solid.occupancy().is_none() => {
+            w.inside_by(*wm, p.into(), d, 0.0).unwrap_or_else(|| solid.inside(p))
+        }
+        _ => solid.inside(p),
+    }
 }
 
 /// A point where φ is known, with the leaf-order triangle its search ended on.

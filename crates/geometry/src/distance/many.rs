@@ -13,7 +13,7 @@ use crate::query::point_mesh::ClosestHit;
 use crate::query::point_mesh_packet::{LANES, Packet, closest, width};
 use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
-use crate::sign::walk::Walk;
+use crate::sign::walk::{Walk, WalkMesh};
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
@@ -38,6 +38,13 @@ pub(super) struct Found {
 }
 
 impl MeshDistance {
+    /// A fresh [`Walk`] over this mesh's winding numbers, for signs at a sequence of nearby
+    /// points (steps up to [`MAX_STEP`] of the box diagonal); `None` with parity signs.
+    pub(crate) fn sign_walk(&self) -> Option<(WalkMesh<'_>, Walk)> {
+        let diag = self.bounds.diagonal();
+        self.walk_mesh().map(|wm| (wm, Walk::new(MAX_STEP * diag, diag)))
+    }
+
     /// φ at every point of `points` into `out` (the same length): the exact signed distance,
     /// negative inside, as [`MeshDistance::signed`] gives it. Non-finite points get NaN.
     ///
@@ -145,7 +152,7 @@ struct Signs<'a> {
     known: Vec<(Vec3A, f32, bool)>,
     copy: bool,
     slack: f32,
-    walk: Option<(crate::sign::walk::WalkMesh<'a>, Walk)>,
+    walk: Option<(WalkMesh<'a>, Walk)>,
 }
 
 impl<'a> Signs<'a> {
@@ -155,7 +162,7 @@ impl<'a> Signs<'a> {
             known: Vec::with_capacity(2 * LANES),
             copy: md.sign == SignMethod::Parity,
             slack: 1e-5 * diag,
-            walk: md.walk_mesh().map(|wm| (wm, Walk::new(MAX_STEP * diag, diag))),
+            walk: md.sign_walk(),
         }
     }
 
