@@ -1,7 +1,8 @@
 //! Mesh-to-mesh distance (the surfaces' exact distance and witnesses) and the pair query's
 //! depth and contacts, B against armadillo: B scaled to a fifth of A's diagonal, apart from A
-//! by 2 % of A's diagonal or crossing its surface; cold (no witnesses kept) and warm (a
-//! physics-like walk of small steps, each query starting from the last one's witnesses).
+//! by 2 % of A's diagonal, grazing it (10⁻⁵) or crossing its surface; cold (no witnesses
+//! kept) and warm (a physics-like walk of small steps, each query starting from the last
+//! one's witnesses).
 //! coal's and python-fcl's OBBRSS distance are timed on the same placements by
 //! `benches/peers/distance_peers.py` (Python, every library in one process; the report's
 //! `distance` part).
@@ -73,6 +74,15 @@ fn bench(c: &mut Criterion) {
                     black_box(mesh_distance(&pair.a().bvh, &pair.b().bvh, &xfs[i as usize % xfs.len()], &mut scratch));
                 }
                 t.elapsed()
+            })
+        });
+        // Grazing: 10⁻⁵ of the diagonal apart, where the box bounds prune least.
+        let touching = placement(&mut pair, &a, &b, 1e-5);
+        let xt = pair.transform(&touching);
+        g.bench_function(format!("touching_cold/{b_name}"), |bch| {
+            bch.iter(|| {
+                scratch.reset();
+                black_box(mesh_distance(&pair.a().bvh, &pair.b().bvh, &xt, &mut scratch))
             })
         });
         let xc = pair.transform(&crossing);

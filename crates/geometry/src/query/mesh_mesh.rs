@@ -4,7 +4,7 @@
 //! settled by [`triangle_distance`] in f64. Exact for the triangles as placed (B's corners
 //! transformed in f32, as every collision path places them).
 
-use super::point_mesh::closest_leaf;
+use super::point_mesh::{closest_leaf, closest_point_from};
 use super::triangle_distance::triangle_distance;
 use crate::bvh::MeshBvh;
 use crate::bvh::wide4::{Bvh4, LEAF_BIT, Node4};
@@ -217,16 +217,17 @@ pub fn mesh_distance(
         const ROUNDS: usize = 8;
         let root = &b.bvh.nodes[0];
         let q = xf.forward.transform_point3a((root.aabb.min + root.aabb.max) * 0.5);
-        if let Some(on_a) = closest_leaf(a, q)
+        if let Some(mut on_a) = closest_leaf(a, q)
             && let Some(mut on_b) = closest_leaf(b, xf.inverse.transform_point3a(on_a.point()))
         {
             settle(on_a.leaf_triangle, on_b.leaf_triangle, &mut best);
+            // Each search starts from the last one's triangle, which bounds it tightly where
+            // the projections have almost stopped moving.
             for _ in 0..ROUNDS {
                 let before = best.distance;
-                let Some(next_a) = closest_leaf(a, xf.forward.transform_point3a(on_b.point())) else { break };
-                let Some(next_b) = closest_leaf(b, xf.inverse.transform_point3a(next_a.point())) else { break };
-                settle(next_a.leaf_triangle, next_b.leaf_triangle, &mut best);
-                on_b = next_b;
+                on_a = closest_point_from(a, xf.forward.transform_point3a(on_b.point()).into(), on_a.leaf_triangle);
+                on_b = closest_point_from(b, xf.inverse.transform_point3a(on_a.point()).into(), on_b.leaf_triangle);
+                settle(on_a.leaf_triangle, on_b.leaf_triangle, &mut best);
                 if best.distance == 0.0 || best.distance > 0.9 * before {
                     break;
                 }
