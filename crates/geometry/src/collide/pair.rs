@@ -9,8 +9,8 @@
 //! one of that solid's triangles, whose largest over a box or triangle is at a corner; branch
 //! and bound opens the subtrees and splits the triangles whose bound exceeds the best value
 //! found by more than the tolerance (a triangle into four), until none does: the depth is then
-//! certified within it. Signs are A's and B's own (parity
-//! for closed meshes, winding numbers for open ones).
+//! certified within it. Signs are A's and B's own (parity for closed meshes, winding numbers
+//! for open ones).
 
 use super::placement::{Placement, SimilarityTransform};
 use crate::bvh::MeshBvh;
@@ -353,15 +353,14 @@ fn representatives(mesh: &Mesh) -> Vec<Vec3> {
 /// outside by a search bounded by r (short from centres far from the surface) and the sign,
 /// never a full distance; a ball with no surface within r and an inside centre holds its whole
 /// subtree inside, whose descendants are then kept unevaluated. Each survivor's candidate is
-/// evaluated in one batch. The branch and
-/// bound then opens subtrees, triangles and triangles' quarters, largest bound first, until no
-/// bound exceeds the best depth by `tol`. A region's bound is also the largest distance of its
-/// corners to a triangle of the solid near it (a point's depth is at most its distance to any
-/// triangle, a convex function): near the deepest point it shrinks with the square of the
-/// region's size, so the refinement there stops after a few levels. A child is evaluated only
-/// as far as it must be: its corners against the triangle nearest its parent's point, the
-/// search (started from that triangle) next, the sign last: for winding numbers carried from
-/// the pass's earlier points ([`Walk`]), as nearby as a branch and bound's are. The cost
+/// evaluated in one batch. The branch and bound then opens subtrees, triangles and triangles'
+/// quarters, largest bound first, until no bound exceeds the best depth by `tol`. A region's
+/// bound is also the largest distance of its corners to a triangle of the solid near it (a
+/// point's depth is at most its distance to any triangle, a convex function): near the deepest
+/// point it shrinks with the square of the region's size, so the refinement there stops after
+/// a few levels. A child is evaluated only as far as it must be: its corners against the
+/// triangle nearest its parent's point, the search (started from that triangle) next, the sign
+/// last, winding numbers carried from the pass's earlier nearby points ([`Walk`]). The cost
 /// follows the part of the surface near or inside the solid, not the whole surface.
 fn deepest_inside(
     surface: &MeshBvh,

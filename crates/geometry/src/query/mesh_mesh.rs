@@ -143,8 +143,8 @@ fn lane_bounds_squared(node: &Node4, o: &Boxes) -> Vec4 {
     aabb.max(child_frame).max(o_frame)
 }
 
-/// Squared distance from each child's axis-aligned box centre to that of `o` (the walk's visit
-/// order; +∞ bounds nothing here).
+/// Squared distance from each child's axis-aligned box centre to that of `o`: the walk's visit
+/// order only, never a bound (unused lanes give NaN; the walk skips them).
 #[inline(always)]
 fn centre_gaps_squared(node: &Node4, o: &Boxes) -> Vec4 {
     let mut c = Vec4::ZERO;

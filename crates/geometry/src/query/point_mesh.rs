@@ -66,7 +66,7 @@ impl LeafHit {
     /// The public answer (the triangle in mesh order).
     pub fn hit(&self, bvh: &MeshBvh) -> ClosestHit {
         ClosestHit {
-            distance: self.d2.sqrt(),
+            distance: self.distance(),
             point: self.point.into(),
             triangle: bvh.triangle_ids[self.leaf_triangle as usize],
             feature: self.feature,
