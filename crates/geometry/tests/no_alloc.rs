@@ -5,6 +5,7 @@
 mod common;
 use common::*;
 use geometry::collide::mesh::{MeshCollider, MeshContact};
+use geometry::collide::pair::{MeshPair, PairReport};
 use geometry::collide::sdf::{SdfCollider, SdfContact};
 use geometry::grid::Interp;
 use geometry::grid::bake::bake;
@@ -96,6 +97,25 @@ fn per_frame_queries_allocate_nothing_once_warm() {
         frames();
         assert_eq!(allocations(&mut frames), 0, "{b_name}");
         assert!(inside > 0, "{b_name}: no contact, the buffers were never filled");
+        // The pair's distance, depth and contacts (the window's distance option), on a pool
+        // thread as the Taubin steps below.
+        let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+        let mut report = PairReport::default();
+        let (mut deep, mut contacts) = (0, 0);
+        let mut queries = || {
+            for pl in &placements {
+                pair.query_into(pl, &mut report);
+                deep += (report.depth > 0.0) as usize;
+                contacts += report.contacts.len();
+            }
+        };
+        let got = rayon::scope(|_| {
+            queries();
+            queries();
+            allocations(&mut queries)
+        });
+        assert_eq!(got, 0, "{b_name}: pair queries");
+        assert!(deep > 0 && contacts > 0, "{b_name}: no depth, the depth's buffers were never filled");
     }
     let bunny = load("bunny.off");
     let mut smoother = Smoother::new(&bunny.positions, Adjacency::from_mesh(&bunny));

@@ -83,9 +83,20 @@ impl RigidBody {
     }
 }
 
-/// One step of `h` seconds of `body` (B placed at `start + body.position`, turned by the body,
-/// scaled as `placement` says) against A by the pair's exact distance, writing B's new
-/// placement into `placement`; returns the pair's report at the start of the step.
+/// How a contact step moves B: its length and what it keeps from A.
+#[derive(Debug, Clone, Copy)]
+pub struct StepRule {
+    /// The step's length (s).
+    pub h: f32,
+    /// The gap kept from A while apart (world units).
+    pub skin: f32,
+    /// The fraction of the velocity into A given back at an impact.
+    pub restitution: f32,
+}
+
+/// One step of `rule.h` seconds of `body` (B placed at `start + body.position`, turned by the
+/// body, scaled as `placement` says) against A by the pair's exact distance, writing B's new
+/// placement into `placement` and the pair's report at the start of the step into `report`.
 ///
 /// Apart, B keeps a skin of `skin` world units from A: the step's sweep v·h and turn ω·h are
 /// cut at the time the surfaces come within half the skin (conservative advancement on the
@@ -99,11 +110,11 @@ pub fn contact_step(
     pair: &mut MeshPair,
     placement: &mut Placement,
     start: Vec3,
-    h: f32,
-    skin: f32,
-    restitution: f32,
-) -> PairReport {
-    let report = pair.query(placement);
+    rule: StepRule,
+    report: &mut PairReport,
+) {
+    let StepRule { h, skin, restitution } = rule;
+    pair.query_into(placement, report);
     let centre = pair.transform(placement).apply(pair.b_centre());
     if report.intersecting && !report.contacts.is_empty() {
         let omega = std::f32::consts::TAU / 0.2;
@@ -156,7 +167,6 @@ pub fn contact_step(
         }
     }
     *placement = body.placement(start, placement.scale);
-    report
 }
 
 /// The physics mode of the scene.
@@ -187,10 +197,10 @@ impl Scene {
                 Push::Contacts => {
                     let (Some(body), Some(built)) = (&mut self.physics, &mut self.built) else { break };
                     let t = Instant::now();
-                    let skin = 1e-3 * diag;
-                    let r = contact_step(body, &mut built.pair, &mut self.placement, self.physics_start, h, skin, 0.2);
+                    let rule = StepRule { h, skin: 1e-3 * diag, restitution: 0.2 };
+                    let report = self.pair.get_or_insert_with(PairReport::default);
+                    contact_step(body, &mut built.pair, &mut self.placement, self.physics_start, rule, report);
                     self.timings.distance = t.elapsed().as_secs_f64() * 1e3;
-                    self.pair = Some(r);
                 }
             }
         }

@@ -364,7 +364,8 @@ impl Scene {
         }
         if self.show_distance {
             let t = Instant::now();
-            self.pair = Some(b.pair.query(&self.placement));
+            // Into the last frame's report: its contacts' storage is reused.
+            b.pair.query_into(&self.placement, self.pair.get_or_insert_with(PairReport::default));
             self.timings.distance = t.elapsed().as_secs_f64() * 1e3;
         } else if !(self.physics.is_some() && self.push == Push::Contacts) {
             self.pair = None;

@@ -15,17 +15,18 @@
 use super::placement::{Placement, SimilarityTransform};
 use crate::bvh::MeshBvh;
 use crate::distance::MeshDistance;
+use crate::distance::many::Signs;
 use crate::mesh::Mesh;
 use crate::mesh::components::Components;
+use crate::mesh::morton::MortonKey;
 use crate::query::mesh_mesh::{MeshPairHit, PairScratch, mesh_distance};
 use crate::query::point_mesh::{closest_point, closest_point_from};
 use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
-use crate::sign::walk::{Walk, WalkMesh};
 use glam::{Quat, Vec3, Vec3A};
 use rayon::prelude::*;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashSet};
+use std::collections::BinaryHeap;
 
 /// The most contacts a query reports.
 pub const MAX_CONTACTS: usize = 32;
@@ -54,7 +55,7 @@ pub struct Contact {
 }
 
 /// What [`MeshPair::query`] answers.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct PairReport {
     /// The distance between the surfaces and its witnesses.
     pub closest: MeshPairHit,
@@ -85,6 +86,10 @@ pub struct MeshPair {
     a_reps: Vec<Vec3>,
     b_reps: Vec<Vec3>,
     scratch: PairScratch,
+    /// The depth searches' buffers: B's surface in A, A's in B.
+    depth: [DepthScratch; 2],
+    /// Both searches' points, world, before the contacts are picked.
+    found: Vec<(Vec3, f32, Side)>,
     /// The depth's tolerance as a fraction of the smaller mesh's box diagonal.
     pub relative_tolerance: f32,
 }
@@ -106,6 +111,8 @@ impl MeshPair {
                 b.positions.iter().map(|p| (*p - c).length()).fold(0.0f32, f32::max) * (1.0 + 1e-6)
             },
             scratch: PairScratch::default(),
+            depth: Default::default(),
+            found: Vec::new(),
             relative_tolerance: 1e-4,
         }
     }
@@ -131,6 +138,10 @@ impl MeshPair {
         self.a_mesh.positions.copy_from_slice(&a.positions);
         self.a_reps = representatives(a);
         self.scratch.reset();
+        // Signs made for A's old shape (their rounding margin is scaled to its box).
+        for d in &mut self.depth {
+            d.signs.clear();
+        }
         Ok(report)
     }
 
@@ -156,52 +167,60 @@ impl MeshPair {
 
     /// The distance, depth, deepest point and contacts with B placed by `placement`.
     pub fn query(&mut self, placement: &Placement) -> PairReport {
+        let mut report = PairReport::default();
+        self.query_into(placement, &mut report);
+        report
+    }
+
+    /// [`MeshPair::query`] into `out`, reusing its contacts' storage: once the pair's buffers
+    /// and `out` have grown to a placement's needs, the query allocates nothing (run inside
+    /// the thread pool: from outside, rayon's shared queue allocates now and then).
+    pub fn query_into(&mut self, placement: &Placement, out: &mut PairReport) {
         let xf = self.transform(placement);
         let closest =
             mesh_distance(&self.a.bvh, &self.b.bvh, &xf, &mut self.scratch).expect("meshes have at least one triangle");
         let diag = self.a_mesh.bounds().diagonal().min(self.b_mesh.bounds().diagonal() * xf.scale);
         let tolerance = self.relative_tolerance * diag;
+        out.closest = closest;
+        out.tolerance = tolerance;
+        out.contacts.clear();
         if closest.distance > 0.0 && !self.may_contain(&xf) {
-            return PairReport {
-                closest,
-                intersecting: false,
-                depth: 0.0,
-                deepest: None,
-                contacts: Vec::new(),
-                tolerance,
-            };
+            out.intersecting = false;
+            out.depth = 0.0;
+            out.deepest = None;
+            return;
         }
         // B's surface in A, then A's surface in B (in B's frame, depths scaled back to world).
         let cell = diag / 16.0;
+        let (a, b) = (&self.a, &self.b);
+        let [b_in_a, a_in_b] = &mut self.depth;
         // Side by side, and so inside the thread pool: the passes' batches are small, and each
         // sent to the pool from outside it would wait for a worker to wake.
-        let (b_in_a, a_in_b) = rayon::join(
-            || deepest_inside(&self.b.bvh, |p| xf.apply(p), xf.scale, &self.a, tolerance, cell),
+        rayon::join(
+            || deepest_inside(&b.bvh, |p| xf.apply(p), xf.scale, a, tolerance, cell, b_in_a),
             || {
                 deepest_inside(
-                    &self.a.bvh,
+                    &a.bvh,
                     |p| xf.unapply(p),
                     1.0 / xf.scale,
-                    &self.b,
+                    b,
                     tolerance / xf.scale,
                     cell / xf.scale,
+                    a_in_b,
                 )
             },
         );
-        let mut found: Vec<(Vec3, f32, Side)> = b_in_a.into_iter().map(|(p, d)| (p, d, Side::B)).collect();
-        found.extend(a_in_b.into_iter().map(|(p, d)| (p, d * xf.scale, Side::A)));
-        found.sort_by(|x, y| y.1.total_cmp(&x.1));
-        let placed: Vec<Contact> = found
-            .into_iter()
-            .map(|(p, depth, on)| {
-                let point = if on == Side::A { xf.apply(p) } else { p };
-                Contact { point, normal: Vec3::ZERO, depth, on }
-            })
-            .collect();
+        let found = &mut self.found;
+        found.clear();
+        found.extend(b_in_a.found.iter().map(|&(p, d)| (p, d, Side::B)));
+        found.extend(a_in_b.found.iter().map(|&(p, d)| (xf.apply(p), d * xf.scale, Side::A)));
+        // Deepest first; ties by side (B's points first) and position, whatever the order found.
+        let key = |f: &(Vec3, f32, Side)| (f.2 == Side::A, f.0.to_array().map(f32::to_bits));
+        found.sort_unstable_by(|x, y| y.1.total_cmp(&x.1).then_with(|| key(x).cmp(&key(y))));
+        reduce(found, diag, &mut out.contacts);
         // The deepest stays first; then the other solid's outward normal at its point nearest
         // each (in its frame, then world).
-        let mut contacts = reduce(placed, diag);
-        for c in &mut contacts {
+        for c in &mut out.contacts {
             c.normal = match c.on {
                 Side::B => (self.a.closest(c.point).point - c.point).normalize_or_zero(),
                 Side::A => {
@@ -210,16 +229,9 @@ impl MeshPair {
                 }
             };
         }
-        let deepest = contacts.first().copied();
-        let depth = deepest.map_or(0.0, |d| d.depth);
-        PairReport {
-            closest,
-            intersecting: closest.distance == 0.0 || depth > 0.0,
-            depth,
-            deepest,
-            contacts,
-            tolerance,
-        }
+        out.deepest = out.contacts.first().copied();
+        out.depth = out.deepest.map_or(0.0, |d| d.depth);
+        out.intersecting = closest.distance == 0.0 || out.depth > 0.0;
     }
 
     /// With the surfaces apart, whether a point of one surface may still be inside the other
@@ -369,13 +381,23 @@ fn deepest_inside(
     solid: &MeshDistance,
     tol: f32,
     cell: f32,
-) -> Vec<(Vec3, f32)> {
+    s: &mut DepthScratch,
+) {
     // Evaluations at most: beyond this the depth is reported with the bound reached.
     const BUDGET: usize = 200_000;
+    let DepthScratch { level, next, keep, units, points, phi, found, heap, items, signs } = s;
+    found.clear();
     let nodes = &surface.bvh.nodes;
     if nodes.is_empty() || surface.triangles.is_empty() {
-        return Vec::new();
+        return;
     }
+    // Signs for each chunk of the first pass and of the candidates, and the branch and bound's,
+    // as fresh ones would start (made on the first query, and after A is refit).
+    if signs.len() != CHUNKS + 1 {
+        *signs = (0..=CHUNKS).map(|_| Signs::new(solid)).collect();
+    }
+    signs.iter_mut().for_each(Signs::reset);
+    let (chunk_signs, bb_signs) = signs.split_at_mut(CHUNKS);
     let (lo, hi) = (Vec3A::from(solid.bounds.min), Vec3A::from(solid.bounds.max));
     // A node's ball in the solid's frame, or `None` when it cannot hold a point inside the
     // solid: it misses the solid's box, or lies in the occupancy grid's outside cells.
@@ -402,68 +424,78 @@ fn deepest_inside(
     // is kept by a surface point within r of its centre or by an inside centre; one with no
     // surface within r and an inside centre is wholly inside, and so are its subtree's boxes,
     // which are kept without evaluation.
-    let mut units: Vec<(u32, Vec3, f32)> = Vec::new(); // node, centre, radius
-    let mut level: Vec<(u32, Vec3, f32, bool)> = ball(0).map(|(c, r)| (0, c, r, false)).into_iter().collect();
+    units.clear();
+    level.clear();
+    level.extend(ball(0).map(|(c, r)| (0, c, r, false)));
     let mut evals = 0;
     while !level.is_empty() {
-        // (kept, wholly inside)
-        let keep: Vec<(bool, bool)> = level
-            .par_iter()
-            .map_init(
-                || solid.sign_walk(),
-                |walk, &(_, c, r, clear)| {
-                    if clear {
+        // (kept, wholly inside), in chunks each with its own walk.
+        keep.clear();
+        keep.resize(level.len(), (false, false));
+        let chunk = level.len().div_ceil(CHUNKS);
+        level.par_chunks(chunk).zip(keep.par_chunks_mut(chunk)).zip(chunk_signs.par_iter_mut()).for_each(
+            |((level, keep), signs)| {
+                for (&(_, c, r, clear), k) in level.iter().zip(keep) {
+                    *k = if clear {
                         (true, true)
                     } else if closest_point(&solid.bvh, c, r).is_some() {
                         (true, false)
                     } else {
-                        let inside = inside_beyond(solid, walk, c, r);
+                        let inside = signs.inside(solid, c.into(), r);
                         (inside, inside)
-                    }
-                },
-            )
-            .collect();
+                    };
+                }
+            },
+        );
         evals += level.iter().filter(|l| !l.3).count();
-        let mut next = Vec::new();
-        for (&(i, c, r, _), &(_, clear)) in level.iter().zip(&keep).filter(|(_, k)| k.0) {
+        next.clear();
+        for (&(i, c, r, _), &(_, clear)) in level.iter().zip(keep.iter()).filter(|(_, k)| k.0) {
             let n = &nodes[i as usize];
             if n.prim_count > 0 || r <= 0.5 * cell {
-                units.push((i, c, r));
+                units.push((i, c, r, 0, Vec3::ZERO));
             } else {
                 for child in [n.first_index, n.first_index + 1] {
                     next.extend(ball(child).map(|(c, r)| (child, c, r, clear)));
                 }
             }
         }
-        level = next;
+        std::mem::swap(level, next);
     }
     // Each unit's candidate point, the centroid of its first triangle, evaluated in one batch.
     // The unit's ball lies in the ball about that point reaching `r + |c − p|`, which bounds it
     // in the branch and bound.
-    let points: Vec<Vec3> = units
-        .iter()
-        .map(|&(i, ..)| {
-            let mut t = i;
-            while nodes[t as usize].prim_count == 0 {
-                t = nodes[t as usize].first_index;
-            }
-            centroid(&corners(nodes[t as usize].first_index))
-        })
-        .collect();
-    let mut phi = vec![(0.0, 0); points.len()];
-    solid.signed_leaves(&points, &mut phi);
+    // Units and their points along a Morton curve, so that a packet's points are near.
+    for u in units.iter_mut() {
+        let mut t = u.0;
+        while nodes[t as usize].prim_count == 0 {
+            t = nodes[t as usize].first_index;
+        }
+        u.4 = centroid(&corners(nodes[t as usize].first_index));
+    }
+    let key = MortonKey::over(units.iter().map(|u| u.4));
+    units.iter_mut().for_each(|u| u.3 = key.of(u.4));
+    units.sort_unstable_by_key(|u| (u.3, u.0));
+    points.clear();
+    points.extend(units.iter().map(|u| u.4));
+    // Searched in chunks, each with its walk.
+    phi.clear();
+    phi.resize(points.len(), (0.0, 0));
+    let chunk = points.len().div_ceil(CHUNKS).max(1);
+    points
+        .par_chunks(chunk)
+        .zip(phi.par_chunks_mut(chunk))
+        .zip(chunk_signs.par_iter_mut())
+        .for_each(|((points, phi), signs)| solid.signed_leaves_in_order(points, phi, signs));
     evals += points.len();
-    let mut found: Vec<(Vec3, f32)> =
-        points.iter().zip(&phi).filter(|(_, d)| d.0 < 0.0).map(|(c, d)| (*c, -d.0)).collect();
-    found.sort_by(|x, y| y.1.total_cmp(&x.1));
+    found.extend(points.iter().zip(phi.iter()).filter(|(_, d)| d.0 < 0.0).map(|(c, d)| (*c, -d.0)));
+    // Deepest first, ties by position (the same order whatever the chunks).
+    found.sort_unstable_by(|x, y| {
+        y.1.total_cmp(&x.1).then_with(|| x.0.to_array().map(f32::to_bits).cmp(&y.0.to_array().map(f32::to_bits)))
+    });
     let mut best = found.first().copied();
 
     // Branch and bound: subtrees and triangles (and their pieces) whose bound on −φ exceeds the
     // best by more than `tol`, largest bound first (non-negative floats order as their bits).
-    enum Item {
-        Node(u32, Known),
-        Piece([Vec3; 3], Known),
-    }
     let parity = solid.sign == SignMethod::Parity;
     let floor = |best: &Option<(Vec3, f32)>| best.map_or(0.0, |b| b.1);
     // Inside the solid a point's depth is at most its distance to any one of the solid's
@@ -492,41 +524,36 @@ fn deepest_inside(
     // and its answer's triangle, the sign last (outside, the bound is r less the distance).
     // With parity signs a sign changes only across the surface, so a point nearer to k than
     // k's distance to the surface has k's sign.
-    let region = |c: Vec3,
-                  r: f32,
-                  w: &[Vec3],
-                  k: &Known,
-                  best: &Option<(Vec3, f32)>,
-                  evals: &mut usize,
-                  walk: &mut Option<(WalkMesh, Walk)>| {
-        let room = floor(best) + tol;
-        let upper = corner_bound(w, k.leaf);
-        if upper <= room {
-            return None;
-        }
-        *evals += 1;
-        let hit = closest_point_from(&solid.bvh, c, k.leaf);
-        let d = hit.distance();
-        let mut upper = upper.min(d + r);
-        if hit.leaf_triangle != k.leaf {
-            upper = upper.min(corner_bound(w, hit.leaf_triangle));
-        }
-        if upper <= room {
-            return None;
-        }
-        let inside = if parity && (c - k.point).length() < 0.99 * k.phi.abs() {
-            k.phi < 0.0
-        } else {
-            d > 0.0 && inside_beyond(solid, walk, c, d)
-        };
-        if !inside {
-            upper = upper.min(r - d);
+    let region =
+        |c: Vec3, r: f32, w: &[Vec3], k: &Known, best: &Option<(Vec3, f32)>, evals: &mut usize, signs: &mut Signs| {
+            let room = floor(best) + tol;
+            let upper = corner_bound(w, k.leaf);
             if upper <= room {
                 return None;
             }
-        }
-        Some((Known { point: c, phi: if inside { -d } else { d }, leaf: hit.leaf_triangle }, upper))
-    };
+            *evals += 1;
+            let hit = closest_point_from(&solid.bvh, c, k.leaf);
+            let d = hit.distance();
+            let mut upper = upper.min(d + r);
+            if hit.leaf_triangle != k.leaf {
+                upper = upper.min(corner_bound(w, hit.leaf_triangle));
+            }
+            if upper <= room {
+                return None;
+            }
+            let inside = if parity && (c - k.point).length() < 0.99 * k.phi.abs() {
+                k.phi < 0.0
+            } else {
+                d > 0.0 && signs.inside(solid, c.into(), d)
+            };
+            if !inside {
+                upper = upper.min(r - d);
+                if upper <= room {
+                    return None;
+                }
+            }
+            Some((Known { point: c, phi: if inside { -d } else { d }, leaf: hit.leaf_triangle }, upper))
+        };
     // A subtree's box corners in the solid's frame (its triangles lie in their hull).
     let box_corners = |i: u32| {
         let b = &nodes[i as usize].aabb;
@@ -535,19 +562,19 @@ fn deepest_inside(
             to_solid(Vec3::new(pick(1, 0), pick(2, 1), pick(4, 2)))
         })
     };
-    let mut heap: BinaryHeap<(u32, Reverse<u32>)> = BinaryHeap::new();
-    let mut items: Vec<Item> = Vec::new();
+    heap.clear();
+    items.clear();
     let push = |heap: &mut BinaryHeap<_>, items: &mut Vec<Item>, upper: f32, item: Item, best: &Option<(Vec3, f32)>| {
         if upper > 0.0 && upper > floor(best) + tol {
             heap.push((upper.to_bits(), Reverse(items.len() as u32)));
             items.push(item);
         }
     };
-    for (&(i, c, r), (&p, &(d, leaf))) in units.iter().zip(points.iter().zip(&phi)) {
+    for (&(i, c, r, _, p), &(d, leaf)) in units.iter().zip(phi.iter()) {
         let reach = r + (c - p).length();
         if d < reach {
             let upper = (-d + reach).min(corner_bound(&box_corners(i), leaf));
-            push(&mut heap, &mut items, upper, Item::Node(i, Known { point: p, phi: d, leaf }), &best);
+            push(heap, items, upper, Item::Node(i, Known { point: p, phi: d, leaf }), &best);
         }
     }
     // A triangle (or a piece of one) under an item known by `k`: its centroid, a surface point,
@@ -558,9 +585,9 @@ fn deepest_inside(
                  items: &mut Vec<Item>,
                  best: &mut Option<(Vec3, f32)>,
                  evals: &mut usize,
-                 walk: &mut Option<(WalkMesh, Walk)>| {
+                 signs: &mut Signs| {
         let c = centroid(&w);
-        if let Some((kc, upper)) = region(c, spread(&w, c), &w, k, best, evals, walk) {
+        if let Some((kc, upper)) = region(c, spread(&w, c), &w, k, best, evals, signs) {
             if kc.phi < 0.0 && best.is_none_or(|b| -kc.phi > b.1) {
                 *best = Some((c, -kc.phi));
             }
@@ -569,7 +596,7 @@ fn deepest_inside(
     };
     // The branch and bound's points come in clusters about the deepest ones: winding signs are
     // carried between them.
-    let mut walk = solid.sign_walk();
+    let signs = &mut bb_signs[0];
     while let Some((u, Reverse(id))) = heap.pop() {
         if f32::from_bits(u) <= floor(&best) + tol || evals >= BUDGET {
             break;
@@ -579,15 +606,14 @@ fn deepest_inside(
                 let n = &nodes[i as usize];
                 if n.prim_count > 0 {
                     for t in range(i) {
-                        piece(corners(t), &k, &mut heap, &mut items, &mut best, &mut evals, &mut walk);
+                        piece(corners(t), &k, heap, items, &mut best, &mut evals, signs);
                     }
                 } else {
                     for node in [n.first_index, n.first_index + 1] {
                         if let Some((c, r)) = ball(node)
-                            && let Some((kc, upper)) =
-                                region(c, r, &box_corners(node), &k, &best, &mut evals, &mut walk)
+                            && let Some((kc, upper)) = region(c, r, &box_corners(node), &k, &best, &mut evals, signs)
                         {
-                            push(&mut heap, &mut items, upper, Item::Node(node, kc), &best);
+                            push(heap, items, upper, Item::Node(node, kc), &best);
                         }
                     }
                 }
@@ -595,7 +621,7 @@ fn deepest_inside(
             Item::Piece(t, k) => {
                 let m = [(t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5];
                 for w in [[t[0], m[0], m[2]], [m[0], t[1], m[1]], [m[2], m[1], t[2]], [m[0], m[1], m[2]]] {
-                    piece(w, &k, &mut heap, &mut items, &mut best, &mut evals, &mut walk);
+                    piece(w, &k, heap, items, &mut best, &mut evals, signs);
                 }
             }
         }
@@ -605,19 +631,40 @@ fn deepest_inside(
     {
         found.insert(0, b);
     }
-    found
 }
 
-/// Whether `p`, at least `d` (> 0) from `solid`'s surface, is inside it: winding signs through
-/// `walk` (carried from the walk's earlier points, certified either way) unless the solid has
-/// an occupancy grid, whose free cells answer at once.
-fn inside_beyond(solid: &MeshDistance, walk: &mut Option<(WalkMesh, Walk)>, p: Vec3, d: f32) -> bool {
-    match walk {
-        Some((wm, w)) if solid.occupancy().is_none() => {
-            w.inside_by(*wm, p.into(), d, 0.0).unwrap_or_else(|| solid.inside(p))
-        }
-        _ => solid.inside(p),
-    }
+/// A branch-and-bound item of the depth: a subtree, or a triangle (or a piece of one), with
+/// what is known at its point.
+#[derive(Clone, Copy)]
+enum Item {
+    Node(u32, Known),
+    Piece([Vec3; 3], Known),
+}
+
+/// The depth's first pass and its candidates' batch run in this many parallel chunks, each
+/// with its own walk.
+const CHUNKS: usize = 16;
+
+/// One side's depth search buffers, kept between queries so that a warm query allocates
+/// nothing.
+#[derive(Default)]
+struct DepthScratch {
+    /// The first pass's balls (node, centre, radius, wholly inside), this level's and the next.
+    level: Vec<(u32, Vec3, f32, bool)>,
+    next: Vec<(u32, Vec3, f32, bool)>,
+    /// Each ball's (kept, wholly inside).
+    keep: Vec<(bool, bool)>,
+    /// The first pass's survivors (node, centre, radius, candidate's Morton code, candidate:
+    /// the centroid of its first triangle), their candidates and φ there.
+    units: Vec<(u32, Vec3, f32, u32, Vec3)>,
+    points: Vec<Vec3>,
+    phi: Vec<(f32, u32)>,
+    /// The answer: points inside the solid with their depths, the deepest first.
+    found: Vec<(Vec3, f32)>,
+    heap: BinaryHeap<(u32, Reverse<u32>)>,
+    items: Vec<Item>,
+    /// Signs for [`CHUNKS`] chunks and the branch and bound, of this side's solid.
+    signs: Vec<Signs>,
 }
 
 /// A point where φ is known, with the leaf-order triangle its search ended on.
@@ -628,20 +675,21 @@ struct Known {
     leaf: u32,
 }
 
-/// At most [`MAX_CONTACTS`] of `contacts` (sorted deepest first), one per cell of a grid a
-/// sixteenth of `diag` wide (the deepest in each), so that they spread over the overlap.
-fn reduce(contacts: Vec<Contact>, diag: f32) -> Vec<Contact> {
+/// At most [`MAX_CONTACTS`] of `found` (points in world, depths, sides; sorted deepest first)
+/// into `out`, one per cell of a grid a sixteenth of `diag` wide (the deepest in each), so that
+/// they spread over the overlap; normals left zero.
+fn reduce(found: &[(Vec3, f32, Side)], diag: f32, out: &mut Vec<Contact>) {
     let cell = (diag / 16.0).max(f32::MIN_POSITIVE);
-    let mut seen: HashSet<[i32; 3]> = HashSet::new();
-    let mut out = Vec::new();
-    for c in contacts {
-        let k = (c.point / cell).floor().as_ivec3().to_array();
-        if seen.insert(k) {
-            out.push(c);
+    let mut seen = [[0i32; 3]; MAX_CONTACTS];
+    out.clear();
+    for &(point, depth, on) in found {
+        let k = (point / cell).floor().as_ivec3().to_array();
+        if !seen[..out.len()].contains(&k) {
+            seen[out.len()] = k;
+            out.push(Contact { point, normal: Vec3::ZERO, depth, on });
             if out.len() == MAX_CONTACTS {
                 break;
             }
         }
     }
-    out
 }

@@ -9,11 +9,11 @@
 
 use crate::distance::MeshDistance;
 use crate::mesh::morton::morton_order;
-use crate::query::point_mesh::ClosestHit;
+use crate::query::point_mesh::{ClosestHit, closest_leaf};
 use crate::query::point_mesh_packet::{LANES, Packet, closest, width};
 use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
-use crate::sign::walk::{Walk, WalkMesh};
+use crate::sign::walk::Walk;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
@@ -40,9 +40,35 @@ pub(super) struct Found {
 impl MeshDistance {
     /// A fresh [`Walk`] over this mesh's winding numbers, for signs at a sequence of nearby
     /// points (steps up to [`MAX_STEP`] of the box diagonal); `None` with parity signs.
-    pub(crate) fn sign_walk(&self) -> Option<(WalkMesh<'_>, Walk)> {
+    pub(crate) fn sign_walk(&self) -> Option<Walk> {
         let diag = self.bounds.diagonal();
-        self.walk_mesh().map(|wm| (wm, Walk::new(MAX_STEP * diag, diag)))
+        self.walk_mesh().map(|_| Walk::new(MAX_STEP * diag, diag))
+    }
+
+    /// φ and the leaf-order triangle its search ended on at every point of `points` into `out`
+    /// (the bits of [`MeshDistance::signed_distances`]), the points searched in the order given
+    /// (consecutive ones should be near each other: each packet starts from its predecessor's
+    /// triangles), signed by `signs` (made for this mesh). Unlike
+    /// [`MeshDistance::signed_leaves`] it sorts nothing and allocates nothing, on this thread.
+    pub(crate) fn signed_leaves_in_order(&self, points: &[Vec3], out: &mut [(f32, u32)], signs: &mut Signs) {
+        let make = |f: Found, inside: bool| (if inside { -f.d } else { f.d }, f.leaf);
+        if width().is_none() {
+            for (o, p) in out.iter_mut().zip(points) {
+                let Some(leaf) = closest_leaf(&self.bvh, (*p).into()) else { continue };
+                let d = leaf.hit(&self.bvh).distance;
+                let inside = signs.inside(self, (*p).into(), d);
+                *o = (if inside { -d } else { d }, leaf.leaf_triangle);
+            }
+            return;
+        }
+        let lanes = width().unwrap_or(1);
+        let sign = |f: &Found, lane: usize| {
+            if lane == 0 {
+                signs.keep_last(lanes);
+            }
+            signs.inside(self, f.p, f.d)
+        };
+        self.packets(points.len(), |k| points[k].into(), out, sign, make);
     }
 
     /// φ at every point of `points` into `out` (the same length): the exact signed distance,
@@ -115,22 +141,13 @@ impl MeshDistance {
                 return;
             }
             let mut signs = Signs::new(self);
-            let mut seeds = [0u32; LANES];
-            for (k, (vals, ids)) in vals.chunks_mut(lanes).zip(ids.chunks(lanes)).enumerate() {
-                // A short last packet repeats its last point.
-                let pts: [Vec3A; LANES] = std::array::from_fn(|l| points[ids[l.min(ids.len() - 1)] as usize].into());
-                let mut pk = Packet::new(&pts[..lanes]);
-                let ran = closest(&self.bvh, &mut pk, lanes, if k == 0 { &[] } else { &seeds[..lanes] });
-                debug_assert!(ran, "`width` said this CPU runs {lanes} lanes");
-                seeds = pk.tri;
-                signs.next_packet(lanes);
-                for (l, v) in vals.iter_mut().enumerate() {
-                    let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
-                    let f = Found { p: pts[l], d: pk.d2.0[l].sqrt(), q, leaf: pk.tri[l] };
-                    let inside = signed && signs.inside(self, f.p, f.d);
-                    *v = answer(f, inside);
+            let sign = |f: &Found, lane: usize| {
+                if lane == 0 {
+                    signs.keep_last(lanes);
                 }
-            }
+                signed && signs.inside(self, f.p, f.d)
+            };
+            self.packets(ids.len(), |k| points[ids[k] as usize].into(), vals, sign, &answer);
         });
         // Back to input order by a parallel gather through the inverse permutation (a serial
         // scatter of large records was a good part of a query's time).
@@ -142,49 +159,104 @@ impl MeshDistance {
     }
 }
 
-/// The signs of a task's points, in order: parity copied between near points, winding numbers
-/// carried by a [`Walk`].
-struct Signs<'a> {
-    /// Points whose sign is known (this packet's and the last one's): a point nearer to one of
-    /// them than the larger of their distances shares its sign, the surface being farther from
-    /// one of the two than the other is (as the grid bake copies signs along rows). Only closed
-    /// meshes' parity allows it: w can pass ½ off the surface of an open one.
-    known: Vec<(Vec3A, f32, bool)>,
-    copy: bool,
-    slack: f32,
-    walk: Option<(WalkMesh<'a>, Walk)>,
+impl MeshDistance {
+    /// The packet loop of [`MeshDistance::for_each_point`] and
+    /// [`MeshDistance::signed_leaves_in_order`] over `n` points (`point(k)` the k-th, in the
+    /// order searched) into `vals`: packets of this CPU's width, each from its predecessor's
+    /// triangles; `inside(found, lane)` signs a point, `answer` makes its output.
+    fn packets<T>(
+        &self,
+        n: usize,
+        point: impl Fn(usize) -> Vec3A,
+        vals: &mut [T],
+        mut inside: impl FnMut(&Found, usize) -> bool,
+        answer: impl Fn(Found, bool) -> T,
+    ) {
+        let lanes = width().expect("a packet width on this CPU");
+        let mut seeds = [0u32; LANES];
+        for (k, vals) in vals[..n].chunks_mut(lanes).enumerate() {
+            let at = k * lanes;
+            // A short last packet repeats its last point.
+            let pts: [Vec3A; LANES] = std::array::from_fn(|l| point(at + l.min(vals.len() - 1)));
+            let mut pk = Packet::new(&pts[..lanes]);
+            let ran = closest(&self.bvh, &mut pk, lanes, if k == 0 { &[] } else { &seeds[..lanes] });
+            debug_assert!(ran, "`width` said this CPU runs {lanes} lanes");
+            seeds = pk.tri;
+            for (l, v) in vals.iter_mut().enumerate() {
+                let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
+                let f = Found { p: pts[l], d: pk.d2.0[l].sqrt(), q, leaf: pk.tri[l] };
+                let inside = inside(&f, l);
+                *v = answer(f, inside);
+            }
+        }
+    }
 }
 
-impl<'a> Signs<'a> {
-    fn new(md: &'a MeshDistance) -> Signs<'a> {
+/// The signs of a sequence of points, in order: parity copied between near points, free cells
+/// of an occupancy grid read, winding numbers carried by a [`Walk`]. Allocates only when made.
+pub(crate) struct Signs {
+    /// The last points signed (the packet loop keeps this packet's and the last one's; past 32
+    /// the oldest half is dropped): a point nearer to one of them than the larger of their
+    /// distances shares its sign, the surface being farther from one of the two than the other
+    /// is (as the grid bake copies signs along rows). Only closed meshes' parity allows it: w
+    /// can pass ½ off the surface of an open one.
+    known: [(Vec3A, f32, bool); 2 * LANES],
+    /// How many of `known` hold points.
+    len: usize,
+    copy: bool,
+    slack: f32,
+    walk: Option<Walk>,
+}
+
+impl Signs {
+    /// Signs for `md`'s points, none known yet.
+    pub(crate) fn new(md: &MeshDistance) -> Signs {
         let diag = md.bounds.diagonal();
         Signs {
-            known: Vec::with_capacity(2 * LANES),
+            known: [(Vec3A::ZERO, 0.0, false); 2 * LANES],
+            len: 0,
             copy: md.sign == SignMethod::Parity,
             slack: 1e-5 * diag,
             walk: md.sign_walk(),
         }
     }
 
-    /// Keeps the last packet's points only.
-    fn next_packet(&mut self, lanes: usize) {
-        let keep = self.known.len().saturating_sub(lanes);
-        self.known.drain(..keep);
+    /// Keeps the last `n` points signed only (the last packet's, at a packet's start).
+    pub(crate) fn keep_last(&mut self, n: usize) {
+        if self.len > n {
+            self.known.copy_within(self.len - n..self.len, 0);
+            self.len = n;
+        }
     }
 
-    fn inside(&mut self, md: &MeshDistance, p: Vec3A, d: f32) -> bool {
+    /// Forgets every point signed (the mesh may have changed), as a new one would start.
+    pub(crate) fn reset(&mut self) {
+        self.len = 0;
+        if let Some(w) = &mut self.walk {
+            w.reset();
+        }
+    }
+
+    /// Whether `p` is inside `md` (the mesh these signs were made for), `d` (> 0) its distance
+    /// to the surface or a lower bound on it; a point on the surface (`d == 0`) is outside.
+    pub(crate) fn inside(&mut self, md: &MeshDistance, p: Vec3A, d: f32) -> bool {
         if d == 0.0 {
             return false;
         }
         let slack = self.slack;
         let near = |&&(q, dq, _): &&(Vec3A, f32, bool)| (q - p).length() + slack < d.max(dq);
-        let inside = match (self.known.iter().find(near), &mut self.walk) {
-            (Some(&(_, _, inside)), _) if self.copy => inside,
-            (_, Some((wm, walk))) => walk.inside(*wm, p, d),
+        let copied = if self.copy { self.known[..self.len].iter().find(near).map(|k| k.2) } else { None };
+        let inside = match (copied, md.occupancy().and_then(|o| o.classify(p)), &mut self.walk, md.walk_mesh()) {
+            (Some(inside), ..) | (_, Some(inside), ..) => inside,
+            (_, _, Some(walk), Some(wm)) => walk.inside(wm, p, d),
             _ => md.inside(p),
         };
         if self.copy {
-            self.known.push((p, d, inside));
+            if self.len == self.known.len() {
+                self.keep_last(LANES);
+            }
+            self.known[self.len] = (p, d, inside);
+            self.len += 1;
         }
         inside
     }

@@ -1,7 +1,7 @@
 //! `MeshDistance`: a mesh prepared for exact signed-distance and containment queries (BVH plus
 //! sign method), reusable across many single queries and by the grid bake.
 
-mod many;
+pub(crate) mod many;
 pub mod record;
 mod refit;
 pub mod samples;

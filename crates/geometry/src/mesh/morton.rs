@@ -11,22 +11,36 @@ use rayon::prelude::*;
 /// own extent; x in the lowest bit of each triple), ties by index. Non-finite points are left
 /// out, so the order is a permutation of all the points when every point is finite.
 pub fn morton_order(points: &[Vec3]) -> Vec<u32> {
-    let finite = || points.iter().filter(|p| p.is_finite());
-    let lo = finite().fold(Vec3::INFINITY, |a, p| a.min(*p));
-    let hi = finite().fold(Vec3::NEG_INFINITY, |a, p| a.max(*p));
-    let scale = Vec3::splat(1023.0) / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
-    let mut keyed: Vec<(u32, u32)> = points
-        .par_iter()
-        .enumerate()
-        .filter(|(_, p)| p.is_finite())
-        .map(|(i, p)| {
-            let q = ((*p - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0)).as_uvec3();
-            // Ten bits an axis: the code fits the low 30 bits.
-            (morton3(q.x, q.y, q.z) as u32, i as u32)
-        })
-        .collect();
+    let key = MortonKey::over(points.iter().copied());
+    let mut keyed: Vec<(u32, u32)> =
+        points.par_iter().enumerate().filter(|(_, p)| p.is_finite()).map(|(i, p)| (key.of(*p), i as u32)).collect();
     keyed.par_sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The 30-bit Morton codes of [`morton_order`]: positions in a box of points, 10 bits an axis,
+/// each axis scaled to its own extent.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MortonKey {
+    lo: Vec3,
+    scale: Vec3,
+}
+
+impl MortonKey {
+    /// Codes over the box of the finite points of `points`.
+    pub(crate) fn over(points: impl Iterator<Item = Vec3> + Clone) -> MortonKey {
+        let finite = || points.clone().filter(|p| p.is_finite());
+        let lo = finite().fold(Vec3::INFINITY, |a, p| a.min(p));
+        let hi = finite().fold(Vec3::NEG_INFINITY, |a, p| a.max(p));
+        MortonKey { lo, scale: Vec3::splat(1023.0) / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE)) }
+    }
+
+    /// The code of `p` (clamped into the box).
+    pub(crate) fn of(&self, p: Vec3) -> u32 {
+        let q = ((p - self.lo) * self.scale).clamp(Vec3::ZERO, Vec3::splat(1023.0)).as_uvec3();
+        // Ten bits an axis: the code fits the low 30 bits.
+        morton3(q.x, q.y, q.z) as u32
+    }
 }
 
 /// The inverse of a permutation: `rank[old] = new` for `order[new] = old`.

@@ -12,7 +12,7 @@ use crate::collide::placement::SimilarityTransform;
 use glam::{Affine3A, DVec3, Mat3A, Vec3, Vec3A, Vec4};
 
 /// The closest pair of two meshes' surfaces.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct MeshPairHit {
     /// The distance between the surfaces (0 where they touch or cross).
     pub distance: f64,

@@ -108,6 +108,19 @@ impl Walk {
         }
     }
 
+    /// Forgets every reference and count, as a new walk with the same step and diagonal would
+    /// start (the mesh's winding numbers may have changed), keeping its table's memory.
+    pub fn reset(&mut self) {
+        self.last = None;
+        self.kept = 0;
+        self.table.fill(None);
+        self.slope = None;
+        self.span = SPAN;
+        self.carried = 0;
+        self.cap_evaluated = 0;
+        self.evaluated = 0;
+    }
+
     /// Whether `p`, at unsigned distance `d` from the surface (exact, as the closest-point
     /// search gives it), has w(p) > ½. A point on the surface (`d == 0`) is not inside and
     /// leaves the references as they were.
