@@ -65,22 +65,44 @@ impl MeshDistance {
     /// As [`MeshDistance::new`] when the mesh's edge counts are already known (all the sign
     /// choice needs of its topology).
     pub fn with_edge_counts(mesh: &Mesh, sign: SignMethod, topology: &EdgeCounts) -> MeshDistance {
+        // Where the topology alone says winding numbers (open, or inconsistently oriented), the
+        // boundary edges need no tree: found while it is built.
+        let facts = SignFacts::of(topology);
+        if sign.resolve(&facts) == SignMethod::Winding {
+            let (bvh, boundary) = rayon::join(|| MeshBvh::new(mesh), || boundary_edges(mesh));
+            return Self::assemble(mesh, SignMethod::Winding, facts, bvh, Some(boundary));
+        }
         Self::with_bvh(mesh, sign, topology, MeshBvh::new(mesh))
     }
 
     /// As [`MeshDistance::with_edge_counts`] over a tree already built for `mesh` (by either of
     /// [`MeshBvh`]'s builders).
     pub fn with_bvh(mesh: &Mesh, sign: SignMethod, topology: &EdgeCounts, bvh: MeshBvh) -> MeshDistance {
-        let closed = topology.closed;
-        let mut facts =
-            SignFacts { closed, consistently_oriented: topology.inconsistent_edges == 0, self_intersecting: false };
+        let mut facts = SignFacts::of(topology);
         if sign == SignMethod::Auto && facts.parity_valid() {
             facts.self_intersecting = count_self_intersections(&bvh, 1) > 0;
         }
-        let sign = sign.resolve(&facts);
-        let winding = (sign == SignMethod::Winding).then(|| WindingTree::new(&bvh, DEFAULT_BETA));
-        let boundary = if sign == SignMethod::Winding { boundary_edges(mesh) } else { Vec::new() };
-        let cap = Cap::from_edges(boundary.clone());
+        Self::assemble(mesh, sign.resolve(&facts), facts, bvh, None)
+    }
+
+    /// The distance structure with signs `sign` (resolved) over `bvh`, the winding method's
+    /// structures built (side by side) from the boundary edges when given, else found here.
+    fn assemble(
+        mesh: &Mesh,
+        sign: SignMethod,
+        facts: SignFacts,
+        bvh: MeshBvh,
+        boundary: Option<Vec<(Vec3A, Vec3A, f32)>>,
+    ) -> MeshDistance {
+        let (winding, boundary, cap) = if sign == SignMethod::Winding {
+            let boundary = boundary.unwrap_or_else(|| boundary_edges(mesh));
+            let (winding, cap) =
+                rayon::join(|| WindingTree::new(&bvh, DEFAULT_BETA), || Cap::from_edges(boundary.clone()));
+            (Some(winding), boundary, cap)
+        } else {
+            (None, Vec::new(), None)
+        };
+        let closed = facts.closed;
         MeshDistance { bvh, bounds: mesh.bounds(), sign, closed, facts, winding, boundary, cap, occupancy: None }
     }
 

@@ -62,6 +62,15 @@ pub struct SignFacts {
 }
 
 impl SignFacts {
+    /// What the topology says (`self_intersecting` not yet known: false).
+    pub fn of(topology: &crate::mesh::topology::EdgeCounts) -> SignFacts {
+        SignFacts {
+            closed: topology.closed,
+            consistently_oriented: topology.inconsistent_edges == 0,
+            self_intersecting: false,
+        }
+    }
+
     /// Whether ray parity is valid.
     pub fn parity_valid(&self) -> bool {
         self.closed && self.consistently_oriented && !self.self_intersecting
