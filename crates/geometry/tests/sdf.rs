@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use geometry::bvh::MeshBvh;
 use geometry::grid::bake::{Search, bake, bake_with};
-use geometry::query::point_mesh::{closest_point, closest_point_brute, closest_point_from};
+use geometry::query::point_mesh::{any_within, closest_point, closest_point_brute, closest_point_from};
 use geometry::query::ray_triangle::WatertightRay;
 use geometry::sign::SignMethod;
 use geometry::sign::parity::count_crossings;
@@ -115,6 +115,13 @@ fn closest_points_equal_brute_force_on_every_shared_mesh() {
                 assert!(below < 0.0 || closest_point(&bvh, p, below).is_none());
                 let bounded = closest_point(&bvh, p, slow.distance * 1.01 + 1e-6 * diag).unwrap();
                 assert!((bounded.distance - slow.distance).abs() <= 1e-6 * diag);
+                // The early-exit test answers as the bounded search, at bounds about the distance.
+                assert!(below < 0.0 || !any_within(&bvh, p, below));
+                assert!(any_within(&bvh, p, slow.distance * 1.01 + 1e-6 * diag));
+                for t in [0.5f32, 0.999, 1.0, 1.001, 2.0] {
+                    let r = slow.distance * t;
+                    assert_eq!(any_within(&bvh, p, r), closest_point(&bvh, p, r).is_some(), "{name} at {p}, bound {r}");
+                }
             }
         }
     }

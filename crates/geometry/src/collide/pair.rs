@@ -20,7 +20,7 @@ use crate::mesh::Mesh;
 use crate::mesh::components::Components;
 use crate::mesh::morton::MortonKey;
 use crate::query::mesh_mesh::{MeshPairHit, PairScratch, mesh_distance};
-use crate::query::point_mesh::{closest_point, closest_point_from};
+use crate::query::point_mesh::{any_within, closest_point_from};
 use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
 use glam::{Quat, Vec3, Vec3A};
@@ -438,7 +438,7 @@ fn deepest_inside(
                 for (&(_, c, r, clear), k) in level.iter().zip(keep) {
                     *k = if clear {
                         (true, true)
-                    } else if closest_point(&solid.bvh, c, r).is_some() {
+                    } else if any_within(&solid.bvh, c, r) {
                         (true, false)
                     } else {
                         let inside = signs.inside(solid, c.into(), r);

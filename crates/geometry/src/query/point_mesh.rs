@@ -38,7 +38,17 @@ pub fn closest_point(bvh: &MeshBvh, p: Vec3, bound: f32) -> Option<ClosestHit> {
         return None;
     }
     let best_d2 = if bound.is_finite() { bound * bound } else { f32::INFINITY };
-    search(bvh, p.into(), best_d2, None).map(|s| s.hit(bvh))
+    search::<false>(bvh, p.into(), best_d2, None).map(|s| s.hit(bvh))
+}
+
+/// Whether some triangle is within `bound` of `p` (`closest_point(bvh, p, bound).is_some()`,
+/// the same answer), the search stopping at the first one found.
+pub fn any_within(bvh: &MeshBvh, p: Vec3, bound: f32) -> bool {
+    if bound < 0.0 || bound.is_nan() || bvh.bvh.nodes.is_empty() {
+        return false;
+    }
+    let best_d2 = if bound.is_finite() { bound * bound } else { f32::INFINITY };
+    search::<true>(bvh, p.into(), best_d2, None).is_some()
 }
 
 /// A closest-point answer with the triangle's leaf-order index (what [`closest_point_from`]
@@ -84,38 +94,48 @@ pub fn closest_point_from(bvh: &MeshBvh, p: Vec3, start: u32) -> LeafHit {
     let (q, f) = closest_on_triangle(p, t.a, t.b, t.c);
     let d2 = (q - p).length_squared();
     // The search keeps `start` unless it finds better, so it always has an answer.
-    search(bvh, p, d2, Some((q, start, f))).unwrap_or(LeafHit { d2, point: q, leaf_triangle: start, feature: f })
+    search::<false>(bvh, p, d2, Some((q, start, f))).unwrap_or(LeafHit {
+        d2,
+        point: q,
+        leaf_triangle: start,
+        feature: f,
+    })
 }
 
 /// The closest point on the mesh to `p` with its triangle in leaf order (no bound).
 pub fn closest_leaf(bvh: &MeshBvh, p: Vec3A) -> Option<LeafHit> {
-    search(bvh, p, f32::INFINITY, None)
+    search::<false>(bvh, p, f32::INFINITY, None)
 }
 
 /// Nearer child first, pruning boxes farther than the best so far (`best_d2`, with `best` its
 /// triangle when one is known) by more than the rounding [`Slack`].
 #[inline]
-fn search(bvh: &MeshBvh, p: Vec3A, best_d2: f32, best: Option<(Vec3A, u32, Feature)>) -> Option<LeafHit> {
+fn search<const ANY: bool>(
+    bvh: &MeshBvh,
+    p: Vec3A,
+    best_d2: f32,
+    best: Option<(Vec3A, u32, Feature)>,
+) -> Option<LeafHit> {
     #[cfg(target_arch = "x86_64")]
     if let Some(w) = bvh.wide16() {
         // SAFETY: a sixteen-wide view exists only where AVX-512F was detected
         // (`Bvh16::from_bvh4`), and `MeshBvh` keeps it private.
-        return unsafe { search16(bvh, w, p, best_d2, best) };
+        return unsafe { search16::<ANY>(bvh, w, p, best_d2, best) };
     }
-    search_in(bvh, &bvh.wide, p, best_d2, best)
+    search_in::<ANY>(bvh, &bvh.wide, p, best_d2, best)
 }
 
 /// [`search_in`] on the sixteen-wide view, compiled for AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn search16(
+fn search16<const ANY: bool>(
     bvh: &MeshBvh,
     w: &crate::bvh::wide16::Bvh16,
     p: Vec3A,
     best_d2: f32,
     best: Option<(Vec3A, u32, Feature)>,
 ) -> Option<LeafHit> {
-    search_in(bvh, w, p, best_d2, best)
+    search_in::<ANY>(bvh, w, p, best_d2, best)
 }
 
 /// A wide tree as the search walks it.
@@ -170,7 +190,7 @@ impl Wide for crate::bvh::wide16::Bvh16 {
 
 /// The search on one wide tree.
 #[inline(always)]
-fn search_in(
+fn search_in<const ANY: bool>(
     bvh: &MeshBvh,
     wide: &impl Wide,
     p: Vec3A,
@@ -198,6 +218,14 @@ fn search_in(
                     best_d2 = d2;
                     open = slack.bound(best_d2);
                     best = Some((q, k as u32, f));
+                    if ANY {
+                        return best.map(|(point, leaf_triangle, feature)| LeafHit {
+                            d2,
+                            point,
+                            leaf_triangle,
+                            feature,
+                        });
+                    }
                 }
             }
             continue;

@@ -22,7 +22,7 @@ use super::{SparseGrid, tiles_for};
 use crate::distance::MeshDistance;
 use crate::grid::GridSpec;
 use crate::grid::bake::Progress;
-use crate::query::point_mesh::closest_point;
+use crate::query::point_mesh::{any_within, closest_point};
 use crate::sign::SignMethod;
 use crate::sign::boundary::BoundaryTree;
 use crate::sign::parity::inside_by_parity;
@@ -257,7 +257,7 @@ impl Classify<'_> {
         let scale = self.md.bounds.diagonal() + c.abs().max_element() + h;
         let r = 0.5 * h * (s_hi - s_lo).as_vec3().length() * (1.0 + 1e-5) + 1e-6 * scale;
         let reach = (r + self.band) * (1.0 + 1e-5) + 1e-6 * scale;
-        closest_point(&self.md.bvh, c, reach).is_none().then_some((c, r))
+        (!any_within(&self.md.bvh, c, reach)).then_some((c, r))
     }
 
     /// The one sign of the samples `s_lo ..= s_hi` when none lies within the band and the sign
