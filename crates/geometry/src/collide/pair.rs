@@ -464,7 +464,7 @@ fn deepest_inside(
     // Each unit's candidate point, the centroid of its first triangle, evaluated in one batch.
     // The unit's ball lies in the ball about that point reaching `r + |c − p|`, which bounds it
     // in the branch and bound.
-    // Units and their points along a Morton curve, so that a packet's points are near.
+    // Units and their points along a Morton curve, so that each search starts near its answer.
     for u in units.iter_mut() {
         let mut t = u.0;
         while nodes[t as usize].prim_count == 0 {
@@ -477,7 +477,7 @@ fn deepest_inside(
     units.sort_unstable_by_key(|u| (u.3, u.0));
     points.clear();
     points.extend(units.iter().map(|u| u.4));
-    // Searched in chunks, each with its walk.
+    // Searched in chunks, each with its signs (one search a point, from the last one's triangle).
     phi.clear();
     phi.resize(points.len(), (0.0, 0));
     let chunk = points.len().div_ceil(CHUNKS).max(1);

@@ -9,7 +9,7 @@
 
 use crate::distance::MeshDistance;
 use crate::mesh::morton::morton_order;
-use crate::query::point_mesh::{ClosestHit, closest_leaf};
+use crate::query::point_mesh::{ClosestHit, closest_leaf, closest_point_from};
 use crate::query::point_mesh_packet::{LANES, Packet, closest, width};
 use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
@@ -46,29 +46,26 @@ impl MeshDistance {
     }
 
     /// φ and the leaf-order triangle its search ended on at every point of `points` into `out`
-    /// (the bits of [`MeshDistance::signed_distances`]), the points searched in the order given
-    /// (consecutive ones should be near each other: each packet starts from its predecessor's
-    /// triangles), signed by `signs` (made for this mesh). Unlike
+    /// (the bits of [`MeshDistance::signed_distances`]), one search a point in the order given,
+    /// each from the previous point's triangle (consecutive points should be near each other),
+    /// signed by `signs` (made for this mesh). For points too far apart for a packet's walk to
+    /// be shared (the depth's candidates, a subtree apart). Unlike
     /// [`MeshDistance::signed_leaves`] it sorts nothing and allocates nothing, on this thread.
     pub(crate) fn signed_leaves_in_order(&self, points: &[Vec3], out: &mut [(f32, u32)], signs: &mut Signs) {
-        let make = |f: Found, inside: bool| (if inside { -f.d } else { f.d }, f.leaf);
-        if width().is_none() {
-            for (o, p) in out.iter_mut().zip(points) {
-                let Some(leaf) = closest_leaf(&self.bvh, (*p).into()) else { continue };
-                let d = leaf.hit(&self.bvh).distance;
-                let inside = signs.inside(self, (*p).into(), d);
-                *o = (if inside { -d } else { d }, leaf.leaf_triangle);
-            }
-            return;
+        let mut last = None;
+        for (o, p) in out.iter_mut().zip(points) {
+            let leaf = match last {
+                Some(k) => closest_point_from(&self.bvh, *p, k),
+                None => match closest_leaf(&self.bvh, (*p).into()) {
+                    Some(leaf) => leaf,
+                    None => continue,
+                },
+            };
+            last = Some(leaf.leaf_triangle);
+            let d = leaf.distance();
+            let inside = signs.inside(self, (*p).into(), d);
+            *o = (if inside { -d } else { d }, leaf.leaf_triangle);
         }
-        let lanes = width().unwrap_or(1);
-        let sign = |f: &Found, lane: usize| {
-            if lane == 0 {
-                signs.keep_last(lanes);
-            }
-            signs.inside(self, f.p, f.d)
-        };
-        self.packets(points.len(), |k| points[k].into(), out, sign, make);
     }
 
     /// φ at every point of `points` into `out` (the same length): the exact signed distance,
@@ -160,8 +157,7 @@ impl MeshDistance {
 }
 
 impl MeshDistance {
-    /// The packet loop of [`MeshDistance::for_each_point`] and
-    /// [`MeshDistance::signed_leaves_in_order`] over `n` points (`point(k)` the k-th, in the
+    /// The packet loop of [`MeshDistance::for_each_point`] over `n` points (`point(k)` the k-th, in the
     /// order searched) into `vals`: packets of this CPU's width, each from its predecessor's
     /// triangles; `inside(found, lane)` signs a point, `answer` makes its output.
     fn packets<T>(
