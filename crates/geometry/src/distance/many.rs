@@ -138,13 +138,22 @@ impl MeshDistance {
                 return;
             }
             let mut signs = Signs::new(self);
-            let sign = |f: &Found, lane: usize| {
-                if lane == 0 {
-                    signs.keep_last(lanes);
+            let mut seeds = [0u32; LANES];
+            for (k, (vals, ids)) in vals.chunks_mut(lanes).zip(ids.chunks(lanes)).enumerate() {
+                // A short last packet repeats its last point.
+                let pts: [Vec3A; LANES] = std::array::from_fn(|l| points[ids[l.min(ids.len() - 1)] as usize].into());
+                let mut pk = Packet::new(&pts[..lanes]);
+                let ran = closest(&self.bvh, &mut pk, lanes, if k == 0 { &[] } else { &seeds[..lanes] });
+                debug_assert!(ran, "`width` said this CPU runs {lanes} lanes");
+                seeds = pk.tri;
+                signs.keep_last(lanes);
+                for (l, v) in vals.iter_mut().enumerate() {
+                    let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
+                    let f = Found { p: pts[l], d: pk.d2.0[l].sqrt(), q, leaf: pk.tri[l] };
+                    let inside = signed && signs.inside(self, f.p, f.d);
+                    *v = answer(f, inside);
                 }
-                signed && signs.inside(self, f.p, f.d)
-            };
-            self.packets(ids.len(), |k| points[ids[k] as usize].into(), vals, sign, &answer);
+            }
         });
         // Back to input order by a parallel gather through the inverse permutation (a serial
         // scatter of large records was a good part of a query's time).
@@ -153,38 +162,6 @@ impl MeshDistance {
             rank[i as usize] = k as u32;
         }
         out.par_iter_mut().zip(rank.par_iter()).with_min_len(4096).for_each(|(o, &k)| *o = sorted[k as usize]);
-    }
-}
-
-impl MeshDistance {
-    /// The packet loop of [`MeshDistance::for_each_point`] over `n` points (`point(k)` the k-th, in the
-    /// order searched) into `vals`: packets of this CPU's width, each from its predecessor's
-    /// triangles; `inside(found, lane)` signs a point, `answer` makes its output.
-    fn packets<T>(
-        &self,
-        n: usize,
-        point: impl Fn(usize) -> Vec3A,
-        vals: &mut [T],
-        mut inside: impl FnMut(&Found, usize) -> bool,
-        answer: impl Fn(Found, bool) -> T,
-    ) {
-        let lanes = width().expect("a packet width on this CPU");
-        let mut seeds = [0u32; LANES];
-        for (k, vals) in vals[..n].chunks_mut(lanes).enumerate() {
-            let at = k * lanes;
-            // A short last packet repeats its last point.
-            let pts: [Vec3A; LANES] = std::array::from_fn(|l| point(at + l.min(vals.len() - 1)));
-            let mut pk = Packet::new(&pts[..lanes]);
-            let ran = closest(&self.bvh, &mut pk, lanes, if k == 0 { &[] } else { &seeds[..lanes] });
-            debug_assert!(ran, "`width` said this CPU runs {lanes} lanes");
-            seeds = pk.tri;
-            for (l, v) in vals.iter_mut().enumerate() {
-                let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
-                let f = Found { p: pts[l], d: pk.d2.0[l].sqrt(), q, leaf: pk.tri[l] };
-                let inside = inside(&f, l);
-                *v = answer(f, inside);
-            }
-        }
     }
 }
 
