@@ -188,6 +188,39 @@ fn occupancy_cells_change_no_answer() {
 }
 
 #[test]
+fn a_reused_report_answers_as_a_fresh_query() {
+    // One report refilled through crossing, apart, far and crossing placements (the window's
+    // use): each answer equals a fresh pair's `query`, nothing left over from the last.
+    let a = load("armadillo.off");
+    for nb in ["sphere_162.off", "suzanne.obj"] {
+        let b = load(nb);
+        let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
+        let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
+        let at = |v: usize, out: f32| {
+            let dir = (a.positions[v] - a.bounds().centre()).normalize();
+            placement(a.positions[v] + dir * out - b.bounds().centre(), Vec3::new(20.0, 30.0, 40.0), scale)
+        };
+        let far = Placement { translation: Vec3::splat(1e4), ..Default::default() };
+        let mut report = geometry::collide::pair::PairReport::default();
+        let (mut crossing, mut apart) = (0, 0);
+        for p in [at(1000, 0.0), at(1000, 0.5 * a.bounds().diagonal()), far, at(10_000, 0.0), at(100, 0.0), far] {
+            // Cold, as a fresh pair (warm, of two equally near triangles either may be named).
+            pair.forget_witnesses();
+            pair.query_into(&p, &mut report);
+            let fresh = MeshPair::new(&a, &b, SignMethod::Auto).query(&p);
+            assert_eq!(report, fresh, "{nb} at {p:?}");
+            if report.depth > 0.0 {
+                crossing += 1;
+            } else if !report.intersecting {
+                assert!(report.contacts.is_empty() && report.deepest.is_none(), "{nb}: apart, nothing left over");
+                apart += 1;
+            }
+        }
+        assert!(crossing >= 2 && apart >= 2, "{nb}: {crossing} crossing, {apart} apart placements");
+    }
+}
+
+#[test]
 fn time_of_impact_of_a_turning_body() {
     // A rod turning a quarter turn about z sweeps its tip through a block that it never reaches
     // without turning: the turning advancement stops it within the gap, no later than the first
