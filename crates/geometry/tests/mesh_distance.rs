@@ -168,6 +168,14 @@ fn time_of_impact_by_conservative_advancement() {
     assert_eq!(t0, 0.0);
 }
 
+/// B a fifth of A's diagonal across, turned, its box centre on A's vertex `v` moved `out` along
+/// the ray from A's box centre (0: crossing A's surface).
+fn on_vertex(a: &geometry::Mesh, b: &geometry::Mesh, v: usize, out: f32) -> Placement {
+    let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
+    let dir = (a.positions[v] - a.bounds().centre()).normalize();
+    placement(a.positions[v] + dir * out - b.bounds().centre(), Vec3::new(20.0, 30.0, 40.0), scale)
+}
+
 #[test]
 fn occupancy_cells_change_no_answer() {
     // Closed and open meshes crossing armadillo's surface: the depth, its point and the
@@ -177,9 +185,8 @@ fn occupancy_cells_change_no_answer() {
         let b = load(nb);
         let mut plain = MeshPair::new(&a, &b, SignMethod::Auto);
         let mut cells = MeshPair::new(&a, &b, SignMethod::Auto).with_occupancy();
-        let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
         for v in [100, 1000, 10_000] {
-            let p = placement(a.positions[v] - b.bounds().centre(), Vec3::new(20.0, 30.0, 40.0), scale);
+            let p = on_vertex(&a, &b, v, 0.0);
             let (x, y) = (plain.query(&p), cells.query(&p));
             assert!(x.depth > 0.0, "{nb} at vertex {v}: crossing");
             assert_eq!(x, y, "{nb} at vertex {v}");
@@ -195,11 +202,7 @@ fn a_reused_report_answers_as_a_fresh_query() {
     for nb in ["sphere_162.off", "suzanne.obj"] {
         let b = load(nb);
         let mut pair = MeshPair::new(&a, &b, SignMethod::Auto);
-        let scale = 0.2 * a.bounds().diagonal() / b.bounds().diagonal();
-        let at = |v: usize, out: f32| {
-            let dir = (a.positions[v] - a.bounds().centre()).normalize();
-            placement(a.positions[v] + dir * out - b.bounds().centre(), Vec3::new(20.0, 30.0, 40.0), scale)
-        };
+        let at = |v: usize, out: f32| on_vertex(&a, &b, v, out);
         let far = Placement { translation: Vec3::splat(1e4), ..Default::default() };
         let mut report = geometry::collide::pair::PairReport::default();
         let (mut crossing, mut apart) = (0, 0);
