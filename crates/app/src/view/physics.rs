@@ -98,11 +98,11 @@ pub struct StepRule {
 /// body, scaled as `placement` says) against A by the pair's exact distance, writing B's new
 /// placement into `placement` and the pair's report at the start of the step into `report`.
 ///
-/// Apart, B keeps a skin of `skin` world units from A: the step's sweep v·h and turn ω·h are
+/// Apart, B keeps a skin of `rule.skin` world units from A: the step's sweep v·h and turn ω·h are
 /// cut at the time the surfaces come within half the skin (conservative advancement on the
 /// exact distance, so no speed, spin or frame rate carries B through A), and there the
 /// velocity's part into A (along the witnesses' direction) is taken away, a fraction
-/// `restitution` of it given back, and a spin driving the witness point into A turned back.
+/// `rule.restitution` of it given back, and a spin driving the witness point into A turned back.
 /// Crossing (after a turn, or when the mode starts in contact), each contact pushes B out along
 /// its normal by a spring of period 0.2 s for the whole body, k·depth, with its torque.
 pub fn contact_step(

@@ -461,10 +461,10 @@ fn deepest_inside(
         }
         std::mem::swap(level, next);
     }
-    // Each unit's candidate point, the centroid of its first triangle, evaluated in one batch.
-    // The unit's ball lies in the ball about that point reaching `r + |c − p|`, which bounds it
-    // in the branch and bound.
-    // Units and their points along a Morton curve, so that each search starts near its answer.
+    // Each unit's candidate point, the centroid of its first triangle, evaluated in one pass
+    // (the units along a Morton curve, so that each search starts near its answer). The unit's
+    // ball lies in the ball about that point reaching `r + |c − p|`, which bounds it in the
+    // branch and bound.
     for u in units.iter_mut() {
         let mut t = u.0;
         while nodes[t as usize].prim_count == 0 {
