@@ -27,7 +27,7 @@ use crate::bvh::wide4::{LEAF_BIT, Node4};
 use crate::bvh::{LeafTriangle, Stack};
 use crate::simd::lanes::Lanes16;
 #[cfg(target_arch = "x86_64")]
-use crate::simd::lanes::{Avx2, Avx512, Simd};
+use crate::simd::lanes::{Arith, Avx2, Avx512, Simd};
 use glam::Vec3A;
 
 /// The most points in a packet.
@@ -98,6 +98,105 @@ pub fn closest(bvh: &MeshBvh, pk: &mut Packet, lanes: usize, seeds: &[u32]) -> b
     false
 }
 
+/// As [`closest`] for the first eight points with AVX2, looking only at the leaf-order
+/// triangles `first` and then `tris` (the grid bake's candidate lists, which hold every triangle
+/// that can be nearest to them): each lane gets the least of their computed squared distances,
+/// the same bits as [`closest`] whenever they hold its answer. `balls[k]` is a ball (centre,
+/// radius) holding leaf-order triangle k with room for rounding ([`Balls`]): a triangle whose
+/// ball is farther from every lane than its best so far is skipped. Returns false, answering
+/// nothing, without AVX2.
+pub fn closest8_among(bvh: &MeshBvh, pk: &mut Packet, first: u32, tris: &[u32], balls: &Balls) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was detected.
+        unsafe { among8(bvh, pk, first, tris, balls) };
+        return true;
+    }
+    let _ = (bvh, pk, first, tris, balls);
+    false
+}
+
+/// A ball around each leaf-order triangle of a tree: its centroid and the largest distance to a
+/// corner, that radius grown by the rounding of the distances the searches compute (see
+/// [`Slack`]), so that a triangle is at least the distance to its ball's centre less the radius
+/// from any point, as the searches compute it, wherever the queries lie within `reach` of the
+/// origin (in their largest coordinate).
+pub struct Balls(pub Vec<glam::Vec4>);
+
+impl Balls {
+    /// The balls of `bvh`'s triangles, for queries whose coordinates are at most `reach` in size.
+    pub fn new(bvh: &MeshBvh, reach: f32) -> Balls {
+        let round = Slack::REL * (reach + bvh.extent);
+        Balls(
+            bvh.triangles
+                .iter()
+                .map(|t| {
+                    let c = (t.a + t.b + t.c) / 3.0;
+                    let r = (t.a - c).length().max((t.b - c).length()).max((t.c - c).length());
+                    c.extend(r * (1.0 + 4.0 * Slack::REL) + 8.0 * round)
+                })
+                .collect(),
+        )
+    }
+}
+
+/// The squared distance from each of the first eight points of `pk` to each leaf-order
+/// triangle of `tris` (the same bits as [`closest`] computes), in `out` (cleared first) in
+/// `tris`' order, with AVX2. Returns false, computing nothing, without it.
+pub fn distances8(bvh: &MeshBvh, pk: &Packet, tris: &[u32], out: &mut Vec<[f32; 8]>) -> bool {
+    out.clear();
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was detected.
+        unsafe { distances_avx2(bvh, pk, tris, out) };
+        return true;
+    }
+    let _ = (bvh, pk, tris);
+    false
+}
+
+/// [`closest8_among`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn among8(bvh: &MeshBvh, pk: &mut Packet, first: u32, tris: &[u32], balls: &Balls) {
+    // SAFETY: this function is compiled for AVX2 and runs only where the CPU has it.
+    let mut s = unsafe { start::<Avx2>(bvh, pk) };
+    if let Some(t) = bvh.triangles.get(first as usize) {
+        test_triangle(&mut s, t, first);
+    }
+    let proof = s.p[0];
+    let b = |x: f32| proof.splat_like(x);
+    // √best, grown past its rounding.
+    let mut reach = Avx2::mul(Avx2::sqrt(s.best), b(1.0 + 2.0 * Slack::REL));
+    for &k in tris {
+        let ball = balls.0[k as usize];
+        let d = [Avx2::sub(s.p[0], b(ball.x)), Avx2::sub(s.p[1], b(ball.y)), Avx2::sub(s.p[2], b(ball.z))];
+        let d2 = Avx2::add(Avx2::add(Avx2::mul(d[0], d[0]), Avx2::mul(d[1], d[1])), Avx2::mul(d[2], d[2]));
+        let lim = Avx2::add(reach, b(ball.w));
+        // No lane's best can improve: its distance to the ball's centre exceeds best + radius.
+        if Avx2::bits(Avx2::le(d2, Avx2::mul(lim, lim))) == 0 {
+            continue;
+        }
+        test_triangle(&mut s, &bvh.triangles[k as usize], k);
+        reach = Avx2::mul(Avx2::sqrt(s.best), b(1.0 + 2.0 * Slack::REL));
+    }
+    finish(s, pk);
+}
+
+/// [`distances8`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn distances_avx2(bvh: &MeshBvh, pk: &Packet, tris: &[u32], out: &mut Vec<[f32; 8]>) {
+    // SAFETY: this function is compiled for AVX2 and runs only where the CPU has it.
+    let px = unsafe { Avx2::load(&pk.p[0]) };
+    let p = [px, px.load_like(&pk.p[1]), px.load_like(&pk.p[2])];
+    let mut l = Lanes16([0.0; LANES]);
+    out.extend(tris.iter().map(|&k| {
+        lane_closest(&p, &bvh.triangles[k as usize]).0.store(&mut l);
+        std::array::from_fn(|i| l.0[i])
+    }));
+}
+
 /// [`answer`] compiled for AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
@@ -151,18 +250,8 @@ struct State<S> {
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
-    // SAFETY: the caller guarantees `S`'s feature; from here on the lane values prove it.
-    let px = unsafe { S::load(&pk.p[0]) };
-    let p = [px, px.load_like(&pk.p[1]), px.load_like(&pk.p[2])];
-    let mut floor = Lanes16([0.0; LANES]);
-    for (l, f) in floor.0.iter_mut().enumerate().take(S::N) {
-        let m = pk.p[0].0[l].abs().max(pk.p[1].0[l].abs()).max(pk.p[2].0[l].abs());
-        *f = Slack::floor(bvh, m);
-    }
-    let best = px.load_like(&pk.d2);
-    let floor = px.load_like(&floor);
-    let open = S::add(S::mul(best, px.splat_like(Slack::GROW)), floor);
-    let mut s = State { p, best, open, floor, q: p, tri: px.splat_like(f32::from_bits(0)) };
+    // SAFETY: the caller guarantees `S`'s feature.
+    let mut s = unsafe { start::<S>(bvh, pk) };
     if !bvh.triangles.is_empty() && bvh.wide.root != u32::MAX {
         // A handful of distinct seeds (neighbours mostly share theirs).
         let mut tried = [u32::MAX; 4];
@@ -177,6 +266,34 @@ unsafe fn answer<S: Simd>(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
         }
         walk(bvh, &mut s);
     }
+    finish(s, pk);
+}
+
+/// The lanes of `pk` loaded, with its bounds as the best so far.
+///
+/// # Safety
+/// The CPU must have `S`'s target feature.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn start<S: Simd>(bvh: &MeshBvh, pk: &Packet) -> State<S> {
+    // SAFETY: the caller guarantees `S`'s feature; from here on the lane values prove it.
+    let px = unsafe { S::load(&pk.p[0]) };
+    let p = [px, px.load_like(&pk.p[1]), px.load_like(&pk.p[2])];
+    let mut floor = Lanes16([0.0; LANES]);
+    for (l, f) in floor.0.iter_mut().enumerate().take(S::N) {
+        let m = pk.p[0].0[l].abs().max(pk.p[1].0[l].abs()).max(pk.p[2].0[l].abs());
+        *f = Slack::floor(bvh, m);
+    }
+    let best = px.load_like(&pk.d2);
+    let floor = px.load_like(&floor);
+    let open = S::add(S::mul(best, px.splat_like(Slack::GROW)), floor);
+    State { p, best, open, floor, q: p, tri: px.splat_like(f32::from_bits(0)) }
+}
+
+/// The answers written back to `pk`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn finish<S: Simd>(s: State<S>, pk: &mut Packet) {
     s.best.store(&mut pk.d2);
     for a in 0..3 {
         s.q[a].store(&mut pk.q[a]);
@@ -259,13 +376,31 @@ fn child_distances<S: Simd>(n: &Node4, c: usize, p: &[S; 3], open: S) -> S {
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
+    let (d2, q) = lane_closest(&s.p, t);
+    let upd = S::le(d2, s.best);
+    if S::bits(upd) == 0 {
+        return;
+    }
+    let b = |x: f32| d2.splat_like(x);
+    s.best = S::blend(upd, s.best, d2);
+    s.open = S::add(S::mul(s.best, b(Slack::GROW)), s.floor);
+    for (sa, qa) in s.q.iter_mut().zip(q) {
+        *sa = S::blend(upd, *sa, qa);
+    }
+    s.tri = S::blend(upd, s.tri, b(f32::from_bits(k)));
+}
+
+/// Ericson's closest point on triangle `t` to every lane's point `p`, and its squared distance.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn lane_closest<S: Simd>(p: &[S; 3], t: &LeafTriangle) -> (S, [S; 3]) {
     {
-        let proof = s.p[0];
+        let proof = p[0];
         let b = |x: f32| proof.splat_like(x);
         let (mul, add, sub) = (S::mul, S::add, S::sub);
         let zero = b(0.0);
         let (ab, ac, cb) = (t.b - t.a, t.c - t.a, t.c - t.b);
-        let p = s.p;
+        let p = *p;
         // u · (p − o) as the scalar `Vec3A::dot` sums it: (x + y) + z.
         let rel = |o: Vec3A| [sub(p[0], b(o.x)), sub(p[1], b(o.y)), sub(p[2], b(o.z))];
         let dot = |u: Vec3A, v: &[S; 3]| add(add(mul(b(u.x), v[0]), mul(b(u.y), v[1])), mul(b(u.z), v[2]));
@@ -346,16 +481,7 @@ fn test_triangle<S: Simd>(s: &mut State<S>, t: &LeafTriangle, k: u32) {
             }
             d2 = d2.load_like(&lanes[3]);
         }
-        let upd = le(d2, s.best);
-        if S::bits(upd) == 0 {
-            return;
-        }
-        s.best = S::blend(upd, s.best, d2);
-        s.open = add(mul(s.best, b(Slack::GROW)), s.floor);
-        for (sa, qa) in s.q.iter_mut().zip(q) {
-            *sa = S::blend(upd, *sa, qa);
-        }
-        s.tri = S::blend(upd, s.tri, b(f32::from_bits(k)));
+        (d2, q)
     }
 }
 
@@ -410,6 +536,59 @@ mod tests {
         }
         if width().is_some() {
             assert!(ran >= 40, "every round ran at this CPU's width");
+        }
+    }
+
+    #[test]
+    fn lists_give_the_brute_force_bits_of_their_triangles() {
+        // Among a list (the grid bake's candidates): each lane's answer is the least of the
+        // listed triangles' scalar distances, bit for bit, however far the points (the balls
+        // skip most triangles); `distances8` gives each listed triangle's scalar distance.
+        let mut rng = crate::mesh::sample::SplitMix64(5);
+        let mut r = || rng.next_f64() as f32 * 2.0 - 1.0;
+        let mut ran = 0;
+        for round in 0..30 {
+            let mut pos = Vec::new();
+            let mut tris = Vec::new();
+            for t in 0..(4 + round * 5) {
+                let a = Vec3::new(r(), r(), r());
+                let b = a + Vec3::new(r(), r(), r()) * 0.2;
+                let c = if t % 7 == 0 { a + (b - a) * 0.5 } else { a + Vec3::new(r(), r(), r()) * 0.2 };
+                let n = pos.len() as u32;
+                pos.extend([a, b, c]);
+                tris.push([n, n + 1, n + 2]);
+            }
+            let m = Mesh::new(pos, tris).unwrap();
+            let bvh = MeshBvh::new(&m);
+            let scale = [0.1, 1.0, 30.0][round % 3];
+            let pts: [Vec3A; 8] = std::array::from_fn(|_| Vec3A::new(r(), r(), r()) * scale);
+            let balls = Balls::new(&bvh, 2.0 * scale.max(1.0));
+            // Every other triangle, from the middle of the list.
+            let list: Vec<u32> = (0..bvh.triangles.len() as u32).filter(|k| k % 2 == round as u32 % 2).collect();
+            let first = list[list.len() / 2];
+            let mut pk = Packet::new(&pts);
+            let mut d2 = Vec::new();
+            if !closest8_among(&bvh, &mut pk, first, &list, &balls) {
+                continue;
+            }
+            assert!(distances8(&bvh, &pk, &list, &mut d2));
+            ran += 1;
+            for (l, p) in pts.iter().enumerate() {
+                let scalar = |k: u32| {
+                    let t = &bvh.triangles[k as usize];
+                    (closest_on_triangle(*p, t.a, t.b, t.c).0 - *p).length_squared()
+                };
+                let want = list.iter().map(|&k| scalar(k)).fold(f32::INFINITY, f32::min);
+                assert_eq!(pk.d2.0[l].to_bits(), want.to_bits(), "round {round} lane {l}");
+                assert!(list.contains(&pk.tri[l]), "round {round} lane {l}: a listed triangle");
+                assert_eq!(scalar(pk.tri[l]).to_bits(), want.to_bits(), "its own triangle's distance");
+                for (k, d) in list.iter().zip(&d2) {
+                    assert_eq!(d[l].to_bits(), scalar(*k).to_bits(), "round {round} lane {l} triangle {k}");
+                }
+            }
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            assert_eq!(ran, 30, "every round ran");
         }
     }
 }

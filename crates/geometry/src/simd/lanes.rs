@@ -80,6 +80,7 @@ mod x86 {
         /// Writes the lanes into the first [`Simd::N`] of `l`.
         fn store(self, l: &mut Lanes16);
         fn div(a: Self, b: Self) -> Self;
+        fn sqrt(a: Self) -> Self;
         /// a ≤ b (false where either is NaN).
         fn le(a: Self, b: Self) -> Self::M;
         /// a ≥ b (false where either is NaN).
@@ -174,6 +175,10 @@ mod x86 {
             Avx512(lane_op!(_mm512_div_ps(a.0, b.0)))
         }
         #[inline(always)]
+        fn sqrt(a: Self) -> Self {
+            Avx512(lane_op!(_mm512_sqrt_ps(a.0)))
+        }
+        #[inline(always)]
         fn le(a: Self, b: Self) -> __mmask16 {
             lane_op!(_mm512_cmp_ps_mask::<_CMP_LE_OQ>(a.0, b.0))
         }
@@ -250,6 +255,10 @@ mod x86 {
         #[inline(always)]
         fn div(a: Self, b: Self) -> Self {
             Avx2(lane_op!(_mm256_div_ps(a.0, b.0)))
+        }
+        #[inline(always)]
+        fn sqrt(a: Self) -> Self {
+            Avx2(lane_op!(_mm256_sqrt_ps(a.0)))
         }
         #[inline(always)]
         fn le(a: Self, b: Self) -> __m256 {
