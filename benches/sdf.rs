@@ -27,7 +27,9 @@ fn bench(c: &mut Criterion) {
             g.bench_function(format!("exact_parity/{n}"), |b| {
                 b.iter(|| black_box(bake(&parity, spec, false, &|_| {})))
             });
-            for (label, search) in [("packets8", Search::Packets(8)), ("one_by_one", Search::OneByOne)] {
+            for (label, search) in
+                [("descent", Search::Descent), ("packets8", Search::Packets(8)), ("one_by_one", Search::OneByOne)]
+            {
                 g.bench_function(format!("exact_parity_{label}/{n}"), |b| {
                     b.iter(|| black_box(bake_with(&parity, spec, false, &|_| {}, search)))
                 });

@@ -164,9 +164,11 @@ fn sixteen_wide_search_gives_the_four_wide_distances() {
 
 #[test]
 fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
-    // The bake answers sixteen samples per tree walk with AVX-512F, eight with AVX2, one at a
-    // time without either (each search where this CPU runs it; the others fall back): every value must be the single signed query's bits, on closed and open meshes
-    // and on grids whose sizes leave partial packets. At inside samples the VFF is a unit vector
+    // The bake answers blocks by candidate descent, or sixteen samples per tree walk with
+    // AVX-512F, eight with AVX2, one at a time without either (each search where this CPU runs
+    // it; the others fall back): every value must be the single signed query's bits, on closed
+    // and open meshes (lists short and long enough to walk) and on grids whose sizes leave
+    // partial blocks and packets. At inside samples the VFF is a unit vector
     // reaching the surface at the sample's distance (at a tie it may pick either nearest point).
     for (name, n) in
         [("armadillo.off", 23), ("bunny.off", 18), ("knot.off", 21), ("teapot_open.obj", 19), ("cube.off", 9)]
@@ -174,7 +176,7 @@ fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Auto);
         let spec = GridSpec::for_bounds(&m.bounds(), n, Some(0.15)).unwrap();
-        for search in [Search::Packets(16), Search::Packets(8), Search::OneByOne] {
+        for search in [Search::Descent, Search::Packets(16), Search::Packets(8), Search::OneByOne] {
             let g = bake_with(&md, spec, true, &no_progress, search);
             let vff = g.vff.as_ref().unwrap();
             let diag = m.bounds().diagonal();
@@ -471,7 +473,7 @@ fn winding_bakes_keep_every_sign() {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);
         let spec = GridSpec::for_bounds(&m.bounds(), 96, None).unwrap();
-        for search in [Search::best(), Search::OneByOne] {
+        for search in [Search::Descent, Search::Packets(8), Search::OneByOne] {
             let g = bake_with(&md, spec, false, &no_progress, search);
             let wrong = (0..spec.len().unwrap()).into_par_iter().step_by(5).filter(|&n| {
                 let (nz, ny) = (spec.dims.z as usize, spec.dims.y as usize);

@@ -1,11 +1,16 @@
 //! Whole-grid signed distance and vector force field, on all threads.
 //!
-//! Distances: where the CPU has AVX-512F (AVX2), slabs of two x planes are answered in packets
-//! of 2×2×4 (2×2×2) samples, one tree walk a packet ([`crate::query::point_mesh_packet`]), the packets snaking
-//! along z so each starts from its neighbour's triangles. Elsewhere rows along z are the unit of
-//! work and each query starts from the previous sample's closest triangle: its distance bounds
-//! the search from the outset (usually it is the answer). Every search returns the exact minimum
-//! of the computed distances, so the values are the same bit for bit whichever runs.
+//! Distances: where the CPU has AVX2 but not AVX-512F (see [`Search::best`]), slabs of eight x
+//! planes are answered by blocks of 8×8×8 samples, each with the list of triangles that can be
+//! nearest to it, halved down to packets of 2×2×2 answered among their own lists (the `descent`
+//! module; blocks whose lists stay long walk the tree a packet at a time). [`Search::Packets`]
+//! instead walks the tree for every packet of 2×2×4 (AVX-512F) or 2×2×2 samples
+//! ([`crate::query::point_mesh_packet`]) in slabs of two
+//! planes, the packets snaking along z so each starts from its neighbour's triangles. Elsewhere
+//! rows along z are the unit of work and each query starts from the previous sample's closest
+//! triangle: its distance bounds the search from the outset (usually it is the answer). Every
+//! search returns the exact minimum of the computed distances, so the values are the same bit
+//! for bit whichever runs.
 //!
 //! Signs, row by row: with the parity method a sample's sign is copied from its row neighbour
 //! whenever either of the two is farther than the spacing from the surface (the ball of that
@@ -19,7 +24,7 @@
 //! values stay exact.
 
 use crate::distance::MeshDistance;
-use crate::grid::{GridSpec, SdfGrid};
+use crate::grid::{GridSpec, SdfGrid, descent};
 use crate::query::point_mesh::closest_point_from;
 use crate::sign::SignMethod;
 use crate::sign::cap_lattice::CapLattice;
@@ -69,12 +74,21 @@ pub enum Search {
     Packets(usize),
     /// One search per sample, from the previous sample's triangle.
     OneByOne,
+    /// Blocks of 8×8×8 samples, each with the list of triangles that can be nearest to it,
+    /// halved down to 2×2×2 packets answered among their own lists (AVX2; elsewhere
+    /// [`Search::OneByOne`]).
+    Descent,
 }
 
 impl Search {
-    /// The fastest this CPU runs.
+    /// The fastest this CPU runs: sixteen-lane packets with AVX-512F, the descent with AVX2
+    /// alone (measured against eight-lane packets; against sixteen-lane ones it has not been).
     pub fn best() -> Search {
-        crate::query::point_mesh_packet::width().map_or(Search::OneByOne, Search::Packets)
+        match crate::query::point_mesh_packet::width() {
+            Some(16) => Search::Packets(16),
+            Some(_) => Search::Descent,
+            None => Search::OneByOne,
+        }
     }
 }
 
@@ -130,9 +144,12 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
         }
     };
     let new_walk = || Walk::new(2.0 * h, md.bounds.diagonal());
-    let lanes = match search {
-        Search::Packets(n) if crate::query::point_mesh_packet::width().is_some_and(|w| n == 8 || n == w) => n,
-        _ => 0,
+    let width = crate::query::point_mesh_packet::width();
+    // Packet lanes, or 0 for one search a sample; the descent is slabs of its blocks' side.
+    let (lanes, planes) = match search {
+        Search::Packets(n) if width.is_some_and(|w| n == 8 || n == w) => (n, 2),
+        Search::Descent if width.is_some() => (8, descent::SIDE),
+        _ => (0, 1),
     };
     // w_C on coarse lattices, where the walk carries it past a cap.
     let lattice = match (md.sign, walk_mesh) {
@@ -140,16 +157,24 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
         (_, Some(wm)) => wm.cap.map(|c| CapLattice::new(c, spec)),
     };
     if lanes > 0 {
-        return for_each_slab(spec, with_vff, |i0, vals, mut dirs| {
-            slab_distances(md, spec, lanes, i0, vals, dirs.as_deref_mut());
+        let balls = (planes == descent::SIDE).then(|| descent::balls(&md.bvh, spec));
+        return for_each_slab(spec, planes, with_vff, |i0, vals, mut dirs| {
+            if let Some(balls) = &balls {
+                let mut scratch = descent::Scratch::default();
+                let ran = descent::slab_distances(&md.bvh, balls, spec, i0, vals, dirs.as_deref_mut(), &mut scratch);
+                debug_assert!(ran, "the CPU has AVX2");
+            } else {
+                slab_distances(md, spec, lanes, i0, vals, dirs.as_deref_mut());
+            }
             let (ny, nz) = (spec.dims.y as usize, spec.dims.z as usize);
             let rows = vals.len() / nz;
-            // Rows in a snake (up the first plane, down the second), each from the end the last
-            // one finished at, so consecutive samples are always neighbours.
+            // Rows in a snake (up the first plane, down the next, ...), each from the end the
+            // last one finished at, so consecutive samples are always neighbours.
             let mut walk = new_walk();
             let mut at_end = false;
             for s in 0..rows {
-                let r = if s < ny { s } else { ny + (rows - 1 - s) };
+                let (plane, q) = (s / ny, s % ny);
+                let r = plane * ny + if plane % 2 == 0 { q } else { ny - 1 - q };
                 let v = &mut vals[r * nz..(r + 1) * nz];
                 let d = dirs.as_deref_mut().map(|d| &mut d[r * nz..(r + 1) * nz]);
                 signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d, &mut walk, at_end, lattice.as_ref());
@@ -250,10 +275,11 @@ pub(crate) fn for_each_row(
     SdfGrid { spec, values, vff: with_vff.then_some(vff) }
 }
 
-/// As [`for_each_row`], in slabs of two x planes: `slab(i0, values, vff)` fills planes i0 and
-/// i0 + 1 (the last slab may have one).
+/// As [`for_each_row`], in slabs of `planes` x planes: `slab(i0, values, vff)` fills planes i0
+/// to i0 + planes − 1 (the last slab may have fewer).
 fn for_each_slab(
     spec: GridSpec,
+    planes: u32,
     with_vff: bool,
     slab: impl Fn(u32, &mut [f32], Option<&mut [Vec3]>) + Sync,
 ) -> SdfGrid {
@@ -261,15 +287,16 @@ fn for_each_slab(
     let n = spec.len().unwrap_or(0);
     let mut values = vec![0.0f32; n];
     let mut vff = if with_vff { vec![Vec3::ZERO; n] } else { Vec::new() };
-    let at = |s: usize| 2 * s as u32;
+    let at = |s: usize| planes * s as u32;
+    let chunk = planes as usize * plane;
     if with_vff {
         values
-            .par_chunks_mut(2 * plane)
-            .zip(vff.par_chunks_mut(2 * plane))
+            .par_chunks_mut(chunk)
+            .zip(vff.par_chunks_mut(chunk))
             .enumerate()
             .for_each(|(s, (v, d))| slab(at(s), v, Some(d)));
     } else {
-        values.par_chunks_mut(2 * plane).enumerate().for_each(|(s, v)| slab(at(s), v, None));
+        values.par_chunks_mut(chunk).enumerate().for_each(|(s, v)| slab(at(s), v, None));
     }
     SdfGrid { spec, values, vff: with_vff.then_some(vff) }
 }

@@ -6,6 +6,7 @@
 pub mod bake;
 pub mod cell;
 pub mod corner_table;
+mod descent;
 pub mod marching_cubes;
 pub mod sdf_grid;
 pub mod sparse;
