@@ -89,7 +89,10 @@ pub(crate) fn slab_distances(
             let hit = closest_point_from(bvh, c.into(), seed);
             seed = hit.leaf_triangle;
             let reach = slab.reach(hit.distance(), r);
-            triangles_within(bvh, c, reach, &mut scratch.root);
+            if !triangles_within(bvh, c, reach, MOST[0], &mut scratch.root) {
+                slab.walk(lo, SIDE, seed);
+                continue;
+            }
             let root = std::mem::take(&mut scratch.root);
             slab.block(lo, SIDE, &root, seed, 0, scratch);
             scratch.root = root;
@@ -229,12 +232,13 @@ impl Slab<'_, '_> {
 }
 
 /// Every leaf-order triangle in a leaf whose boxes come within `reach` of `p` (with the
-/// searches' rounding slack), in `out` (cleared first).
-fn triangles_within(bvh: &MeshBvh, p: Vec3A, reach: f32, out: &mut Vec<u32>) {
+/// searches' rounding slack), in `out` (cleared first); false, stopping early, once there are
+/// more than `most`.
+fn triangles_within(bvh: &MeshBvh, p: Vec3A, reach: f32, most: usize, out: &mut Vec<u32>) -> bool {
     out.clear();
     let wide = &bvh.wide;
     if bvh.triangles.is_empty() || wide.root == u32::MAX {
-        return;
+        return true;
     }
     let bound = Slack::new(bvh, p).bound(reach * reach);
     let mut stack: Stack<(u32, u32)> = Stack::new();
@@ -243,6 +247,9 @@ fn triangles_within(bvh: &MeshBvh, p: Vec3A, reach: f32, out: &mut Vec<u32>) {
         if e & LEAF_BIT != 0 {
             let start = e & !LEAF_BIT;
             out.extend(start..start + count);
+            if out.len() > most {
+                return false;
+            }
             continue;
         }
         let node = &wide.nodes[e as usize];
@@ -253,6 +260,7 @@ fn triangles_within(bvh: &MeshBvh, p: Vec3A, reach: f32, out: &mut Vec<u32>) {
             }
         }
     }
+    true
 }
 
 /// The triangles' balls for queries at `spec`'s samples.
