@@ -322,6 +322,18 @@ mod tests {
         h.get_by_label("step").click_accesskit();
         h.run_steps(1);
         assert_eq!((h.state().scene.smoothing.mode, h.state().scene.iterations), (Mode::Shrink, 1));
+        // Physics off and B put behind the camera: physics steps by the wall clock, so where it
+        // had pushed B by now varies from run to run, and a drag that starts on B moves it.
+        h.get_by_label("physics (B pushed by A)").click_accesskit();
+        h.run_steps(1);
+        assert!(h.state().scene.physics.is_none());
+        {
+            let app = h.state_mut();
+            let behind = app.camera.eye() + (app.camera.eye() - app.camera.target).normalize() * 10.0;
+            let s = &mut app.scene;
+            s.placement.translation += behind - (s.b.bounds().centre() + s.placement.translation);
+        }
+        h.run_steps(1);
         // A drag in the middle of the view (not on B) turns the camera.
         let yaw = h.state().camera.yaw;
         let centre = egui::pos2(760.0, 120.0);
