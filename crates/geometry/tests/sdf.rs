@@ -168,8 +168,8 @@ fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
     // AVX-512F, eight with AVX2, one at a time without either (each search where this CPU runs
     // it; the others fall back): every value must be the single signed query's bits, on closed
     // and open meshes (lists short and long enough to walk) and on grids whose sizes leave
-    // partial blocks and packets. At inside samples the VFF is a unit vector
-    // reaching the surface at the sample's distance (at a tie it may pick either nearest point).
+    // partial blocks and packets. At inside samples the VFF is a unit vector reaching the surface
+    // at the sample's distance (at a tie it may pick either nearest point).
     for (name, n) in
         [("armadillo.off", 23), ("bunny.off", 18), ("knot.off", 21), ("teapot_open.obj", 19), ("cube.off", 9)]
     {

@@ -5,8 +5,8 @@
 //! nearest to it, halved down to packets of 2×2×2 answered among their own lists (the `descent`
 //! module; blocks whose lists stay long walk the tree a packet at a time). [`Search::Packets`]
 //! instead walks the tree for every packet of 2×2×4 (AVX-512F) or 2×2×2 samples
-//! ([`crate::query::point_mesh_packet`]) in slabs of two
-//! planes, the packets snaking along z so each starts from its neighbour's triangles. Elsewhere
+//! ([`crate::query::point_mesh_packet`]) in slabs of two planes, the packets snaking along z so
+//! each starts from its neighbour's triangles. Elsewhere
 //! rows along z are the unit of work and each query starts from the previous sample's closest
 //! triangle: its distance bounds the search from the outset (usually it is the answer). Every
 //! search returns the exact minimum of the computed distances, so the values are the same bit

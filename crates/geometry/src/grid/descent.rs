@@ -7,13 +7,12 @@
 //! d(c, t*) ≤ d(c) + 2r. A child's list is its parent's triangles within d(c) + 2r of the
 //! child's centre (plus the rounding slack), d(c) the least over the parent's list, which
 //! holds c's nearest. The eight children's centres are one packet against the parent's list
-//! ([`crate::query::point_mesh_packet::distances8`]); a block of 2×2×2 samples is answered among its list
-//! ([`crate::query::point_mesh_packet::closest8_among`]: the centre's nearest first, then every triangle whose
-//! ball comes within a lane's best), the same computed distances as a tree walk, so the least is
-//! the same bits. A root block's list comes from the tree: the triangles of every leaf whose
-//! box is within its bound. Where triangles are much smaller than the spacing, lists stay long,
-//! and a block whose list is longer than its tree walks would cost is answered by packet walks
-//! ([`crate::query::point_mesh_packet::closest`]) instead.
+//! ([`distances8`]); a block of 2×2×2 samples is answered among its list ([`closest8_among`]:
+//! the centre's nearest first, then every triangle whose ball comes within a lane's best), the
+//! same computed distances as a tree walk, so the least is the same bits. A root block's list
+//! comes from the tree: the triangles of every leaf whose box is within its bound. Where
+//! triangles are much smaller than the spacing, lists stay long, and a block whose list is
+//! longer than its tree walks would cost is answered by packet walks ([`closest`]) instead.
 //!
 //! Where triangles are about the spacing or larger, a packet is compared with a few dozen
 //! triangles and no tree is walked, no box tested.

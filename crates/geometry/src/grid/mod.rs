@@ -1,8 +1,8 @@
 //! Sampled signed distance fields: where the samples are ([`spec`]), locating a point's cell
 //! ([`cell`]), the field itself ([`sdf_grid`]), the exact bake ([`bake`], its blocks' candidate
 //! lists in `descent`), and φ laid out for per-point lookups ([`corner_table`]), a field's zero
-//! level set as a mesh ([`marching_cubes()`]),
-//! and narrow-band grids stored by bricks ([`sparse`]).
+//! level set as a mesh ([`marching_cubes()`]), and narrow-band grids stored by bricks
+//! ([`sparse`]).
 
 pub mod bake;
 pub mod cell;

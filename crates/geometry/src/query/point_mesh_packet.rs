@@ -167,7 +167,8 @@ fn among8(bvh: &MeshBvh, pk: &mut Packet, first: u32, tris: &[u32], balls: &Ball
     let proof = s.p[0];
     let b = |x: f32| proof.splat_like(x);
     // √best, grown past its rounding.
-    let mut reach = Avx2::mul(Avx2::sqrt(s.best), b(1.0 + 2.0 * Slack::REL));
+    let grown = |best: Avx2| Avx2::mul(Avx2::sqrt(best), b(1.0 + 2.0 * Slack::REL));
+    let mut reach = grown(s.best);
     for &k in tris {
         let ball = balls.0[k as usize];
         let d = [Avx2::sub(s.p[0], b(ball.x)), Avx2::sub(s.p[1], b(ball.y)), Avx2::sub(s.p[2], b(ball.z))];
@@ -178,7 +179,7 @@ fn among8(bvh: &MeshBvh, pk: &mut Packet, first: u32, tris: &[u32], balls: &Ball
             continue;
         }
         test_triangle(&mut s, &bvh.triangles[k as usize], k);
-        reach = Avx2::mul(Avx2::sqrt(s.best), b(1.0 + 2.0 * Slack::REL));
+        reach = grown(s.best);
     }
     finish(s, pk);
 }
