@@ -493,6 +493,13 @@ mod tests {
     use crate::query::point_mesh::closest_point_brute;
     use glam::Vec3;
 
+    /// A mesh of the given triangles, unshared corners.
+    fn soup(corners: impl IntoIterator<Item = [Vec3; 3]>) -> Mesh {
+        let pos: Vec<Vec3> = corners.into_iter().flatten().collect();
+        let tris = (0..pos.len() as u32 / 3).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        Mesh::new(pos, tris).unwrap()
+    }
+
     #[test]
     fn packets_give_the_brute_force_distance_bits_degenerate_triangles_included() {
         let mut rng = crate::mesh::sample::SplitMix64(17);
@@ -500,21 +507,19 @@ mod tests {
         let mut ran = 0;
         for round in 0..40 {
             // Random triangles, with collinear ones (some with repeated corners) among them.
-            let mut pos = Vec::new();
-            let mut tris = Vec::new();
-            for t in 0..(3 + round * 3) {
-                let a = Vec3::new(r(), r(), r());
-                let b = Vec3::new(r(), r(), r());
-                let c = match t % 5 {
-                    0 => a + (b - a) * 0.3,
-                    1 => a,
-                    _ => Vec3::new(r(), r(), r()),
-                };
-                let n = pos.len() as u32;
-                pos.extend([a, b, c]);
-                tris.push([n, n + 1, n + 2]);
-            }
-            let m = Mesh::new(pos, tris).unwrap();
+            let corners: Vec<[Vec3; 3]> = (0..(3 + round * 3))
+                .map(|t| {
+                    let a = Vec3::new(r(), r(), r());
+                    let b = Vec3::new(r(), r(), r());
+                    let c = match t % 5 {
+                        0 => a + (b - a) * 0.3,
+                        1 => a,
+                        _ => Vec3::new(r(), r(), r()),
+                    };
+                    [a, b, c]
+                })
+                .collect();
+            let m = soup(corners);
             let bvh = MeshBvh::new(&m);
             let pts: [Vec3A; LANES] = std::array::from_fn(|_| Vec3A::new(r(), r(), r()) * 1.5);
             for lanes in [16, 8] {
@@ -549,17 +554,15 @@ mod tests {
         let mut r = || rng.next_f64() as f32 * 2.0 - 1.0;
         let mut ran = 0;
         for round in 0..30 {
-            let mut pos = Vec::new();
-            let mut tris = Vec::new();
-            for t in 0..(4 + round * 5) {
-                let a = Vec3::new(r(), r(), r());
-                let b = a + Vec3::new(r(), r(), r()) * 0.2;
-                let c = if t % 7 == 0 { a + (b - a) * 0.5 } else { a + Vec3::new(r(), r(), r()) * 0.2 };
-                let n = pos.len() as u32;
-                pos.extend([a, b, c]);
-                tris.push([n, n + 1, n + 2]);
-            }
-            let m = Mesh::new(pos, tris).unwrap();
+            let corners: Vec<[Vec3; 3]> = (0..(4 + round * 5))
+                .map(|t| {
+                    let a = Vec3::new(r(), r(), r());
+                    let b = a + Vec3::new(r(), r(), r()) * 0.2;
+                    let c = if t % 7 == 0 { a + (b - a) * 0.5 } else { a + Vec3::new(r(), r(), r()) * 0.2 };
+                    [a, b, c]
+                })
+                .collect();
+            let m = soup(corners);
             let bvh = MeshBvh::new(&m);
             let scale = [0.1, 1.0, 30.0][round % 3];
             let pts: [Vec3A; 8] = std::array::from_fn(|_| Vec3A::new(r(), r(), r()) * scale);
