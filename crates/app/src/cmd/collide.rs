@@ -248,8 +248,8 @@ fn sparse_sdf(
     use geometry::grid::sparse::bake::plan;
     let tb = Instant::now();
     let spec = crate::memory::grid_spec(&mesh_a.bounds(), a.samples_x, a.padding)?;
-    let topo = geometry::EdgeCounts::of(mesh_a);
-    let md = MeshDistance::with_edge_counts(mesh_a, a.sign, &topo);
+    let (topo, boundary) = geometry::EdgeCounts::with_boundary(mesh_a);
+    let md = MeshDistance::with_boundary(mesh_a, a.sign, &topo, boundary);
     let choice = crate::backend::choose(a.backend, a.common.quiet)?;
     let p = plan(&md, spec, geometry::grid::sparse::BRICK, k * spec.spacing);
     crate::memory::check_bytes(

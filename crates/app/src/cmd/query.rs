@@ -321,9 +321,9 @@ fn build_scene(a: &Args) -> Result<(Scene, Vec<String>)> {
     let mut scene = Scene::new();
     let mut signs = Vec::new();
     let mut prepare = |scene: &mut Scene, path: &Path, mesh: &geometry::Mesh| {
-        let topo = EdgeCounts::of(mesh);
+        let (topo, boundary) = EdgeCounts::with_boundary(mesh);
         crate::output::warn_degenerate(path, &topo, a.common.quiet);
-        let md = MeshDistance::with_edge_counts(mesh, a.sign, &topo);
+        let md = MeshDistance::with_boundary(mesh, a.sign, &topo, boundary);
         if !a.common.quiet {
             let why =
                 if a.sign == SignMethod::Auto { format!(" (auto: {})", md.facts.reason()) } else { String::new() };

@@ -102,7 +102,7 @@ pub fn run(a: Args) -> Result<()> {
     let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
     crate::memory::check_grid(&spec, spec.bytes_needed(a.vff.is_some()), a.max_memory.as_deref())?;
     let t0 = Instant::now();
-    let topo = EdgeCounts::of(&mesh);
+    let (topo, boundary) = EdgeCounts::with_boundary(&mesh);
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
     let rows = spec.dims.x as u64 * spec.dims.y as u64;
     let pb = progress(rows, a.common.quiet, "sdf");
@@ -119,7 +119,7 @@ pub fn run(a: Args) -> Result<()> {
             (bake_nearest_vertex(&nv, spec, with_vff, &tick), tb, "cpu".to_string(), None)
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_edge_counts(&mesh, a.sign, &topo);
+            let md = MeshDistance::with_boundary(&mesh, a.sign, &topo, boundary);
             say_sign(&md, a.sign, a.common.quiet);
             let tb = ms_since(t0);
             let choice = crate::backend::choose(a.backend, a.common.quiet)?;
@@ -204,7 +204,7 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
     }
     let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let t0 = Instant::now();
-    let topo = EdgeCounts::of(&mesh);
+    let (topo, boundary) = EdgeCounts::with_boundary(&mesh);
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
     let mut values = vec![0.0f32; pts.len()];
     let t_build;
@@ -218,7 +218,7 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
             "vertex-normals".to_string()
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_edge_counts(&mesh, a.sign, &topo);
+            let md = MeshDistance::with_boundary(&mesh, a.sign, &topo, boundary);
             say_sign(&md, a.sign, a.common.quiet);
             t_build = ms_since(t0);
             md.signed_distances(&pts, &mut values);
@@ -283,9 +283,9 @@ fn run_sparse(a: &Args, k: f32) -> Result<()> {
     let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
     crate::memory::check_grid(&spec, plan_bytes(&spec, a.brick), a.max_memory.as_deref())?;
     let t0 = Instant::now();
-    let topo = EdgeCounts::of(&mesh);
+    let (topo, boundary) = EdgeCounts::with_boundary(&mesh);
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
-    let md = MeshDistance::with_edge_counts(&mesh, a.sign, &topo);
+    let md = MeshDistance::with_boundary(&mesh, a.sign, &topo, boundary);
     say_sign(&md, a.sign, a.common.quiet);
     // The mesh is in the tree now; on large meshes it is a good part of the peak memory.
     drop((mesh, topo));

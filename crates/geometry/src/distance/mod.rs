@@ -75,14 +75,36 @@ impl MeshDistance {
         Self::with_bvh(mesh, sign, topology, MeshBvh::new(mesh))
     }
 
+    /// As [`MeshDistance::with_edge_counts`] with the boundary chain too, as
+    /// [`EdgeCounts::with_boundary`] gives both in one pass over the edges.
+    pub fn with_boundary(
+        mesh: &Mesh,
+        sign: SignMethod,
+        topology: &EdgeCounts,
+        boundary: Vec<(Vec3A, Vec3A, f32)>,
+    ) -> MeshDistance {
+        Self::with_bvh_and(mesh, sign, topology, MeshBvh::new(mesh), Some(boundary))
+    }
+
     /// As [`MeshDistance::with_edge_counts`] over a tree already built for `mesh` (by either of
     /// [`MeshBvh`]'s builders).
     pub fn with_bvh(mesh: &Mesh, sign: SignMethod, topology: &EdgeCounts, bvh: MeshBvh) -> MeshDistance {
+        Self::with_bvh_and(mesh, sign, topology, bvh, None)
+    }
+
+    /// [`MeshDistance::with_bvh`] with the boundary chain when it is known.
+    fn with_bvh_and(
+        mesh: &Mesh,
+        sign: SignMethod,
+        topology: &EdgeCounts,
+        bvh: MeshBvh,
+        boundary: Option<Vec<(Vec3A, Vec3A, f32)>>,
+    ) -> MeshDistance {
         let mut facts = SignFacts::of(topology);
         if sign == SignMethod::Auto && facts.parity_valid() {
             facts.self_intersecting = count_self_intersections(&bvh, 1) > 0;
         }
-        Self::assemble(mesh, sign.resolve(&facts), facts, bvh, None)
+        Self::assemble(mesh, sign.resolve(&facts), facts, bvh, boundary)
     }
 
     /// The distance structure with signs `sign` (resolved) over `bvh`, the winding method's

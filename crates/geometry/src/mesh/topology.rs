@@ -5,6 +5,7 @@ use super::buckets::Buckets;
 use super::components::Components;
 use super::union_find::UnionFind;
 use crate::mesh::Mesh;
+use glam::Vec3A;
 use rayon::prelude::*;
 
 /// Counts that describe a mesh's topology (see [`Topology::of`]).
@@ -77,11 +78,53 @@ fn unpack(h: u64) -> (u32, u32, bool) {
     ((h >> 32) as u32, (h as u32) >> 1, h & 1 == 1)
 }
 
+/// The directed half-edges of `mesh` grouped by their lower vertex ([`half_edge`]).
+fn half_edges(mesh: &Mesh) -> Buckets {
+    Buckets::build(mesh.positions.len(), |emit| {
+        for (f, t) in mesh.triangles.iter().enumerate() {
+            let [a, b, c] = *t;
+            for (u, v) in [(a, b), (b, c), (c, a)] {
+                if u != v {
+                    emit(u.min(v), half_edge(u.max(v), f as u32, u < v));
+                }
+            }
+        }
+    })
+}
+
+/// Every edge (by vertex index) whose traversals by the triangles do not cancel, as (lower,
+/// upper, net traversals lower → upper), from the grouped half-edges.
+fn uncancelled(half: &Buckets) -> Vec<(u32, u32, i32)> {
+    (0..half.keys())
+        .into_par_iter()
+        .with_min_len(4096)
+        .flat_map_iter(|lo| {
+            half.group(lo).chunk_by(|x, y| x >> 32 == y >> 32).filter_map(move |run| {
+                let net: i32 = run.iter().map(|&h| if unpack(h).2 { 1 } else { -1 }).sum();
+                (net != 0).then(|| (lo as u32, unpack(run[0]).0, net))
+            })
+        })
+        .collect()
+}
+
+/// [`uncancelled`] of `mesh`'s half-edges.
+pub(crate) fn uncancelled_edges(mesh: &Mesh) -> Vec<(u32, u32, i32)> {
+    uncancelled(&half_edges(mesh))
+}
+
 impl EdgeCounts {
     /// Groups the directed half-edges by vertex (O(F), all threads for the small sorts) and
     /// counts.
     pub fn of(mesh: &Mesh) -> EdgeCounts {
         Self::with_half_edges(mesh).0
+    }
+
+    /// The counts and, from the same grouped half-edges, the mesh's boundary chain as
+    /// [`crate::sign::boundary::boundary_edges`] gives it (the same list): what the winding
+    /// method needs besides the tree, without grouping the edges a second time.
+    pub fn with_boundary(mesh: &Mesh) -> (EdgeCounts, Vec<(Vec3A, Vec3A, f32)>) {
+        let (counts, half) = Self::with_half_edges(mesh);
+        (counts, crate::sign::boundary::chain(mesh, uncancelled(&half)))
     }
 
     /// The counts and the half-edges they came from, grouped by lower vertex.
@@ -100,16 +143,7 @@ impl EdgeCounts {
                 (q - p).cross(r - p).length_squared() == 0.0
             })
             .count();
-        let half = Buckets::build(n, |emit| {
-            for (f, t) in tris.iter().enumerate() {
-                let [a, b, c] = *t;
-                for (u, v) in [(a, b), (b, c), (c, a)] {
-                    if u != v {
-                        emit(u.min(v), half_edge(u.max(v), f as u32, u < v));
-                    }
-                }
-            }
-        });
+        let half = half_edges(mesh);
         let faces = Buckets::build(n, |emit| {
             for t in tris {
                 let mut k = *t;

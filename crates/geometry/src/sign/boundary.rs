@@ -6,7 +6,6 @@
 //! evaluating w; [`BoundaryTree`] sums it hierarchically.
 
 use crate::mesh::Mesh;
-use crate::mesh::buckets::Buckets;
 use glam::Vec3A;
 use rayon::prelude::*;
 
@@ -15,48 +14,41 @@ use rayon::prelude::*;
 /// from → to): the mesh's boundary as a chain of directed edges, which is a cycle (each
 /// vertex has as many traversals in as out). Vertices at bit-identical positions count as one
 /// (an unwelded seam is no boundary), so the chain is that of the surface the triangles make.
-/// Sorted by position, so the same mesh gives the same list; O(V log V + F log F), all threads.
+/// Sorted by position, so the same mesh gives the same list; O(F log F), all threads.
 pub fn boundary_edges(mesh: &Mesh) -> Vec<(Vec3A, Vec3A, f32)> {
-    let key = |i: u32| {
-        let [x, y, z] = mesh.positions[i as usize].to_array().map(f32::to_bits);
-        (x as u128) << 64 | (y as u128) << 32 | z as u128
-    };
-    // Weld: every vertex to the first of those at its position.
-    let mut order: Vec<(u128, u32)> = (0..mesh.positions.len() as u32).into_par_iter().map(|i| (key(i), i)).collect();
-    order.par_sort_unstable();
-    let mut weld = vec![0u32; order.len()];
-    let mut rep = 0;
-    for (k, &(bits, i)) in order.iter().enumerate() {
-        if k == 0 || bits != order[k - 1].0 {
-            rep = i;
-        }
-        weld[i as usize] = rep;
-    }
-    // Directed edges grouped by their lower vertex (the upper one above a direction bit),
-    // traversals summed per edge.
-    let half = Buckets::build(mesh.positions.len(), |emit| {
-        for t in &mesh.triangles {
-            let [a, b, c] = t.map(|i| weld[i as usize]);
-            for (u, v) in [(a, b), (b, c), (c, a)] {
-                if u != v {
-                    emit(u.min(v), (u.max(v) as u64) << 1 | (u < v) as u64);
-                }
-            }
-        }
-    });
-    let mut edges: Vec<(Vec3A, Vec3A, f32)> = (0..half.keys())
+    chain(mesh, crate::mesh::topology::uncancelled_edges(mesh))
+}
+
+/// [`boundary_edges`] from the edges whose traversals do not cancel by vertex index, (lower,
+/// upper, net traversals lower → upper). Welding vertices at one position maps edges onto
+/// edges, and an edge's net traversals are the sum of those mapped onto it, so only these
+/// (few, on most meshes) need matching by position: edges that cancel add nothing.
+pub(crate) fn chain(mesh: &Mesh, nets: Vec<(u32, u32, i32)>) -> Vec<(Vec3A, Vec3A, f32)> {
+    let bits = |i: u32| mesh.positions[i as usize].to_array().map(f32::to_bits);
+    // Each edge by its endpoints' positions, the smaller first (its net turned with it); edges
+    // whose endpoints share a position vanish in the weld.
+    let mut keyed: Vec<([u32; 3], [u32; 3], i32)> = nets
         .into_par_iter()
-        .with_min_len(4096)
-        .flat_map_iter(|lo| {
-            half.group(lo).chunk_by(|x, y| x >> 1 == y >> 1).filter_map(move |run| {
-                let n: i32 = run.iter().map(|&h| if h & 1 == 1 { 1 } else { -1 }).sum();
-                let hi = (run[0] >> 1) as usize;
-                let (p, q) = (Vec3A::from(mesh.positions[lo]), Vec3A::from(mesh.positions[hi]));
-                (n != 0).then(|| if n > 0 { (p, q, n as f32) } else { (q, p, -n as f32) })
-            })
+        .filter_map(|(a, b, net)| {
+            let (p, q) = (bits(a), bits(b));
+            match p.cmp(&q) {
+                std::cmp::Ordering::Less => Some((p, q, net)),
+                std::cmp::Ordering::Greater => Some((q, p, -net)),
+                std::cmp::Ordering::Equal => None,
+            }
         })
         .collect();
-    // By position, so that welding's choice of representative does not change the order.
+    keyed.par_sort_unstable_by_key(|e| (e.0, e.1));
+    let point = |b: [u32; 3]| Vec3A::from_array(b.map(f32::from_bits));
+    let mut edges: Vec<(Vec3A, Vec3A, f32)> = keyed
+        .chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
+        .filter_map(|run| {
+            let net: i32 = run.iter().map(|e| e.2).sum();
+            let (p, q) = (point(run[0].0), point(run[0].1));
+            (net != 0).then(|| if net > 0 { (p, q, net as f32) } else { (q, p, -net as f32) })
+        })
+        .collect();
+    // By position (from, then to): the order does not depend on the vertices' numbering.
     edges.par_sort_unstable_by(|x, y| {
         let k = |e: &(Vec3A, Vec3A, f32)| (e.0.to_array().map(f32::to_bits), e.1.to_array().map(f32::to_bits));
         k(x).cmp(&k(y))
@@ -226,6 +218,83 @@ impl BoundaryTree {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::topology::EdgeCounts;
+    use glam::Vec3;
+    use std::collections::HashMap;
+
+    /// The chain welded first: every vertex replaced by the first at its position, then each
+    /// welded edge's traversals summed.
+    fn welded_first(mesh: &Mesh) -> Vec<(Vec3A, Vec3A, f32)> {
+        let mut first: HashMap<[u32; 3], u32> = HashMap::new();
+        let rep: Vec<u32> = (0..mesh.positions.len() as u32)
+            .map(|i| *first.entry(mesh.positions[i as usize].to_array().map(f32::to_bits)).or_insert(i))
+            .collect();
+        let mut net: HashMap<(u32, u32), i32> = HashMap::new();
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| rep[i as usize]);
+            for (u, v) in [(a, b), (b, c), (c, a)] {
+                if u != v {
+                    *net.entry((u.min(v), u.max(v))).or_default() += if u < v { 1 } else { -1 };
+                }
+            }
+        }
+        let at = |i: u32| Vec3A::from(mesh.positions[i as usize]);
+        let mut edges: Vec<_> = net
+            .into_iter()
+            .filter(|&(_, n)| n != 0)
+            .map(|((u, v), n)| if n > 0 { (at(u), at(v), n as f32) } else { (at(v), at(u), -n as f32) })
+            .collect();
+        let key = |e: &(Vec3A, Vec3A, f32)| (e.0.to_array().map(f32::to_bits), e.1.to_array().map(f32::to_bits));
+        edges.sort_by_key(key);
+        edges
+    }
+
+    #[test]
+    fn the_chain_from_the_edge_counts_is_the_chain_welded_first() {
+        // A grid of quads cut into triangles, then made awkward: the top rows duplicated at
+        // the same positions (an unwelded seam), some triangles flipped, one repeated, one
+        // with two corners at one position, and a few loose triangles.
+        let mut rng = crate::mesh::sample::SplitMix64(11);
+        let n = 12u32;
+        let mut positions: Vec<Vec3> = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                positions.push(Vec3::new(i as f32, j as f32, ((i * j) % 5) as f32 * 0.1));
+            }
+        }
+        let seam = positions.len() as u32;
+        positions.extend_from_within(((n - 3) * n) as usize..);
+        let id =
+            |i: u32, j: u32| if i >= n - 3 && j.is_multiple_of(2) { seam + (i - (n - 3)) * n + j } else { i * n + j };
+        let mut triangles = Vec::new();
+        for i in 0..n - 1 {
+            for j in 0..n - 1 {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                let flip = rng.next_f64() < 0.1;
+                triangles.push(if flip { [a, c, b] } else { [a, b, c] });
+                triangles.push([a, c, d]);
+            }
+        }
+        triangles.push(triangles[7]);
+        triangles.push([(n - 3) * n + 4, seam + 4, id(3, 3)]);
+        let loose = positions.len() as u32;
+        for k in 0..9 {
+            positions.push(Vec3::new(rng.next_f64() as f32, rng.next_f64() as f32, 3.0 + rng.next_f64() as f32));
+            if k % 3 == 2 {
+                triangles.push([loose + k - 2, loose + k - 1, loose + k]);
+            }
+        }
+        let mesh = Mesh::new(positions, triangles).unwrap();
+        let want = welded_first(&mesh);
+        assert!(want.len() > 40, "the mesh has a long chain: {}", want.len());
+        assert_eq!(boundary_edges(&mesh), want);
+        assert_eq!(EdgeCounts::with_boundary(&mesh).1, want);
+        for path in ["../../assets/teapot_open.obj", "../../assets/bunny_scan_res4_open.ply"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+            let mesh = crate::io::read_mesh(&path).unwrap();
+            assert_eq!(EdgeCounts::with_boundary(&mesh).1, welded_first(&mesh), "{}", path.display());
+        }
+    }
 
     #[test]
     fn the_tree_bounds_the_edge_by_edge_sum() {
