@@ -4,7 +4,8 @@
 //! comment, a lone `\r`, a bad value) gives `None`, and the sequential reader then parses the
 //! file and names the line at fault, so the answers and the errors are the sequential reader's.
 
-use super::ply::{Element, PlyData, Property, face_list, push_face, push_vertex, vertex_fields};
+use super::ply::{Element, PlyData, Property, face_list, push_vertex, vertex_fields};
+use crate::mesh::triangulate_fan;
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -76,8 +77,10 @@ fn parse_piece(
     let (mut el, mut el_start) = (0, 0);
     let mut vals = Vec::new();
     let mut list = Vec::new();
-    let mut poly = Vec::new();
     let mut r = first;
+    // Whether the current element holds vertices, and its face list.
+    let kind_of = |e: &Element| (e.name == "vertex", if e.name == "face" { face_list(e) } else { None });
+    let mut kind = kind_of(elements[0]);
     for line in lines(piece) {
         let mut toks = Tokens { line, at: 0 };
         if toks.peek_end()? {
@@ -86,12 +89,14 @@ fn parse_piece(
         if r >= total {
             break;
         }
-        while r >= el_start + elements[el].count {
-            el_start += elements[el].count;
-            el += 1;
+        if r >= el_start + elements[el].count {
+            while r >= el_start + elements[el].count {
+                el_start += elements[el].count;
+                el += 1;
+            }
+            kind = kind_of(elements[el]);
         }
-        let e = elements[el];
-        let (is_vertex, flist) = (e.name == "vertex", if e.name == "face" { face_list(e) } else { None });
+        let (e, (is_vertex, flist)) = (elements[el], kind);
         vals.clear();
         for (pi, p) in e.props.iter().enumerate() {
             match p {
@@ -106,7 +111,7 @@ fn parse_piece(
                         let t = toks.next()??;
                         if keep {
                             // Plain integers here; anything else the sequential reader judges.
-                            list.push(integer(t)? as f64);
+                            list.push(integer(t)?);
                         } else {
                             number(t)?;
                         }
@@ -126,7 +131,11 @@ fn parse_piece(
             push_vertex(&vals, xyz, nrm, &mut out).ok()?;
         }
         if flist.is_some() {
-            push_face(&list, nv, &mut poly, &mut out).ok()?;
+            // A short or out-of-range face: the sequential reader names it.
+            if list.len() < 3 || list.iter().any(|&i| i as usize >= nv) {
+                return None;
+            }
+            triangulate_fan(&list, &mut out.triangles);
         }
         r += 1;
     }
@@ -137,7 +146,12 @@ fn parse_piece(
 }
 
 fn number(tok: &[u8]) -> Option<f64> {
-    std::str::from_utf8(tok).ok()?.parse().ok()
+    // Tokens are short; ASCII is the only case that parses, and the cheaper check.
+    if !tok.is_ascii() {
+        return None;
+    }
+    // SAFETY: ASCII bytes are valid UTF-8.
+    unsafe { std::str::from_utf8_unchecked(tok) }.parse().ok()
 }
 
 /// A token of decimal digits as a `u32` (`None` for anything else, or on overflow).
@@ -156,7 +170,8 @@ fn integer(tok: &[u8]) -> Option<u32> {
 }
 
 fn blank(line: &[u8]) -> bool {
-    line.iter().all(u8::is_ascii_whitespace)
+    // Records start with a digit or a sign: the first byte alone decides almost every line.
+    line.first().is_none_or(u8::is_ascii_whitespace) && line.iter().all(u8::is_ascii_whitespace)
 }
 
 /// The whitespace-separated tokens of one line. A `#` (a comment) or a `\r` inside the line (a
@@ -197,7 +212,14 @@ impl<'a> Tokens<'a> {
 
 /// The lines of a piece (`\n`-terminated; a final `\r` of `\r\n` dropped).
 fn lines(piece: &[u8]) -> impl Iterator<Item = &[u8]> {
-    piece.split(|&b| b == b'\n').map(|l| l.strip_suffix(b"\r").unwrap_or(l))
+    // Line ends found by memchr's vector search, not byte by byte.
+    let mut from = 0;
+    let ends = memchr::memchr_iter(b'\n', piece).chain(std::iter::once(piece.len()));
+    ends.map(move |to| {
+        let l = &piece[from..to];
+        from = to + 1;
+        l.strip_suffix(b"\r").unwrap_or(l)
+    })
 }
 
 /// `data` cut just after line ends into about as many pieces as there are threads times four
