@@ -25,6 +25,12 @@ mod view;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// mimalloc keeps freed pages for the next allocation, where the system allocator hands large
+/// blocks back to the kernel and the next one faults every page in afresh (the bakes and
+/// builds allocate and drop several large arrays in turn).
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Level sets of triangle meshes: smoothing, exact signed distance fields, collisions.
 #[derive(Parser)]
 #[command(name = "levelsets", version, about, propagate_version = true)]
