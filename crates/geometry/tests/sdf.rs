@@ -205,6 +205,31 @@ fn grid_bake_equals_single_queries_with_its_vff_on_the_surface() {
 }
 
 #[test]
+fn far_blocks_keep_every_nearest_triangle() {
+    // Far from the surface the descent keeps a child's triangles by a slope below 2 (and a
+    // root's from the tree by the same rule past four radii): on widely padded boxes, where
+    // most blocks are far, every unsigned distance must still be the single query's bits.
+    // Coarse meshes (whose lists it shortens) and a finer one; unsigned, so the signs' cost
+    // stays out of the test.
+    for (name, n, pad) in [("teapot_open.obj", 40, 6.0), ("suzanne.obj", 36, 3.0), ("bunny.off", 28, 0.25)] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Auto);
+        let spec = GridSpec::for_bounds(&m.bounds(), n, Some(pad)).unwrap();
+        let g = bake_with(&md, spec, false, &no_progress, Search::Descent);
+        for i in 0..spec.dims.x {
+            for j in 0..spec.dims.y {
+                for k in 0..spec.dims.z {
+                    let p = spec.point(i, j, k);
+                    let want = closest_point(&md.bvh, p, f32::INFINITY).unwrap().distance;
+                    let got = g.values[spec.index(i, j, k)].abs();
+                    assert_eq!(got.to_bits(), want.to_bits(), "{name} at {p}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn batched_signed_distances_equal_single_queries() {
     // Random points (a Morton curve orders them into packets), some on the mesh's own
     // vertices (distance 0), a non-finite one; closed (parity) and open (winding) meshes.
