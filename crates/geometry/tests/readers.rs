@@ -126,6 +126,17 @@ proptest! {
     }
 }
 
+/// Elements without properties take no line: a body whose only element has none is read as
+/// no records (an error for want of faces, not a panic), however the body is cut.
+#[test]
+fn ascii_ply_whose_elements_have_no_properties() {
+    for body in ["0 0\n", "", "1 2 3\n4 5 6\n"] {
+        let bytes = format!("ply\nformat ascii 1.0\nelement vertex 3\nend_header\n{body}");
+        let e = err(bytes.as_bytes(), Format::Ply);
+        assert!(!e.to_string().is_empty());
+    }
+}
+
 /// A large ASCII PLY (parsed in pieces on all threads) gives the mesh it was written from,
 /// with `\r\n` endings, blank lines, an extra per-vertex property and quads; a comment in the
 /// body (which the sequential reader parses) gives the same mesh; a bad index deep in the file

@@ -80,7 +80,7 @@ fn parse_piece(
     let mut r = first;
     // Whether the current element holds vertices, and its face list.
     let kind_of = |e: &Element| (e.name == "vertex", if e.name == "face" { face_list(e) } else { None });
-    let mut kind = kind_of(elements[0]);
+    let mut kind = elements.first().map_or((false, None), |e| kind_of(e));
     for line in lines(piece) {
         let mut toks = Tokens { line, at: 0 };
         if toks.peek_end()? {
