@@ -27,6 +27,12 @@ mod sparse;
 
 use pyo3::prelude::*;
 
+/// mimalloc for the module's own allocations, as the CLI has it: the system allocator hands
+/// large freed blocks back to the kernel and each build's arrays fault their pages in afresh.
+/// Arrays handed to numpy keep their Rust owner, so they are freed by the same allocator.
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[pymodule]
 fn _levelsets(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
