@@ -11,13 +11,15 @@
 //! nearest points, and seen from farther than ρ from the centre of a ball of radius ρ that holds
 //! both triangles, both lie in a cone of half-angle asin(ρ / D), so |u_t − u_c| ≤ 2ρ / D. The
 //! triangles kept are then those within about the block's size of t_c, not the whole patch of
-//! surface the ball of radius d(c) + 2r cuts. The eight children's centres are one packet against the parent's list
-//! ([`distances8`]); a block of 2×2×2 samples is answered among its list ([`closest8_among`]:
-//! the centre's nearest first, then every triangle whose ball comes within a lane's best), the
-//! same computed distances as a tree walk, so the least is the same bits. A root block's list
-//! comes from the tree: the triangles of every leaf whose box is within its bound. Where
-//! triangles are much smaller than the spacing, lists stay long, and a block whose list is
-//! longer than its tree walks would cost is answered by packet walks ([`closest`]) instead.
+//! surface the ball of radius d(c) + 2r cuts.
+//!
+//! The eight children's centres are one packet against the parent's list ([`distances8`]); a
+//! block of 2×2×2 samples is answered among its list ([`closest8_among`]: the centre's nearest
+//! first, then every triangle whose ball comes within a lane's best), the same computed
+//! distances as a tree walk, so the least is the same bits. A root block's list comes from the
+//! tree: the triangles of every leaf whose box is within its bound. Where triangles are much
+//! smaller than the spacing, lists stay long, and a block whose list is longer than its tree
+//! walks would cost is answered by packet walks ([`closest`]) instead.
 //!
 //! Where triangles are about the spacing or larger, a packet is compared with a few dozen
 //! triangles and no tree is walked, no box tested.

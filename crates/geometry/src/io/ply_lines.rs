@@ -170,8 +170,7 @@ fn integer(tok: &[u8]) -> Option<u32> {
 }
 
 fn blank(line: &[u8]) -> bool {
-    // Records start with a digit or a sign: the first byte alone decides almost every line.
-    line.first().is_none_or(u8::is_ascii_whitespace) && line.iter().all(u8::is_ascii_whitespace)
+    line.iter().all(u8::is_ascii_whitespace)
 }
 
 /// The whitespace-separated tokens of one line. A `#` (a comment) or a `\r` inside the line (a
