@@ -217,17 +217,10 @@ fn closest8(bvh: &MeshBvh, pk: &mut Packet, seeds: &[u32]) {
 /// A pending subtree: its lanes' squared distances when it was pushed, its reference and count.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
-struct Entry {
-    d: Lanes16,
+struct Entry<S> {
+    d: S,
     e: u32,
     count: u32,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Default for Entry {
-    fn default() -> Entry {
-        Entry { d: Lanes16([0.0; LANES]), e: 0, count: 0 }
-    }
 }
 
 /// The lanes as the walk keeps them, in registers; `tri` holds triangle indices as float bits
@@ -312,11 +305,11 @@ fn finish<S: Simd>(s: State<S>, pk: &mut Packet) {
 #[inline(always)]
 fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
     let wide = &bvh.wide;
-    let mut stack: Stack<Entry> = Stack::new();
-    stack.push(Entry { d: Lanes16([0.0; LANES]), e: wide.root, count: wide.root_count });
+    let zero = s.best.splat_like(0.0);
+    let mut stack: Stack<Entry<S>> = Stack::new();
+    stack.push(Entry { d: zero, e: wide.root, count: wide.root_count });
     while let Some(en) = stack.pop() {
-        let dv = s.best.load_like(&en.d);
-        if S::bits(S::le(dv, s.open)) == 0 {
+        if S::bits(S::le(en.d, s.open)) == 0 {
             continue;
         }
         if en.e & LEAF_BIT != 0 {
@@ -327,7 +320,11 @@ fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
             continue;
         }
         let node = &wide.nodes[en.e as usize];
-        let mut kids = [(0.0f32, Entry::default()); 4];
+        // The open children's distances and nearest lanes; then their indices by decreasing
+        // key, so the nearest is pushed last and popped first.
+        let mut ds = [zero; 4];
+        let mut keys = [0.0f32; 4];
+        let mut order = [0usize; 4];
         let mut n = 0;
         for c in 0..4 {
             if node.child[c] == u32::MAX {
@@ -338,20 +335,18 @@ fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
             if S::bits(m) == 0 {
                 continue;
             }
-            let key = S::min_where(m, dc);
-            let mut en = Entry { d: Lanes16([0.0; LANES]), e: node.child[c], count: node.count[c] };
-            dc.store(&mut en.d);
-            // Insertion by decreasing key: the nearest is pushed last, popped first.
+            ds[c] = dc;
+            keys[c] = S::min_where(m, dc);
             let mut at = n;
-            while at > 0 && kids[at - 1].0 < key {
-                kids[at] = kids[at - 1];
+            while at > 0 && keys[order[at - 1]] < keys[c] {
+                order[at] = order[at - 1];
                 at -= 1;
             }
-            kids[at] = (key, en);
+            order[at] = c;
             n += 1;
         }
-        for (_, en) in &kids[..n] {
-            stack.push(*en);
+        for &c in &order[..n] {
+            stack.push(Entry { d: ds[c], e: node.child[c], count: node.count[c] });
         }
     }
 }
@@ -363,7 +358,8 @@ fn walk<S: Simd>(bvh: &MeshBvh, s: &mut State<S>) {
 #[inline(always)]
 fn child_distances<S: Simd>(n: &Node4, c: usize, p: &[S; 3], open: S) -> S {
     let b = |x: f32| p[0].splat_like(x);
-    let lanes = |v: &[glam::Vec4; 3]| [b(v[0][c]), b(v[1][c]), b(v[2][c])];
+    // Through the arrays: `Vec4`'s own index by a runtime lane is a match.
+    let lanes = |v: &[glam::Vec4; 3]| [b(v[0].as_ref()[c]), b(v[1].as_ref()[c]), b(v[2].as_ref()[c])];
     let aabb = aabb_distance_squared(p, &lanes(&n.min), &lanes(&n.max));
     if S::bits(S::le(aabb, open)) == 0 {
         return aabb;
