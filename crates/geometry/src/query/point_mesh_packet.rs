@@ -12,7 +12,7 @@
 //! in lanes and the first region that holds selected, the same operations in the same order, so
 //! each lane's squared distance is the same bits as the scalar test's; the answer, the smallest of
 //! them over the mesh, is therefore the single search's bit for bit (only the triangle and point
-//! of an exact tie may differ).
+//! of an exact tie may differ, and a zero coordinate of the point its sign).
 
 #[cfg(target_arch = "x86_64")]
 use super::point_box::{aabb_distance_squared, obb_distance_squared};
@@ -425,7 +425,7 @@ fn lane_closest<S: Simd>(p: &[S; 3], t: &LeafTriangle) -> (S, [S; 3]) {
             r[i] = S::and_not(taken, conds[i]);
             taken = S::or(taken, conds[i]);
         }
-        let [v0, v1, e0, v2, e2, e1] = r;
+        let [_, v1, e0, v2, e2, e1] = r;
         let denom = add(add(va, vb), vc);
         // One division serves every lane: the edge parameter, or the face's 1 / denom.
         let mut num = b(1.0);
@@ -438,19 +438,18 @@ fn lane_closest<S: Simd>(p: &[S; 3], t: &LeafTriangle) -> (S, [S; 3]) {
         den = S::blend(e1, den, add(e1n, e1m));
         let tt = S::div(num, den);
         let (v, w) = (mul(vb, tt), mul(vc, tt));
-        let edges = S::or(S::or(e0, e2), e1);
+        // Every region as (base + u·su) + ac·sw: the face (a, ab, v, w), edge ab (a, ab, tt, 0),
+        // edge ac (a, ab, 0, tt), edge bc (b, cb, tt, 0) and the corners (su = sw = 0), the
+        // scalar test's own products and sums in its order; a zero term added can only turn
+        // a coordinate's −0 into +0, so the squared distance is the same bits.
+        let su = S::blend(S::or(e0, e1), S::blend(taken, v, zero), tt);
+        let sw = S::blend(e2, S::blend(taken, w, zero), tt);
+        let at_b = S::or(v1, e1);
         let mut q = [zero; 3];
         for (a, qa) in q.iter_mut().enumerate() {
-            let face = add(add(b(t.a[a]), mul(b(ab[a]), v)), mul(b(ac[a]), w));
-            let base = S::blend(e1, b(t.a[a]), b(t.b[a]));
-            let mut dir = S::blend(e2, b(ab[a]), b(ac[a]));
-            dir = S::blend(e1, dir, b(cb[a]));
-            let edge = add(base, mul(tt, dir));
-            let mut x = S::blend(edges, face, edge);
-            x = S::blend(v0, x, b(t.a[a]));
-            x = S::blend(v1, x, b(t.b[a]));
-            x = S::blend(v2, x, b(t.c[a]));
-            *qa = x;
+            let base = S::blend(v2, S::blend(at_b, b(t.a[a]), b(t.b[a])), b(t.c[a]));
+            let u = S::blend(e1, b(ab[a]), b(cb[a]));
+            *qa = add(add(base, mul(u, su)), mul(b(ac[a]), sw));
         }
         let dd = [sub(q[0], p[0]), sub(q[1], p[1]), sub(q[2], p[2])];
         let mut d2 = add(add(mul(dd[0], dd[0]), mul(dd[1], dd[1])), mul(dd[2], dd[2]));
