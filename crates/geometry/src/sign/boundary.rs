@@ -6,7 +6,7 @@
 //! evaluating w; [`BoundaryTree`] sums it hierarchically.
 
 use crate::mesh::Mesh;
-use glam::Vec3A;
+use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
 
 /// The edges whose traversals by the triangles do not cancel (boundary, non-manifold or
@@ -213,6 +213,60 @@ impl BoundaryTree {
         }
         sum * (1.0 + 1e-5)
     }
+
+    /// Bounds on |∇w| and on |∂²w/∂u²| along any unit direction u anywhere within `radius` of
+    /// `centre`, from the boundary alone (+∞ when an edge comes that close). Off the surfaces
+    /// ∇w is the Biot–Savart field of the boundary, (1/4π) ∮ dl × y / |y|³ with y from the
+    /// point to the curve; its derivative along u is (1/4π) ∮ dl × M u with
+    /// M = (I − 3 ŷŷᵀ) / |y|³, whose norm is 2 / |y|³. An edge at distance d adds
+    /// weight·|e| / (4π d²) to the first and weight·2|e| / (4π d³) to the second, each no more
+    /// than the whole line's (2 / (4π d) and 4 / (4π d²)); a subtree far from the ball adds its
+    /// total length at the distance to its box.
+    pub fn bends(&self, centre: DVec3, radius: f64) -> (f64, f64) {
+        let (mut slope, mut bend) = (0.0f64, 0.0f64);
+        let four_pi = 4.0 * std::f64::consts::PI;
+        let Some(root) = self.nodes.first() else { return (0.0, 0.0) };
+        // The distances' rounding, absolute: a few units in the last place of the largest
+        // coordinate involved.
+        let mag = root.min.abs().max(root.max.abs()).max_element() as f64;
+        let slack = 1e-13 * (centre.abs().max_element() + radius + mag);
+        let mut stack = crate::bvh::NodeStack::new();
+        stack.push(0);
+        while let Some(n) = stack.pop() {
+            let n = n as usize;
+            let node = &self.nodes[n];
+            if node.length == 0.0 {
+                continue;
+            }
+            let (lo, hi) = (node.min.as_dvec3(), node.max.as_dvec3());
+            let gap = DVec3::ZERO.max(lo - centre).max(centre - hi).length() - radius - slack;
+            // Nearer subtrees are opened only for a tighter bound: any distance to the box is one.
+            if gap > 0.0 && (hi - lo).length() <= 2.0 * gap {
+                let g = gap;
+                let l = node.length as f64 * (1.0 + 1e-5);
+                slope += l / (four_pi * g * g);
+                bend += 2.0 * l / (four_pi * g * g * g);
+            } else if n >= self.leaves - 1 {
+                let l = n - (self.leaves - 1);
+                for &(a, b, w) in &self.edges[l * LEAF..((l + 1) * LEAF).min(self.edges.len())] {
+                    let (a, b) = (a.as_dvec3(), b.as_dvec3());
+                    let ab = b - a;
+                    let t = ((centre - a).dot(ab) / ab.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                    let d = (a + ab * t - centre).length() - radius - slack;
+                    if d <= 0.0 {
+                        return (f64::INFINITY, f64::INFINITY);
+                    }
+                    let (len, w) = (ab.length(), w as f64);
+                    slope += w * (len / d).min(2.0) / (four_pi * d);
+                    bend += w * (2.0 * len / d).min(4.0) / (four_pi * d * d);
+                }
+            } else {
+                stack.push(2 * n as u32 + 2);
+                stack.push(2 * n as u32 + 1);
+            }
+        }
+        (slope * (1.0 + 1e-9), bend * (1.0 + 1e-9))
+    }
 }
 
 #[cfg(test)]
@@ -323,5 +377,82 @@ mod tests {
             assert_eq!(tree.slope(c, radius, f32::INFINITY, 0), f32::INFINITY);
         }
         assert_eq!(BoundaryTree::from_edges(Vec::new()).slope(Vec3A::ZERO, 1.0, f32::INFINITY, usize::MAX), 0.0);
+    }
+
+    #[test]
+    fn bends_bound_the_winding_numbers_derivatives_and_are_tight_by_an_edge() {
+        // An open square in z = 0 and its exact w in f64 (two triangles' solid angles); the
+        // first and second differences of w over balls off the square stay within the bounds,
+        // and beside the middle of an edge (where it looks like a whole line) the bounds are
+        // near the line's own field: 1× the gradient, 2× the largest bend.
+        let corners = [
+            DVec3::new(-1.0, -1.0, 0.0),
+            DVec3::new(1.0, -1.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(-1.0, 1.0, 0.0),
+        ];
+        let mesh = Mesh::new(corners.iter().map(|c| c.as_vec3()).collect(), vec![[0, 1, 2], [0, 2, 3]]).unwrap();
+        let tree = BoundaryTree::new(&mesh);
+        let w = |p: DVec3| {
+            let tri = |a: DVec3, b: DVec3, c: DVec3| {
+                let (a, b, c) = (a - p, b - p, c - p);
+                let (la, lb, lc) = (a.length(), b.length(), c.length());
+                let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+                2.0 * a.dot(b.cross(c)).atan2(den)
+            };
+            (tri(corners[0], corners[1], corners[2]) + tri(corners[0], corners[2], corners[3]))
+                / (4.0 * std::f64::consts::PI)
+        };
+        let grad = |p: DVec3, h: f64| {
+            DVec3::new(
+                w(p + DVec3::X * h) - w(p - DVec3::X * h),
+                w(p + DVec3::Y * h) - w(p - DVec3::Y * h),
+                w(p + DVec3::Z * h) - w(p - DVec3::Z * h),
+            ) / (2.0 * h)
+        };
+        let bend = |p: DVec3, u: DVec3, h: f64| (w(p + u * h) - 2.0 * w(p) + w(p - u * h)) / (h * h);
+        let mut rng = crate::mesh::sample::SplitMix64(11);
+        let mut r = || rng.next_f64() * 2.0 - 1.0;
+        let mut checked = 0;
+        for _ in 0..400 {
+            let centre = DVec3::new(r(), r(), r()) * 1.6;
+            let radius = r().abs() * 0.2;
+            if centre.z.abs() <= radius * 1.01 + 1e-3
+                && centre.x.abs().max(centre.y.abs()) <= 1.0 + radius * 1.01 + 1e-3
+            {
+                continue; // the ball reaches the square, where w jumps
+            }
+            let (s, b) = tree.bends(centre, radius);
+            assert!(s.is_finite() == b.is_finite());
+            if !s.is_finite() {
+                continue;
+            }
+            for _ in 0..8 {
+                let off = DVec3::new(r(), r(), r());
+                let p = centre + off.normalize_or_zero() * radius * r().abs();
+                let u = DVec3::new(r(), r(), r()).normalize();
+                let h = 1e-4 * (1.0 + radius);
+                let g = grad(p, h).length();
+                assert!(g <= s * (1.0 + 1e-4) + 1e-9, "gradient {g} over its bound {s} at {p}");
+                let k = bend(p, u, h).abs();
+                assert!(k <= b * (1.0 + 1e-3) + 1e-5, "bend {k} over its bound {b} at {p}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000, "{checked} points checked");
+        for d in [0.003, 0.01, 0.03] {
+            // Beside the middle of the edge y = −1, out of the square's plane.
+            let p = DVec3::new(0.0, -1.0 - d * 0.6, d * 0.8);
+            let (s, b) = tree.bends(p, 0.0);
+            // Around a line w is the angle over 2π, whose Hessian is largest (1 / (2π d²))
+            // halfway between the radial and the tangential directions.
+            let radial = (p - DVec3::new(0.0, -1.0, 0.0)).normalize();
+            let u = (radial + DVec3::X.cross(radial)).normalize();
+            let (g, k) = (grad(p, 1e-3 * d).length(), bend(p, u, 1e-3 * d).abs());
+            assert!(s >= g && s <= 1.3 * g, "slope bound {s} against the gradient {g} at {d}");
+            assert!(b >= k && b <= 2.6 * k, "bend bound {b} against the largest bend {k} at {d}");
+        }
+        assert_eq!(tree.bends(DVec3::new(0.0, -1.0, 0.0), 0.1).0, f64::INFINITY, "a ball holding an edge");
+        assert_eq!(BoundaryTree::default().bends(DVec3::ZERO, 1.0), (0.0, 0.0));
     }
 }

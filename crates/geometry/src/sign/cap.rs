@@ -55,6 +55,10 @@ struct Lanes {
     triangles: Vec<(Vec3A, Vec3A, f64)>,
 }
 
+/// Where the triangles' bound on the bend lets a cube's trilinear interpolation err by at most
+/// this (3/8 of its side squared times the bend), [`Cap::bends`] does not also ask the boundary.
+const BENDS_ENOUGH: f64 = 2e-3;
+
 /// A block whose bound on |w| at the point is at most this is bounded, not summed, when
 /// deciding a point ([`Cap::winding`] with a threshold).
 const SKIP_BLOCK: f64 = 1e-2;
@@ -183,7 +187,10 @@ impl Cap {
     /// the third derivatives of 1/|y| are at most 3!/|y|⁴ along any directions (the Legendre
     /// expansion bounds the directional one; a symmetric form's norm is its polynomial's), so
     /// it bends w_C by at most 6 A / (4π g⁴). Blocks far from the box are bounded whole, near
-    /// ones triangle by triangle.
+    /// ones triangle by triangle. Where that bend is not already small ([`BENDS_ENOUGH`]), each
+    /// bound is the smaller of it and the boundary's ([`BoundaryTree::bends`]: off the cap, w_C's
+    /// derivatives are its boundary's Biot–Savart field's, small over the middle of a wide cap,
+    /// where the triangles' sum of worst cases is not).
     pub fn bends(&self, lo: Vec3A, hi: Vec3A) -> Option<(f64, f64)> {
         let lanes = self.lanes.as_ref()?;
         let gap = |blo: Vec3A, bhi: Vec3A| Vec3A::ZERO.max(blo - hi).max(lo - bhi).length() as f64 * (1.0 - 1e-5);
@@ -209,7 +216,13 @@ impl Cap {
                 add(area / (4.0 * std::f64::consts::PI) * (1.0 + 1e-5), g);
             }
         }
-        Some((slope * (1.0 + 1e-5), bend * (1.0 + 1e-5)))
+        let (slope, bend) = (slope * (1.0 + 1e-5), bend * (1.0 + 1e-5));
+        if size * size / 8.0 * bend <= BENDS_ENOUGH {
+            return Some((slope, bend));
+        }
+        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+        let (s, b) = self.boundary.bends((lo + hi) * 0.5, 0.5 * (hi - lo).length() * (1.0 + 1e-12));
+        Some((slope.min(s), bend.min(b)))
     }
 
     /// w_C(p) refined until `goal` is reached (where it can be): for a small cap, with a
