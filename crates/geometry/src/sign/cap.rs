@@ -256,6 +256,16 @@ impl Cap {
         Winding { w: 0.0, err }
     }
 
+    /// Whether [`Cap::far_bound`] at `p` misses `t` by more than `margin`, without its division.
+    #[inline]
+    pub fn far_decides(&self, p: Vec3A, t: f64, margin: f64) -> bool {
+        let Some(root) = self.bvh.bvh.nodes.first() else { return t.abs() > margin };
+        let (lo, hi) = (root.aabb.min, root.aabb.max);
+        let g2 = Vec3A::ZERO.max(lo - p).max(p - hi).length_squared() as f64;
+        // |t| − margin > A / (4π g²) · (1 + 1e-5), with room for the product's rounding.
+        (t.abs() - margin) * (4.0 * std::f64::consts::PI * g2) > self.area * (1.0 + 2e-5)
+    }
+
     /// w_C(p) summed over every cap triangle in f32, sixteen lanes at a time, with the bound on
     /// its error (each term's, as [`solid_angle_fast_bounded`] gives it, plus the f32 sums');
     /// `None` for a cap too large to sum whole.

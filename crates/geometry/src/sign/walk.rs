@@ -298,9 +298,10 @@ impl Walk {
         margin: f64,
         cap_at: CapAt,
     ) -> Option<Reference> {
-        let step = (p - r.p).length();
-        // The margin covers the rounding of the step's length and of the distances.
-        let free = step * (1.0 + 1e-5) < r.d.max(d) * (1.0 - 1e-5);
+        // The margin covers the rounding of the step's length and of the distances (squared:
+        // the length itself is wanted only where the cap's far bound does not decide).
+        let (step2, reach) = ((p - r.p).length_squared(), r.d.max(d));
+        let free = step2 * ((1.0 + 1e-5) * (1.0 + 1e-5)) < reach * reach * ((1.0 - 1e-5) * (1.0 - 1e-5));
         let mut n = r.n;
         if !free {
             n += winding_jump(mesh.bvh, r.p.into(), p.into());
@@ -315,11 +316,13 @@ impl Walk {
         // Inside: w_S = n − w_C > ½, i.e. w_C < n − ½.
         let t = n as f64 - 0.5;
         // Far from the cap, its area alone bounds w_C.
-        let far = cap.far_bound(p);
-        if (far.w - t).abs() > far.err + margin {
+        if cap.far_decides(p, t, margin) {
+            // The bound's own interval is not kept: a step that the far bound no longer
+            // decides is near the cap, where the carried interval would be too wide anyway.
             self.carried += 1;
-            return Some(Reference { p, d, n, wc: far });
+            return Some(Reference { p, d, n, wc: Winding { w: 0.0, err: f64::INFINITY } });
         }
+        let step = step2.sqrt();
         let w = r.wc.w + jump as f64;
         let room = (w - t).abs() - r.wc.err - margin;
         // w_C carried over the step by slope bound s.
