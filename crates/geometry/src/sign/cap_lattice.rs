@@ -79,6 +79,9 @@ impl<'a> CapLattice<'a> {
             return None;
         }
         let mut finest = None;
+        // The last coarser cell's bounds hold over this level's cell too (it lies inside): tried
+        // first, they spare most cells their own.
+        let mut outer: Option<(f64, f64)> = None;
         for level in &self.levels {
             // Steps are powers of two.
             let bits = level.step.trailing_zeros();
@@ -87,32 +90,48 @@ impl<'a> CapLattice<'a> {
                 // A corner of this lattice is one of every finer one.
                 return Some(self.corner(level, cell));
             }
-            let Some((slope, bend)) = self.cell(level, cell) else { continue };
-            let t = off.as_dvec3() / level.step as f64;
-            let h = level.step as f64 * self.spec.spacing as f64 * (1.0 + 1e-6);
-            let interp = (t * (1.0 - t)).element_sum() / 2.0 * h * h * bend;
-            let (mut w, mut err) = (0.0f64, interp + slope * self.shift);
-            // Only the corners of the axes the sample lies between.
-            let (wx, wy, wz) = ([1.0 - t.x, t.x], [1.0 - t.y, t.y], [1.0 - t.z, t.z]);
-            let reach = off.min(UVec3::ONE);
-            for a in 0..=reach.x {
-                for b in 0..=reach.y {
-                    for c in 0..=reach.z {
-                        let weight = wx[a as usize] * wy[b as usize] * wz[c as usize];
-                        let cw = self.corner(level, cell + UVec3::new(a, b, c));
-                        w += weight * cw.w;
-                        err += weight * cw.err;
-                    }
+            if let Some(bounds) = outer {
+                let wc = self.interpolate(level, cell, off, bounds);
+                if decides(wc) {
+                    return Some(wc);
                 }
             }
-            let err = (err + 1e-12 * (w.abs() + 1.0)) * (1.0 + 1e-9);
-            let wc = Winding { w, err: if err.is_nan() { f64::INFINITY } else { err } };
+            let Some(bounds) = self.cell(level, cell) else {
+                outer = None;
+                continue;
+            };
+            outer = Some(bounds);
+            let wc = self.interpolate(level, cell, off, bounds);
             if decides(wc) {
                 return Some(wc);
             }
             finest = Some(wc);
         }
         finest
+    }
+
+    /// w_C at offset `off` in `level`'s cell `cell`, certified by `(slope, bend)` bounds that
+    /// hold over the cell.
+    fn interpolate(&self, level: &Level, cell: UVec3, off: UVec3, (slope, bend): (f64, f64)) -> Winding {
+        let t = off.as_dvec3() / level.step as f64;
+        let h = level.step as f64 * self.spec.spacing as f64 * (1.0 + 1e-6);
+        let interp = (t * (1.0 - t)).element_sum() / 2.0 * h * h * bend;
+        let (mut w, mut err) = (0.0f64, interp + slope * self.shift);
+        // Only the corners of the axes the sample lies between.
+        let (wx, wy, wz) = ([1.0 - t.x, t.x], [1.0 - t.y, t.y], [1.0 - t.z, t.z]);
+        let reach = off.min(UVec3::ONE);
+        for a in 0..=reach.x {
+            for b in 0..=reach.y {
+                for c in 0..=reach.z {
+                    let weight = wx[a as usize] * wy[b as usize] * wz[c as usize];
+                    let cw = self.corner(level, cell + UVec3::new(a, b, c));
+                    w += weight * cw.w;
+                    err += weight * cw.err;
+                }
+            }
+        }
+        let err = (err + 1e-12 * (w.abs() + 1.0)) * (1.0 + 1e-9);
+        Winding { w, err: if err.is_nan() { f64::INFINITY } else { err } }
     }
 
     /// The grid point of `level`'s corner `c` (sample `c · step`).
