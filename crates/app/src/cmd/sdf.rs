@@ -101,6 +101,12 @@ pub fn run(a: Args) -> Result<()> {
     let mesh = load_mesh(&a.mesh, a.input, a.common.quiet)?;
     let spec = crate::memory::grid_spec(&mesh.bounds(), a.samples_x, a.padding)?;
     crate::memory::check_grid(&spec, spec.bytes_needed(a.vff.is_some()), a.max_memory.as_deref())?;
+    // Before the clock: the adapter's set-up is not the grid's work, and the tree is built
+    // for the backend that runs.
+    let choice = match a.method {
+        DistanceMethod::Exact => Some(crate::backend::choose(a.backend, a.common.quiet)?),
+        DistanceMethod::NearestVertex => None,
+    };
     let t0 = Instant::now();
     let (topo, boundary) = EdgeCounts::with_boundary(&mesh);
     crate::output::warn_degenerate(&a.mesh, &topo, a.common.quiet);
@@ -119,10 +125,15 @@ pub fn run(a: Args) -> Result<()> {
             (bake_nearest_vertex(&nv, spec, with_vff, &tick), tb, "cpu".to_string(), None)
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_boundary(&mesh, a.sign, &topo, boundary);
+            let choice = choice.expect("chosen for the exact method");
+            // The CPU bake's tree for its sample count; the GPU's as always.
+            let queries = match choice {
+                crate::backend::Choice::Cpu => spec.len().unwrap_or(usize::MAX),
+                crate::backend::Choice::Gpu(_) => usize::MAX,
+            };
+            let md = MeshDistance::for_queries(&mesh, a.sign, &topo, boundary, queries);
             say_sign(&md, a.sign, a.common.quiet);
             let tb = ms_since(t0);
-            let choice = crate::backend::choose(a.backend, a.common.quiet)?;
             let (g, name) = crate::backend::run_with_fallback(
                 &choice,
                 a.backend,
@@ -218,7 +229,7 @@ fn run_points(a: &Args, path: &Path) -> Result<()> {
             "vertex-normals".to_string()
         }
         DistanceMethod::Exact => {
-            let md = MeshDistance::with_boundary(&mesh, a.sign, &topo, boundary);
+            let md = MeshDistance::for_queries(&mesh, a.sign, &topo, boundary, pts.len());
             say_sign(&md, a.sign, a.common.quiet);
             t_build = ms_since(t0);
             md.signed_distances(&pts, &mut values);

@@ -33,12 +33,30 @@ pub const MORTON_FROM: usize = 200_000;
 /// bulk work goes through packets, its memory outweighs its gain.
 pub const WIDE16_BELOW: usize = MORTON_FROM;
 
+/// Below this many closest-point searches a triangle, [`MeshBvh::for_queries`] builds the tree
+/// from Morton codes at any size: PLOC's tighter tree saves each search a few percent, which
+/// repays its longer build only over many searches (`benches/RESULTS.md`, "Which tree").
+pub const PLOC_FROM_QUERIES_PER_TRIANGLE: usize = 10;
+
 impl MeshBvh {
     /// Builds the tree (O(F log F), all threads): PLOC below [`MORTON_FROM`] triangles, Morton
     /// codes from there on. Degenerate triangles are kept: they bound a point or a segment and
     /// queries handle them.
     pub fn new(mesh: &Mesh) -> MeshBvh {
-        if mesh.triangle_count() >= MORTON_FROM { Self::morton(mesh) } else { Self::ploc(mesh) }
+        Self::for_queries(mesh, usize::MAX)
+    }
+
+    /// [`MeshBvh::new`] for about `queries` closest-point searches: the Morton-code tree also
+    /// below [`MORTON_FROM`] triangles where there are fewer than
+    /// [`PLOC_FROM_QUERIES_PER_TRIANGLE`] searches a triangle (a coarse grid over a fine mesh).
+    /// Either tree gives the same answers.
+    pub fn for_queries(mesh: &Mesh, queries: usize) -> MeshBvh {
+        let t = mesh.triangle_count();
+        if t >= MORTON_FROM || queries < t.saturating_mul(PLOC_FROM_QUERIES_PER_TRIANGLE) {
+            Self::morton(mesh)
+        } else {
+            Self::ploc(mesh)
+        }
     }
 
     /// Builds the tree with obvhs' PLOC (its `fast_build` preset, leaves of at most
@@ -148,4 +166,40 @@ fn oriented_box((first, count): (u32, u32), triangles: &[LeafTriangle]) -> Orien
     let tris = &triangles[first as usize..(first + count) as usize];
     let normal = tris.iter().map(|t| (t.b - t.a).cross(t.c - t.a)).sum::<Vec3A>();
     OrientedBox::around_triangles(tris, normal)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// The same tree: as many nodes, the triangles in the same leaf order.
+    fn same(a: &MeshBvh, b: &MeshBvh) -> bool {
+        a.bvh.nodes.len() == b.bvh.nodes.len()
+            && a.triangles.iter().zip(&b.triangles).all(|(x, y)| x.a == y.a && x.b == y.b && x.c == y.c)
+    }
+
+    #[test]
+    fn few_searches_a_triangle_get_the_morton_tree() {
+        let n = 40;
+        let positions = (0..=n)
+            .flat_map(|i| (0..=n).map(move |j| Vec3::new(i as f32, j as f32, ((i * j) as f32 * 0.01).sin())))
+            .collect();
+        let v = |i: u32, j: u32| i * (n + 1) + j;
+        let triangles = (0..n)
+            .flat_map(|i| {
+                (0..n).flat_map(move |j| {
+                    [[v(i, j), v(i + 1, j), v(i + 1, j + 1)], [v(i, j), v(i + 1, j + 1), v(i, j + 1)]]
+                })
+            })
+            .collect();
+        let mesh = Mesh::new(positions, triangles).unwrap();
+        let (ploc, morton) = (MeshBvh::ploc(&mesh), MeshBvh::morton(&mesh));
+        assert!(!same(&ploc, &morton), "the two builders' trees differ");
+        let many = mesh.triangle_count() * PLOC_FROM_QUERIES_PER_TRIANGLE;
+        assert!(same(&MeshBvh::for_queries(&mesh, 0), &morton));
+        assert!(same(&MeshBvh::for_queries(&mesh, many - 1), &morton));
+        assert!(same(&MeshBvh::for_queries(&mesh, many), &ploc));
+        assert!(same(&MeshBvh::new(&mesh), &ploc));
+    }
 }

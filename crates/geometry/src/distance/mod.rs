@@ -86,6 +86,19 @@ impl MeshDistance {
         Self::with_bvh_and(mesh, sign, topology, MeshBvh::new(mesh), Some(boundary))
     }
 
+    /// As [`MeshDistance::with_boundary`] with the tree built for about `queries` closest-point
+    /// searches ([`MeshBvh::for_queries`]): the same answers, in less time overall where the
+    /// searches are few for the mesh's size.
+    pub fn for_queries(
+        mesh: &Mesh,
+        sign: SignMethod,
+        topology: &EdgeCounts,
+        boundary: Vec<(Vec3A, Vec3A, f32)>,
+        queries: usize,
+    ) -> MeshDistance {
+        Self::with_bvh_and(mesh, sign, topology, MeshBvh::for_queries(mesh, queries), Some(boundary))
+    }
+
     /// As [`MeshDistance::with_edge_counts`] over a tree already built for `mesh` (by either of
     /// [`MeshBvh`]'s builders).
     pub fn with_bvh(mesh: &Mesh, sign: SignMethod, topology: &EdgeCounts, bvh: MeshBvh) -> MeshDistance {
