@@ -282,7 +282,10 @@ pub fn sdf_grid(
     let spec = grid_spec(m, samples_x, padding)?;
     check_memory(spec.bytes_needed(vff), max_memory, "the grid")?;
     let (grid, sign) = py.detach(|| {
-        let md = MeshDistance::new(m, sign);
+        // As the CLI builds it: the tree for the grid's sample count (which of two equally
+        // near points the VFF gives depends on the tree).
+        let (topo, boundary) = geometry::EdgeCounts::with_boundary(m);
+        let md = MeshDistance::for_queries(m, sign, &topo, boundary, spec.len().unwrap_or(usize::MAX));
         (bake(&md, spec, vff, &|_| {}), md.sign.to_string())
     });
     PySdfGrid::new(py, grid, sign)
