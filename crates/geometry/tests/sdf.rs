@@ -8,6 +8,7 @@ use geometry::grid::bake::{Search, bake, bake_with};
 use geometry::query::point_mesh::{any_within, closest_point, closest_point_brute, closest_point_from};
 use geometry::query::ray_triangle::WatertightRay;
 use geometry::sign::SignMethod;
+use geometry::sign::cap_lattice::LatticeCache;
 use geometry::sign::parity::count_crossings;
 use geometry::sign::winding::winding_number_brute;
 use geometry::{GridSpec, MeshDistance, Topology};
@@ -490,6 +491,27 @@ fn winding_signs_of_many_points_equal_the_exact_sum() {
 }
 
 #[test]
+fn winding_signs_of_point_batches_large_enough_for_the_cap_lattice_are_exact() {
+    // Batches of at least LATTICE_FROM_POINTS points offer the walk w_C from lattices over
+    // their box: every sign must still be the per-point certified winding number's.
+    use geometry::distance::LATTICE_FROM_POINTS;
+    use rayon::prelude::*;
+    let mut rng = Rng::new(23);
+    for name in ["teapot_open.obj", "suzanne.obj", "bunny_scan_res4_open.ply"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Winding);
+        let b = m.bounds().padded(0.1 * m.bounds().diagonal());
+        let pts: Vec<Vec3> = (0..LATTICE_FROM_POINTS + 4000).map(|_| rng.in_box(b.min, b.max)).collect();
+        let mut phi = vec![0.0f32; pts.len()];
+        md.signed_distances(&pts, &mut phi);
+        let wrong = (0..pts.len()).into_par_iter().filter(|&i| phi[i] != 0.0 && (phi[i] < 0.0) != md.inside(pts[i]));
+        assert_eq!(wrong.count(), 0, "{name}");
+        let inside = phi.iter().filter(|&&f| f < 0.0).count();
+        assert!(inside > pts.len() / 50, "{name}: {inside} points inside");
+    }
+}
+
+#[test]
 fn winding_bakes_keep_every_sign() {
     // The bake carries w along rows and from row to row: every sample's sign must be the
     // per-sample certified answer.
@@ -524,6 +546,8 @@ fn the_cap_lattice_interpolates_w_c_within_its_bound() {
         let cap = md.cap().expect("an open mesh has a cap");
         let spec = GridSpec::for_bounds(&m.bounds(), n, None).unwrap();
         let lattice = CapLattice::new(cap, spec);
+        // One thread's cache through every sample, as a slab's walk keeps it.
+        let mut near = LatticeCache::default();
         let (mut checked, mut served) = (0, 0);
         for i in 0..spec.dims.x {
             for j in 0..spec.dims.y {
@@ -532,7 +556,7 @@ fn the_cap_lattice_interpolates_w_c_within_its_bound() {
                     for (level, decides) in
                         [("finest", &|_| false), ("coarsest", &|_| true)] as [(&str, &dyn Fn(_) -> bool); 2]
                     {
-                        let Some(got) = lattice.at(i, j, k, decides) else { continue };
+                        let Some(got) = lattice.at(i, j, k, &mut near, decides) else { continue };
                         checked += 1;
                         assert!(
                             (got.w - want.w).abs() <= got.err + want.err,
@@ -552,6 +576,73 @@ fn the_cap_lattice_interpolates_w_c_within_its_bound() {
         let samples = spec.len().unwrap();
         assert!(served * 3 > samples, "{name}: the finest lattice serves {served} of {samples} samples");
         assert!(checked > served, "{name}");
-        assert!(lattice.at(spec.dims.x, 0, 0, &|_| true).is_none(), "{name}: a sample past the grid");
+        assert!(lattice.at(spec.dims.x, 0, 0, &mut near, &|_| true).is_none(), "{name}: a sample past the grid");
+    }
+}
+
+#[test]
+fn the_cap_lattice_over_points_interpolates_w_c_within_its_bound() {
+    // Arbitrary points take their cells' interpolation at their fractional place: the bound must
+    // hold against w_C evaluated at the point, through one cache over Morton-sorted points as the
+    // per-point queries use it, and serve most points away from the caps.
+    use geometry::mesh::morton::morton_order;
+    use geometry::sign::cap_lattice::CapLattice;
+    use geometry::sign::winding::Goal;
+    let mut rng = Rng::new(29);
+    for name in ["teapot_open.obj", "suzanne.obj", "bunny_scan_res4_open.ply"] {
+        let m = load(name);
+        let md = MeshDistance::new(&m, SignMethod::Winding);
+        let cap = md.cap().expect("an open mesh has a cap");
+        let b = m.bounds().padded(0.1 * m.bounds().diagonal());
+        let pts: Vec<Vec3> = (0..6000).map(|_| rng.in_box(b.min, b.max)).collect();
+        // The lattices of a query of 10^6 points (the fewer checked here are a sample of them).
+        let lattice = CapLattice::over_points(cap, &b, 1_000_000).expect("a finite box");
+        let mut near = LatticeCache::default();
+        let (mut checked, mut served) = (0, 0);
+        for &i in &morton_order(&pts) {
+            let p = pts[i as usize];
+            let want = cap.winding(p.into(), Goal::within(1e-6));
+            for (level, decides) in [("finest", &|_| false), ("coarsest", &|_| true)] as [(&str, &dyn Fn(_) -> bool); 2]
+            {
+                let Some(got) = lattice.at_point(p.into(), &mut near, decides) else { continue };
+                checked += 1;
+                assert!(
+                    (got.w - want.w).abs() <= got.err + want.err,
+                    "{name} {p} {level}: {} ± {} against {} ± {}",
+                    got.w,
+                    got.err,
+                    want.w,
+                    want.err
+                );
+                if level == "finest" && got.err < 0.02 {
+                    served += 1;
+                }
+            }
+        }
+        assert!(served * 3 > pts.len(), "{name}: the finest lattice serves {served} of {} points", pts.len());
+        assert!(checked > served, "{name}");
+        let outside = b.max + Vec3::splat(0.01 * b.diagonal());
+        assert!(lattice.at_point(outside.into(), &mut near, &|_| true).is_none(), "{name}: a point past the box");
+        // A cache handed to another lattice starts afresh: points in the same cells of a lattice
+        // over a shifted box (where w_C differs) get that lattice's values.
+        let shift = 0.3 * b.size();
+        let moved = geometry::mesh::Bounds { min: b.min + shift, max: b.max + shift };
+        let other = CapLattice::over_points(cap, &moved, 1_000_000).expect("a finite box");
+        for p in pts.iter().take(200) {
+            let mut near = LatticeCache::default();
+            let q = *p + shift;
+            if lattice.at_point((*p).into(), &mut near, &|_| false).is_none() {
+                continue;
+            }
+            let Some(got) = other.at_point(q.into(), &mut near, &|_| false) else { continue };
+            let want = cap.winding(q.into(), Goal::within(1e-6));
+            assert!(
+                (got.w - want.w).abs() <= got.err + want.err,
+                "{name} {q}: {} ± {} against {}",
+                got.w,
+                got.err,
+                want.w
+            );
+        }
     }
 }

@@ -3,22 +3,30 @@
 //! answered a packet at a time ([`crate::query::point_mesh_packet`]) where the CPU has AVX2 or
 //! AVX-512F, each packet starting from its predecessor's triangles. Signs: with parity a point
 //! near an already signed one (nearer than either's distance to the surface) copies its sign;
-//! winding numbers are carried from point to point ([`Walk`]). The distances are
+//! winding numbers are carried from point to point ([`Walk`]), a large batch's walk offered the
+//! cap's w_C from lattices over the points' box ([`CapLattice::over_points`]). The distances are
 //! [`MeshDistance::signed`]'s bit for bit, and so are the signs wherever w is not ½ within
 //! rounding (both are certified).
 
 use crate::distance::MeshDistance;
+use crate::mesh::Bounds;
 use crate::mesh::morton::morton_order;
 use crate::query::point_mesh::{ClosestHit, closest_leaf, closest_point_from};
 use crate::query::point_mesh_packet::{LANES, Packet, closest, width};
 use crate::query::point_triangle::closest_on_triangle;
 use crate::sign::SignMethod;
+use crate::sign::cap_lattice::{CapLattice, LatticeCache};
 use crate::sign::walk::Walk;
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 /// Packets per parallel task (each task keeps its own seeds and its own walk).
 const PACKETS_PER_TASK: usize = 256;
+
+/// Queries of at least this many points on an open mesh with winding-number signs offer their
+/// walk w_C on lattices over the points' box ([`CapLattice::over_points`]); fewer would not
+/// share a lattice corner enough.
+pub const LATTICE_FROM_POINTS: usize = 1 << 16;
 
 /// The longest step, over the box diagonal, that a winding number is carried (longer ones
 /// evaluate it afresh: a long segment costs more to check for crossings than it saves).
@@ -130,6 +138,16 @@ impl MeshDistance {
         let task = lanes * PACKETS_PER_TASK;
         let Some(&first) = order.first() else { return };
         let mut sorted = vec![out[first as usize]; order.len()];
+        let lattice = match (signed && self.sign != SignMethod::Parity, self.walk_mesh().and_then(|w| w.cap)) {
+            (true, Some(cap)) if order.len() >= LATTICE_FROM_POINTS => {
+                let bounds = order
+                    .par_iter()
+                    .fold(|| Bounds::EMPTY, |b, &i| b.grow(points[i as usize]))
+                    .reduce(|| Bounds::EMPTY, |a, b| a.grow(b.min).grow(b.max));
+                CapLattice::over_points(cap, &bounds, order.len())
+            }
+            _ => None,
+        };
         sorted.par_chunks_mut(task).zip(order.par_chunks(task)).for_each(|(vals, ids)| {
             if lanes == 1 {
                 for (v, &i) in vals.iter_mut().zip(ids) {
@@ -138,6 +156,7 @@ impl MeshDistance {
                 return;
             }
             let mut signs = Signs::new(self);
+            let mut near = LatticeCache::default();
             let mut seeds = [0u32; LANES];
             for (k, (vals, ids)) in vals.chunks_mut(lanes).zip(ids.chunks(lanes)).enumerate() {
                 // A short last packet repeats its last point.
@@ -150,7 +169,7 @@ impl MeshDistance {
                 for (l, v) in vals.iter_mut().enumerate() {
                     let q = Vec3A::new(pk.q[0].0[l], pk.q[1].0[l], pk.q[2].0[l]);
                     let f = Found { p: pts[l], d: pk.d2.0[l].sqrt(), q, leaf: pk.tri[l] };
-                    let inside = signed && signs.inside(self, f.p, f.d);
+                    let inside = signed && signs.inside_with(self, f.p, f.d, lattice.as_ref().map(|l| (l, &mut near)));
                     *v = answer(f, inside);
                 }
             }
@@ -213,6 +232,18 @@ impl Signs {
     /// Whether `p` is inside `md` (the mesh these signs were made for), `d` (> 0) its distance
     /// to the surface or a lower bound on it; a point on the surface (`d == 0`) is outside.
     pub(crate) fn inside(&mut self, md: &MeshDistance, p: Vec3A, d: f32) -> bool {
+        self.inside_with(md, p, d, None)
+    }
+
+    /// [`Signs::inside`], the winding walk offered w_C from `lattice` (over these points' box,
+    /// with this thread's cache of its cells).
+    pub(crate) fn inside_with(
+        &mut self,
+        md: &MeshDistance,
+        p: Vec3A,
+        d: f32,
+        lattice: Option<(&CapLattice, &mut LatticeCache)>,
+    ) -> bool {
         if d == 0.0 {
             return false;
         }
@@ -221,7 +252,10 @@ impl Signs {
         let copied = if self.copy { self.known[..self.len].iter().find(near).map(|k| k.2) } else { None };
         let inside = match (copied, md.occupancy().and_then(|o| o.classify(p)), &mut self.walk, md.walk_mesh()) {
             (Some(inside), ..) | (_, Some(inside), ..) => inside,
-            (_, _, Some(walk), Some(wm)) => walk.inside(wm, p, d),
+            (_, _, Some(walk), Some(wm)) => match lattice {
+                Some((l, near)) => walk.inside_given(wm, p, d, &mut |decides| l.at_point(p, near, decides)),
+                None => walk.inside(wm, p, d),
+            },
             _ => md.inside(p),
         };
         if self.copy {

@@ -6,6 +6,8 @@ pub mod record;
 mod refit;
 pub mod samples;
 
+pub use many::LATTICE_FROM_POINTS;
+
 use crate::bvh::MeshBvh;
 use crate::mesh::topology::{EdgeCounts, Topology};
 use crate::mesh::{Bounds, Mesh};

@@ -27,7 +27,7 @@ use crate::distance::MeshDistance;
 use crate::grid::{GridSpec, SdfGrid, descent};
 use crate::query::point_mesh::closest_point_from;
 use crate::sign::SignMethod;
-use crate::sign::cap_lattice::CapLattice;
+use crate::sign::cap_lattice::{CapLattice, LatticeCache};
 use crate::sign::parity::inside_by_parity;
 use crate::sign::walk::Walk;
 use glam::Vec3;
@@ -117,7 +117,7 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
                  mut dirs: Option<&mut [Vec3]>,
                  walk: &mut Walk,
                  backward: bool,
-                 lattice: Option<&CapLattice>| {
+                 mut lattice: Option<(&CapLattice, &mut LatticeCache)>| {
         let mut prev: Option<(f32, bool)> = None;
         let n = vals.len();
         for s in 0..n {
@@ -129,8 +129,10 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
                 match (md.sign, prev, walk_mesh) {
                     (SignMethod::Parity, Some((pd, pin)), _) if pd.max(d) > h + slack => pin,
                     (SignMethod::Parity, _, _) => md.bounds.contains(p) && inside_by_parity(&md.bvh, p),
-                    (_, _, Some(wm)) => match lattice {
-                        Some(l) => walk.inside_given(wm, p.into(), d, &mut |decides| l.at(i, j, k as u32, decides)),
+                    (_, _, Some(wm)) => match &mut lattice {
+                        Some((l, near)) => {
+                            walk.inside_given(wm, p.into(), d, &mut |decides| l.at(i, j, k as u32, near, decides))
+                        }
                         None => walk.inside(wm, p.into(), d),
                     },
                     _ => md.inside(p),
@@ -171,13 +173,15 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
             // Rows in a snake (up the first plane, down the next, ...), each from the end the
             // last one finished at, so consecutive samples are always neighbours.
             let mut walk = new_walk();
+            let mut near = LatticeCache::default();
             let mut at_end = false;
             for s in 0..rows {
                 let (plane, q) = (s / ny, s % ny);
                 let r = plane * ny + if plane % 2 == 0 { q } else { ny - 1 - q };
                 let v = &mut vals[r * nz..(r + 1) * nz];
                 let d = dirs.as_deref_mut().map(|d| &mut d[r * nz..(r + 1) * nz]);
-                signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d, &mut walk, at_end, lattice.as_ref());
+                let l = lattice.as_ref().map(|l| (l, &mut near));
+                signs(i0 + (r / ny) as u32, (r % ny) as u32, v, d, &mut walk, at_end, l);
                 at_end = !at_end;
             }
             progress(done.fetch_add(rows, Ordering::Relaxed) + rows);
@@ -198,7 +202,8 @@ pub fn bake_with(md: &MeshDistance, spec: GridSpec, with_vff: bool, progress: Pr
                 dv[k] = hit.point - p;
             }
         }
-        signs(i, j, vals, dirs, &mut new_walk(), false, lattice.as_ref());
+        let mut near = LatticeCache::default();
+        signs(i, j, vals, dirs, &mut new_walk(), false, lattice.as_ref().map(|l| (l, &mut near)));
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
     };
     for_each_row(spec, with_vff, row)

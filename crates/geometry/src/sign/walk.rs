@@ -9,8 +9,8 @@
 //! the step times the bound on its gradient from the boundary edges ([`Cap::slope`]). Then
 //! w_S(p′) = n(p′) − w_C(p′), and p′ is decided where w_C's interval misses n(p′) − ½; where it
 //! does not, w_C alone is evaluated (the cap is small, and away from the holes its few subtrees
-//! decide at once; a grid bake first offers w_C interpolated from a coarser lattice,
-//! [`super::cap_lattice`]), and only where that cannot decide either is w_S evaluated (with its
+//! decide at once; a grid bake, and a large batch of points, first offers w_C interpolated
+//! from a coarser lattice, [`super::cap_lattice`]), and only where that cannot decide either is w_S evaluated (with its
 //! certified bound). With no reference within a step, n is carried from outside the mesh's
 //! box, where it is 0, along one axis-parallel segment (its crossings cost far less than a
 //! certified w_S near the surface, which opens much of the tree). A fresh evaluation of w_S is
@@ -129,7 +129,8 @@ impl Walk {
     }
 
     /// [`Walk::inside`] where `cap_at(decides)` may give a certified interval for w_C(p) from
-    /// elsewhere (the bake's [`super::cap_lattice::CapLattice`]), one that `decides` p if it can:
+    /// elsewhere (a [`super::cap_lattice::CapLattice`] over the grid or the points), one that
+    /// `decides` p if it can:
     /// asked only where carrying w_C over the step cannot decide p, before w_C is evaluated at p.
     pub fn inside_given(&mut self, mesh: WalkMesh, p: Vec3A, d: f32, cap_at: CapAt) -> bool {
         if d == 0.0 {
