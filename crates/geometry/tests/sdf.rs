@@ -492,14 +492,16 @@ fn winding_signs_of_many_points_equal_the_exact_sum() {
 
 #[test]
 fn winding_signs_of_point_batches_large_enough_for_the_cap_lattice_are_exact() {
-    // Batches of at least LATTICE_FROM_POINTS points offer the walk w_C from lattices over
-    // their box: every sign must still be the per-point certified winding number's.
-    use geometry::distance::LATTICE_FROM_POINTS;
+    // Batches of at least LATTICE_FROM_POINTS points on a mesh with a large cap offer the walk
+    // w_C from lattices over their box: every sign must still be the per-point certified
+    // winding number's.
+    use geometry::distance::{LATTICE_FROM_CAP_TRIANGLES, LATTICE_FROM_POINTS};
     use rayon::prelude::*;
     let mut rng = Rng::new(23);
-    for name in ["teapot_open.obj", "suzanne.obj", "bunny_scan_res4_open.ply"] {
+    for name in ["teapot_open.obj"] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);
+        assert!(md.cap().is_some_and(|c| c.triangle_count() >= LATTICE_FROM_CAP_TRIANGLES), "{name}: a large cap");
         let b = m.bounds().padded(0.1 * m.bounds().diagonal());
         let pts: Vec<Vec3> = (0..LATTICE_FROM_POINTS + 4000).map(|_| rng.in_box(b.min, b.max)).collect();
         let mut phi = vec![0.0f32; pts.len()];

@@ -28,6 +28,10 @@ const PACKETS_PER_TASK: usize = 256;
 /// share a lattice corner enough.
 pub const LATTICE_FROM_POINTS: usize = 1 << 16;
 
+/// ... and only when the cap has at least this many triangles: a small cap's w_C costs less to
+/// evaluate where it is needed than the lattice's corners and cell bounds cost to fill.
+pub const LATTICE_FROM_CAP_TRIANGLES: usize = 128;
+
 /// The longest step, over the box diagonal, that a winding number is carried (longer ones
 /// evaluate it afresh: a long segment costs more to check for crossings than it saves).
 const MAX_STEP: f32 = 0.05;
@@ -139,7 +143,9 @@ impl MeshDistance {
         let Some(&first) = order.first() else { return };
         let mut sorted = vec![out[first as usize]; order.len()];
         let lattice = match (signed && self.sign != SignMethod::Parity, self.walk_mesh().and_then(|w| w.cap)) {
-            (true, Some(cap)) if order.len() >= LATTICE_FROM_POINTS => {
+            (true, Some(cap))
+                if order.len() >= LATTICE_FROM_POINTS && cap.triangle_count() >= LATTICE_FROM_CAP_TRIANGLES =>
+            {
                 let bounds = order
                     .par_iter()
                     .fold(|| Bounds::EMPTY, |b, &i| b.grow(points[i as usize]))

@@ -6,7 +6,7 @@ pub mod record;
 mod refit;
 pub mod samples;
 
-pub use many::LATTICE_FROM_POINTS;
+pub use many::{LATTICE_FROM_CAP_TRIANGLES, LATTICE_FROM_POINTS};
 
 use crate::bvh::MeshBvh;
 use crate::mesh::topology::{EdgeCounts, Topology};
