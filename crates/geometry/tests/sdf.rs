@@ -498,16 +498,27 @@ fn winding_signs_of_point_batches_large_enough_for_the_cap_lattice_are_exact() {
     use geometry::distance::{LATTICE_FROM_CAP_TRIANGLES, LATTICE_FROM_POINTS};
     use rayon::prelude::*;
     let mut rng = Rng::new(23);
-    for name in ["teapot_open.obj"] {
-        let m = load(name);
-        let md = MeshDistance::new(&m, SignMethod::Winding);
-        assert!(md.cap().is_some_and(|c| c.triangle_count() >= LATTICE_FROM_CAP_TRIANGLES), "{name}: a large cap");
-        let b = m.bounds().padded(0.1 * m.bounds().diagonal());
-        let pts: Vec<Vec3> = (0..LATTICE_FROM_POINTS + 4000).map(|_| rng.in_box(b.min, b.max)).collect();
+    let name = "teapot_open.obj";
+    let m = load(name);
+    let md = MeshDistance::new(&m, SignMethod::Winding);
+    assert!(md.cap().is_some_and(|c| c.triangle_count() >= LATTICE_FROM_CAP_TRIANGLES), "{name}: a large cap");
+    let b = m.bounds().padded(0.1 * m.bounds().diagonal());
+    // Uniform points, then a quarter of them a hair off the surface.
+    for near_surface in [false, true] {
+        let pts: Vec<Vec3> = (0..LATTICE_FROM_POINTS + 4000)
+            .map(|i| {
+                if near_surface && i % 4 == 0 {
+                    let v = m.positions[(rng.next_u64() % m.vertex_count() as u64) as usize];
+                    v + (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 2e-3 * b.diagonal()
+                } else {
+                    rng.in_box(b.min, b.max)
+                }
+            })
+            .collect();
         let mut phi = vec![0.0f32; pts.len()];
         md.signed_distances(&pts, &mut phi);
         let wrong = (0..pts.len()).into_par_iter().filter(|&i| phi[i] != 0.0 && (phi[i] < 0.0) != md.inside(pts[i]));
-        assert_eq!(wrong.count(), 0, "{name}");
+        assert_eq!(wrong.count(), 0, "{name}, near the surface: {near_surface}");
         let inside = phi.iter().filter(|&&f| f < 0.0).count();
         assert!(inside > pts.len() / 50, "{name}: {inside} points inside");
     }
