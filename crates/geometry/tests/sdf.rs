@@ -553,7 +553,9 @@ fn the_cap_lattice_interpolates_w_c_within_its_bound() {
     // that serves, and the bound must be tight enough to serve most samples away from the caps.
     use geometry::sign::cap_lattice::CapLattice;
     use geometry::sign::winding::Goal;
-    for (name, n) in [("teapot_open.obj", 40), ("suzanne.obj", 36)] {
+    // (mesh, samples along x, the fraction of samples the finest lattice must serve: the
+    // teapot's large holes reach much of its box)
+    for (name, n, part) in [("teapot_open.obj", 64, 4), ("suzanne.obj", 36, 3)] {
         let m = load(name);
         let md = MeshDistance::new(&m, SignMethod::Winding);
         let cap = md.cap().expect("an open mesh has a cap");
@@ -587,7 +589,7 @@ fn the_cap_lattice_interpolates_w_c_within_its_bound() {
             }
         }
         let samples = spec.len().unwrap();
-        assert!(served * 3 > samples, "{name}: the finest lattice serves {served} of {samples} samples");
+        assert!(served * part > samples, "{name}: the finest lattice serves {served} of {samples} samples");
         assert!(checked > served, "{name}");
         assert!(lattice.at(spec.dims.x, 0, 0, &mut near, &|_| true).is_none(), "{name}: a sample past the grid");
     }

@@ -2,7 +2,7 @@
 //! within a large hole's reach w_C stays near n − ½ over much of the grid (in an open teapot w
 //! is only a little over ½ anywhere inside), where carrying it from sample to sample by its
 //! slope soon stops deciding and it would be evaluated at every other sample. Here it is
-//! evaluated at the corners of lattices of every 8th, 4th and 2nd sample, and a sample between
+//! evaluated at the corners of lattices of every 8th and 4th sample, and a sample between
 //! corners takes their trilinear interpolation, certified: off the cap w_C is smooth, and linear
 //! interpolation at fraction t of a cell of side H errs by at most t(1 − t)/2 · H² times the
 //! largest second derivative along that axis ([`Cap::bends`] bounds it over the cell), which
@@ -31,9 +31,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 const CORNER_ERR: f64 = 1e-3;
 
 /// The lattices' steps in samples, coarsest first.
-const STEPS: [u32; 3] = [8, 4, 2];
+const STEPS: [u32; 2] = [8, 4];
 
-/// The most samples along an axis of a points' virtual grid (its finest lattice has half as
+/// The most samples along an axis of a points' virtual grid (its finest lattice has a quarter as
 /// many corners): finer lattices than that would cost more memory than their corners save.
 const MAX_POINT_SAMPLES: f32 = 128.0;
 
