@@ -10,6 +10,7 @@ use geometry::query::ray_triangle::WatertightRay;
 use geometry::sign::SignMethod;
 use geometry::sign::cap_lattice::LatticeCache;
 use geometry::sign::parity::count_crossings;
+use geometry::sign::winding::Winding;
 use geometry::sign::winding::winding_number_brute;
 use geometry::{GridSpec, MeshDistance, Topology};
 use glam::Vec3;
@@ -546,6 +547,33 @@ fn winding_bakes_keep_every_sign() {
     }
 }
 
+/// Checks a cap lattice's w_C at one place, from `at(decides)`, against `want` evaluated there,
+/// on the finest lattice (nothing decides) and on the coarsest (anything does): counts the
+/// values checked, and those the finest lattice serves (a bound under 0.02).
+fn check_lattice(
+    what: &str,
+    want: Winding,
+    mut at: impl FnMut(&dyn Fn(Winding) -> bool) -> Option<Winding>,
+    checked: &mut usize,
+    served: &mut usize,
+) {
+    for (level, decides) in [("finest", &|_| false), ("coarsest", &|_| true)] as [(&str, &dyn Fn(_) -> bool); 2] {
+        let Some(got) = at(decides) else { continue };
+        *checked += 1;
+        assert!(
+            (got.w - want.w).abs() <= got.err + want.err,
+            "{what} {level}: {} ± {} against {} ± {}",
+            got.w,
+            got.err,
+            want.w,
+            want.err
+        );
+        if level == "finest" && got.err < 0.02 {
+            *served += 1;
+        }
+    }
+}
+
 #[test]
 fn the_cap_lattice_interpolates_w_c_within_its_bound() {
     // Between its corners the lattice's w_C is interpolated with a certified bound: it must hold
@@ -568,23 +596,8 @@ fn the_cap_lattice_interpolates_w_c_within_its_bound() {
             for j in 0..spec.dims.y {
                 for k in 0..spec.dims.z {
                     let want = cap.winding(spec.point(i, j, k).into(), Goal::within(1e-6));
-                    for (level, decides) in
-                        [("finest", &|_| false), ("coarsest", &|_| true)] as [(&str, &dyn Fn(_) -> bool); 2]
-                    {
-                        let Some(got) = lattice.at(i, j, k, &mut near, decides) else { continue };
-                        checked += 1;
-                        assert!(
-                            (got.w - want.w).abs() <= got.err + want.err,
-                            "{name} ({i}, {j}, {k}) {level}: {} ± {} against {} ± {}",
-                            got.w,
-                            got.err,
-                            want.w,
-                            want.err
-                        );
-                        if level == "finest" && got.err < 0.02 {
-                            served += 1;
-                        }
-                    }
+                    let at = |decides: &dyn Fn(Winding) -> bool| lattice.at(i, j, k, &mut near, decides);
+                    check_lattice(&format!("{name} ({i}, {j}, {k})"), want, at, &mut checked, &mut served);
                 }
             }
         }
@@ -617,22 +630,8 @@ fn the_cap_lattice_over_points_interpolates_w_c_within_its_bound() {
         for &i in &morton_order(&pts) {
             let p = pts[i as usize];
             let want = cap.winding(p.into(), Goal::within(1e-6));
-            for (level, decides) in [("finest", &|_| false), ("coarsest", &|_| true)] as [(&str, &dyn Fn(_) -> bool); 2]
-            {
-                let Some(got) = lattice.at_point(p.into(), &mut near, decides) else { continue };
-                checked += 1;
-                assert!(
-                    (got.w - want.w).abs() <= got.err + want.err,
-                    "{name} {p} {level}: {} ± {} against {} ± {}",
-                    got.w,
-                    got.err,
-                    want.w,
-                    want.err
-                );
-                if level == "finest" && got.err < 0.02 {
-                    served += 1;
-                }
-            }
+            let at = |decides: &dyn Fn(Winding) -> bool| lattice.at_point(p.into(), &mut near, decides);
+            check_lattice(&format!("{name} {p}"), want, at, &mut checked, &mut served);
         }
         assert!(served * 3 > pts.len(), "{name}: the finest lattice serves {served} of {} points", pts.len());
         assert!(checked > served, "{name}");
