@@ -28,8 +28,9 @@ const PACKETS_PER_TASK: usize = 256;
 /// share a lattice corner enough.
 pub const LATTICE_FROM_POINTS: usize = 1 << 16;
 
-/// ... and only when the cap has at least this many triangles: a small cap's w_C costs less to
-/// evaluate where it is needed than the lattice's corners and cell bounds cost to fill.
+/// The fewest triangles of a cap whose point batches get lattices (with
+/// [`LATTICE_FROM_POINTS`]): a small cap's w_C costs less to evaluate where it is needed than
+/// the lattice's corners and cell bounds cost to fill.
 pub const LATTICE_FROM_CAP_TRIANGLES: usize = 128;
 
 /// The longest step, over the box diagonal, that a winding number is carried (longer ones
