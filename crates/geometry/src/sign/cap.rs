@@ -6,10 +6,12 @@
 //!
 //! The mesh's boundary ([`boundary_edges`]) is a cycle of directed edges with integer weights,
 //! so it splits into closed walks (each edge taken weight times, followed from vertex to vertex
-//! until the walk returns). Each walk is triangulated by clipping ears, the one with the
-//! shortest new diagonal first: a crack or seam zips shut with thin triangles along it, a round
-//! hole fills from the rim inward, so the cap stays close to the boundary and small, and w_C is
-//! near 0 away from it. Each triangle (v_{i+1}, v_i, v_{i−1}) runs the cap's boundary against
+//! until the walk returns). Walks that are nearly opposite and meet (a lid's rim in its opening,
+//! the two sides of a seam sampled differently) are first joined into one by a bridge that
+//! cancels itself ([`join_walks`]), so the gap between them is filled rather than each rim with a
+//! wide disc. Each walk is triangulated by clipping ears, the one with the shortest new diagonal
+//! first: a crack or seam zips shut with thin triangles along it, a round hole fills from the rim
+//! inward, so the cap stays close to the boundary and small, and w_C is near 0 away from it. Each triangle (v_{i+1}, v_i, v_{i−1}) runs the cap's boundary against
 //! the walk (the edge u → v appears as v → u); the cap's corners are the mesh's exact boundary
 //! vertices, so crossings through any edge are counted once, by the tie rules.
 
@@ -31,6 +33,18 @@ pub struct Cap {
     lanes: Option<Lanes>,
     /// The cap's unsigned area (rounded up).
     area: f64,
+    /// Each closed walk's triangles' box and unsigned area (rounded up), for the far bound
+    /// (empty for one walk or more than [`MOST_GROUPS`]).
+    groups: Vec<(Vec3A, Vec3A, f64)>,
+}
+
+/// The most walks whose boxes [`Cap::far_decides`] bounds one by one.
+const MOST_GROUPS: usize = 16;
+
+/// The unsigned area of the triangle with corners `t`, in f64.
+fn triangle_area(t: [Vec3; 3]) -> f64 {
+    let [a, b, c] = t.map(Vec3::as_dvec3);
+    0.5 * (b - a).cross(c - a).length()
 }
 
 /// Caps of at most this many triangles are summed whole, sixteen at a time, rather than through
@@ -92,7 +106,7 @@ impl Cap {
         }
         let mut starts: Vec<u32> = out.keys().copied().collect();
         starts.sort_unstable();
-        let mut triangles: Vec<[u32; 3]> = Vec::new();
+        let mut walks: Vec<Vec<u32>> = Vec::new();
         for start in starts {
             while let Some(next) = out.get_mut(&start).and_then(|v| v.pop()) {
                 // Every vertex has as many edges in as out: the walk comes back to `start`.
@@ -102,8 +116,26 @@ impl Cap {
                     walk.push(at);
                     at = out.get_mut(&at).and_then(|v| v.pop()).expect("the boundary is a cycle");
                 }
-                ear_cap(&walk, &positions, &mut triangles);
+                walks.push(walk);
             }
+        }
+        join_walks(&mut walks, &positions);
+        let mut triangles: Vec<[u32; 3]> = Vec::new();
+        let mut groups = Vec::new();
+        for walk in &walks {
+            let from = triangles.len();
+            ear_cap(walk, &positions, &mut triangles);
+            let corners = || triangles[from..].iter().flatten().map(|&i| Vec3A::from(positions[i as usize]));
+            let lo = corners().fold(Vec3A::splat(f32::INFINITY), Vec3A::min);
+            let hi = corners().fold(Vec3A::splat(f32::NEG_INFINITY), Vec3A::max);
+            let area: f64 = triangles[from..].iter().map(|t| triangle_area(t.map(|i| positions[i as usize]))).sum();
+            // A walk capped by triangles of no area (a seam zipped shut) adds nothing to w_C.
+            if area > 0.0 {
+                groups.push((lo, hi, area * (1.0 + 1e-5)));
+            }
+        }
+        if groups.len() > MOST_GROUPS {
+            groups.clear();
         }
         let mesh = Mesh::new(positions, triangles).ok()?;
         let bvh = MeshBvh::new(&mesh);
@@ -140,7 +172,7 @@ impl Cap {
         });
         let area = bvh.triangles.iter().map(|t| 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64).sum::<f64>()
             * (1.0 + 1e-5);
-        Some(Cap { bvh, tree, boundary, lanes, area })
+        Some(Cap { bvh, tree, boundary, lanes, area, groups })
     }
 
     /// The cap's area.
@@ -256,14 +288,33 @@ impl Cap {
         Winding { w: 0.0, err }
     }
 
-    /// Whether [`Cap::far_bound`] at `p` misses `t` by more than `margin`, without its division.
+    /// Whether w_C(p) is certainly within |t| − `margin` of 0: [`Cap::far_bound`] without its
+    /// division, and inside the cap's box the sum of each walk's A_i / (4π g_i²), g_i the
+    /// distance to that walk's triangles' box (caps of several walks, at most [`MOST_GROUPS`]
+    /// with area: holes apart in one mesh leave most of its box far from every one).
     #[inline]
     pub fn far_decides(&self, p: Vec3A, t: f64, margin: f64) -> bool {
         let Some(root) = self.bvh.bvh.nodes.first() else { return t.abs() > margin };
         let (lo, hi) = (root.aabb.min, root.aabb.max);
         let g2 = Vec3A::ZERO.max(lo - p).max(p - hi).length_squared() as f64;
         // |t| − margin > A / (4π g²) · (1 + 1e-5), with room for the product's rounding.
-        (t.abs() - margin) * (4.0 * std::f64::consts::PI * g2) > self.area * (1.0 + 2e-5)
+        let room = (t.abs() - margin) * 4.0 * std::f64::consts::PI;
+        if room * g2 > self.area * (1.0 + 2e-5) {
+            return true;
+        }
+        // Inside the cap's box: the walks' boxes one by one, each |w| ≤ A_i / (4π g_i²).
+        if self.groups.is_empty() || room <= 0.0 {
+            return false;
+        }
+        let mut sum = 0.0;
+        for &(lo, hi, area) in &self.groups {
+            let g2 = Vec3A::ZERO.max(lo - p).max(p - hi).length_squared() as f64 * (1.0 - 1e-5);
+            if g2 <= 0.0 {
+                return false;
+            }
+            sum += area / g2;
+        }
+        room > sum * (1.0 + 2e-5)
     }
 
     /// w_C(p) summed over every cap triangle in f32, sixteen lanes at a time, with the bound on
@@ -354,6 +405,82 @@ fn sum_lanes(lanes: &Lanes, p: Vec3A, skip: f64) -> Winding {
     let round: f32 = size.iter().map(|s| s * terms * f32::EPSILON).sum();
     let e: f64 = err.iter().map(|&e| e as f64).sum::<f64>() + round as f64 + bounded;
     Winding { w, err: if e.is_nan() { f64::INFINITY } else { e * (1.0 + 1e-6) } }
+}
+
+/// The most vertex pairs [`join_walks`] compares to bridge two walks.
+const BRIDGE_PAIRS: usize = 1 << 22;
+
+/// Joins walks whose caps are smaller as one: two loops nearly opposite, like the rims on either
+/// side of a gap (a lid in its opening, a patch sewn to another along a seam whose vertices do
+/// not match), capped each by itself, are two wide discs of opposite winding, whose w_C cancel
+/// almost everywhere but are near ±½ over each disc; bridged at their nearest vertices (the
+/// bridge u → v → u cancels, so the boundary is unchanged), the shortest-diagonal ears fill the
+/// gap between them instead. A pair is tried when the sum of their vector areas is less than
+/// half their sizes' sum and their boxes meet, and kept when the ears' area is smaller joined.
+fn join_walks(walks: &mut Vec<Vec<u32>>, positions: &[Vec3]) {
+    let at = |i: u32| positions[i as usize].as_dvec3();
+    // A walk's vector area, box and ear-clipped cap's area.
+    let info = |w: &[u32]| {
+        let o = at(w[0]);
+        let area = (1..w.len()).map(|k| (at(w[k]) - o).cross(at(w[(k + 1) % w.len()]) - o)).sum::<glam::DVec3>();
+        let (lo, hi) = w.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &i| {
+            (lo.min(positions[i as usize]), hi.max(positions[i as usize]))
+        });
+        let mut t = Vec::new();
+        ear_cap(w, positions, &mut t);
+        let ears = t.iter().map(|t| triangle_area(t.map(|i| positions[i as usize]))).sum::<f64>();
+        (area * 0.5, lo, hi, ears)
+    };
+    // What joining two walks may save: their vector areas' lengths less their sum's, where the
+    // boxes meet and the sum is under half the lengths.
+    let gain = |a: &(glam::DVec3, Vec3, Vec3, f64), b: &(glam::DVec3, Vec3, Vec3, f64)| {
+        let apart = (a.1 - b.2).max(b.1 - a.2).max_element() > 0.0;
+        let (la, lb, sum) = (a.0.length(), b.0.length(), (a.0 + b.0).length());
+        (!apart && 2.0 * sum <= la + lb).then_some(la + lb - sum)
+    };
+    let mut infos: Vec<_> = walks.iter().map(|w| info(w)).collect();
+    let n = walks.len();
+    let mut pairs: Vec<(f64, usize, usize)> = (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .filter_map(|(i, j)| Some((gain(&infos[i], &infos[j])?, i, j)))
+        .collect();
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // The walk each one has been joined into.
+    let mut into: Vec<usize> = (0..n).collect();
+    let find = |into: &[usize], mut i: usize| {
+        while into[i] != i {
+            i = into[i];
+        }
+        i
+    };
+    for (_, i, j) in pairs {
+        let (i, j) = (find(&into, i), find(&into, j));
+        if i == j || gain(&infos[i], &infos[j]).is_none() || walks[i].len() * walks[j].len() > BRIDGE_PAIRS {
+            continue;
+        }
+        // Bridged at the nearest pair of vertices, one of each walk.
+        let (mut ki, mut kj, mut d) = (0, 0, f64::INFINITY);
+        for (a, &u) in walks[i].iter().enumerate() {
+            for (b, &v) in walks[j].iter().enumerate() {
+                let e = (at(u) - at(v)).length_squared();
+                if e < d {
+                    (ki, kj, d) = (a, b, e);
+                }
+            }
+        }
+        let (wi, wj) = (&walks[i], &walks[j]);
+        let mut joined: Vec<u32> = wi[..=ki].to_vec();
+        joined.extend(wj[kj..].iter().chain(&wj[..=kj]));
+        joined.extend(&wi[ki..]);
+        let joint = info(&joined);
+        if joint.3 < infos[i].3 + infos[j].3 {
+            walks[i] = joined;
+            walks[j].clear();
+            infos[i] = joint;
+            into[j] = i;
+        }
+    }
+    walks.retain(|w| !w.is_empty());
 }
 
 /// Caps the closed walk `walk` (vertex ids into `positions`, edges walk[i] → walk[i + 1]) by
@@ -513,5 +640,100 @@ mod tests {
             }
             assert!(net.values().all(|&v| v == 0), "m = {m}: the cap's own edges cancel");
         }
+    }
+
+    /// The boundary edges (from, to, weight 1) of closed loops of points.
+    fn loops(rings: &[Vec<Vec3A>]) -> Vec<(Vec3A, Vec3A, f32)> {
+        rings.iter().flat_map(|r| (0..r.len()).map(move |i| (r[i], r[(i + 1) % r.len()], 1.0))).collect()
+    }
+
+    /// A circle of `n` points of radius `r` at height `z`, counter-clockwise seen from +z (or
+    /// clockwise).
+    fn circle(n: usize, r: f32, z: f32, ccw: bool) -> Vec<Vec3A> {
+        (0..n)
+            .map(|i| {
+                let a = i as f32 / n as f32 * std::f32::consts::TAU * if ccw { 1.0 } else { -1.0 };
+                Vec3A::new(r * a.cos(), r * a.sin(), z)
+            })
+            .collect()
+    }
+
+    /// Whether the cap's edges cancel `edges` exactly: every directed edge of the boundary is
+    /// left by the cap once reversed, and the cap's own edges cancel one another.
+    fn closes(cap: &Cap, edges: &[(Vec3A, Vec3A, f32)]) -> bool {
+        let key = |p: Vec3A| p.to_array().map(f32::to_bits);
+        let mut net: HashMap<([u32; 3], [u32; 3]), i32> = HashMap::new();
+        let mut add = |a: Vec3A, b: Vec3A| {
+            let (ka, kb) = (key(a), key(b));
+            *net.entry((ka.min(kb), ka.max(kb))).or_default() += if ka < kb { 1 } else { -1 };
+        };
+        for &(a, b, _) in edges {
+            add(a, b);
+        }
+        for t in &cap.bvh.triangles {
+            for (a, b) in [(t.a, t.b), (t.b, t.c), (t.c, t.a)] {
+                add(a, b);
+            }
+        }
+        net.values().all(|&v| v == 0)
+    }
+
+    #[test]
+    fn rims_on_either_side_of_a_gap_are_capped_across_the_gap() {
+        // A lid of radius 1 in an opening of radius 1.2 (the two rims run opposite ways, with
+        // different vertex counts): the cap fills the annulus between them, not two discs.
+        let (lid, rim) = (circle(24, 1.0, 0.0, true), circle(31, 1.2, 0.0, false));
+        let edges = loops(&[lid, rim]);
+        let cap = Cap::from_edges(edges.clone()).unwrap();
+        assert!(closes(&cap, &edges), "the joined walk's cap still closes the boundary");
+        let annulus = std::f64::consts::PI * (1.44 - 1.0);
+        assert!(cap.area() < 1.1 * annulus, "area {} against the annulus' {annulus}", cap.area());
+        // A seam whose two sides were sampled differently zips shut with slivers.
+        let (a, b) = (circle(40, 1.0, 0.5, true), circle(37, 1.0, 0.5, false));
+        let edges = loops(&[a, b]);
+        let cap = Cap::from_edges(edges.clone()).unwrap();
+        assert!(closes(&cap, &edges));
+        assert!(cap.area() < 0.05, "a seam's cap has area {}", cap.area());
+        // Opposite rims far apart (the two ends of a long tube) stay two discs: a cap joining
+        // them would be the tube's length around.
+        let (a, b) = (circle(20, 1.0, 0.0, true), circle(20, 1.0, 10.0, false));
+        let edges = loops(&[a, b]);
+        let cap = Cap::from_edges(edges.clone()).unwrap();
+        assert!(closes(&cap, &edges));
+        assert!(cap.area() < 2.0 * std::f64::consts::PI, "two discs: area {}", cap.area());
+    }
+
+    #[test]
+    fn the_far_bound_by_walks_holds_and_decides_inside_the_caps_box() {
+        // Three holes apart in one box: a point between them is inside the cap's box, where
+        // only the walks' own boxes bound w_C. The bound must hold: it never decides a
+        // threshold at |w_C| itself (exact, in f64), and it decides most points between.
+        let rings = [
+            circle(16, 0.3, 0.0, true),
+            circle(12, 0.2, 3.0, false).into_iter().map(|p| p + Vec3A::new(2.0, 0.0, 0.0)).collect(),
+            circle(20, 0.25, 1.5, true).into_iter().map(|p| p + Vec3A::new(-1.0, 2.0, 0.0)).collect(),
+        ];
+        let cap = Cap::from_edges(loops(&rings)).unwrap();
+        assert_eq!(cap.groups.len(), 3, "a group a walk");
+        let exact = |p: Vec3A| -> f64 {
+            let d = |v: Vec3A| glam::DVec3::new(v.x as f64, v.y as f64, v.z as f64);
+            cap.bvh.triangles.iter().map(|t| crate::sign::winding::solid_angle(d(p), d(t.a), d(t.b), d(t.c))).sum()
+        };
+        let root = cap.bvh.bvh.nodes[0].aabb;
+        let mut rng = crate::mesh::sample::SplitMix64(4);
+        let (mut inside_box, mut decided) = (0, 0);
+        for _ in 0..2000 {
+            let u = Vec3A::new(rng.next_f64() as f32, rng.next_f64() as f32, rng.next_f64() as f32);
+            let p = root.min - 0.5 + u * (root.max - root.min + 1.0);
+            let w = exact(p);
+            assert!(!cap.far_decides(p, w.abs(), 0.0), "{p}: the bound is below |w_C| = {w}");
+            assert!(!cap.far_decides(p, 0.6, 0.6 - w.abs()), "{p}: with the margin taking the room");
+            let within = (p.cmpge(root.min) & p.cmple(root.max)).all();
+            if within {
+                inside_box += 1;
+                decided += usize::from(cap.far_decides(p, 0.5, 0.0));
+            }
+        }
+        assert!(inside_box > 200 && decided * 2 > inside_box, "{decided} of {inside_box} in the box decided");
     }
 }
