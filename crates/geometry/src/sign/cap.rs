@@ -440,11 +440,18 @@ fn join_walks(walks: &mut Vec<Vec<u32>>, positions: &[Vec3]) {
     };
     let mut infos: Vec<_> = walks.iter().map(|w| info(w)).collect();
     let n = walks.len();
-    let mut pairs: Vec<(f64, usize, usize)> = (0..n)
-        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-        .filter_map(|(i, j)| Some((gain(&infos[i], &infos[j])?, i, j)))
-        .collect();
-    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // Pairs whose boxes meet, swept along x (a scan's many small holes rarely do).
+    let mut by_x: Vec<usize> = (0..n).collect();
+    by_x.sort_by(|&a, &b| infos[a].1.x.total_cmp(&infos[b].1.x));
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (s, &i) in by_x.iter().enumerate() {
+        for &j in by_x[s + 1..].iter().take_while(|&&j| infos[j].1.x <= infos[i].2.x) {
+            if let Some(g) = gain(&infos[i], &infos[j]) {
+                pairs.push((g, i.min(j), i.max(j)));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0).then((a.1, a.2).cmp(&(b.1, b.2))));
     // The walk each one has been joined into.
     let mut into: Vec<usize> = (0..n).collect();
     let find = |into: &[usize], mut i: usize| {
