@@ -416,7 +416,8 @@ const BRIDGE_PAIRS: usize = 1 << 22;
 /// almost everywhere but are near ±½ over each disc; bridged at their nearest vertices (the
 /// bridge u → v → u cancels, so the boundary is unchanged), the shortest-diagonal ears fill the
 /// gap between them instead. A pair is tried when the sum of their vector areas is less than
-/// half their sizes' sum and their boxes meet, and kept when the ears' area is smaller joined.
+/// half their sizes' sum and their boxes are within a quarter of the smaller's diagonal, and
+/// kept when the ears' area is smaller joined.
 fn join_walks(walks: &mut Vec<Vec<u32>>, positions: &[Vec3]) {
     let at = |i: u32| positions[i as usize].as_dvec3();
     // A walk's vector area, box and ear-clipped cap's area.
@@ -432,20 +433,22 @@ fn join_walks(walks: &mut Vec<Vec<u32>>, positions: &[Vec3]) {
         (area * 0.5, lo, hi, ears)
     };
     // What joining two walks may save: their vector areas' lengths less their sum's, where the
-    // boxes meet and the sum is under half the lengths.
+    // boxes are near and the sum is under half the lengths.
     let gain = |a: &(glam::DVec3, Vec3, Vec3, f64), b: &(glam::DVec3, Vec3, Vec3, f64)| {
-        let apart = (a.1 - b.2).max(b.1 - a.2).max_element() > 0.0;
+        let size = (a.2 - a.1).length().min((b.2 - b.1).length());
+        let apart = (a.1 - b.2).max(b.1 - a.2).max_element() > 0.25 * size;
         let (la, lb, sum) = (a.0.length(), b.0.length(), (a.0 + b.0).length());
         (!apart && 2.0 * sum <= la + lb).then_some(la + lb - sum)
     };
     let mut infos: Vec<_> = walks.iter().map(|w| info(w)).collect();
     let n = walks.len();
-    // Pairs whose boxes meet, swept along x (a scan's many small holes rarely do).
+    // Pairs whose boxes are near, swept along x (a scan's many small holes rarely are).
     let mut by_x: Vec<usize> = (0..n).collect();
     by_x.sort_by(|&a, &b| infos[a].1.x.total_cmp(&infos[b].1.x));
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for (s, &i) in by_x.iter().enumerate() {
-        for &j in by_x[s + 1..].iter().take_while(|&&j| infos[j].1.x <= infos[i].2.x) {
+        let reach = infos[i].2.x + 0.25 * (infos[i].2 - infos[i].1).length();
+        for &j in by_x[s + 1..].iter().take_while(|&&j| infos[j].1.x <= reach) {
             if let Some(g) = gain(&infos[i], &infos[j]) {
                 pairs.push((g, i.min(j), i.max(j)));
             }
@@ -695,6 +698,12 @@ mod tests {
         assert!(closes(&cap, &edges), "the joined walk's cap still closes the boundary");
         let annulus = std::f64::consts::PI * (1.44 - 1.0);
         assert!(cap.area() < 1.1 * annulus, "area {} against the annulus' {annulus}", cap.area());
+        // Set back from the opening (an eye in its socket), the boxes do not meet: still joined.
+        let (lid, rim) = (circle(24, 1.0, -0.1, true), circle(31, 1.2, 0.0, false));
+        let edges = loops(&[lid, rim]);
+        let cap = Cap::from_edges(edges.clone()).unwrap();
+        assert!(closes(&cap, &edges));
+        assert!(cap.area() < 1.2 * annulus, "area {} against the annulus' {annulus}", cap.area());
         // A seam whose two sides were sampled differently zips shut with slivers.
         let (a, b) = (circle(40, 1.0, 0.5, true), circle(37, 1.0, 0.5, false));
         let edges = loops(&[a, b]);
