@@ -6,14 +6,15 @@
 //!
 //! The mesh's boundary ([`boundary_edges`]) is a cycle of directed edges with integer weights,
 //! so it splits into closed walks (each edge taken weight times, followed from vertex to vertex
-//! until the walk returns). Walks that are nearly opposite and meet (a lid's rim in its opening,
-//! the two sides of a seam sampled differently) are first joined into one by a bridge that
-//! cancels itself ([`join_walks`]), so the gap between them is filled rather than each rim with a
-//! wide disc. Each walk is triangulated by clipping ears, the one with the shortest new diagonal
-//! first: a crack or seam zips shut with thin triangles along it, a round hole fills from the rim
-//! inward, so the cap stays close to the boundary and small, and w_C is near 0 away from it. Each triangle (v_{i+1}, v_i, v_{i−1}) runs the cap's boundary against
-//! the walk (the edge u → v appears as v → u); the cap's corners are the mesh's exact boundary
-//! vertices, so crossings through any edge are counted once, by the tie rules.
+//! until the walk returns). Walks nearly opposite and near each other (a lid's rim in its
+//! opening, the two sides of a seam sampled differently) are first joined into one by a bridge
+//! that cancels itself ([`join_walks`]), so the gap between them is filled rather than each rim
+//! with a wide disc. Each walk is triangulated by clipping ears, the one with the shortest new
+//! diagonal first: a crack or seam zips shut with thin triangles along it, a round hole fills
+//! from the rim inward, so the cap stays close to the boundary and small, and w_C is near 0 away
+//! from it. Each triangle (v_{i+1}, v_i, v_{i−1}) runs the cap's boundary against the walk (the
+//! edge u → v appears as v → u); the cap's corners are the mesh's exact boundary vertices, so
+//! crossings through any edge are counted once, by the tie rules.
 
 use crate::bvh::MeshBvh;
 use crate::mesh::Mesh;
@@ -34,7 +35,7 @@ pub struct Cap {
     /// The cap's unsigned area (rounded up).
     area: f64,
     /// Each closed walk's triangles' box and unsigned area (rounded up), for the far bound
-    /// (empty for one walk or more than [`MOST_GROUPS`]).
+    /// (walks of no area left out; empty unless 2 to [`MOST_GROUPS`] remain).
     groups: Vec<(Vec3A, Vec3A, f64)>,
 }
 
@@ -134,7 +135,8 @@ impl Cap {
                 groups.push((lo, hi, area * (1.0 + 1e-5)));
             }
         }
-        if groups.len() > MOST_GROUPS {
+        // One walk's box is the cap's own.
+        if groups.len() > MOST_GROUPS || groups.len() < 2 {
             groups.clear();
         }
         let mesh = Mesh::new(positions, triangles).ok()?;
