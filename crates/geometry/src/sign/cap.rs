@@ -143,16 +143,19 @@ impl Cap {
         let bvh = MeshBvh::new(&mesh);
         let tree = WindingTree::new(&bvh, DEFAULT_BETA);
         let lanes = (bvh.triangles.len() <= SUM_WHOLE).then(|| {
-            let mut blocks = vec![[[0.0f32; WIDTH]; 9]; bvh.triangles.len().div_ceil(WIDTH)];
-            for (i, t) in bvh.triangles.iter().enumerate() {
+            // Triangles of no area (exactly collinear corners: a seam zipped shut) subtend no
+            // solid angle and are left out of the sums.
+            let live: Vec<_> =
+                bvh.triangles.iter().filter(|t| triangle_area([t.a, t.b, t.c].map(Vec3::from)) > 0.0).collect();
+            let mut blocks = vec![[[0.0f32; WIDTH]; 9]; live.len().div_ceil(WIDTH)];
+            for (i, t) in live.iter().enumerate() {
                 for (k, v) in [t.a, t.b, t.c].iter().enumerate() {
                     for a in 0..3 {
                         blocks[i / WIDTH][3 * k + a][i % WIDTH] = v[a];
                     }
                 }
             }
-            let triangles: Vec<(Vec3A, Vec3A, f64)> = bvh
-                .triangles
+            let triangles: Vec<(Vec3A, Vec3A, f64)> = live
                 .iter()
                 .map(|t| {
                     (t.a.min(t.b).min(t.c), t.a.max(t.b).max(t.c), 0.5 * (t.b - t.a).cross(t.c - t.a).length() as f64)
@@ -753,5 +756,30 @@ mod tests {
             }
         }
         assert!(inside_box > 200 && decided * 2 > inside_box, "{decided} of {inside_box} in the box decided");
+    }
+
+    #[test]
+    fn triangles_of_no_area_are_left_out_of_the_sums() {
+        // A T-junction on a seam (u → m → v one side, v → u the other, m exactly on uv) caps
+        // to a triangle of no area; with a real hole beside it, the sums hold only the hole's
+        // triangles and stay within their bound of the exact w_C over every cap triangle.
+        let (u, m, v) = (Vec3A::new(0.0, 0.0, 0.0), Vec3A::new(0.5, 0.0, 0.0), Vec3A::new(1.0, 0.0, 0.0));
+        let hole: Vec<Vec3A> = circle(12, 0.3, 0.2, true).into_iter().map(|p| p + Vec3A::new(0.5, 0.5, 0.0)).collect();
+        let mut edges = vec![(u, m, 1.0), (m, v, 1.0), (v, u, 1.0)];
+        edges.extend(loops(&[hole]));
+        let cap = Cap::from_edges(edges.clone()).unwrap();
+        assert!(closes(&cap, &edges));
+        let lanes = cap.lanes.as_ref().unwrap();
+        assert_eq!(cap.triangle_count(), 11, "the T-junction's triangle and the hole's ten");
+        assert_eq!(lanes.triangles.len(), 10, "summed: the hole's ten");
+        let d = |v: Vec3A| glam::DVec3::new(v.x as f64, v.y as f64, v.z as f64);
+        let mut rng = crate::mesh::sample::SplitMix64(21);
+        for _ in 0..500 {
+            let p = Vec3A::new(rng.next_f64() as f32, rng.next_f64() as f32, rng.next_f64() as f32) * 1.4 - 0.2;
+            let exact: f64 =
+                cap.bvh.triangles.iter().map(|t| crate::sign::winding::solid_angle(d(p), d(t.a), d(t.b), d(t.c))).sum();
+            let w = cap.sum(p).unwrap();
+            assert!((w.w - exact).abs() <= w.err, "{p}: {} ± {} against {exact}", w.w, w.err);
+        }
     }
 }
