@@ -120,20 +120,18 @@ impl Cap {
                 walks.push(walk);
             }
         }
-        join_walks(&mut walks, &positions);
+        let caps = join_walks(walks, &positions);
         let mut triangles: Vec<[u32; 3]> = Vec::new();
         let mut groups = Vec::new();
-        for walk in &walks {
-            let from = triangles.len();
-            ear_cap(walk, &positions, &mut triangles);
-            let corners = || triangles[from..].iter().flatten().map(|&i| Vec3A::from(positions[i as usize]));
+        for cap in &caps {
+            let corners = || cap.triangles.iter().flatten().map(|&i| Vec3A::from(positions[i as usize]));
             let lo = corners().fold(Vec3A::splat(f32::INFINITY), Vec3A::min);
             let hi = corners().fold(Vec3A::splat(f32::NEG_INFINITY), Vec3A::max);
-            let area: f64 = triangles[from..].iter().map(|t| triangle_area(t.map(|i| positions[i as usize]))).sum();
             // A walk capped by triangles of no area (a seam zipped shut) adds nothing to w_C.
-            if area > 0.0 {
-                groups.push((lo, hi, area * (1.0 + 1e-5)));
+            if cap.area > 0.0 {
+                groups.push((lo, hi, cap.area * (1.0 + 1e-5)));
             }
+            triangles.extend(&cap.triangles);
         }
         // One walk's box is the cap's own.
         if groups.len() > MOST_GROUPS || groups.len() < 2 {
@@ -423,38 +421,26 @@ const BRIDGE_PAIRS: usize = 1 << 22;
 /// gap between them instead. A pair is tried when the sum of their vector areas is less than
 /// half their sizes' sum and their boxes are within a quarter of the smaller's diagonal, and
 /// kept when the ears' area is smaller joined.
-fn join_walks(walks: &mut Vec<Vec<u32>>, positions: &[Vec3]) {
+fn join_walks(walks: Vec<Vec<u32>>, positions: &[Vec3]) -> Vec<WalkCap> {
     let at = |i: u32| positions[i as usize].as_dvec3();
-    // A walk's vector area, box and ear-clipped cap's area.
-    let info = |w: &[u32]| {
-        let o = at(w[0]);
-        let area = (1..w.len()).map(|k| (at(w[k]) - o).cross(at(w[(k + 1) % w.len()]) - o)).sum::<glam::DVec3>();
-        let (lo, hi) = w.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &i| {
-            (lo.min(positions[i as usize]), hi.max(positions[i as usize]))
-        });
-        let mut t = Vec::new();
-        ear_cap(w, positions, &mut t);
-        let ears = t.iter().map(|t| triangle_area(t.map(|i| positions[i as usize]))).sum::<f64>();
-        (area * 0.5, lo, hi, ears)
-    };
     // What joining two walks may save: their vector areas' lengths less their sum's, where the
     // boxes are near and the sum is under half the lengths.
-    let gain = |a: &(glam::DVec3, Vec3, Vec3, f64), b: &(glam::DVec3, Vec3, Vec3, f64)| {
-        let size = (a.2 - a.1).length().min((b.2 - b.1).length());
-        let apart = (a.1 - b.2).max(b.1 - a.2).max_element() > 0.25 * size;
-        let (la, lb, sum) = (a.0.length(), b.0.length(), (a.0 + b.0).length());
+    let gain = |a: &WalkCap, b: &WalkCap| {
+        let size = (a.hi - a.lo).length().min((b.hi - b.lo).length());
+        let apart = (a.lo - b.hi).max(b.lo - a.hi).max_element() > 0.25 * size;
+        let (la, lb, sum) = (a.turn.length(), b.turn.length(), (a.turn + b.turn).length());
         (!apart && 2.0 * sum <= la + lb).then_some(la + lb - sum)
     };
-    let mut infos: Vec<_> = walks.iter().map(|w| info(w)).collect();
-    let n = walks.len();
+    let mut caps: Vec<WalkCap> = walks.into_iter().map(|w| WalkCap::new(w, positions)).collect();
+    let n = caps.len();
     // Pairs whose boxes are near, swept along x (a scan's many small holes rarely are).
     let mut by_x: Vec<usize> = (0..n).collect();
-    by_x.sort_by(|&a, &b| infos[a].1.x.total_cmp(&infos[b].1.x));
+    by_x.sort_by(|&a, &b| caps[a].lo.x.total_cmp(&caps[b].lo.x));
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for (s, &i) in by_x.iter().enumerate() {
-        let reach = infos[i].2.x + 0.25 * (infos[i].2 - infos[i].1).length();
-        for &j in by_x[s + 1..].iter().take_while(|&&j| infos[j].1.x <= reach) {
-            if let Some(g) = gain(&infos[i], &infos[j]) {
+        let reach = caps[i].hi.x + 0.25 * (caps[i].hi - caps[i].lo).length();
+        for &j in by_x[s + 1..].iter().take_while(|&&j| caps[j].lo.x <= reach) {
+            if let Some(g) = gain(&caps[i], &caps[j]) {
                 pairs.push((g, i.min(j), i.max(j)));
             }
         }
@@ -470,32 +456,62 @@ fn join_walks(walks: &mut Vec<Vec<u32>>, positions: &[Vec3]) {
     };
     for (_, i, j) in pairs {
         let (i, j) = (find(&into, i), find(&into, j));
-        if i == j || gain(&infos[i], &infos[j]).is_none() || walks[i].len() * walks[j].len() > BRIDGE_PAIRS {
+        if i == j || gain(&caps[i], &caps[j]).is_none() || caps[i].walk.len() * caps[j].walk.len() > BRIDGE_PAIRS {
             continue;
         }
         // Bridged at the nearest pair of vertices, one of each walk.
         let (mut ki, mut kj, mut d) = (0, 0, f64::INFINITY);
-        for (a, &u) in walks[i].iter().enumerate() {
-            for (b, &v) in walks[j].iter().enumerate() {
+        for (a, &u) in caps[i].walk.iter().enumerate() {
+            for (b, &v) in caps[j].walk.iter().enumerate() {
                 let e = (at(u) - at(v)).length_squared();
                 if e < d {
                     (ki, kj, d) = (a, b, e);
                 }
             }
         }
-        let (wi, wj) = (&walks[i], &walks[j]);
+        let (wi, wj) = (&caps[i].walk, &caps[j].walk);
         let mut joined: Vec<u32> = wi[..=ki].to_vec();
         joined.extend(wj[kj..].iter().chain(&wj[..=kj]));
         joined.extend(&wi[ki..]);
-        let joint = info(&joined);
-        if joint.3 < infos[i].3 + infos[j].3 {
-            walks[i] = joined;
-            walks[j].clear();
-            infos[i] = joint;
+        let joint = WalkCap::new(joined, positions);
+        if joint.area < caps[i].area + caps[j].area {
+            caps[i] = joint;
+            caps[j].walk.clear();
             into[j] = i;
         }
     }
-    walks.retain(|w| !w.is_empty());
+    caps.retain(|c| !c.walk.is_empty());
+    caps
+}
+
+/// A closed walk of the boundary and its ear-clipped cap.
+struct WalkCap {
+    walk: Vec<u32>,
+    /// The walk's vector area (½ Σ of its edges' cross products about its first vertex).
+    turn: glam::DVec3,
+    /// The box of its vertices.
+    lo: Vec3,
+    hi: Vec3,
+    /// The cap's triangles ([`ear_cap`]) and their unsigned area.
+    triangles: Vec<[u32; 3]>,
+    area: f64,
+}
+
+impl WalkCap {
+    fn new(walk: Vec<u32>, positions: &[Vec3]) -> WalkCap {
+        let at = |i: u32| positions[i as usize].as_dvec3();
+        let o = at(walk[0]);
+        let m = walk.len();
+        let turn = (1..m).map(|k| (at(walk[k]) - o).cross(at(walk[(k + 1) % m]) - o)).sum::<glam::DVec3>() * 0.5;
+        let (lo, hi) =
+            walk.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &i| {
+                (lo.min(positions[i as usize]), hi.max(positions[i as usize]))
+            });
+        let mut triangles = Vec::new();
+        ear_cap(&walk, positions, &mut triangles);
+        let area = triangles.iter().map(|t| triangle_area(t.map(|i| positions[i as usize]))).sum();
+        WalkCap { walk, turn, lo, hi, triangles, area }
+    }
 }
 
 /// Caps the closed walk `walk` (vertex ids into `positions`, edges walk[i] → walk[i + 1]) by
