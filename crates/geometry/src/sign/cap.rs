@@ -35,7 +35,7 @@ pub struct Cap {
     /// The cap's unsigned area (rounded up).
     area: f64,
     /// Each closed walk's triangles' box and unsigned area (rounded up), for the far bound
-    /// (walks of no area left out; empty unless 2 to [`MOST_GROUPS`] remain).
+    /// (walks of no area left out; empty for a cap of one walk or more than [`MOST_GROUPS`]).
     groups: Vec<(Vec3A, Vec3A, f64)>,
 }
 
@@ -133,8 +133,8 @@ impl Cap {
             }
             triangles.extend(&cap.triangles);
         }
-        // One walk's box is the cap's own.
-        if groups.len() > MOST_GROUPS || groups.len() < 2 {
+        // With one walk, its box is the cap's own.
+        if groups.len() > MOST_GROUPS || caps.len() < 2 {
             groups.clear();
         }
         let mesh = Mesh::new(positions, triangles).ok()?;
@@ -779,7 +779,7 @@ mod tests {
         // A T-junction on a seam (u → m → v one side, v → u the other, m exactly on uv) caps
         // to a triangle of no area; with a real hole beside it, the sums hold only the hole's
         // triangles and stay within their bound of the exact w_C over every cap triangle.
-        let (u, m, v) = (Vec3A::new(0.0, 0.0, 0.0), Vec3A::new(0.5, 0.0, 0.0), Vec3A::new(1.0, 0.0, 0.0));
+        let (u, m, v) = (Vec3A::new(0.0, 0.0, 0.0), Vec3A::new(2.0, 0.0, 0.0), Vec3A::new(4.0, 0.0, 0.0));
         let hole: Vec<Vec3A> = circle(12, 0.3, 0.2, true).into_iter().map(|p| p + Vec3A::new(0.5, 0.5, 0.0)).collect();
         let mut edges = vec![(u, m, 1.0), (m, v, 1.0), (v, u, 1.0)];
         edges.extend(loops(&[hole]));
@@ -788,6 +788,12 @@ mod tests {
         let lanes = cap.lanes.as_ref().unwrap();
         assert_eq!(cap.triangle_count(), 11, "the T-junction's triangle and the hole's ten");
         assert_eq!(lanes.triangles.len(), 10, "summed: the hole's ten");
+        // The hole's own box bounds w_C beside it, inside the cap's box (which the seam widens).
+        assert_eq!(cap.groups.len(), 1, "one walk with area");
+        let p = Vec3A::new(3.8, 0.05, 0.1);
+        let root = cap.bvh.bvh.nodes[0].aabb;
+        assert!((p.cmpge(root.min) & p.cmple(root.max)).all(), "in the cap's box");
+        assert!(cap.far_decides(p, 0.5, 0.0), "decided by the hole's box");
         let d = |v: Vec3A| glam::DVec3::new(v.x as f64, v.y as f64, v.z as f64);
         let mut rng = crate::mesh::sample::SplitMix64(21);
         for _ in 0..500 {
